@@ -1,0 +1,240 @@
+"""The humanoid diagram: plant, sensors, controllers and loggers, built from a Scenario.
+
+``MakeHumanoidDiagram(scenario, meshcat=None)`` returns a :class:`HumanoidStation`
+with the diagram and the handles a script needs; ``simulate(station, ...)`` runs it
+and returns the log. Both follow Tedrake's *manipulation* repository's shape.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import Box, HalfSpace, ProximityProperties, Rgba, SceneGraph
+from pydrake.geometry import AddContactMaterial
+from pydrake.math import RigidTransform, RotationMatrix, RollPitchYaw
+from pydrake.multibody.plant import (AddMultibodyPlant, CoulombFriction, MultibodyPlant,
+                                     MultibodyPlantConfig)
+from pydrake.multibody.tree import PdControllerGains
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, VectorLogSink
+
+from diagrams.scenario import Scenario
+from systems.disturbance_forces import DisturbanceForces
+from systems.foot_sensors import FootSensors
+from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, JOINT_NAMES, add_humanoid
+from systems.stance import com_target, sole_pose, solve_stance
+
+CONTROL_PERIOD = 0.005  # s, every controller's tick and the log's sample period
+GROUND_STIFFNESS = 1.0e6  # N/m, point-contact stiffness of the ground (the soles' is the same)
+#: Soles start this far (m) into the ground: the static deflection of the eight
+#: sole contacts (series stiffness k/2 each) under the robot's weight, so that the
+#: first sample already carries the weight and the ZMP is defined from t = 0.
+INITIAL_SOLE_PENETRATION = 58.0 * 9.81 / (8 * GROUND_STIFFNESS / 2)
+SUPPORT_STATE_NAMES = ("CS", "LBS", "LS", "RBS", "RS")
+
+
+@dataclass
+class HumanoidStation:
+    """A built diagram and the handles scripts and tests use."""
+    scenario: Scenario
+    diagram: Diagram
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    instance: object
+    sensors: FootSensors
+    q0: np.ndarray                       # initial generalized positions
+    loggers: dict[str, VectorLogSink] = field(default_factory=dict)
+    systems: dict[str, object] = field(default_factory=dict)
+    meshcat: object = None
+
+    def plant_context(self, root_context):
+        return self.plant.GetMyContextFromRoot(root_context)
+
+
+def _add_ground(plant: MultibodyPlant) -> None:
+    props = ProximityProperties()
+    AddContactMaterial(dissipation=2.0, point_stiffness=GROUND_STIFFNESS, friction=CoulombFriction(1.0, 1.0),
+                       properties=props)
+    plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground", props)
+    plant.RegisterVisualGeometry(plant.world_body(), RigidTransform([0, 0, -0.01]), Box(4, 4, 0.02),
+                                 "ground_visual", np.array([0.55, 0.6, 0.55, 1.0]))
+
+
+def _set_pd_gains(plant: MultibodyPlant, scenario: Scenario) -> None:
+    group_of = {j: g for g, joints in JOINT_GROUPS.items() for j in joints}
+    for index in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(index)
+        g = scenario.pd_gains[group_of[actuator.joint().name()]]
+        actuator.set_controller_gains(PdControllerGains(p=g.kp, d=g.kd))
+
+
+def initial_positions(plant: MultibodyPlant, scenario: Scenario) -> np.ndarray:
+    """The scenario's initial stance as full generalized positions."""
+    st = scenario.stance
+    X_WSl = sole_pose(st.left_foot, st.left_foot_lift - INITIAL_SOLE_PENETRATION)
+    X_WSr = sole_pose(st.right_foot, st.right_foot_lift - INITIAL_SOLE_PENETRATION)
+    context = plant.CreateDefaultContext()
+    yaw = 0.5 * (st.left_foot[2] + st.right_foot[2])
+    return solve_stance(plant, context, X_WSl=X_WSl, X_WSr=X_WSr,
+                        com_target_xy=com_target(st.com_over, X_WSl, X_WSr),
+                        waist_height=st.waist_height, waist_yaw=yaw, other_joints=st.joints)
+
+
+def MakeHumanoidDiagram(scenario: Scenario, meshcat=None) -> HumanoidStation:
+    """Builds the humanoid diagram for ``scenario``; visualizes in ``meshcat`` if given."""
+    builder = DiagramBuilder()
+    config = MultibodyPlantConfig(time_step=scenario.plant_time_step,
+                                  discrete_contact_approximation=scenario.contact_approximation)
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    plant.set_name("plant")
+    instance = add_humanoid(plant)
+    _add_ground(plant)
+    _set_pd_gains(plant, scenario)
+    plant.Finalize()
+    q0 = initial_positions(plant, scenario)
+    plant.SetDefaultPositions(q0)
+
+    sensors = builder.AddSystem(FootSensors(plant))
+    sensors.set_name("sensors")
+    builder.Connect(plant.get_state_output_port(), sensors.get_state_input_port())
+    builder.Connect(plant.get_contact_results_output_port(), sensors.get_contact_results_input_port())
+
+    pushes = builder.AddSystem(DisturbanceForces(plant, scenario.disturbances))
+    pushes.set_name("disturbances")
+    builder.Connect(pushes.get_spatial_forces_output_port(), plant.get_applied_spatial_force_input_port())
+
+    station = HumanoidStation(scenario=scenario, diagram=None, plant=plant, scene_graph=scene_graph,
+                              instance=instance, sensors=sensors, q0=q0, meshcat=meshcat)
+    _add_controllers(builder, station)
+
+    log_ports = {name: sensors.GetOutputPort(name) for name in (
+        "zmp", "com", "wrench_l", "wrench_r", "p_l_sole", "p_r_sole", "p_waist",
+        "rpy_l_sole", "rpy_r_sole", "rpy_waist", "waist_angular_velocity")}
+    log_ports.update(station.systems.pop("_log_ports", {}))
+    for name, port in log_ports.items():
+        logger = LogVectorOutput(port, builder, publish_period=CONTROL_PERIOD)
+        logger.set_name(f"log_{name}")
+        station.loggers[name] = logger
+
+    if meshcat is not None:
+        from pydrake.visualization import AddDefaultVisualization
+        AddDefaultVisualization(builder, meshcat=meshcat)
+
+    station.diagram = builder.Build()
+    station.diagram.set_name("humanoid_teleop")
+    return station
+
+
+def _add_controllers(builder: DiagramBuilder, station: HumanoidStation) -> None:
+    """The control chain from operator to PD actuators (here: hold the initial posture)."""
+    plant = station.plant
+    q_joints0 = station.q0[7:]
+    hold = builder.AddSystem(ConstantVectorSource(np.r_[q_joints0, np.zeros(len(q_joints0))]))
+    hold.set_name("posture_hold")
+    builder.Connect(hold.get_output_port(), plant.get_desired_state_input_port(station.instance))
+    com0 = ConstantVectorSource(_com_of(plant, station.q0))
+    builder.AddSystem(com0)
+    com0.set_name("com_ref_hold")
+    station.systems["_log_ports"] = {"com_ref": com0.get_output_port()}
+
+
+def _com_of(plant: MultibodyPlant, q: np.ndarray) -> np.ndarray:
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    return plant.CalcCenterOfMassPositionInWorld(context)
+
+
+# ---------------------------------------------------------------- running
+
+@dataclass
+class SimulationResult:
+    """What ``simulate`` returns: the log, and whether (and why) the robot fell."""
+    log: dict[str, np.ndarray]
+    fell: bool
+    fall_reason: str
+    wall_time: float
+
+    @property
+    def realtime_factor(self) -> float:
+        return float(self.log["t"][-1]) / max(self.wall_time, 1e-9) if len(self.log["t"]) else 0.0
+
+
+def fall_check(station: HumanoidStation, plant_context) -> str:
+    """'' if the robot stands, else why it is considered fallen (scenario ``fall``)."""
+    crit = station.scenario.fall
+    x = station.plant.GetPositionsAndVelocities(plant_context)
+    if not np.all(np.isfinite(x)):
+        return "NaN in the plant state"
+    X_WB = station.plant.GetBodyByName(BASE_BODY).EvalPoseInWorld(plant_context)
+    if X_WB.translation()[2] < crit.min_waist_height:
+        return f"waist height {X_WB.translation()[2]:.3f} m below {crit.min_waist_height} m"
+    tilt = math.degrees(math.acos(np.clip(X_WB.rotation().matrix()[2, 2], -1.0, 1.0)))
+    if tilt > crit.max_tilt_deg:
+        return f"waist tilted {tilt:.1f} deg, beyond {crit.max_tilt_deg} deg"
+    return ""
+
+
+def collect_log(station: HumanoidStation, root_context) -> dict[str, np.ndarray]:
+    """The loggers' contents as named arrays (N rows, time first); see README for keys."""
+    log: dict[str, np.ndarray] = {}
+    for name, logger in station.loggers.items():
+        data = logger.FindLog(root_context)
+        if "t" not in log:
+            log["t"] = data.sample_times().copy()
+        log[name] = data.data().T.copy()
+    # The t = 0 sample precedes the plant's first step: its contact results are still
+    # empty (no foot force, no ZMP). The log starts at the first step, t = 5 ms.
+    keep = log["t"] > 0.0
+    n = int(np.count_nonzero(keep[:min(len(v) for v in log.values())]))
+    for name in list(log):
+        log[name] = log[name][keep[:len(log[name])]][:n]
+    log["fz_l"] = log["wrench_l"][:, 5].copy()
+    log["fz_r"] = log["wrench_r"][:, 5].copy()
+    if "support_state_code" in log:
+        codes = log.pop("support_state_code")[:, 0].astype(int)
+        log["support_state"] = np.array([SUPPORT_STATE_NAMES[c] for c in codes])
+    else:
+        log["support_state"] = np.full(n, "CS")
+    return log
+
+
+def simulate(station: HumanoidStation, *, duration: float | None = None, progress: bool = False,
+             stop_on_fall: bool = True, realtime_rate: float = 0.0) -> SimulationResult:
+    """Runs the station's diagram for ``duration`` s (default: the scenario's).
+
+    Checks the fall criteria every 0.1 s of simulated time and stops at a fall when
+    ``stop_on_fall``. With ``progress``, prints the simulated time and real-time
+    factor to stderr about once a second of wall time.
+    """
+    duration = station.scenario.duration if duration is None else duration
+    simulator = Simulator(station.diagram)
+    simulator.set_target_realtime_rate(realtime_rate)
+    root = simulator.get_mutable_context()
+    plant_context = station.plant_context(root)
+    simulator.Initialize()
+    start = time.perf_counter()
+    last_print = start
+    fall_reason = ""
+    t = 0.0
+    step = 0.1
+    while t < duration - 1e-9:
+        t = min(duration, t + step)
+        simulator.AdvanceTo(t)
+        fall_reason = fall_check(station, plant_context)
+        if fall_reason and stop_on_fall:
+            break
+        now = time.perf_counter()
+        if progress and now - last_print > 1.0:
+            last_print = now
+            print(f"\r  t = {t:6.2f} / {duration:.2f} s  ({t / (now - start):.2f}x real time)",
+                  end="", file=sys.stderr, flush=True)
+    wall = time.perf_counter() - start
+    if progress:
+        print(f"\r  t = {t:6.2f} / {duration:.2f} s  done in {wall:.1f} s ({t / wall:.2f}x real time)",
+              file=sys.stderr, flush=True)
+    return SimulationResult(log=collect_log(station, root), fell=bool(fall_reason),
+                            fall_reason=fall_reason, wall_time=wall)

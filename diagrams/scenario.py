@@ -1,0 +1,289 @@
+"""Scenarios: typed dataclasses loaded from YAML with Drake's ``yaml_load_typed``.
+
+A scenario file may start from a shipped one (``base: standing``) and override
+any field; nested dataclasses are merged field by field, lists and maps are
+replaced whole. Every field is checked before loading so that a misspelt,
+missing or ill-typed field is a :class:`ScenarioError` that names the field
+(its path, e.g. ``disturbances[0].force``) and what is allowed.
+"""
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load, yaml_load_typed
+
+from systems.humanoid_model import HALF_SITTING, JOINT_GROUPS, JOINT_NAMES
+from systems.joystick import OperatorEntry, TimelineError, validate_timeline
+
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+CONTACT_APPROXIMATIONS = ("lagged", "sap", "similar")
+SUPPORT_STATES = ("CS", "LBS", "LS", "RBS", "RS")
+MOMENTUM_COMPONENTS = ("Px", "Py", "Pz", "Lx", "Ly", "Lz")
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be used; the message names the field and what is allowed."""
+
+
+@dataclass
+class PdGains:
+    """Joint PD gains of one joint group: ``kp`` in N m/rad, ``kd`` in N m s/rad."""
+    kp: float = 1000.0
+    kd: float = 10.0
+
+
+@dataclass
+class Disturbance:
+    """A force ``force`` (N, world axes) at the origin of ``body`` for ``start <= t < end`` (s)."""
+    start: float = 0.0
+    end: float = 0.0
+    body: str = "waist"
+    force: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+    REQUIRED: typing.ClassVar[tuple[str, ...]] = ("start", "end", "body", "force")
+
+
+@dataclass
+class Stance:
+    """The initial stance, solved by the legs' analytic IK.
+
+    ``left_foot``/``right_foot``: sole position x, y (m) and yaw (rad) on the ground;
+    ``right_foot_lift``/``left_foot_lift``: initial height of that sole above the ground (m);
+    ``com_over``: where the CoM starts, ``center`` (midpoint of the two sole centres),
+    ``left`` or ``right`` (that sole's centre); ``waist_height``: waist origin above the
+    ground (m); ``joints``: every joint but the legs' (rad), by name.
+    """
+    left_foot: list[float] = field(default_factory=lambda: [0.0, 0.095, 0.0])
+    right_foot: list[float] = field(default_factory=lambda: [0.0, -0.095, 0.0])
+    left_foot_lift: float = 0.0
+    right_foot_lift: float = 0.0
+    com_over: str = "center"
+    waist_height: float = 0.7275
+    joints: dict[str, float] = field(default_factory=lambda: {
+        k: v for k, v in HALF_SITTING.items() if k not in JOINT_GROUPS["legs"]})
+
+
+@dataclass
+class InputDeviceConfig:
+    """Joystick scaling: full deflection gives ``max_linear_speed`` (m/s) or
+    ``max_angular_speed`` (rad/s), through a first-order filter at ``filter_cutoff`` (rad/s)."""
+    max_linear_speed: float = 0.05
+    max_angular_speed: float = 0.2
+    filter_cutoff: float = 200.0
+
+
+@dataclass
+class RmcConfig:
+    """Resolved Momentum Control: eq. (5) gain ``k`` (1/s), selected momentum
+    components ``selection`` (of Px Py Pz Lx Ly Lz), ``L_ref`` (N m s), the damping
+    ``damping`` (m) of the limbs' damped least-squares inverse."""
+    k: float = 10.0
+    selection: list[str] = field(default_factory=lambda: ["Px", "Py", "Pz", "Lz"])
+    L_ref: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    damping: float = 0.01
+
+
+@dataclass
+class SupervisorConfig:
+    """Foot-state supervisor: ``force_threshold`` (N), ``zmp_margin`` (m),
+    ``com_shift_speed`` (m/s at full lever), ``initial_state`` (CS LBS LS RBS RS)."""
+    force_threshold: float = 50.0
+    zmp_margin: float = 0.01
+    com_shift_speed: float = 0.03
+    initial_state: str = "CS"
+
+
+@dataclass
+class FallCriteria:
+    """The robot has fallen when the waist is below ``min_waist_height`` (m), tilted
+    more than ``max_tilt_deg`` (deg) from upright, or any state is NaN."""
+    min_waist_height: float = 0.45
+    max_tilt_deg: float = 30.0
+
+
+def _default_gains():
+    return {"legs": PdGains(10000.0, 500.0), "chest": PdGains(5000.0, 200.0),
+            "neck": PdGains(500.0, 10.0), "arms": PdGains(1000.0, 20.0), "hands": PdGains(50.0, 1.0)}
+
+
+@dataclass
+class Scenario:
+    """Everything a run needs. Times in s, lengths in m, forces in N."""
+    base: str = ""
+    description: str = ""
+    duration: float = 10.0
+    plant_time_step: float = 0.005
+    contact_approximation: str = "lagged"
+    stance: Stance = field(default_factory=Stance)
+    pd_gains: dict[str, PdGains] = field(default_factory=_default_gains)
+    disturbances: list[Disturbance] = field(default_factory=list)
+    operator: list[OperatorEntry] = field(default_factory=list)
+    input_device: InputDeviceConfig = field(default_factory=InputDeviceConfig)
+    rmc: RmcConfig = field(default_factory=RmcConfig)
+    supervisor: SupervisorConfig = field(default_factory=SupervisorConfig)
+    fall: FallCriteria = field(default_factory=FallCriteria)
+
+
+# ---------------------------------------------------------------- loading
+
+def shipped_scenarios() -> list[str]:
+    """Names of the scenarios shipped in ``diagrams/scenarios``."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def resolve_scenario_path(name_or_path: str) -> Path:
+    """A shipped scenario's name, or a path to a YAML file."""
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml"):
+        if not path.is_file():
+            raise ScenarioError(f"scenario file {name_or_path!r} does not exist")
+        return path
+    if name_or_path in shipped_scenarios():
+        return SCENARIO_DIR / f"{name_or_path}.yaml"
+    raise ScenarioError(f"scenario {name_or_path!r} is neither a YAML file nor a shipped scenario; "
+                        f"shipped: {', '.join(shipped_scenarios())}")
+
+
+def load_scenario(name_or_path: str, *, _seen: tuple[Path, ...] = ()) -> Scenario:
+    """Loads, merges onto its ``base`` and validates a scenario."""
+    path = resolve_scenario_path(name_or_path).resolve()
+    if path in _seen:
+        raise ScenarioError(f"base: scenario {path.name} includes itself")
+    text = path.read_text()
+    try:
+        raw = yaml_load(data=text) if text.strip() else {}
+    except Exception as e:  # the YAML parser's own message is the useful part
+        raise ScenarioError(f"{path.name}: not valid YAML: {e}") from None
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{path.name}: a scenario is a map of fields, got {type(raw).__name__}")
+    check_fields(raw, Scenario, "")
+    base_name = raw.get("base", "")
+    defaults = load_scenario(base_name, _seen=_seen + (path,)) if base_name else Scenario()
+    scenario = yaml_load_typed(schema=Scenario, data=text, defaults=defaults) if raw else defaults
+    scenario.base = base_name
+    validate_scenario(scenario)
+    return scenario
+
+
+def _type_name(tp) -> str:
+    origin = typing.get_origin(tp)
+    if dataclasses.is_dataclass(tp):
+        return f"a map with fields {', '.join(f.name for f in dataclasses.fields(tp) if f.name != 'base')}"
+    if origin is list:
+        return f"a list of {_type_name(typing.get_args(tp)[0])}"
+    if origin is dict:
+        return f"a map of {_type_name(typing.get_args(tp)[1])}"
+    if origin in (typing.Union, getattr(__import__('types'), 'UnionType', None)):
+        return " or ".join(_type_name(a) for a in typing.get_args(tp) if a is not type(None))
+    return {float: "a number", int: "an integer", str: "a string", bool: "true or false"}.get(tp, str(tp))
+
+
+def check_fields(value, tp, path: str) -> None:
+    """Raises ScenarioError for an unknown field, a missing required one, or a wrong type."""
+    name = path or "scenario"
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, getattr(__import__('types'), 'UnionType', None)):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if value is None:
+            return
+        return check_fields(value, args[0], path)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise ScenarioError(f"{name}: expected {_type_name(tp)}, got {value!r}")
+        hints = typing.get_type_hints(tp)
+        known = [f.name for f in dataclasses.fields(tp)]
+        for key in value:
+            if key not in known:
+                raise ScenarioError(f"{name}: unknown field {key!r}; allowed: {', '.join(known)}")
+        for key in getattr(tp, "REQUIRED", ()):
+            if key not in value:
+                raise ScenarioError(f"{name}: missing field {key!r} (required: {', '.join(tp.REQUIRED)})")
+        for key, sub in value.items():
+            check_fields(sub, hints[key], f"{path}.{key}" if path else key)
+    elif origin is list:
+        if not isinstance(value, list):
+            raise ScenarioError(f"{name}: expected {_type_name(tp)}, got {value!r}")
+        (item,) = typing.get_args(tp)
+        for i, sub in enumerate(value):
+            check_fields(sub, item, f"{path}[{i}]")
+    elif origin is dict:
+        if not isinstance(value, dict):
+            raise ScenarioError(f"{name}: expected {_type_name(tp)}, got {value!r}")
+        _, item = typing.get_args(tp)
+        for key, sub in value.items():
+            check_fields(sub, item, f"{path}.{key}")
+    elif tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f"{name}: expected a number, got {value!r}")
+    elif tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"{name}: expected an integer, got {value!r}")
+    elif tp is str:
+        if not isinstance(value, str):
+            raise ScenarioError(f"{name}: expected a string, got {value!r}")
+    elif tp is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{name}: expected true or false, got {value!r}")
+
+
+def _require(cond: bool, field_name: str, allowed: str, value) -> None:
+    if not cond:
+        raise ScenarioError(f"{field_name}: {value!r} is not allowed; must be {allowed}")
+
+
+def _finite(x) -> bool:
+    return all(math.isfinite(v) for v in x)
+
+
+def validate_scenario(s: Scenario) -> None:
+    """Range checks that types alone do not catch."""
+    _require(s.duration > 0 and math.isfinite(s.duration), "duration", "a positive number of seconds", s.duration)
+    _require(0 < s.plant_time_step <= 0.005, "plant_time_step", "in (0, 0.005] s", s.plant_time_step)
+    _require(s.contact_approximation in CONTACT_APPROXIMATIONS, "contact_approximation",
+             f"one of {', '.join(CONTACT_APPROXIMATIONS)}", s.contact_approximation)
+    st = s.stance
+    for side in ("left_foot", "right_foot"):
+        v = getattr(st, side)
+        _require(len(v) == 3 and _finite(v), f"stance.{side}", "[x (m), y (m), yaw (rad)]", v)
+    _require(st.com_over in ("center", "left", "right"), "stance.com_over", "one of center, left, right", st.com_over)
+    _require(0.5 < st.waist_height < 0.78, "stance.waist_height", "in (0.5, 0.78) m", st.waist_height)
+    for side in ("left_foot_lift", "right_foot_lift"):
+        _require(0.0 <= getattr(st, side) <= 0.2, f"stance.{side}", "in [0, 0.2] m", getattr(st, side))
+    for joint in st.joints:
+        _require(joint in JOINT_NAMES and joint not in JOINT_GROUPS["legs"], f"stance.joints.{joint}",
+                 "a non-leg joint name (" + ", ".join(n for n in JOINT_NAMES if n not in JOINT_GROUPS["legs"]) + ")",
+                 joint)
+    for group, g in s.pd_gains.items():
+        _require(group in JOINT_GROUPS, f"pd_gains.{group}", f"one of {', '.join(JOINT_GROUPS)}", group)
+        _require(g.kp > 0 and g.kd >= 0, f"pd_gains.{group}", "kp > 0 and kd >= 0", (g.kp, g.kd))
+    missing = [g for g in JOINT_GROUPS if g not in s.pd_gains]
+    _require(not missing, "pd_gains", f"a map with every group ({', '.join(JOINT_GROUPS)})", sorted(s.pd_gains))
+    for i, d in enumerate(s.disturbances):
+        _require(0 <= d.start < d.end, f"disturbances[{i}].start/end", "0 <= start < end", (d.start, d.end))
+        _require(len(d.force) == 3 and _finite(d.force), f"disturbances[{i}].force", "[fx, fy, fz] in N", d.force)
+    try:
+        validate_timeline(s.operator)
+    except TimelineError as e:
+        raise ScenarioError(str(e)) from None
+    dev = s.input_device
+    for name in ("max_linear_speed", "max_angular_speed", "filter_cutoff"):
+        _require(getattr(dev, name) > 0, f"input_device.{name}", "a positive number", getattr(dev, name))
+    _require(s.rmc.k > 0, "rmc.k", "a positive gain in 1/s", s.rmc.k)
+    _require(len(s.rmc.selection) > 0 and all(c in MOMENTUM_COMPONENTS for c in s.rmc.selection)
+             and len(set(s.rmc.selection)) == len(s.rmc.selection),
+             "rmc.selection", f"distinct components among {', '.join(MOMENTUM_COMPONENTS)}", s.rmc.selection)
+    _require(len(s.rmc.L_ref) == 3 and _finite(s.rmc.L_ref), "rmc.L_ref", "[Lx, Ly, Lz] in N m s", s.rmc.L_ref)
+    _require(s.rmc.damping >= 0, "rmc.damping", "a non-negative length in m", s.rmc.damping)
+    sv = s.supervisor
+    _require(sv.force_threshold > 0, "supervisor.force_threshold", "a positive force in N", sv.force_threshold)
+    _require(sv.zmp_margin >= 0, "supervisor.zmp_margin", "a non-negative length in m", sv.zmp_margin)
+    _require(sv.com_shift_speed > 0, "supervisor.com_shift_speed", "a positive speed in m/s", sv.com_shift_speed)
+    _require(sv.initial_state in SUPPORT_STATES, "supervisor.initial_state",
+             f"one of {', '.join(SUPPORT_STATES)}", sv.initial_state)
+    _require(s.fall.min_waist_height > 0, "fall.min_waist_height", "a positive height in m", s.fall.min_waist_height)
+    _require(0 < s.fall.max_tilt_deg < 90, "fall.max_tilt_deg", "in (0, 90) deg", s.fall.max_tilt_deg)

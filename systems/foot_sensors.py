@@ -1,0 +1,127 @@
+"""FootSensors: the robot's sensors, read off the plant.
+
+Foot force/torque sensors from the plant's contact results, the measured ZMP
+from them, the waist IMU (attitude and rate), and the measured CoM and link
+poses (what a state estimator would give).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RollPitchYaw
+from pydrake.multibody.plant import ContactResults, MultibodyPlant
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from systems.humanoid_model import BASE_BODY, SOLE_FRAMES
+from systems.zmp import zmp_from_wrenches
+
+
+@dataclass
+class Measurement:
+    """One sample of every sensor (SI units, world axes)."""
+    wrench: dict = field(default_factory=lambda: {"left": np.zeros(6), "right": np.zeros(6)})
+    zmp: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    p_sole: dict = field(default_factory=lambda: {"left": np.zeros(3), "right": np.zeros(3)})
+    rpy_sole: dict = field(default_factory=lambda: {"left": np.zeros(3), "right": np.zeros(3)})
+    p_waist: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    rpy_waist: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    w_waist: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+class FootSensors(LeafSystem):
+    """Foot F/T sensors, ZMP, waist IMU and CoM of the humanoid in ``plant``.
+
+    Input ports:
+      - ``state`` (nq + nv): the plant's [q; v].
+      - ``contact_results`` (abstract ContactResults): the plant's contact results.
+    Output ports (world axes):
+      - ``wrench_l``, ``wrench_r`` (6): each sole's ground-reaction wrench
+        [torque (N m); force (N)] about the sole frame's origin.
+      - ``foot_normal_forces`` (2): [f_z left, f_z right] (N).
+      - ``zmp`` (2): measured ZMP (m) on the ground plane z = ``ground_height``,
+        from both feet's wrenches; NaN when the robot carries less than 1 N.
+      - ``com`` (3): CoM position (m).
+      - ``sole_poses`` (8): [x, y, z (m), yaw (rad)] of the left, then the right sole.
+      - ``p_l_sole``, ``p_r_sole``, ``p_waist`` (3, m) and ``rpy_l_sole``,
+        ``rpy_r_sole``, ``rpy_waist`` (3, rad roll-pitch-yaw).
+      - ``waist_angular_velocity`` (3, rad/s): the IMU's gyro, in world axes.
+
+    All outputs come from one cached Measurement whose prerequisites are the two
+    inputs only, so one plant-kinematics pass serves every port.
+    """
+
+    def __init__(self, plant: MultibodyPlant, *, ground_height: float = 0.0):
+        super().__init__()
+        self._plant = plant
+        self._plant_context = plant.CreateDefaultContext()
+        self._ground_height = ground_height
+        self._waist = plant.GetBodyByName(BASE_BODY)
+        self._soles = {side: plant.GetFrameByName(name) for side, name in SOLE_FRAMES.items()}
+        self._foot_bodies = {side: f.body().index() for side, f in self._soles.items()}
+        nx = plant.num_positions() + plant.num_velocities()
+        self._state_port = self.DeclareVectorInputPort("state", nx)
+        self._contact_port = self.DeclareAbstractInputPort(
+            "contact_results", AbstractValue.Make(ContactResults()))
+        self._measurement_cache = self.DeclareCacheEntry(
+            description="measurement",
+            value_producer=ValueProducer(
+                allocate=AbstractValue.Make(Measurement()).Clone, calc=self._calc_measurement),
+            prerequisites_of_calc={self.input_port_ticket(self._state_port.get_index()),
+                                   self.input_port_ticket(self._contact_port.get_index())})
+        m = self._measurement
+        self.DeclareVectorOutputPort("wrench_l", 6, lambda c, o: o.SetFromVector(m(c).wrench["left"]))
+        self.DeclareVectorOutputPort("wrench_r", 6, lambda c, o: o.SetFromVector(m(c).wrench["right"]))
+        self.DeclareVectorOutputPort("foot_normal_forces", 2, lambda c, o: o.SetFromVector(
+            [m(c).wrench["left"][5], m(c).wrench["right"][5]]))
+        self.DeclareVectorOutputPort("zmp", 2, lambda c, o: o.SetFromVector(m(c).zmp))
+        self.DeclareVectorOutputPort("com", 3, lambda c, o: o.SetFromVector(m(c).com))
+        self.DeclareVectorOutputPort("sole_poses", 8, lambda c, o: o.SetFromVector(np.r_[
+            m(c).p_sole["left"], m(c).rpy_sole["left"][2], m(c).p_sole["right"], m(c).rpy_sole["right"][2]]))
+        self.DeclareVectorOutputPort("p_l_sole", 3, lambda c, o: o.SetFromVector(m(c).p_sole["left"]))
+        self.DeclareVectorOutputPort("p_r_sole", 3, lambda c, o: o.SetFromVector(m(c).p_sole["right"]))
+        self.DeclareVectorOutputPort("p_waist", 3, lambda c, o: o.SetFromVector(m(c).p_waist))
+        self.DeclareVectorOutputPort("rpy_l_sole", 3, lambda c, o: o.SetFromVector(m(c).rpy_sole["left"]))
+        self.DeclareVectorOutputPort("rpy_r_sole", 3, lambda c, o: o.SetFromVector(m(c).rpy_sole["right"]))
+        self.DeclareVectorOutputPort("rpy_waist", 3, lambda c, o: o.SetFromVector(m(c).rpy_waist))
+        self.DeclareVectorOutputPort("waist_angular_velocity", 3, lambda c, o: o.SetFromVector(m(c).w_waist))
+
+    def get_state_input_port(self):
+        return self._state_port
+
+    def get_contact_results_input_port(self):
+        return self._contact_port
+
+    def _measurement(self, context) -> Measurement:
+        return self._measurement_cache.Eval(context)
+
+    def _calc_measurement(self, context, value) -> None:
+        plant, pc = self._plant, self._plant_context
+        plant.SetPositionsAndVelocities(pc, self._state_port.Eval(context))
+        contacts: ContactResults = self._contact_port.Eval(context)
+        out = Measurement()
+        X = {side: f.CalcPoseInWorld(pc) for side, f in self._soles.items()}
+        for side in ("left", "right"):
+            out.p_sole[side] = X[side].translation().copy()
+            out.rpy_sole[side] = RollPitchYaw(X[side].rotation()).vector()
+        for i in range(contacts.num_point_pair_contacts()):
+            info = contacts.point_pair_contact_info(i)
+            for side, body in self._foot_bodies.items():
+                if info.bodyB_index() == body:
+                    f = info.contact_force()
+                elif info.bodyA_index() == body:
+                    f = -info.contact_force()
+                else:
+                    continue
+                d = info.contact_point() - out.p_sole[side]
+                out.wrench[side] += np.r_[np.cross(d, f), f]
+        out.zmp, _ = zmp_from_wrenches([out.wrench["left"], out.wrench["right"]],
+                                       [out.p_sole["left"], out.p_sole["right"]], z_ground=self._ground_height)
+        out.com = plant.CalcCenterOfMassPositionInWorld(pc)
+        X_WB = self._waist.EvalPoseInWorld(pc)
+        out.p_waist = X_WB.translation().copy()
+        out.rpy_waist = RollPitchYaw(X_WB.rotation()).vector()
+        out.w_waist = self._waist.EvalSpatialVelocityInWorld(pc).rotational().copy()
+        value.set_value(out)

@@ -1,0 +1,479 @@
+"""Support-state machine of section III-B (foot operation autonomy), plain numpy.
+
+The machine owns the CoM reference ``r_ref`` and gates the operator's foot
+commands. It implements the reading of section III-B recorded in
+``design.md`` ("The supervisor's reading of section III-B"):
+
+* States (``SupportState``): CS (both feet support, r_ref at the middle of the
+  segment between the sole centres), LBS / RBS (both feet down, the left /
+  right foot is the designated support, r_ref anywhere on the segment), LS / RS
+  (only the left / right foot supports, the other foot is free).
+* r_ref lies on the segment from the left sole centre (segment parameter
+  ``s = 0``) to the right sole centre (``s = 1``); the machine stores ``s`` and
+  the segment's endpoints follow the measured sole centres. r_ref z is held at
+  its initial value. r_ref moves at a bounded speed and never jumps.
+* Transition 9: a foot's z command moves r_ref along the segment at
+  ``com_shift_speed * |v_z| / max_linear_speed`` (at most ``com_shift_speed``):
+  pressing a foot down (v_z < 0) moves r_ref toward that foot, lifting it
+  (v_z > 0) moves r_ref toward the other foot.
+* Transitions 1, 2: in CS the first foot z command picks the side: a motion of
+  r_ref toward the left (left press-down or right lift) gives LBS, toward the
+  right (right press-down or left lift) gives RBS.
+* Transitions 3, 6: LBS -> LS only when r_ref is at the left sole centre
+  (within ``centre_tolerance``), the measured ZMP is inside the left sole
+  polygon by ``zmp_margin``, ``fz_r < force_threshold`` and the right-foot lift
+  command continues; mirrored for RBS -> RS.
+* Transitions 4, 7: in LS / RS the free foot's six twist components pass
+  through; r_ref converges to (and stays at) the support sole centre.
+* Transitions 5, 8: LS -> LBS when the right foot is commanded down and
+  ``fz_r >= force_threshold``; mirrored for RS -> RBS.
+* Transition 10: ``return_to_cs`` takes xBS to CS at once, after which r_ref
+  moves back to ``s = 0.5`` at ``com_shift_speed``; while it is requested,
+  foot commands are ignored. From LS / RS it is refused until touchdown.
+* A support foot's twist output is always zero: in CS and xBS both feet are
+  support (their x/y/rotation commands are refused, their z commands only move
+  r_ref); in xS the support foot's commands are refused.
+
+Within one tick the machine first takes at most one transition (using the
+r_ref already moved by this tick's command and this tick's measurements),
+then gates the twists with the state after the transition. Measurements that
+are NaN never satisfy a condition: a NaN force counts as loaded for a lift and
+as unloaded for a touchdown, a NaN ZMP as outside the sole.
+
+Twists are 6-vectors ``[wx, wy, wz, vx, vy, vz]`` (rad/s, m/s) in W, stacked
+in the order of ``TARGETS`` into a 36-vector. Sole poses are 4-vectors
+``[x, y, z, yaw]`` (m, rad) in W of the sole frames (origin on the sole
+surface below the ankle, x forward, y left); soles are assumed flat.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+
+import numpy as np
+
+TARGETS = ("head", "right_hand", "left_hand", "torso", "right_foot", "left_foot")
+"""Target points in the order of the stacked twist vector."""
+
+TWIST_SIZE = 6
+NUM_TWISTS = TWIST_SIZE * len(TARGETS)
+VZ = 5
+"""Index of the linear z velocity inside one twist [wx, wy, wz, vx, vy, vz]."""
+
+SOLE_X_RANGE = (-0.11, 0.135)
+"""Sole polygon x range about the ankle in the sole frame (m), both feet."""
+SOLE_Y_RANGE = {"left": (-0.08, 0.06), "right": (-0.06, 0.08)}
+"""Sole polygon y range about the ankle in the sole frame (m)."""
+
+
+class SupportState(enum.IntEnum):
+    """CoM and feet-ground contact states of section III-B (Fig. 4)."""
+
+    CS = 0
+    LBS = 1
+    LS = 2
+    RBS = 3
+    RS = 4
+
+
+class SupervisorReason(enum.IntEnum):
+    """Why a command is held or refused on a tick (NONE: nothing held)."""
+
+    NONE = 0
+    LIFT_WAITS_R_REF_NOT_AT_LEFT_CENTRE = 1
+    LIFT_WAITS_R_REF_NOT_AT_RIGHT_CENTRE = 2
+    LIFT_WAITS_ZMP_OUTSIDE_LEFT_SOLE = 3
+    LIFT_WAITS_ZMP_OUTSIDE_RIGHT_SOLE = 4
+    LIFT_WAITS_RIGHT_FOOT_LOADED = 5
+    LIFT_WAITS_LEFT_FOOT_LOADED = 6
+    LEFT_FOOT_MOTION_REFUSED_BOTH_SUPPORT = 7
+    RIGHT_FOOT_MOTION_REFUSED_BOTH_SUPPORT = 8
+    LEFT_SUPPORT_FOOT_COMMAND_REFUSED = 9
+    RIGHT_SUPPORT_FOOT_COMMAND_REFUSED = 10
+    LEFT_LIFT_REFUSED_LEFT_IS_SUPPORT = 11
+    RIGHT_LIFT_REFUSED_RIGHT_IS_SUPPORT = 12
+    RETURN_TO_CS_REFUSED_RIGHT_FREE = 13
+    RETURN_TO_CS_REFUSED_LEFT_FREE = 14
+    FOOT_COMMANDS_IGNORED_RETURNING_TO_CS = 15
+    FOOT_Z_COMMANDS_CANCEL = 16
+
+
+_R = SupervisorReason
+REASON_TEXT = {
+    _R.NONE: "",
+    _R.LIFT_WAITS_R_REF_NOT_AT_LEFT_CENTRE: "lift waits: r_ref not yet at left sole centre",
+    _R.LIFT_WAITS_R_REF_NOT_AT_RIGHT_CENTRE: "lift waits: r_ref not yet at right sole centre",
+    _R.LIFT_WAITS_ZMP_OUTSIDE_LEFT_SOLE: "lift waits: ZMP outside left sole margin",
+    _R.LIFT_WAITS_ZMP_OUTSIDE_RIGHT_SOLE: "lift waits: ZMP outside right sole margin",
+    _R.LIFT_WAITS_RIGHT_FOOT_LOADED: "lift waits: right foot still loaded (fz_r >= force threshold)",
+    _R.LIFT_WAITS_LEFT_FOOT_LOADED: "lift waits: left foot still loaded (fz_l >= force threshold)",
+    _R.LEFT_FOOT_MOTION_REFUSED_BOTH_SUPPORT:
+        "left foot x/y/rotation command refused: both feet are support",
+    _R.RIGHT_FOOT_MOTION_REFUSED_BOTH_SUPPORT:
+        "right foot x/y/rotation command refused: both feet are support",
+    _R.LEFT_SUPPORT_FOOT_COMMAND_REFUSED: "left foot command refused: left foot is the support in LS",
+    _R.RIGHT_SUPPORT_FOOT_COMMAND_REFUSED:
+        "right foot command refused: right foot is the support in RS",
+    _R.LEFT_LIFT_REFUSED_LEFT_IS_SUPPORT:
+        "left foot lift refused: left foot is the support in LBS (r_ref shifts only);"
+        " return to CS first",
+    _R.RIGHT_LIFT_REFUSED_RIGHT_IS_SUPPORT:
+        "right foot lift refused: right foot is the support in RBS (r_ref shifts only);"
+        " return to CS first",
+    _R.RETURN_TO_CS_REFUSED_RIGHT_FREE: "return to CS refused: right foot is free; put it down first",
+    _R.RETURN_TO_CS_REFUSED_LEFT_FREE: "return to CS refused: left foot is free; put it down first",
+    _R.FOOT_COMMANDS_IGNORED_RETURNING_TO_CS: "foot commands ignored: return to CS requested",
+    _R.FOOT_Z_COMMANDS_CANCEL: "foot z commands cancel: no support side chosen",
+}
+"""Human-readable text of each reason, as stored in logs ("" for NONE)."""
+
+
+@dataclasses.dataclass
+class SupervisorParams:
+    """Thresholds and speeds of the supervisor.
+
+    Attributes:
+        force_threshold: normal force (N) above which a foot counts as loaded;
+            a lift needs the lifted foot below it, a touchdown reaches it.
+        zmp_margin: distance (m) the measured ZMP must keep inside the support
+            sole's polygon before the other foot may lift.
+        com_shift_speed: speed (m/s) of r_ref along the segment at a full
+            foot z command (Transition 9) and when returning to CS.
+        max_linear_speed: linear speed (m/s) of a full lever deflection; a z
+            command is normalised by it (and saturated at 1).
+        centre_tolerance: distance (m) within which r_ref is "at" a sole centre.
+        command_deadband: magnitude (m/s or rad/s) below which a twist
+            component counts as no command.
+    """
+
+    force_threshold: float = 50.0
+    zmp_margin: float = 0.01
+    com_shift_speed: float = 0.03
+    max_linear_speed: float = 0.05
+    centre_tolerance: float = 0.002
+    command_deadband: float = 1e-4
+
+    def __post_init__(self):
+        half_sole_width = 0.5 * (SOLE_Y_RANGE["left"][1] - SOLE_Y_RANGE["left"][0])
+        _require("force_threshold", self.force_threshold, 0.0, math.inf, "N")
+        _require("zmp_margin", self.zmp_margin, 0.0, half_sole_width, "m", low_inclusive=True)
+        _require("com_shift_speed", self.com_shift_speed, 0.0, math.inf, "m/s")
+        _require("max_linear_speed", self.max_linear_speed, 0.0, math.inf, "m/s")
+        _require("centre_tolerance", self.centre_tolerance, 0.0, math.inf, "m")
+        _require("command_deadband", self.command_deadband, 0.0, self.max_linear_speed, "m/s",
+                 low_inclusive=True)
+
+
+def _require(name, value, low, high, unit, low_inclusive=False):
+    """Raises ValueError unless low < value < high (or low <= value if low_inclusive)."""
+    value = float(value)
+    ok_low = value >= low if low_inclusive else value > low
+    if not (ok_low and value < high and math.isfinite(value)):
+        bracket = "[" if low_inclusive else "("
+        raise ValueError(
+            f"SupervisorParams.{name} must be in {bracket}{low}, {high}) {unit}, got {value}")
+
+
+@dataclasses.dataclass
+class SupervisorInputs:
+    """Measurements and operator commands of one tick.
+
+    Attributes:
+        twists: (36,) operator twists of the targets, in ``TARGETS`` order,
+            each [wx, wy, wz, vx, vy, vz] (rad/s, m/s) in W.
+        return_to_cs: True while the operator requests return to CS.
+        fz_l: measured normal force of the left foot (N).
+        fz_r: measured normal force of the right foot (N).
+        zmp: (2,) measured ZMP x, y (m) in W.
+        left_sole: (4,) left sole pose [x, y, z, yaw] (m, rad) in W.
+        right_sole: (4,) right sole pose [x, y, z, yaw] (m, rad) in W.
+    """
+
+    twists: np.ndarray
+    return_to_cs: bool
+    fz_l: float
+    fz_r: float
+    zmp: np.ndarray
+    left_sole: np.ndarray
+    right_sole: np.ndarray
+
+
+@dataclasses.dataclass
+class MachineState:
+    """Explicit state of the machine.
+
+    Attributes:
+        state: current support state.
+        s: segment parameter in [0, 1] (0 at the left sole centre, 1 at the
+            right); meaningless until ``initialised``.
+        r_ref: (3,) CoM reference (m) in W; z is held, xy are recomputed from
+            ``s`` and the sole centres each tick.
+        initialised: False until the first tick, which sets ``s`` by projecting
+            r_ref's xy onto the measured segment (the support end in LS / RS).
+    """
+
+    state: SupportState
+    s: float
+    r_ref: np.ndarray
+    initialised: bool
+
+
+@dataclasses.dataclass
+class SupervisorOutputs:
+    """Result of one tick.
+
+    Attributes:
+        state: support state after this tick.
+        r_ref: (3,) CoM reference (m) in W.
+        gated_twists: (36,) twists with support feet zeroed (``TARGETS`` order).
+        left_is_support, right_is_support: support flags after this tick.
+        reason: the most relevant reason a command is held or refused.
+        detail: ``REASON_TEXT[reason]``, with measured numbers where useful.
+    """
+
+    state: SupportState
+    r_ref: np.ndarray
+    gated_twists: np.ndarray
+    left_is_support: bool
+    right_is_support: bool
+    reason: SupervisorReason
+    detail: str
+
+
+@dataclasses.dataclass(frozen=True)
+class _Side:
+    """Per-state roles: which foot supports, which one may be free."""
+
+    support: str
+    other: str
+    end: float  # segment parameter of the support sole centre
+    boundary: SupportState
+    single: SupportState
+
+
+_LEFT_SIDE = _Side("left", "right", 0.0, SupportState.LBS, SupportState.LS)
+_RIGHT_SIDE = _Side("right", "left", 1.0, SupportState.RBS, SupportState.RS)
+_SIDE_OF = {SupportState.LBS: _LEFT_SIDE, SupportState.LS: _LEFT_SIDE,
+            SupportState.RBS: _RIGHT_SIDE, SupportState.RS: _RIGHT_SIDE}
+_FOOT_SLICE = {foot: slice(TWIST_SIZE * TARGETS.index(f"{foot}_foot"),
+                           TWIST_SIZE * (TARGETS.index(f"{foot}_foot") + 1))
+               for foot in ("left", "right")}
+_MIN_SEGMENT_LENGTH = 1e-9  # m; shorter segments are treated as a point
+
+
+def support_feet(state: SupportState) -> tuple[bool, bool]:
+    """Returns (left_is_support, right_is_support) of a support state."""
+    return (state != SupportState.RS, state != SupportState.LS)
+
+
+def sole_centre(sole_pose, foot: str) -> np.ndarray:
+    """Centre (x, y) in W (m) of a foot's sole polygon.
+
+    Args:
+        sole_pose: (4,) [x, y, z, yaw] of the sole frame in W (m, rad).
+        foot: "left" or "right".
+    """
+    x, y, _, yaw = np.asarray(sole_pose, dtype=float)
+    cx = 0.5 * (SOLE_X_RANGE[0] + SOLE_X_RANGE[1])
+    cy = 0.5 * (SOLE_Y_RANGE[foot][0] + SOLE_Y_RANGE[foot][1])
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([x + c * cx - s * cy, y + s * cx + c * cy])
+
+
+def point_in_sole(p_xy, sole_pose, foot: str, margin: float) -> bool:
+    """True if a point (x, y in W, m) lies inside a sole polygon shrunk by margin (m).
+
+    False for a NaN point.
+    """
+    x, y, _, yaw = np.asarray(sole_pose, dtype=float)
+    dx, dy = float(p_xy[0]) - x, float(p_xy[1]) - y
+    c, s = math.cos(yaw), math.sin(yaw)
+    px, py = c * dx + s * dy, -s * dx + c * dy
+    y_low, y_high = SOLE_Y_RANGE[foot]
+    return bool(SOLE_X_RANGE[0] + margin <= px <= SOLE_X_RANGE[1] - margin
+                and y_low + margin <= py <= y_high - margin)
+
+
+def _move_toward(value: float, target: float, max_step: float) -> float:
+    """Moves value toward target by at most max_step."""
+    return value + float(np.clip(target - value, -max_step, max_step))
+
+
+def _initial_s(state, r_xy, c_l, segment, length) -> float:
+    """Segment parameter of the initial r_ref (projection, support end in xS)."""
+    if state in (SupportState.LS, SupportState.RS):
+        return _SIDE_OF[state].end
+    if length <= _MIN_SEGMENT_LENGTH:
+        return 0.5
+    return float(np.clip(np.dot(r_xy - c_l, segment) / length**2, 0.0, 1.0))
+
+
+def step_machine(params: SupervisorParams, machine: MachineState,
+                 inputs: SupervisorInputs, dt: float) -> tuple[MachineState, SupervisorOutputs]:
+    """Advances the machine one tick of dt seconds.
+
+    Returns the new state and this tick's outputs; ``machine`` is not modified.
+    """
+    twists = np.asarray(inputs.twists, dtype=float).reshape(NUM_TWISTS)
+    c_l = sole_centre(inputs.left_sole, "left")
+    c_r = sole_centre(inputs.right_sole, "right")
+    segment = c_r - c_l
+    length = float(np.linalg.norm(segment))
+    s = (machine.s if machine.initialised
+         else _initial_s(machine.state, np.asarray(machine.r_ref[:2], float), c_l, segment, length))
+    # Segment-parameter change per tick at com_shift_speed.
+    full_step = (params.com_shift_speed * dt / length
+                 if length > _MIN_SEGMENT_LENGTH else 0.0)
+
+    deadband = params.command_deadband
+    foot = {name: twists[_FOOT_SLICE[name]] for name in ("left", "right")}
+    z_cmd = {name: (v[VZ] if abs(v[VZ]) > deadband else 0.0) for name, v in foot.items()}
+    moves = {name: bool(np.any(np.abs(v[:VZ]) > deadband)) for name, v in foot.items()}
+    commanded = {name: moves[name] or z_cmd[name] != 0.0 for name in foot}
+    fz = {"left": float(inputs.fz_l), "right": float(inputs.fz_r)}
+    sole = {"left": inputs.left_sole, "right": inputs.right_sole}
+    # Transition 9: signed speed of r_ref toward the right sole centre, as a
+    # fraction of com_shift_speed.
+    shift = float(np.clip((z_cmd["left"] - z_cmd["right"]) / params.max_linear_speed, -1.0, 1.0))
+
+    state = machine.state
+    reason = SupervisorReason.NONE
+    detail = ""
+
+    if inputs.return_to_cs and state in (SupportState.CS, SupportState.LBS, SupportState.RBS):
+        # Transition 10; foot commands wait until the request ends.
+        state = SupportState.CS
+        s = _move_toward(s, 0.5, full_step)
+        if commanded["left"] or commanded["right"]:
+            reason = SupervisorReason.FOOT_COMMANDS_IGNORED_RETURNING_TO_CS
+    elif state == SupportState.CS:
+        if shift < 0.0:  # Transition 1
+            state = SupportState.LBS
+        elif shift > 0.0:  # Transition 2
+            state = SupportState.RBS
+        if shift != 0.0:
+            s = float(np.clip(s + shift * full_step, 0.0, 1.0))
+            side = _SIDE_OF[state]
+            if z_cmd[side.other] > 0.0:  # a lift starts by waiting in xBS
+                reason, detail = _lift_condition(params, side, s, length, inputs.zmp,
+                                                 sole[side.support], fz[side.other])
+        else:
+            s = _move_toward(s, 0.5, full_step)
+            if z_cmd["left"] != 0.0 or z_cmd["right"] != 0.0:
+                reason = SupervisorReason.FOOT_Z_COMMANDS_CANCEL
+        if reason == SupervisorReason.NONE:
+            reason = _both_support_refusal(moves)
+    elif state in (SupportState.LBS, SupportState.RBS):
+        side = _SIDE_OF[state]
+        s = float(np.clip(s + shift * full_step, 0.0, 1.0))  # Transition 9
+        if z_cmd[side.other] > 0.0:
+            reason, detail = _lift_condition(params, side, s, length, inputs.zmp,
+                                             sole[side.support], fz[side.other])
+            if reason == SupervisorReason.NONE:  # Transitions 3, 6
+                state = side.single
+        elif z_cmd[side.support] > 0.0:
+            reason = (SupervisorReason.LEFT_LIFT_REFUSED_LEFT_IS_SUPPORT if side.support == "left"
+                      else SupervisorReason.RIGHT_LIFT_REFUSED_RIGHT_IS_SUPPORT)
+        if reason == SupervisorReason.NONE:
+            reason = _both_support_refusal(moves)
+    else:  # LS, RS: Transitions 4, 7 (free foot passes), 5, 8 (touchdown)
+        side = _SIDE_OF[state]
+        s = _move_toward(s, side.end, full_step)
+        if z_cmd[side.other] < 0.0 and fz[side.other] >= params.force_threshold:
+            state = side.boundary
+        if inputs.return_to_cs:
+            reason = (SupervisorReason.RETURN_TO_CS_REFUSED_RIGHT_FREE if side.other == "right"
+                      else SupervisorReason.RETURN_TO_CS_REFUSED_LEFT_FREE)
+        elif commanded[side.support]:
+            reason = (SupervisorReason.LEFT_SUPPORT_FOOT_COMMAND_REFUSED
+                      if side.support == "left"
+                      else SupervisorReason.RIGHT_SUPPORT_FOOT_COMMAND_REFUSED)
+
+    left_support, right_support = support_feet(state)
+    gated = twists.copy()
+    if left_support:
+        gated[_FOOT_SLICE["left"]] = 0.0
+    if right_support:
+        gated[_FOOT_SLICE["right"]] = 0.0
+    r_ref = np.array([*(c_l + s * segment), machine.r_ref[2]])
+    new_machine = MachineState(state=state, s=s, r_ref=r_ref, initialised=True)
+    outputs = SupervisorOutputs(state=state, r_ref=r_ref.copy(), gated_twists=gated,
+                                left_is_support=left_support, right_is_support=right_support,
+                                reason=reason, detail=detail or REASON_TEXT[reason])
+    return new_machine, outputs
+
+
+def _both_support_refusal(moves) -> SupervisorReason:
+    """Reason for refused x/y/rotation foot commands while both feet support."""
+    if moves["left"]:
+        return SupervisorReason.LEFT_FOOT_MOTION_REFUSED_BOTH_SUPPORT
+    if moves["right"]:
+        return SupervisorReason.RIGHT_FOOT_MOTION_REFUSED_BOTH_SUPPORT
+    return SupervisorReason.NONE
+
+
+def _lift_condition(params, side, s, length, zmp, support_sole, fz_other):
+    """Checks Transitions 3 / 6 for a continuing lift of side.other.
+
+    Returns (reason, detail): NONE if the lift may start, else the first
+    unmet condition in the order r_ref at centre, ZMP inside, foot unloaded.
+    """
+    distance = abs(s - side.end) * length
+    if not distance <= params.centre_tolerance:
+        reason = (SupervisorReason.LIFT_WAITS_R_REF_NOT_AT_LEFT_CENTRE if side.support == "left"
+                  else SupervisorReason.LIFT_WAITS_R_REF_NOT_AT_RIGHT_CENTRE)
+        return reason, (f"{REASON_TEXT[reason]} ({1e3 * distance:.1f} mm > "
+                        f"{1e3 * params.centre_tolerance:.1f} mm)")
+    if not point_in_sole(zmp, support_sole, side.support, params.zmp_margin):
+        reason = (SupervisorReason.LIFT_WAITS_ZMP_OUTSIDE_LEFT_SOLE if side.support == "left"
+                  else SupervisorReason.LIFT_WAITS_ZMP_OUTSIDE_RIGHT_SOLE)
+        return reason, (f"{REASON_TEXT[reason]} (ZMP=({zmp[0]:.3f}, {zmp[1]:.3f}) m, "
+                        f"margin {1e3 * params.zmp_margin:.0f} mm)")
+    if not fz_other < params.force_threshold:
+        reason = (SupervisorReason.LIFT_WAITS_RIGHT_FOOT_LOADED if side.other == "right"
+                  else SupervisorReason.LIFT_WAITS_LEFT_FOOT_LOADED)
+        tag = "fz_r" if side.other == "right" else "fz_l"
+        return reason, (f"lift waits: {side.other} foot still loaded "
+                        f"({tag}={fz_other:.0f} N >= {params.force_threshold:.0f} N)")
+    return SupervisorReason.NONE, ""
+
+
+class FootStateMachine:
+    """Stateful wrapper of ``step_machine``.
+
+    Args:
+        params: thresholds and speeds.
+        r_ref_initial: (3,) initial CoM reference (m) in W; its z is held for
+            good, its xy is projected onto the sole-centre segment at the first
+            tick (in LS / RS r_ref starts at the support sole centre).
+        initial_state: initial support state.
+    """
+
+    def __init__(self, params: SupervisorParams, r_ref_initial,
+                 initial_state: SupportState = SupportState.CS):
+        r_ref_initial = np.asarray(r_ref_initial, dtype=float).reshape(3)
+        self.params = params
+        self.machine = MachineState(state=SupportState(initial_state), s=math.nan,
+                                    r_ref=r_ref_initial.copy(), initialised=False)
+
+    @property
+    def state(self) -> SupportState:
+        """Current support state."""
+        return self.machine.state
+
+    @property
+    def r_ref(self) -> np.ndarray:
+        """Current CoM reference (m) in W."""
+        return self.machine.r_ref.copy()
+
+    @property
+    def s(self) -> float:
+        """Segment parameter (0 at the left sole centre, 1 at the right; NaN before a tick)."""
+        return self.machine.s
+
+    def step(self, inputs: SupervisorInputs, dt: float = 0.005) -> SupervisorOutputs:
+        """Advances one tick of dt seconds and returns its outputs."""
+        self.machine, outputs = step_machine(self.params, self.machine, inputs, dt)
+        return outputs

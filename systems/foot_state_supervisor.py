@@ -1,0 +1,183 @@
+"""FootStateSupervisor: the section III-B support-state machine as a Drake LeafSystem."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from systems.foot_state_machine import (
+    NUM_TWISTS,
+    MachineState,
+    SupervisorInputs,
+    SupervisorParams,
+    SupportState,
+    SupervisorReason,
+    step_machine,
+    support_feet,
+)
+
+
+class FootStateSupervisor(LeafSystem):
+    """Support states CS/LBS/LS/RBS/RS and transitions 1-10 of section III-B.
+
+    A thin wrapper of ``systems.foot_state_machine.step_machine`` (see that
+    module for the exact reading of the transitions): every ``period_sec`` a
+    periodic discrete update reads the inputs, steps the machine and writes
+    the discrete state; the output ports are the discrete state groups, so
+    outputs never compute. Before the first tick the outputs hold the initial
+    values (r_ref_initial, initial_state, zero twists, reason NONE).
+
+    Transitions: CS -> LBS (1) / RBS (2) on the first foot z command (r_ref
+    toward the left -> LBS, toward the right -> RBS); LBS -> LS (3) when r_ref
+    is at the left sole centre, the ZMP is inside the left sole with margin,
+    fz_r < force_threshold and the right-foot lift continues; LS: right foot
+    free (4); LS -> LBS (5) on a right-foot down command with
+    fz_r >= force_threshold; RBS -> RS (6), RS (7), RS -> RBS (8) mirrored;
+    a foot z command shifts r_ref along the sole-centre segment (9);
+    return_to_cs takes LBS / RBS to CS (10), refused in LS / RS.
+
+    Input ports:
+        operator_twists (36): operator twists [wx, wy, wz, vx, vy, vz]
+            (rad/s, m/s) in W of head, right_hand, left_hand, torso,
+            right_foot, left_foot, in that order.
+        return_to_cs (1): > 0.5 while return to CS is requested.
+        foot_normal_forces (2): measured [fz_l, fz_r] (N).
+        zmp (2): measured ZMP [x, y] (m) in W.
+        sole_poses (8): [x, y, z, yaw] of the left then the right sole frame
+            in W (m, rad).
+
+    Output ports:
+        support_state (1): SupportState value (CS=0, LBS=1, LS=2, RBS=3, RS=4).
+        r_ref (3): CoM reference (m) in W.
+        gated_twists (36): operator twists with the support feet zeroed
+            (same layout as operator_twists).
+        support_feet (2): [left, right], 1.0 = support foot, 0.0 = free.
+        reason (1): SupervisorReason value of the last tick (0 = NONE); its
+            text is ``REASON_TEXT``.
+
+    The tick also runs as a forced discrete update, so
+    ``CalcForcedDiscreteVariableUpdate`` steps the machine once (by
+    ``period_sec``) without a Simulator.
+
+    Discrete state groups: the five outputs above, plus ``segment``
+    [s, initialised] (s: r_ref's parameter on the segment from the left (0)
+    to the right (1) sole centre; initialised: 0.0 before the first tick).
+    """
+
+    def __init__(self, params: SupervisorParams, r_ref_initial,
+                 initial_state: SupportState = SupportState.CS, period_sec: float = 0.005):
+        """
+        Args:
+            params: thresholds and speeds of the machine.
+            r_ref_initial: (3,) initial CoM reference (m) in W; z is held, xy
+                are projected onto the sole-centre segment at the first tick.
+            initial_state: initial support state.
+            period_sec: update period (s).
+        """
+        super().__init__()
+        self._params = params
+        self._period_sec = float(period_sec)
+        initial_state = SupportState(initial_state)
+        r_ref_initial = np.asarray(r_ref_initial, dtype=float).reshape(3)
+
+        self._operator_twists_port = self.DeclareVectorInputPort(
+            name="operator_twists", size=NUM_TWISTS)
+        self._return_to_cs_port = self.DeclareVectorInputPort(name="return_to_cs", size=1)
+        self._foot_normal_forces_port = self.DeclareVectorInputPort(
+            name="foot_normal_forces", size=2)
+        self._zmp_port = self.DeclareVectorInputPort(name="zmp", size=2)
+        self._sole_poses_port = self.DeclareVectorInputPort(name="sole_poses", size=8)
+
+        left_support, right_support = support_feet(initial_state)
+        self._support_state_index = self.DeclareDiscreteState(
+            BasicVector([float(initial_state)]))
+        self._r_ref_index = self.DeclareDiscreteState(BasicVector(r_ref_initial))
+        self._gated_twists_index = self.DeclareDiscreteState(NUM_TWISTS)
+        self._support_feet_index = self.DeclareDiscreteState(
+            BasicVector([float(left_support), float(right_support)]))
+        self._reason_index = self.DeclareDiscreteState(
+            BasicVector([float(SupervisorReason.NONE)]))
+        self._segment_index = self.DeclareDiscreteState(BasicVector([np.nan, 0.0]))
+
+        self._support_state_port = self.DeclareStateOutputPort(
+            "support_state", self._support_state_index)
+        self._r_ref_port = self.DeclareStateOutputPort("r_ref", self._r_ref_index)
+        self._gated_twists_port = self.DeclareStateOutputPort(
+            "gated_twists", self._gated_twists_index)
+        self._support_feet_port = self.DeclareStateOutputPort(
+            "support_feet", self._support_feet_index)
+        self._reason_port = self.DeclareStateOutputPort("reason", self._reason_index)
+
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._period_sec, offset_sec=0.0, update=self._update)
+        # The same tick on demand (CalcForcedDiscreteVariableUpdate), for
+        # stepping the supervisor outside a Simulator.
+        self.DeclareForcedDiscreteUpdateEvent(self._update)
+
+    def _update(self, context, discrete_state):
+        """Steps the machine with this tick's inputs and writes every state group."""
+        s, initialised = context.get_discrete_state(self._segment_index).value()
+        machine = MachineState(
+            state=SupportState(int(round(
+                context.get_discrete_state(self._support_state_index).value()[0]))),
+            s=float(s),
+            r_ref=np.array(context.get_discrete_state(self._r_ref_index).value()),
+            initialised=bool(initialised > 0.5))
+        sole_poses = self._sole_poses_port.Eval(context)
+        forces = self._foot_normal_forces_port.Eval(context)
+        inputs = SupervisorInputs(
+            twists=self._operator_twists_port.Eval(context),
+            return_to_cs=bool(self._return_to_cs_port.Eval(context)[0] > 0.5),
+            fz_l=forces[0], fz_r=forces[1],
+            zmp=self._zmp_port.Eval(context),
+            left_sole=sole_poses[:4], right_sole=sole_poses[4:])
+        machine, outputs = step_machine(self._params, machine, inputs, self._period_sec)
+
+        discrete_state.set_value(self._support_state_index, [float(outputs.state)])
+        discrete_state.set_value(self._r_ref_index, outputs.r_ref)
+        discrete_state.set_value(self._gated_twists_index, outputs.gated_twists)
+        discrete_state.set_value(
+            self._support_feet_index,
+            [float(outputs.left_is_support), float(outputs.right_is_support)])
+        discrete_state.set_value(self._reason_index, [float(outputs.reason)])
+        discrete_state.set_value(self._segment_index, [machine.s, 1.0])
+
+    def get_operator_twists_input_port(self):
+        """Input port operator_twists (36; rad/s, m/s)."""
+        return self._operator_twists_port
+
+    def get_return_to_cs_input_port(self):
+        """Input port return_to_cs (1; > 0.5 = requested)."""
+        return self._return_to_cs_port
+
+    def get_foot_normal_forces_input_port(self):
+        """Input port foot_normal_forces (2: [fz_l, fz_r], N)."""
+        return self._foot_normal_forces_port
+
+    def get_zmp_input_port(self):
+        """Input port zmp (2: [x, y], m, W)."""
+        return self._zmp_port
+
+    def get_sole_poses_input_port(self):
+        """Input port sole_poses (8: left then right [x, y, z, yaw], m, rad, W)."""
+        return self._sole_poses_port
+
+    def get_support_state_output_port(self):
+        """Output port support_state (1: SupportState value)."""
+        return self._support_state_port
+
+    def get_r_ref_output_port(self):
+        """Output port r_ref (3, m, W)."""
+        return self._r_ref_port
+
+    def get_gated_twists_output_port(self):
+        """Output port gated_twists (36; rad/s, m/s)."""
+        return self._gated_twists_port
+
+    def get_support_feet_output_port(self):
+        """Output port support_feet (2: [left, right], 1.0 = support)."""
+        return self._support_feet_port
+
+    def get_reason_output_port(self):
+        """Output port reason (1: SupervisorReason value)."""
+        return self._reason_port

@@ -1,0 +1,52 @@
+"""Analytic inverse kinematics of one leg (hip yaw-roll-pitch, knee, ankle pitch-roll).
+
+The three hip axes intersect at the hip point and the two ankle axes at the
+ankle point, so the leg has Kajita's closed form (Kajita et al., *Introduction
+to Humanoid Robotics*, sec. 2.5). Used to make initial stances and by the
+stabilizer; the RMC generator uses differential kinematics instead.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from models.make_humanoid import ANKLE_HEIGHT, HIP_Y, HIP_Z, SHANK, THIGH
+
+
+def _rx(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def _ry(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def leg_ik(side: str, p_WB: np.ndarray, R_WB: np.ndarray, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
+    """Joint angles (6, rad: hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll).
+
+    ``p_WB``, ``R_WB``: waist pose; ``p_WS``, ``R_WS``: the sole frame's pose
+    (on the sole surface below the ankle). A target beyond reach stretches the
+    knee (angle 0) instead of failing.
+    """
+    sign = 1.0 if side == "left" else -1.0
+    p_hip = p_WB + R_WB @ np.array([0.0, sign * HIP_Y, HIP_Z])
+    p_ankle = p_WS + R_WS @ np.array([0.0, 0.0, ANKLE_HEIGHT])
+    r = R_WS.T @ (p_hip - p_ankle)
+    c = float(np.linalg.norm(r))
+    a, b = THIGH, SHANK
+    c5 = (c * c - a * a - b * b) / (2.0 * a * b)
+    knee = 0.0 if c5 >= 1.0 else (np.pi if c5 <= -1.0 else float(np.arccos(c5)))
+    q6a = float(np.arcsin(np.clip((a / c) * np.sin(np.pi - knee), -1.0, 1.0)))
+    ankle_roll = float(np.arctan2(r[1], r[2]))
+    if ankle_roll > np.pi / 2:
+        ankle_roll -= np.pi
+    elif ankle_roll < -np.pi / 2:
+        ankle_roll += np.pi
+    ankle_pitch = -float(np.arctan2(r[0], np.sign(r[2]) * np.hypot(r[1], r[2]))) - q6a
+    R = R_WB.T @ R_WS @ _rx(-ankle_roll) @ _ry(-ankle_pitch - knee)
+    hip_yaw = float(np.arctan2(-R[0, 1], R[1, 1]))
+    cz, sz = np.cos(hip_yaw), np.sin(hip_yaw)
+    hip_roll = float(np.arctan2(R[2, 1], -R[0, 1] * sz + R[1, 1] * cz))
+    hip_pitch = float(np.arctan2(-R[2, 0], R[2, 2]))
+    return np.array([hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll])

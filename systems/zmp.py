@@ -1,0 +1,75 @@
+"""ZMP and support-polygon math (plain numpy).
+
+Wrenches are 6-vectors in Drake's order [torque; force], world axes.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from systems.humanoid_model import sole_corners
+
+
+def shift_wrench(wrench_about_A: np.ndarray, p_WA: np.ndarray, p_WB: np.ndarray) -> np.ndarray:
+    """The same wrench about point B: tau_B = tau_A + (p_WA - p_WB) x f."""
+    tau, f = wrench_about_A[:3], wrench_about_A[3:]
+    d = p_WA - p_WB
+    return np.r_[tau + np.array([d[1] * f[2] - d[2] * f[1], d[2] * f[0] - d[0] * f[2], d[0] * f[1] - d[1] * f[0]]), f]
+
+
+def zmp_from_wrenches(wrenches, points, *, z_ground: float = 0.0, min_normal_force: float = 1.0):
+    """ZMP (2, m, W) on the plane z = z_ground of wrenches ``wrenches[i]`` about ``points[i]``.
+
+    The ZMP is the point of that plane about which the total ground-reaction
+    moment has no horizontal component: p_x = -tau_y / f_z, p_y = tau_x / f_z
+    (moments about the plane's origin). Returns (zmp, f_z total); the ZMP is
+    NaN when f_z is below ``min_normal_force`` (N), i.e. nothing stands on the ground.
+    """
+    O = np.array([0.0, 0.0, z_ground])
+    total = np.zeros(6)
+    for w, p in zip(wrenches, points):
+        total += shift_wrench(np.asarray(w, float), np.asarray(p, float), O)
+    fz = total[5]
+    if fz < min_normal_force:
+        return np.full(2, np.nan), fz
+    return np.array([-total[1] / fz, total[0] / fz]), fz
+
+
+def sole_polygon_in_world(side: str, p_WS: np.ndarray, yaw: float) -> np.ndarray:
+    """Corners (4x2, m, W) of ``side``'s sole polygon for a sole at ``p_WS`` with ``yaw`` (rad)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.array([[c, -s], [s, c]])
+    return sole_corners(side) @ R.T + np.asarray(p_WS)[:2]
+
+
+def distance_inside_polygon(p: np.ndarray, corners: np.ndarray) -> float:
+    """Signed distance (m) from ``p`` to the edges of a convex counter-clockwise polygon:
+    positive inside, negative outside (the smallest edge distance)."""
+    d = np.inf
+    n = len(corners)
+    for i in range(n):
+        a, b = corners[i], corners[(i + 1) % n]
+        edge = b - a
+        normal_in = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)
+        d = min(d, float(normal_in @ (np.asarray(p) - a)))
+    return d
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (Andrew's monotone chain) of 2-D points."""
+    pts = sorted(map(tuple, np.asarray(points, float)))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower, upper = [], []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
