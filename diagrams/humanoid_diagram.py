@@ -12,7 +12,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.geometry import Box, HalfSpace, ProximityProperties, Rgba, SceneGraph
+from pydrake.geometry import Box, ProximityProperties, SceneGraph
 from pydrake.geometry import AddContactMaterial
 from pydrake.math import RigidTransform, RotationMatrix, RollPitchYaw
 from pydrake.multibody.plant import (AddMultibodyPlant, CoulombFriction, MultibodyPlant,
@@ -59,8 +59,11 @@ def _add_ground(plant: MultibodyPlant) -> None:
     props = ProximityProperties()
     AddContactMaterial(dissipation=2.0, point_stiffness=GROUND_STIFFNESS, friction=CoulombFriction(1.0, 1.0),
                        properties=props)
-    plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground", props)
-    plant.RegisterVisualGeometry(plant.world_body(), RigidTransform([0, 0, -0.01]), Box(4, 4, 0.02),
+    # A thick box rather than a HalfSpace: same point contact, and no warning from
+    # the deformable-contact pipeline, which does not support rigid half spaces.
+    X_WG = RigidTransform([0.0, 0.0, -0.5])
+    plant.RegisterCollisionGeometry(plant.world_body(), X_WG, Box(20.0, 20.0, 1.0), "ground", props)
+    plant.RegisterVisualGeometry(plant.world_body(), X_WG, Box(20.0, 20.0, 1.0),
                                  "ground_visual", np.array([0.55, 0.6, 0.55, 1.0]))
 
 
@@ -84,8 +87,12 @@ def initial_positions(plant: MultibodyPlant, scenario: Scenario) -> np.ndarray:
                         waist_height=st.waist_height, waist_yaw=yaw, other_joints=st.joints)
 
 
-def MakeHumanoidDiagram(scenario: Scenario, meshcat=None) -> HumanoidStation:
-    """Builds the humanoid diagram for ``scenario``; visualizes in ``meshcat`` if given."""
+def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False) -> HumanoidStation:
+    """Builds the humanoid diagram for ``scenario``; visualizes in ``meshcat`` if given.
+
+    With ``live`` (needs ``meshcat``), the operator is the Meshcat keyboard/gamepad
+    instead of the scenario's timeline.
+    """
     builder = DiagramBuilder()
     config = MultibodyPlantConfig(time_step=scenario.plant_time_step,
                                   discrete_contact_approximation=scenario.contact_approximation)
@@ -238,3 +245,14 @@ def simulate(station: HumanoidStation, *, duration: float | None = None, progres
               file=sys.stderr, flush=True)
     return SimulationResult(log=collect_log(station, root), fell=bool(fall_reason),
                             fall_reason=fall_reason, wall_time=wall)
+
+
+def save_log(log: dict[str, np.ndarray], path: str) -> None:
+    """Writes the log as an ``.npz`` of named arrays (see README, "Log keys")."""
+    np.savez_compressed(path, **log)
+
+
+def load_log(path: str) -> dict[str, np.ndarray]:
+    """Reads a log written by :func:`save_log`."""
+    with np.load(path, allow_pickle=False) as data:
+        return {k: data[k] for k in data.files}

@@ -32,7 +32,13 @@ commands. It implements the reading of section III-B recorded in
   foot commands are ignored. From LS / RS it is refused until touchdown.
 * A support foot's twist output is always zero: in CS and xBS both feet are
   support (their x/y/rotation commands are refused, their z commands only move
-  r_ref); in xS the support foot's commands are refused.
+  r_ref; a lift of the designated support foot in xBS is reported as refused,
+  the route to lifting it is return to CS); in xS the support foot's commands
+  are refused. Head, hands and torso twists pass through unchanged.
+
+One ``SupervisorReason`` per tick, the most relevant first: a refused or
+active return to CS, then why a lift waits (r_ref not at the centre, then ZMP,
+then load), then refused support-foot commands.
 
 Within one tick the machine first takes at most one transition (using the
 r_ref already moved by this tick's command and this tick's measurements),
@@ -107,13 +113,14 @@ REASON_TEXT = {
     _R.LIFT_WAITS_R_REF_NOT_AT_RIGHT_CENTRE: "lift waits: r_ref not yet at right sole centre",
     _R.LIFT_WAITS_ZMP_OUTSIDE_LEFT_SOLE: "lift waits: ZMP outside left sole margin",
     _R.LIFT_WAITS_ZMP_OUTSIDE_RIGHT_SOLE: "lift waits: ZMP outside right sole margin",
-    _R.LIFT_WAITS_RIGHT_FOOT_LOADED: "lift waits: right foot still loaded (fz_r >= force threshold)",
-    _R.LIFT_WAITS_LEFT_FOOT_LOADED: "lift waits: left foot still loaded (fz_l >= force threshold)",
+    _R.LIFT_WAITS_RIGHT_FOOT_LOADED: "lift waits: right foot still loaded",
+    _R.LIFT_WAITS_LEFT_FOOT_LOADED: "lift waits: left foot still loaded",
     _R.LEFT_FOOT_MOTION_REFUSED_BOTH_SUPPORT:
         "left foot x/y/rotation command refused: both feet are support",
     _R.RIGHT_FOOT_MOTION_REFUSED_BOTH_SUPPORT:
         "right foot x/y/rotation command refused: both feet are support",
-    _R.LEFT_SUPPORT_FOOT_COMMAND_REFUSED: "left foot command refused: left foot is the support in LS",
+    _R.LEFT_SUPPORT_FOOT_COMMAND_REFUSED:
+        "left foot command refused: left foot is the support in LS",
     _R.RIGHT_SUPPORT_FOOT_COMMAND_REFUSED:
         "right foot command refused: right foot is the support in RS",
     _R.LEFT_LIFT_REFUSED_LEFT_IS_SUPPORT:
@@ -122,8 +129,10 @@ REASON_TEXT = {
     _R.RIGHT_LIFT_REFUSED_RIGHT_IS_SUPPORT:
         "right foot lift refused: right foot is the support in RBS (r_ref shifts only);"
         " return to CS first",
-    _R.RETURN_TO_CS_REFUSED_RIGHT_FREE: "return to CS refused: right foot is free; put it down first",
-    _R.RETURN_TO_CS_REFUSED_LEFT_FREE: "return to CS refused: left foot is free; put it down first",
+    _R.RETURN_TO_CS_REFUSED_RIGHT_FREE:
+        "return to CS refused: right foot is free; put it down first",
+    _R.RETURN_TO_CS_REFUSED_LEFT_FREE:
+        "return to CS refused: left foot is free; put it down first",
     _R.FOOT_COMMANDS_IGNORED_RETURNING_TO_CS: "foot commands ignored: return to CS requested",
     _R.FOOT_Z_COMMANDS_CANCEL: "foot z commands cancel: no support side chosen",
 }
@@ -135,17 +144,21 @@ class SupervisorParams:
     """Thresholds and speeds of the supervisor.
 
     Attributes:
-        force_threshold: normal force (N) above which a foot counts as loaded;
-            a lift needs the lifted foot below it, a touchdown reaches it.
-        zmp_margin: distance (m) the measured ZMP must keep inside the support
-            sole's polygon before the other foot may lift.
-        com_shift_speed: speed (m/s) of r_ref along the segment at a full
+        force_threshold: normal force (N, > 0) from which a foot counts as
+            loaded; a lift needs the lifted foot below it, a touchdown reaches it.
+        zmp_margin: distance (m, in [0, 0.07)) the measured ZMP must keep inside
+            the support sole's polygon before the other foot may lift.
+        com_shift_speed: speed (m/s, > 0) of r_ref along the segment at a full
             foot z command (Transition 9) and when returning to CS.
-        max_linear_speed: linear speed (m/s) of a full lever deflection; a z
-            command is normalised by it (and saturated at 1).
-        centre_tolerance: distance (m) within which r_ref is "at" a sole centre.
-        command_deadband: magnitude (m/s or rad/s) below which a twist
-            component counts as no command.
+        max_linear_speed: linear speed (m/s, > 0) of a full lever deflection; a
+            z command is normalised by it (and saturated at 1).
+        centre_tolerance: distance (m, > 0) within which r_ref is "at" a sole
+            centre.
+        command_deadband: magnitude (m/s or rad/s, in [0, max_linear_speed))
+            at or below which a twist component counts as no command.
+
+    Raises:
+        ValueError: naming the field and its allowed range.
     """
 
     force_threshold: float = 50.0
@@ -435,8 +448,8 @@ def _lift_condition(params, side, s, length, zmp, support_sole, fz_other):
         reason = (SupervisorReason.LIFT_WAITS_RIGHT_FOOT_LOADED if side.other == "right"
                   else SupervisorReason.LIFT_WAITS_LEFT_FOOT_LOADED)
         tag = "fz_r" if side.other == "right" else "fz_l"
-        return reason, (f"lift waits: {side.other} foot still loaded "
-                        f"({tag}={fz_other:.0f} N >= {params.force_threshold:.0f} N)")
+        return reason, (f"{REASON_TEXT[reason]} "
+                        f"({tag}={fz_other:.4g} N >= {params.force_threshold:.4g} N)")
     return SupervisorReason.NONE, ""
 
 

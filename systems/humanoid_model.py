@@ -7,9 +7,14 @@ sole polygon, frame names and the half-sitting posture.
 """
 from __future__ import annotations
 
+import hashlib
+import json
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
+import pydrake
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
@@ -71,8 +76,51 @@ HALF_SITTING: dict[str, float] = {
 }
 
 
+def _package_map_network_allowed() -> bool:
+    allow = os.environ.get("DRAKE_ALLOW_NETWORK")
+    if allow is None:
+        return True
+    parts = allow.split(":")
+    return "none" not in parts and "package_map" in parts
+
+
+def prepare_offline_package_map() -> None:
+    """Lets Drake's Parser be constructed when package_map networking is disabled.
+
+    A pip-installed Drake registers the remote package ``drake_models`` in every
+    default PackageMap, and with ``DRAKE_ALLOW_NETWORK`` excluding ``package_map``
+    the Parser's constructor throws unless that archive is in Drake's download
+    cache. We never use ``drake_models``, so when networking is off and the
+    archive is not cached, we point ``XDG_CACHE_HOME`` (read by Drake at each
+    lookup) at a private directory holding an empty stand-in for it. The user's own
+    cache is never written.
+    """
+    if _package_map_network_allowed():
+        return
+    spec_path = Path(pydrake.__file__).parent / "share/drake/multibody/parsing/drake_models.json"
+    if not spec_path.exists():
+        return
+    spec = json.loads(spec_path.read_text())
+    # Drake's cache key: the archive's sha256, then that of its strip_prefix.
+    key = spec["sha256"]
+    if spec.get("strip_prefix"):
+        key += "-" + hashlib.sha256(spec["strip_prefix"].encode()).hexdigest()
+    current = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    if (Path(current) / "drake" / "package_map" / key).is_dir():
+        return
+    private = Path(tempfile.gettempdir()) / "stable_foot_teleop_offline_cache"
+    stub = private / "drake" / "package_map" / key
+    stub.mkdir(parents=True, exist_ok=True)
+    (stub / "package.xml").write_text(
+        '<?xml version="1.0"?><package format="2"><name>drake_models</name><version>0.0.0</version>'
+        '<description>offline stand-in (see systems/humanoid_model.py)</description>'
+        '<maintainer email="none@example.invalid">none</maintainer><license>none</license></package>\n')
+    os.environ["XDG_CACHE_HOME"] = str(private)
+
+
 def add_humanoid(plant: MultibodyPlant, *, name: str = "humanoid"):
     """Adds the humanoid to ``plant`` (offline, via the models' package.xml); returns its model instance."""
+    prepare_offline_package_map()
     parser = Parser(plant, name)
     parser.package_map().AddPackageXml(str(PACKAGE_XML))
     (instance,) = parser.AddModels(url=MODEL_URL)

@@ -1,5 +1,6 @@
 """Transitions 1-10, refusals and invariants of the section III-B state machine."""
 
+import collections
 import math
 
 import numpy as np
@@ -415,7 +416,8 @@ def test_t10_refused_while_a_foot_is_free(state, reason, free):
     out = m.step(inputs(move, return_to_cs=True, **kw), DT)
     assert out.state == state and out.reason == reason
     assert out.detail == f"return to CS refused: {free} foot is free; put it down first"
-    np.testing.assert_array_equal(foot(out, free), move[6 * FOOT_SIDE[free]:6 * FOOT_SIDE[free] + 6])
+    k = FOOT_SIDE[free]
+    np.testing.assert_array_equal(foot(out, free), move[6 * k:6 * k + 6])
     np.testing.assert_allclose(out.r_ref, support_centre)
     # After touchdown the request is accepted.
     down = twist(**{f"{free}_foot_vz": -0.01})
@@ -428,6 +430,15 @@ def test_t10_refused_while_a_foot_is_free(state, reason, free):
 
 # --- invariants under random command sequences ---------------------------------
 
+FIG4_EDGES = {
+    (SupportState.CS, SupportState.LBS), (SupportState.CS, SupportState.RBS),    # T1, T2
+    (SupportState.LBS, SupportState.LS), (SupportState.RBS, SupportState.RS),    # T3, T6
+    (SupportState.LS, SupportState.LBS), (SupportState.RS, SupportState.RBS),    # T5, T8
+    (SupportState.LBS, SupportState.CS), (SupportState.RBS, SupportState.CS),    # T10
+}
+WEIGHT = 570.0  # N, robot weight for quasi-static foot loads
+
+
 def test_random_sequences_keep_invariants():
     rng = np.random.default_rng(20040426)
     # A fast r_ref so that short random segments reach both sole centres.
@@ -435,28 +446,38 @@ def test_random_sequences_keep_invariants():
     step_full = params.com_shift_speed * DT
     m = FootStateMachine(params, [*MIDDLE, COM_HEIGHT])
     left_sole, right_sole = LEFT_SOLE.copy(), RIGHT_SOLE.copy()
-    seen = set()
+    transitions = collections.Counter()
     previous_state = m.state
-    for _ in range(600):  # segments of piecewise-constant commands
+    for _ in range(800):  # segments of piecewise-constant commands
         command = np.zeros(NUM_TWISTS)
         for _ in range(rng.integers(1, 3)):  # one or two joysticks
             target = rng.choice([0, 1, 2, 3, 4, 5, 4, 5, 4, 5])
             axis = rng.choice([0, 1, 2, 3, 4, 5, 5, 5])
             command[6 * target + axis] = rng.uniform(-1.5, 1.5) * FULL
         return_to_cs = rng.random() < 0.05
-        fz_l = rng.choice([0.0, 30.0, 49.9, 50.0, 290.0])
-        fz_r = rng.choice([0.0, 30.0, 49.9, 50.0, 290.0])
-        zmp = rng.choice([C_L, C_R, MIDDLE, C_L + [0.12, 0.0]])
+        # Measurements: quasi-static (ZMP under r_ref, load shared by s) or arbitrary.
+        quasi_static = rng.random() < 0.5
+        fz_pick = rng.choice([0.0, 30.0, 49.9, 50.0, 290.0], 2)
+        zmp_pick = rng.choice([0.0, 0.5, 1.0, 2.0])
+        wander = rng.uniform(-1.0, 1.0, 4) * [2e-4, 2e-4, 0.0, 1e-3]  # free foot, per tick
         for _ in range(rng.integers(1, 80)):
+            c_l, c_r = sole_centre(left_sole, "left"), sole_centre(right_sole, "right")
+            if quasi_static and m.machine.initialised:
+                zmp = m.r_ref[:2]
+                fz_l = 0.0 if m.state == SupportState.RS else WEIGHT * (1.0 - m.s)
+                fz_r = 0.0 if m.state == SupportState.LS else WEIGHT * m.s
+            else:
+                zmp = c_l + zmp_pick * (c_r - c_l) if zmp_pick <= 1.0 else c_l + [0.12, 0.0]
+                fz_l, fz_r = fz_pick
             soles_still = m.state not in (SupportState.LS, SupportState.RS)
             if m.state == SupportState.LS:  # the free foot wanders in the air
-                right_sole = right_sole + [2e-4, -1e-4, 0.0, 1e-3]
+                right_sole = right_sole + wander
             elif m.state == SupportState.RS:
-                left_sole = left_sole + [2e-4, 1e-4, 0.0, -1e-3]
+                left_sole = left_sole + wander
             before = m.r_ref
             out = m.step(inputs(command, return_to_cs=return_to_cs, fz_l=fz_l, fz_r=fz_r,
                                 zmp=zmp, left_sole=left_sole, right_sole=right_sole), DT)
-            seen.add(out.state)
+            transitions[previous_state, out.state] += 1
             c_l, c_r = sole_centre(left_sole, "left"), sole_centre(right_sole, "right")
             # r_ref on the segment between the measured sole centres, z held.
             assert 0.0 <= m.s <= 1.0
@@ -477,7 +498,11 @@ def test_random_sequences_keep_invariants():
                 assert fz_l < params.force_threshold
             # While the soles stand still r_ref moves at most com_shift_speed.
             if soles_still:
-                assert np.linalg.norm(out.r_ref - before) <= STEP_FULL + 1e-9
+                assert np.linalg.norm(out.r_ref - before) <= step_full + 1e-9
             assert out.detail.startswith(REASON_TEXT[out.reason])
             previous_state = out.state
-    assert seen == set(SupportState)  # every state was visited
+    # Only the edges of Fig. 4, and (not vacuous) each of them several times.
+    taken = {edge for edge in transitions if edge[0] != edge[1]}
+    assert taken <= FIG4_EDGES
+    for edge in FIG4_EDGES:
+        assert transitions[edge] >= 3, (edge, transitions)

@@ -1,0 +1,449 @@
+"""Resolved Momentum Control (RMC): the paper's eqs. (1)-(5) on a reference model.
+
+This module is the math of the RMC motion generator (``systems/rmc_motion_generator.py``
+is the thin LeafSystem around it). It works on a *reference* MultibodyPlant of its own
+(continuous, ``time_step = 0``, the humanoid only) and never on the measured state.
+
+Conventions (``design.md``):
+
+* Generalized velocities of the floating base: ``v = [w_B; v_B; joint rates]``, the
+  waist's angular velocity and its origin's translational velocity, both in W.
+* Twists are 6-vectors in Drake's SpatialVelocity order ``[w; v]`` in W; momentum is
+  ``h = [L; P]`` (Drake's SpatialMomentum order): L about the CoM (N m s), P (kg m/s).
+* The 36-vector of target twists holds, in :data:`systems.joystick.TARGETS` order,
+  ``head, right_hand, left_hand, torso, right_foot, left_foot``, each ``[w; v]``.
+
+The limbs (eq. 1)
+    ``right_leg`` (r_hip_yaw..r_ankle_roll, end effector ``r_sole``), ``left_leg``
+    (``l_sole``), ``right_arm`` (r_shoulder_pitch..r_wrist_pitch, ``r_hand``) and
+    ``left_arm`` (``l_hand``): 6x6 Jacobians J_i of the end-effector twist in W with
+    respect to the limb's joints. The head is a fifth, angular-only limb: neck_yaw and
+    neck_pitch, with the 3x2 angular Jacobian of body ``head``; the head's linear
+    command is ignored. The chest joints and the grippers are held (zero rate).
+
+Eq. (2)
+    ``theta_dot_i = J_i^# (V_i_ref - X_i V_B)`` where ``X_i`` shifts the base twist to
+    the end effector, ``w_i = w_B``, ``v_i = v_B + w_B x (p_i - p_B)`` (these are the
+    first six columns of Drake's end-effector Jacobian, which is where they are read).
+
+    ``J^#`` is a *damped* inverse (Nakamura & Hanafusa 1986; Maciejewski 1988), computed
+    from the SVD ``J = U diag(s) V^T`` as ``J^# = V diag(s / (s^2 + lambda^2)) U^T`` with
+    ``lambda^2 = damping^2 (1 - (s_min / eps)^2)`` when ``s_min < eps`` and 0 otherwise.
+    Away from singularities (``s_min >= eps``) it is the exact inverse, so eq. (2) is
+    exact; near one (a stretched knee: ``s_min -> 0``) the joint rates stay below about
+    ``1 / (2 damping)`` per unit of twist. ``damping`` (m) is the scenario's
+    ``rmc.damping``, ``eps`` (m) is :attr:`ResolvedMomentumControl.singular_threshold`
+    (default 0.04 m, below the limbs' smallest singular value at half-sitting). The
+    singular values mix angular and linear rows: the small one of a stretched leg is
+    a linear (m/rad) direction, so both are lengths. While damped, an end effector no
+    longer follows its command exactly (a support foot may creep); the momentum
+    equation stays exact, since eq. (3) uses the same ``J^#``. The head's 3x2 Jacobian
+    has orthonormal columns (yaw and pitch axes), so its ``J^#`` is the least-squares
+    inverse: the head's angular velocity along the two neck axes follows the command,
+    the third component is whatever the base gives.
+
+Eq. (3), in Drake's ``[angular; linear]`` order
+    with ``A_G`` the centroidal momentum matrix (6 x nv), ``A_B`` its base columns and
+    ``A_i`` its limb columns::
+
+        A_bar = A_B - sum_i A_i J_i^# X_i
+        V_B   = (S A_bar)^+ S (h_ref - sum_i A_i J_i^# V_i_ref)
+                + (E6 - (S A_bar)^+ (S A_bar)) V_B_ref
+
+    ``S`` selects the rows of ``h`` named in ``selection`` (default Px Py Pz Lz, the
+    paper's ``S = [e1 e2 e3 e6]`` in its [P; L] order), ``V_B_ref`` is the ``torso``
+    target twist (the null-space term). ``(S A_bar)^+`` is computed as
+    ``(S A_bar)^T ((S A_bar)(S A_bar)^T)^-1`` (``S A_bar`` has full row rank), in the
+    equivalent form ``V_B = V_B_ref + (S A_bar)^+ (b - S A_bar V_B_ref)``.
+
+Eq. (5)
+    ``P_ref = m k (r_ref - r_c)``, ``r_c`` the reference model's CoM; ``L_ref`` from the
+    configuration.
+
+Commands
+    A support foot gets ``V_i_ref = 0`` whatever the command; an end effector that is not
+    driven has a zero twist in the 36-vector and so holds its world pose (the paper).
+
+Centroidal momentum matrix
+    Drake has none (issue 16307). Because the base velocities are the waist's ``[w; v]``
+    in W, the first six rows of the mass matrix map ``v`` to the spatial momentum about
+    the waist origin ``Bo`` in W: ``[L_Bo; P] = M[0:6] v``; shifting to the CoM,
+    ``L_G = L_Bo + (p_Bo - p_G) x P``. See :meth:`ResolvedMomentumControl.centroidal_momentum_matrix`.
+
+Integration (:meth:`ResolvedMomentumControl.step`)
+    one explicit step ``dt``: joints ``+= theta_dot dt``, base position ``+= v_B dt``,
+    base orientation ``R <- exp([w_B dt]x) R`` (on the quaternion, normalized). Joint
+    positions are clamped to the model's limits; the clamped joints are reported.
+    A clamped step does not realize the solved joint rate for that joint, so the
+    momentum equality (and the end-effector twist of that limb) is broken for that tick;
+    the realized rates ``(q_next - q) / dt`` and their momentum are reported beside the
+    solved ones.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from systems.humanoid_model import ARM_JOINTS, BASE_BODY, HAND_FRAMES, JOINT_NAMES, LEG_JOINTS, SOLE_FRAMES
+from systems.joystick import TARGETS
+
+#: Momentum component names (same set as the scenario's ``rmc.selection``).
+MOMENTUM_COMPONENTS: tuple[str, ...] = ("Px", "Py", "Pz", "Lx", "Ly", "Lz")
+#: Row of each component in Drake's order h = [L; P].
+MOMENTUM_ROW: dict[str, int] = {"Lx": 0, "Ly": 1, "Lz": 2, "Px": 3, "Py": 4, "Pz": 5}
+DEFAULT_SELECTION: tuple[str, ...] = ("Px", "Py", "Pz", "Lz")
+GRAVITY = 9.81  # m/s^2
+
+
+@dataclass(frozen=True)
+class Limb:
+    """One of eq. (1)'s joint sets: ``target`` (a TARGETS name) is driven through ``joints``
+    at the origin of ``frame`` (a frame name, or a body name when ``is_body``)."""
+    name: str
+    target: str
+    frame: str
+    joints: tuple[str, ...]
+    angular_only: bool = False
+    is_body: bool = False
+
+
+LIMBS: tuple[Limb, ...] = (
+    Limb("right_leg", "right_foot", SOLE_FRAMES["right"], tuple(f"r_{j}" for j in LEG_JOINTS)),
+    Limb("left_leg", "left_foot", SOLE_FRAMES["left"], tuple(f"l_{j}" for j in LEG_JOINTS)),
+    Limb("right_arm", "right_hand", HAND_FRAMES["right"], tuple(f"r_{j}" for j in ARM_JOINTS)),
+    Limb("left_arm", "left_hand", HAND_FRAMES["left"], tuple(f"l_{j}" for j in ARM_JOINTS)),
+    Limb("head", "head", "head", ("neck_yaw", "neck_pitch"), angular_only=True, is_body=True),
+)
+LIMB_NAMES: tuple[str, ...] = tuple(limb.name for limb in LIMBS)
+#: Joints that RMC holds at zero rate.
+HELD_JOINTS: tuple[str, ...] = ("chest_yaw", "chest_pitch", "r_gripper", "l_gripper")
+_NUM_FULL = 4  # the four 6-DOF limbs come first in LIMBS
+
+_TWIST_OFFSET = {name: 6 * k for k, name in enumerate(TARGETS)}
+
+
+def selection_rows(selection) -> np.ndarray:
+    """Row indices in h = [L; P] of the momentum components named in ``selection``.
+
+    Raises ValueError naming ``selection`` when a name is unknown, repeated, or none given.
+    """
+    if isinstance(selection, str):
+        raise ValueError(f"selection: expected a list of names among {', '.join(MOMENTUM_COMPONENTS)}, "
+                         f"got the string {selection!r}")
+    names = list(selection)
+    bad = [s for s in names if s not in MOMENTUM_ROW]
+    if bad or not names or len(set(names)) != len(names):
+        raise ValueError(f"selection: {names!r} is not allowed; must be distinct names among "
+                         f"{', '.join(MOMENTUM_COMPONENTS)}" + (f" (unknown: {bad})" if bad else ""))
+    return np.array(sorted(MOMENTUM_ROW[s] for s in names), dtype=int)
+
+
+def _vector(value, size: int, name: str) -> np.ndarray:
+    x = np.asarray(value, dtype=float).reshape(-1) if np.ndim(value) <= 1 else None
+    if x is None or x.shape != (size,):
+        raise ValueError(f"{name}: expected a vector of {size} values, got shape {np.shape(value)}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"{name}: expected finite values, got {x}")
+    return x
+
+
+def quaternion_step(quat_wxyz: np.ndarray, w: np.ndarray, dt: float) -> np.ndarray:
+    """The unit quaternion of ``exp([w dt]x) R(quat)``, w the angular velocity in W."""
+    qw, qx, qy, qz = (float(c) for c in quat_wxyz)
+    wx, wy, wz = float(w[0]) * dt, float(w[1]) * dt, float(w[2]) * dt
+    angle = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if angle > 1e-12:
+        s = math.sin(0.5 * angle) / angle
+        dw, dx, dy, dz = math.cos(0.5 * angle), wx * s, wy * s, wz * s
+    else:
+        dw, dx, dy, dz = 1.0, 0.5 * wx, 0.5 * wy, 0.5 * wz
+    # Hamilton product d * q (world-frame increment on the left).
+    rw = dw * qw - dx * qx - dy * qy - dz * qz
+    rx = dw * qx + dx * qw + dy * qz - dz * qy
+    ry = dw * qy - dx * qz + dy * qw + dz * qx
+    rz = dw * qz + dx * qy - dy * qx + dz * qw
+    n = math.sqrt(rw * rw + rx * rx + ry * ry + rz * rz)
+    return np.array([rw / n, rx / n, ry / n, rz / n])
+
+
+@dataclass
+class RmcSolution:
+    """One RMC solve at configuration ``q`` (all vectors in W, SI units).
+
+    ``v`` (nv): generalized velocities [w_B; v_B; joint rates] solved by eqs. (2)-(3);
+    ``V_B`` (6): base twist [w_B; v_B]; ``theta_dot``: joint rates per limb name;
+    ``h_ref`` (6): [L_ref; P_ref] (eq. 5); ``h`` (6): [L; P] = A_G v achieved on the
+    reference model; ``selected_rows``: rows of h that S selects; ``com`` (3, m): CoM of
+    the reference model at ``q``; ``mass`` (kg); ``V_ref``: the end-effector twists used
+    per limb (support feet zeroed; the head's is angular, 3); ``sigma_min`` (5): the
+    smallest singular value per limb; ``damping_sq`` (5): lambda^2 per limb (0: exact).
+    Filled by :meth:`ResolvedMomentumControl.step` only: ``at_limit`` (30 bools,
+    JOINT_NAMES order: joint at a position limit after the step), ``v_realized`` (nv,
+    (q_next - q) / dt for the joints) and ``h_realized`` (6, A_G v_realized).
+    """
+    v: np.ndarray
+    V_B: np.ndarray
+    theta_dot: dict
+    h_ref: np.ndarray
+    h: np.ndarray
+    selected_rows: np.ndarray
+    com: np.ndarray
+    mass: float
+    V_ref: dict
+    sigma_min: np.ndarray
+    damping_sq: np.ndarray
+    A_G: np.ndarray
+    at_limit: np.ndarray = field(default_factory=lambda: np.zeros(len(JOINT_NAMES), dtype=bool))
+    v_realized: np.ndarray | None = None
+    h_realized: np.ndarray | None = None
+
+    @property
+    def clamped_joints(self) -> tuple[str, ...]:
+        """Names of the joints at a position limit after the step."""
+        return tuple(n for n, a in zip(JOINT_NAMES, self.at_limit) if a)
+
+
+class ResolvedMomentumControl:
+    """RMC on a reference humanoid model: eqs. (2), (3) and (5); see the module docstring.
+
+    ``plant``: a finalized, continuous MultibodyPlant holding the humanoid only (the
+    floating ``waist`` first in v, joints in JOINT_NAMES order). ``k`` (1/s): eq. (5)'s
+    gain; ``selection``: momentum components among Px Py Pz Lx Ly Lz; ``L_ref`` (3,
+    N m s); ``damping`` (m): the damped inverse's maximal damping; ``singular_threshold``
+    (m): the smallest singular value below which damping starts. Use
+    :meth:`from_config` for an object with fields k, selection, L_ref, damping.
+    """
+
+    def __init__(self, plant: MultibodyPlant, *, k: float = 10.0, selection=DEFAULT_SELECTION,
+                 L_ref=(0.0, 0.0, 0.0), damping: float = 0.01, singular_threshold: float = 0.04):
+        if not plant.is_finalized():
+            raise ValueError("plant: must be finalized")
+        if plant.time_step() != 0.0:
+            raise ValueError(f"plant: the reference model must be continuous (time_step 0), "
+                             f"got {plant.time_step()}")
+        if not (isinstance(k, (int, float)) and math.isfinite(k) and k > 0):
+            raise ValueError(f"k: must be a positive gain in 1/s, got {k!r}")
+        if not (math.isfinite(damping) and damping >= 0):
+            raise ValueError(f"damping: must be a non-negative length in m, got {damping!r}")
+        if not (math.isfinite(singular_threshold) and singular_threshold > 0):
+            raise ValueError(f"singular_threshold: must be a positive length in m, got {singular_threshold!r}")
+        self._plant = plant
+        self._context = plant.CreateDefaultContext()
+        self.k = float(k)
+        self.selected_rows = selection_rows(selection)
+        self.selection = tuple(selection)
+        self.L_ref = _vector(L_ref, 3, "L_ref")
+        self.damping = float(damping)
+        self.singular_threshold = float(singular_threshold)
+        self.nq, self.nv = plant.num_positions(), plant.num_velocities()
+
+        base = plant.GetBodyByName(BASE_BODY)
+        if not base.is_floating_base_body() or base.floating_velocities_start_in_v() != 0 \
+                or base.floating_positions_start() != 0:
+            raise ValueError(f"plant: body {BASE_BODY!r} must be the floating base, first in q and v")
+        joint_v = np.array([plant.GetJointByName(n).velocity_start() for n in JOINT_NAMES])
+        joint_q = np.array([plant.GetJointByName(n).position_start() for n in JOINT_NAMES])
+        if not (np.array_equal(joint_v, 6 + np.arange(len(JOINT_NAMES)))
+                and np.array_equal(joint_q, 7 + np.arange(len(JOINT_NAMES)))):
+            raise ValueError("plant: joints must be in JOINT_NAMES order after the floating base")
+        self._frames = [plant.GetBodyByName(l.frame).body_frame() if l.is_body else plant.GetFrameByName(l.frame)
+                        for l in LIMBS]
+        self._world = plant.world_frame()
+        self._cols = [np.array([plant.GetJointByName(n).velocity_start() for n in l.joints]) for l in LIMBS]
+        # Columns of the 6-DOF limbs, stacked: (4, 6).
+        self._full_cols = np.array(self._cols[:_NUM_FULL])
+        self._head_cols = self._cols[_NUM_FULL]
+        self.q_lower = plant.GetPositionLowerLimits()[7:].copy()
+        self.q_upper = plant.GetPositionUpperLimits()[7:].copy()
+        self._zero3 = np.zeros(3)
+        self._eye6 = np.eye(6)
+
+    @classmethod
+    def from_config(cls, plant: MultibodyPlant, config, **kwargs) -> "ResolvedMomentumControl":
+        """From an object with fields ``k``, ``selection``, ``L_ref``, ``damping`` (e.g. RmcConfig)."""
+        for name in ("k", "selection", "L_ref", "damping"):
+            if not hasattr(config, name):
+                raise ValueError(f"config: has no field {name!r}; needs k, selection, L_ref, damping")
+        return cls(plant, k=config.k, selection=config.selection, L_ref=config.L_ref,
+                   damping=config.damping, **kwargs)
+
+    # ------------------------------------------------------------ properties
+
+    @property
+    def plant(self) -> MultibodyPlant:
+        return self._plant
+
+    @property
+    def context(self):
+        """The reference model's own context (holds the last ``q`` solved at)."""
+        return self._context
+
+    # ------------------------------------------------------------ kinematics
+
+    def set_positions(self, q) -> None:
+        self._plant.SetPositions(self._context, q)
+
+    def centroidal_momentum_matrix(self, q=None) -> tuple[np.ndarray, np.ndarray, float]:
+        """``(A_G, p_WG, m)``: A_G (6 x nv) with ``[L_G; P] = A_G v``, the CoM and the mass.
+
+        From the mass matrix: its first six rows give ``[L_Bo; P]`` about the base origin
+        Bo (the base velocities being [w; v_Bo] in W); ``L_G = L_Bo + (p_Bo - p_G) x P``.
+        """
+        plant, ctx = self._plant, self._context
+        if q is not None:
+            plant.SetPositions(ctx, q)
+        M = plant.CalcMassMatrix(ctx)
+        p_G = plant.CalcCenterOfMassPositionInWorld(ctx)
+        p_Bo = plant.GetPositions(ctx)[4:7]
+        A = M[:6].copy()
+        dx, dy, dz = p_Bo[0] - p_G[0], p_Bo[1] - p_G[1], p_Bo[2] - p_G[2]
+        P = M[3:6]
+        # A[0:3] += skew(d) @ P, written out (tiny numpy ops are slow).
+        A[0] += dy * P[2] - dz * P[1]
+        A[1] += dz * P[0] - dx * P[2]
+        A[2] += dx * P[1] - dy * P[0]
+        return A, p_G, float(M[3, 3])
+
+    def damped_inverse(self, J: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(J^#, s_min, lambda^2)`` for one (m x n) or a stack (..., m x n) of Jacobians."""
+        U, s, Vt = np.linalg.svd(J, full_matrices=False)
+        s_min = s[..., -1]
+        eps = self.singular_threshold
+        lam2 = np.where(s_min < eps, self.damping ** 2 * (1.0 - (s_min / eps) ** 2), 0.0)
+        denom = s * s + lam2[..., None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gain = np.where(denom > 1e-300, s / denom, 0.0)
+        Jinv = np.matmul(np.swapaxes(Vt, -1, -2) * gain[..., None, :], np.swapaxes(U, -1, -2))
+        return Jinv, s_min, lam2
+
+    # ------------------------------------------------------------ the solve
+
+    def solve(self, q, twists36, r_ref, support_left: bool, support_right: bool) -> RmcSolution:
+        """Eqs. (2), (3), (5) at configuration ``q`` (nq) for the 36 target twists.
+
+        ``r_ref`` (3, m): the CoM reference; ``support_left``/``support_right``: support
+        feet, whose commands are replaced by zero.
+        """
+        q = _vector(q, self.nq, "q")
+        twists = _vector(twists36, 6 * len(TARGETS), "twists36")
+        r_ref = _vector(r_ref, 3, "r_ref")
+        plant, ctx, W = self._plant, self._context, self._world
+        plant.SetPositions(ctx, q)
+        A_G, p_G, mass = self.centroidal_momentum_matrix()
+
+        # Jacobians of the end effectors: (6 x nv) each; base columns are X_i.
+        Js = [plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, f, self._zero3, W, W)
+              for f in self._frames]
+        J_full = np.array(Js[:_NUM_FULL])                                # (4, 6, nv)
+        X = J_full[:, :, :6]                                             # (4, 6, 6)
+        J = np.take_along_axis(J_full, self._full_cols[:, None, :], axis=2)  # (4, 6, 6)
+        J_head = Js[_NUM_FULL][:3, self._head_cols]                      # (3, 2)
+        X_head = Js[_NUM_FULL][:3, :6]                                   # (3, 6) = [E3 0]
+
+        Jinv, s_min, lam2 = self.damped_inverse(J)
+        Jinv_head, s_min_h, lam2_h = self.damped_inverse(J_head)
+
+        # Commands.
+        V_ref = np.empty((_NUM_FULL, 6))
+        for i, limb in enumerate(LIMBS[:_NUM_FULL]):
+            o = _TWIST_OFFSET[limb.target]
+            V_ref[i] = twists[o:o + 6]
+        if support_right:
+            V_ref[0] = 0.0
+        if support_left:
+            V_ref[1] = 0.0
+        o = _TWIST_OFFSET["head"]
+        w_head_ref = twists[o:o + 3].copy()
+        o = _TWIST_OFFSET["torso"]
+        V_B_ref = twists[o:o + 6]
+
+        # Eq. (3).
+        A_limbs = np.swapaxes(A_G[:, self._full_cols], 0, 1)              # (4, 6, 6)
+        AJ = np.matmul(A_limbs, Jinv)                                     # A_i J_i^#
+        AJ_head = A_G[:, self._head_cols] @ Jinv_head                     # (6, 3)
+        A_bar = A_G[:, :6] - np.matmul(AJ, X).sum(axis=0) - AJ_head @ X_head
+        c = np.matmul(AJ, V_ref[:, :, None]).sum(axis=0)[:, 0] + AJ_head @ w_head_ref
+        h_ref = np.empty(6)
+        h_ref[:3] = self.L_ref
+        h_ref[3:] = mass * self.k * (r_ref - p_G)
+        rows = self.selected_rows
+        SA = A_bar[rows]
+        b = (h_ref - c)[rows]
+        r = b - SA @ V_B_ref
+        try:
+            y = np.linalg.solve(SA @ SA.T, r)
+            V_B = V_B_ref + SA.T @ y
+        except np.linalg.LinAlgError:  # rank-deficient S A_bar: least-squares fallback
+            V_B = V_B_ref + np.linalg.pinv(SA) @ r
+
+        # Eq. (2).
+        theta = np.matmul(Jinv, (V_ref - np.matmul(X, V_B))[:, :, None])[:, :, 0]   # (4, 6)
+        theta_head = Jinv_head @ (w_head_ref - X_head @ V_B)
+        v = np.zeros(self.nv)
+        v[:6] = V_B
+        v[self._full_cols] = theta
+        v[self._head_cols] = theta_head
+        h = A_G @ v
+        return RmcSolution(
+            v=v, V_B=V_B.copy(),
+            theta_dot={**{l.name: theta[i] for i, l in enumerate(LIMBS[:_NUM_FULL])}, "head": theta_head},
+            h_ref=h_ref, h=h, selected_rows=rows, com=p_G, mass=mass,
+            V_ref={**{l.name: V_ref[i] for i, l in enumerate(LIMBS[:_NUM_FULL])}, "head": w_head_ref,
+                   "torso": V_B_ref.copy()},
+            sigma_min=np.r_[s_min, s_min_h], damping_sq=np.r_[lam2, lam2_h], A_G=A_G)
+
+    def integrate(self, q, v, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(q_next, at_limit)``: one explicit step of ``v`` from ``q``, joints clamped."""
+        q_next = np.empty(self.nq)
+        q_next[:4] = quaternion_step(q[:4], v[:3], dt)
+        q_next[4:7] = q[4:7] + dt * v[3:6]
+        joints = q[7:] + dt * v[6:]
+        np.clip(joints, self.q_lower, self.q_upper, out=joints)
+        q_next[7:] = joints
+        at_limit = (joints <= self.q_lower) | (joints >= self.q_upper)
+        return q_next, at_limit
+
+    def step(self, q, twists36, r_ref, support_left: bool, support_right: bool,
+             dt: float) -> tuple[np.ndarray, RmcSolution]:
+        """Solves at ``q`` and integrates one step ``dt`` (s): ``(q_next, solution)``.
+
+        The solution's ``at_limit``, ``v_realized`` and ``h_realized`` describe the
+        clamped step (see the module docstring).
+        """
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"dt: must be a positive time step in s, got {dt!r}")
+        sol = self.solve(q, twists36, r_ref, support_left, support_right)
+        q = np.asarray(q, dtype=float)
+        q_next, at_limit = self.integrate(q, sol.v, dt)
+        sol.at_limit = at_limit
+        if at_limit.any():
+            v_real = sol.v.copy()
+            v_real[6:] = (q_next[7:] - q[7:]) / dt
+            sol.v_realized = v_real
+            sol.h_realized = sol.A_G @ v_real
+        else:
+            sol.v_realized = sol.v
+            sol.h_realized = sol.h
+        return q_next, sol
+
+
+def zmp_from_momentum(com: np.ndarray, P_dot: np.ndarray, mass: float, ground_height: float = 0.0,
+                      g: float = GRAVITY) -> np.ndarray:
+    """The ZMP (2, m) on the plane z = ``ground_height`` from the CoM and the rate of linear
+    momentum, neglecting the rate of angular momentum about the CoM:
+    ``p_zmp = p_c,xy - (z_c - z_g) * Pdot_xy / (Pdot_z + m g)``. With ``P_dot = 0`` it is
+    the CoM's ground projection."""
+    fz = float(P_dot[2]) + mass * g
+    if fz <= 1e-9 * mass * g:  # free fall or worse: no ZMP, fall back to the projection
+        return np.array([com[0], com[1]])
+    h = float(com[2]) - ground_height
+    return np.array([com[0] - h * float(P_dot[0]) / fz, com[1] - h * float(P_dot[1]) / fz])
+
+
+__all__ = ["ResolvedMomentumControl", "RmcSolution", "Limb", "LIMBS", "LIMB_NAMES", "HELD_JOINTS",
+           "MOMENTUM_COMPONENTS", "MOMENTUM_ROW", "DEFAULT_SELECTION", "selection_rows",
+           "quaternion_step", "zmp_from_momentum"]

@@ -1,0 +1,2 @@
+base: standing
+duraton: 3.0

@@ -1,0 +1,2 @@
+base: standing
+duration: -1.0

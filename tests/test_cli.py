@@ -1,0 +1,45 @@
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from diagrams.cli import main
+
+HERE = Path(__file__).parent / "scenarios"
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "diagrams.cli", *args], capture_output=True, text=True,
+                          cwd=Path(__file__).parent.parent, timeout=600)
+
+
+@pytest.mark.parametrize("name, field", [("misspelt_field.yaml", "duraton"), ("negative_duration.yaml", "duration")])
+def test_bad_scenario_exits_2_with_one_line_naming_the_field(name, field):
+    r = run_cli("simulate", str(HERE / name))
+    assert r.returncode == 2
+    assert field in r.stderr
+    assert "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_bad_duration_flag_exits_2(capsys):
+    assert main(["simulate", "standing", "--duration", "-3"]) == 2
+    assert "--duration" in capsys.readouterr().err
+
+
+def test_simulate_writes_log_and_plot(tmp_path):
+    log, plot = tmp_path / "s.npz", tmp_path / "s.png"
+    assert main(["simulate", "standing", "--duration", "1", "--log", str(log), "--plot", str(plot), "--quiet"]) == 0
+    data = np.load(log)
+    assert data["zmp"].shape == (len(data["t"]), 2)
+    assert np.allclose(np.diff(data["t"]), 0.005)
+    assert plot.stat().st_size > 10_000
+
+
+def test_fall_exits_1(tmp_path):
+    push = tmp_path / "shove.yaml"
+    push.write_text("base: standing\nduration: 3.0\n"
+                    "disturbances: [{start: 0.5, end: 0.8, body: waist, force: [1500.0, 0.0, 0.0]}]\n")
+    assert main(["simulate", str(push), "--quiet"]) == 1

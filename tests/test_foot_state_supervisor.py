@@ -1,0 +1,162 @@
+"""FootStateSupervisor LeafSystem: ports, initial outputs, and ticks equal to the machine's."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from systems.foot_state_machine import (
+    NUM_TWISTS,
+    FootStateMachine,
+    SupervisorInputs,
+    SupervisorParams,
+    SupervisorReason,
+    SupportState,
+)
+from systems.foot_state_supervisor import FootStateSupervisor
+
+DT = 0.005
+PARAMS = SupervisorParams()
+SOLES = np.array([0.0, 0.095, 0.0, 0.0, 0.05, -0.095, 0.0, 0.1])  # left, right [x, y, z, yaw]
+R_REF_INITIAL = np.array([0.04, 0.0, 0.78])
+RIGHT_VZ = 6 * 4 + 5
+RIGHT_VX = 6 * 4 + 3
+LEFT_VX = 6 * 5 + 3
+
+INPUT_SIZES = {"operator_twists": 36, "return_to_cs": 1, "foot_normal_forces": 2,
+               "zmp": 2, "sole_poses": 8}
+OUTPUT_SIZES = {"support_state": 1, "r_ref": 3, "gated_twists": 36, "support_feet": 2,
+                "reason": 1}
+
+
+def fix_inputs(system, context, twists, return_to_cs, forces, zmp, soles=SOLES):
+    system.get_operator_twists_input_port().FixValue(context, twists)
+    system.get_return_to_cs_input_port().FixValue(context, [return_to_cs])
+    system.get_foot_normal_forces_input_port().FixValue(context, forces)
+    system.get_zmp_input_port().FixValue(context, zmp)
+    system.get_sole_poses_input_port().FixValue(context, soles)
+
+
+def machine_inputs(twists, return_to_cs, forces, zmp, soles=SOLES):
+    return SupervisorInputs(twists=np.asarray(twists, float), return_to_cs=return_to_cs > 0.5,
+                            fz_l=forces[0], fz_r=forces[1], zmp=np.asarray(zmp, float),
+                            left_sole=soles[:4], right_sole=soles[4:])
+
+
+def outputs_of(system, context):
+    return {name: system.GetOutputPort(name).Eval(context).copy() for name in OUTPUT_SIZES}
+
+
+def assert_outputs_match(system_out, machine_out):
+    assert system_out["support_state"][0] == float(machine_out.state)
+    np.testing.assert_array_equal(system_out["r_ref"], machine_out.r_ref)
+    np.testing.assert_array_equal(system_out["gated_twists"], machine_out.gated_twists)
+    np.testing.assert_array_equal(
+        system_out["support_feet"],
+        [float(machine_out.left_is_support), float(machine_out.right_is_support)])
+    assert system_out["reason"][0] == float(machine_out.reason)
+
+
+def scripted_step(k):
+    """Inputs of tick k of a stepping scenario: shift right, lift right, move, touch down, CS."""
+    twists = np.zeros(NUM_TWISTS)
+    twists[0] = 0.1  # the head turns all along
+    forces, zmp, return_to_cs = [290.0, 290.0], [0.03, 0.0], 0.0
+    if k < 100:  # press the right foot down: CS -> RBS, r_ref toward the right sole
+        twists[RIGHT_VZ] = -0.05
+    elif k < 1400:  # back to CS (T10), then a right lift: LBS, r_ref left, LS once unloaded
+        twists[RIGHT_VZ] = 0.05
+        twists[LEFT_VX] = 0.02  # refused while both feet support, then as the LS support
+        return_to_cs = 1.0 if k < 110 else 0.0
+        forces = [560.0, 20.0] if k > 900 else [290.0, 290.0]
+        zmp = [0.0125, 0.085]
+    elif k < 1500:  # LS: the free right foot moves forward
+        twists[RIGHT_VX] = 0.05
+        forces = [560.0, 0.0]
+        zmp = [0.0125, 0.085]
+        return_to_cs = 1.0 if k < 1410 else 0.0  # refused: right foot is free
+    else:  # put the right foot down until it carries the threshold
+        twists[RIGHT_VZ] = -0.02
+        forces = [560.0 - (k - 1500), float(k - 1500)]
+        zmp = [0.0125, 0.085]
+    return twists, return_to_cs, forces, zmp
+
+
+def test_ports_are_named_sized_and_kept():
+    system = FootStateSupervisor(PARAMS, R_REF_INITIAL)
+    assert system.num_input_ports() == len(INPUT_SIZES)
+    assert system.num_output_ports() == len(OUTPUT_SIZES)
+    for name, size in INPUT_SIZES.items():
+        port = getattr(system, f"get_{name}_input_port")()
+        assert port.get_name() == name and port.size() == size
+        assert port.get_index() == system.GetInputPort(name).get_index()
+    for name, size in OUTPUT_SIZES.items():
+        port = getattr(system, f"get_{name}_output_port")()
+        assert port.get_name() == name and port.size() == size
+        assert port.get_index() == system.GetOutputPort(name).get_index()
+    period = system.GetUniquePeriodicDiscreteUpdateAttribute()
+    assert period.period_sec() == DT and period.offset_sec() == 0.0
+
+
+@pytest.mark.parametrize("state, feet", [(SupportState.CS, [1.0, 1.0]),
+                                         (SupportState.LS, [1.0, 0.0]),
+                                         (SupportState.RS, [0.0, 1.0])])
+def test_outputs_before_the_first_tick_are_the_initial_values(state, feet):
+    system = FootStateSupervisor(PARAMS, R_REF_INITIAL, state)
+    context = system.CreateDefaultContext()
+    out = outputs_of(system, context)  # no input is needed: outputs copy the state
+    assert out["support_state"][0] == float(state)
+    np.testing.assert_array_equal(out["r_ref"], R_REF_INITIAL)
+    np.testing.assert_array_equal(out["gated_twists"], np.zeros(NUM_TWISTS))
+    np.testing.assert_array_equal(out["support_feet"], feet)
+    assert out["reason"][0] == float(SupervisorReason.NONE)
+
+
+def test_forced_updates_follow_the_machine_through_a_stepping_scenario():
+    system = FootStateSupervisor(PARAMS, R_REF_INITIAL)
+    context = system.CreateDefaultContext()
+    machine = FootStateMachine(PARAMS, R_REF_INITIAL)
+    discrete = system.AllocateDiscreteVariables()
+    visited = []
+    for k in range(1600):
+        twists, return_to_cs, forces, zmp = scripted_step(k)
+        fix_inputs(system, context, twists, return_to_cs, forces, zmp)
+        system.CalcForcedDiscreteVariableUpdate(context, discrete)
+        context.SetDiscreteState(discrete)
+        expected = machine.step(machine_inputs(twists, return_to_cs, forces, zmp), DT)
+        out = outputs_of(system, context)
+        assert_outputs_match(out, expected)
+        if not visited or visited[-1] != expected.state:
+            visited.append(expected.state)
+    # The scenario really steps: CS -> RBS -> CS -> LBS -> LS -> LBS.
+    assert visited == [SupportState.RBS, SupportState.CS, SupportState.LBS, SupportState.LS,
+                       SupportState.LBS]
+
+
+def test_simulator_ticks_every_period():
+    system = FootStateSupervisor(PARAMS, R_REF_INITIAL)
+    simulator = Simulator(system)
+    context = simulator.get_mutable_context()
+    twists = np.zeros(NUM_TWISTS)
+    twists[RIGHT_VZ] = 0.05  # right lift: CS -> LBS, r_ref toward the left sole
+    fix_inputs(system, context, twists, 0.0, [290.0, 290.0], [0.03, 0.0])
+    machine = FootStateMachine(PARAMS, R_REF_INITIAL)
+    n = 40
+    simulator.AdvanceTo(n * DT)  # periodic updates at t = 0, DT, ..., (n - 1) DT
+    for _ in range(n):
+        expected = machine.step(machine_inputs(twists, 0.0, [290.0, 290.0], [0.03, 0.0]), DT)
+    out = outputs_of(system, context)
+    assert_outputs_match(out, expected)
+    assert out["support_state"][0] == float(SupportState.LBS)
+    assert out["reason"][0] == float(SupervisorReason.LIFT_WAITS_R_REF_NOT_AT_LEFT_CENTRE)
+
+
+@pytest.mark.parametrize("value, expected", [(0.4, SupportState.LBS), (0.6, SupportState.CS)])
+def test_return_to_cs_is_requested_above_one_half(value, expected):
+    system = FootStateSupervisor(PARAMS, [0.0125, 0.085, 0.78], SupportState.LBS)
+    context = system.CreateDefaultContext()
+    fix_inputs(system, context, np.zeros(NUM_TWISTS), value, [290.0, 290.0], [0.03, 0.0],
+               soles=np.array([0.0, 0.095, 0.0, 0.0, 0.0, -0.095, 0.0, 0.0]))
+    discrete = system.AllocateDiscreteVariables()
+    system.CalcForcedDiscreteVariableUpdate(context, discrete)
+    context.SetDiscreteState(discrete)
+    assert system.get_support_state_output_port().Eval(context)[0] == float(expected)

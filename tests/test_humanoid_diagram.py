@@ -1,0 +1,86 @@
+"""The standing humanoid: issue 2's numbers, from a 10 s closed-loop simulation."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
+from diagrams.scenario import load_scenario
+from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_world
+
+G = 9.81
+MASS = 58.0
+
+
+@pytest.fixture(scope="module")
+def standing_log():
+    result = simulate(MakeHumanoidDiagram(load_scenario("standing")), duration=10.0)
+    assert not result.fell, result.fall_reason
+    return result.log
+
+
+def support_hull(log, i):
+    pts = np.r_[sole_polygon_in_world("left", log["p_l_sole"][i], log["rpy_l_sole"][i, 2]),
+                sole_polygon_in_world("right", log["p_r_sole"][i], log["rpy_r_sole"][i, 2])]
+    return convex_hull(pts)
+
+
+def test_log_is_sampled_every_5_ms_with_the_documented_keys(standing_log):
+    log = standing_log
+    n = len(log["t"])
+    assert log["t"][0] == pytest.approx(0.005) and np.allclose(np.diff(log["t"]), 0.005)
+    shapes = {"zmp": (n, 2), "com": (n, 3), "com_ref": (n, 3), "support_state": (n,), "fz_l": (n,),
+              "fz_r": (n,), "wrench_l": (n, 6), "wrench_r": (n, 6), "p_l_sole": (n, 3), "p_r_sole": (n, 3),
+              "p_waist": (n, 3), "rpy_l_sole": (n, 3), "rpy_r_sole": (n, 3), "rpy_waist": (n, 3)}
+    for key, shape in shapes.items():
+        assert log[key].shape == shape, key
+    assert set(log["support_state"]) == {"CS"}
+    np.testing.assert_array_equal(log["fz_l"], log["wrench_l"][:, 5])
+
+
+def test_waist_height_drift_under_5_mm_after_first_second(standing_log):
+    z = standing_log["p_waist"][standing_log["t"] >= 1.0, 2]
+    assert np.ptp(z) < 0.005
+
+
+def test_total_normal_force_within_2_percent_of_weight(standing_log):
+    log = standing_log
+    fz = (log["fz_l"] + log["fz_r"])[log["t"] >= 1.0]
+    assert np.all(np.abs(fz - MASS * G) < 0.02 * MASS * G)
+    # and each foot carries about half in CS
+    assert np.all(np.abs(log["fz_l"][log["t"] >= 1.0] - 0.5 * MASS * G) < 0.05 * MASS * G)
+
+
+def test_zmp_inside_support_polygon_throughout(standing_log):
+    log = standing_log
+    assert np.all(np.isfinite(log["zmp"]))
+    for i in range(0, len(log["t"]), 10):
+        assert distance_inside_polygon(log["zmp"][i], support_hull(log, i)) > 0.0, log["t"][i]
+
+
+def test_zmp_within_1_cm_of_com_projection_after_2_s(standing_log):
+    log = standing_log
+    late = log["t"] >= 2.0
+    assert np.max(np.linalg.norm(log["zmp"][late] - log["com"][late, :2], axis=1)) < 0.01
+
+
+def test_soles_do_not_move(standing_log):
+    log = standing_log
+    for key in ("p_l_sole", "p_r_sole"):
+        assert np.max(np.abs(log[key] - log[key][0])) < 1e-3
+
+
+def test_forward_push_moves_zmp_and_robot_stays_up():
+    scenario = load_scenario(str(Path(__file__).parent / "scenarios" / "push_forward.yaml"))
+    pushed = simulate(MakeHumanoidDiagram(scenario))
+    assert not pushed.fell
+    quiet = load_scenario("standing")
+    quiet.duration = scenario.duration
+    calm = simulate(MakeHumanoidDiagram(quiet))
+    window = (pushed.log["t"] > 2.0) & (pushed.log["t"] < 3.0)
+    deviation = np.abs(pushed.log["zmp"][window, 0] - calm.log["zmp"][window, 0]).max()
+    assert deviation > 0.01  # the push moves the measured ZMP by more than a centimetre
+    # a forward push on the waist moves the ZMP forward first
+    i = np.argmax(np.abs(pushed.log["zmp"][window, 0] - calm.log["zmp"][window, 0]))
+    assert pushed.log["zmp"][window, 0][i] > calm.log["zmp"][window, 0][i]
+    assert abs(pushed.log["p_waist"][-1, 2] - calm.log["p_waist"][-1, 2]) < 0.01

@@ -1,0 +1,39 @@
+import numpy as np
+import pytest
+from pydrake.math import RollPitchYaw
+from pydrake.multibody.plant import MultibodyPlant
+
+from systems.humanoid_model import add_humanoid
+from systems.leg_ik import leg_ik
+
+
+@pytest.fixture(scope="module")
+def plant():
+    p = MultibodyPlant(0.0)
+    add_humanoid(p)
+    p.Finalize()
+    return p
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_ik_inverts_forward_kinematics(plant, seed):
+    rng = np.random.default_rng(seed)
+    context = plant.CreateDefaultContext()
+    q = np.zeros(plant.num_positions())
+    q[:4] = RollPitchYaw(*rng.uniform(-0.2, 0.2, 3)).ToQuaternion().wxyz()
+    q[4:7] = rng.uniform(-0.1, 0.1, 3)
+    legs = rng.uniform(-0.3, 0.3, 12)
+    legs[[3, 9]] = rng.uniform(0.2, 1.5, 2)
+    q[7:19] = legs
+    plant.SetPositions(context, q)
+    X_WB = plant.GetBodyByName("waist").EvalPoseInWorld(context)
+    for side, frame, sl in (("right", "r_sole", slice(7, 13)), ("left", "l_sole", slice(13, 19))):
+        X_WS = plant.GetFrameByName(frame).CalcPoseInWorld(context)
+        sol = leg_ik(side, X_WB.translation(), X_WB.rotation().matrix(), X_WS.translation(),
+                     X_WS.rotation().matrix())
+        np.testing.assert_allclose(sol, q[sl], atol=1e-9)
+
+
+def test_out_of_reach_stretches_the_knee():
+    sol = leg_ik("left", np.array([0, 0.095, 1.0]), np.eye(3), np.array([0, 0.095, 0]), np.eye(3))
+    assert sol[3] == 0.0 and np.all(np.isfinite(sol))

@@ -1,0 +1,67 @@
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from diagrams.scenario import ScenarioError, load_scenario, shipped_scenarios
+
+HERE = Path(__file__).parent / "scenarios"
+
+
+def write(tmp_path, text):
+    path = tmp_path / "s.yaml"
+    path.write_text(textwrap.dedent(text))
+    return str(path)
+
+
+def test_standing_is_shipped_with_the_defaults():
+    assert "standing" in shipped_scenarios()
+    s = load_scenario("standing")
+    assert s.duration == 10.0 and s.plant_time_step == 0.005 and s.operator == []
+    assert s.rmc.k == 10.0 and s.rmc.selection == ["Px", "Py", "Pz", "Lz"]
+
+
+def test_base_then_override_merges_field_by_field(tmp_path):
+    s = load_scenario(write(tmp_path, """
+        base: standing
+        duration: 2.5
+        pd_gains: {legs: {kp: 123.0, kd: 4.0}, chest: {kp: 1.0, kd: 0.0}, neck: {kp: 1.0, kd: 0.0},
+                   arms: {kp: 1.0, kd: 0.0}, hands: {kp: 1.0, kd: 0.0}}
+        supervisor: {force_threshold: 60.0}
+        """))
+    assert s.duration == 2.5 and s.base == "standing"
+    assert s.pd_gains["legs"].kp == 123.0
+    assert s.supervisor.force_threshold == 60.0 and s.supervisor.zmp_margin == 0.01
+
+
+def test_misspelt_field_names_the_field_and_the_allowed_ones():
+    with pytest.raises(ScenarioError, match=r"unknown field 'duraton'.*allowed: .*duration"):
+        load_scenario(str(HERE / "misspelt_field.yaml"))
+
+
+def test_negative_duration_names_the_field():
+    with pytest.raises(ScenarioError, match=r"^duration: -1.0 is not allowed"):
+        load_scenario(str(HERE / "negative_duration.yaml"))
+
+
+@pytest.mark.parametrize("text, field", [
+    ("duration: fast", "duration: expected a number"),
+    ("disturbances: [{start: 0.0, end: 1.0, body: waist}]", "disturbances[0]: missing field 'force'"),
+    ("disturbances: [{start: 1.0, end: 0.5, body: waist, force: [1, 0, 0]}]", "disturbances[0].start/end"),
+    ("contact_approximation: tamsi", "contact_approximation: 'tamsi' is not allowed; must be one of lagged"),
+    ("rmc: {selection: [Px, Qz]}", "rmc.selection"),
+    ("stance: {joints: {l_knee: 0.3}}", "stance.joints.l_knee"),
+    ("operator: [{start: 0.0, end: 1.0, target: rigth_foot, mode: translate, lever: [0, 0, 1]}]",
+     "operator[0].target"),
+    ("pd_gains: {legs: {kp: -1.0, kd: 1.0}}", "pd_gains"),
+    ("base: nonexistent", "shipped"),
+])
+def test_bad_fields_are_named(tmp_path, text, field):
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(write(tmp_path, text))
+    assert field in str(e.value)
+
+
+def test_unknown_scenario_lists_the_shipped_ones():
+    with pytest.raises(ScenarioError, match="standing"):
+        load_scenario("no_such_scenario")
