@@ -309,16 +309,57 @@ class ResolvedMomentumControl:
         return A, p_G, float(M[3, 3])
 
     def damped_inverse(self, J: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(J^#, s_min, lambda^2)`` for one (m x n) or a stack (..., m x n) of Jacobians."""
+        """``(J^#, s_min, lambda^2)`` for a stack (n, 6, 6) of Jacobians (general, by SVD).
+
+        ``J^# = V diag(s / (s^2 + lambda^2)) U^T = J^T (J J^T + lambda^2 E)^-1``.
+        """
         U, s, Vt = np.linalg.svd(J, full_matrices=False)
         s_min = s[..., -1]
-        eps = self.singular_threshold
-        lam2 = np.where(s_min < eps, self.damping ** 2 * (1.0 - (s_min / eps) ** 2), 0.0)
-        denom = s * s + lam2[..., None]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            gain = np.where(denom > 1e-300, s / denom, 0.0)
+        lam2 = self._lambda_sq(s_min)
+        gain = s / np.maximum(s * s + lam2[..., None], 1e-300)   # s = 0 (undamped): gain 0
         Jinv = np.matmul(np.swapaxes(Vt, -1, -2) * gain[..., None, :], np.swapaxes(U, -1, -2))
         return Jinv, s_min, lam2
+
+    def _lambda_sq(self, s_min: np.ndarray) -> np.ndarray:
+        eps = self.singular_threshold
+        return np.where(s_min < eps, self.damping ** 2 * (1.0 - (s_min / eps) ** 2), 0.0)
+
+    def _damped_inverse_fast(self, J: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`damped_inverse` for the (4, 6, 6) limb stack, cheaper in the usual case.
+
+        ``s_min^2`` is the smallest eigenvalue of ``J J^T``; undamped limbs (all of them,
+        away from singularities) get the exact inverse ``inv(J)``.
+        """
+        G = np.matmul(J, np.swapaxes(J, 1, 2))
+        ev = np.linalg.eigvalsh(G)[:, 0]
+        s_min = np.sqrt(np.maximum(ev, 0.0))
+        lam2 = self._lambda_sq(s_min)
+        try:
+            if not lam2.any():
+                return np.linalg.inv(J), s_min, lam2
+            Jinv = np.matmul(np.swapaxes(J, 1, 2), np.linalg.inv(G + lam2[:, None, None] * self._eye6))
+            return Jinv, s_min, lam2
+        except np.linalg.LinAlgError:   # exactly singular and undamped (damping = 0)
+            return self.damped_inverse(J)
+
+    def _head_inverse(self, J: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """Damped least-squares inverse (2 x 3) of the head's 3x2 angular Jacobian, in floats."""
+        a, b = J[:, 0], J[:, 1]
+        g00 = float(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+        g11 = float(b[0] * b[0] + b[1] * b[1] + b[2] * b[2])
+        g01 = float(a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+        half_tr, det = 0.5 * (g00 + g11), g00 * g11 - g01 * g01
+        ev_min = half_tr - math.sqrt(max(half_tr * half_tr - det, 0.0))
+        s_min = math.sqrt(max(ev_min, 0.0))
+        eps = self.singular_threshold
+        lam2 = self.damping ** 2 * (1.0 - (s_min / eps) ** 2) if s_min < eps else 0.0
+        g00 += lam2
+        g11 += lam2
+        det = g00 * g11 - g01 * g01
+        if det <= 1e-300:
+            return np.zeros((2, 3)), s_min, lam2
+        inv = np.array([[g11, -g01], [-g01, g00]]) / det
+        return inv @ J.T, s_min, lam2
 
     # ------------------------------------------------------------ the solve
 

@@ -2,3 +2,23 @@ import os
 
 os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+def make_local_meshcat():
+    """A Meshcat server on localhost for tests.
+
+    The suite runs with DRAKE_ALLOW_NETWORK=none, which also disables Meshcat;
+    Meshcat only listens on localhost, so its construction alone is allowed here
+    (``DRAKE_ALLOW_NETWORK=meshcat`` for that call: still no package downloads).
+    """
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    saved = os.environ.get("DRAKE_ALLOW_NETWORK")
+    os.environ["DRAKE_ALLOW_NETWORK"] = "meshcat"
+    try:
+        return Meshcat(MeshcatParams(host="localhost"))
+    finally:
+        if saved is None:
+            del os.environ["DRAKE_ALLOW_NETWORK"]
+        else:
+            os.environ["DRAKE_ALLOW_NETWORK"] = saved

@@ -5,7 +5,7 @@ import struct
 
 import numpy as np
 import pytest
-from pydrake.geometry import Meshcat
+from conftest import make_local_meshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
@@ -232,7 +232,7 @@ def _packb(o):
 
 @pytest.fixture(scope="module")
 def meshcat():
-    return Meshcat()
+    return make_local_meshcat()
 
 
 @pytest.fixture
@@ -307,7 +307,7 @@ def test_meshcat_source_drives_input_device(meshcat, source):
 
 def test_meshcat_gamepad():
     # A fresh Meshcat: gamepad status cannot be "disconnected" again.
-    meshcat = Meshcat()
+    meshcat = make_local_meshcat()
     src = MeshcatJoystickSource(meshcat)
     buttons = [0.0] * 17
     # left stick pushed forward (axis 1 = -1) and right; right trigger half, bumper held.
