@@ -257,6 +257,13 @@ class ResolvedMomentumControl:
         # Columns of the 6-DOF limbs, stacked: (4, 6).
         self._full_cols = np.array(self._cols[:_NUM_FULL])
         self._head_cols = self._cols[_NUM_FULL]
+        # Fancy indices picking J_i = J_full[i][:, cols_i] out of the (4, 6, nv) stack.
+        self._I0 = np.arange(_NUM_FULL)[:, None, None]
+        self._I1 = np.arange(6)[None, :, None]
+        self._I2 = self._full_cols[:, None, :]
+        self._twist_index = np.array([np.arange(6) + _TWIST_OFFSET[l.target] for l in LIMBS[:_NUM_FULL]])
+        self._head_twist = np.arange(3) + _TWIST_OFFSET["head"]
+        self._torso_twist = np.arange(6) + _TWIST_OFFSET["torso"]
         self.q_lower = plant.GetPositionLowerLimits()[7:].copy()
         self.q_upper = plant.GetPositionUpperLimits()[7:].copy()
         self._zero3 = np.zeros(3)
@@ -367,62 +374,56 @@ class ResolvedMomentumControl:
         """Eqs. (2), (3), (5) at configuration ``q`` (nq) for the 36 target twists.
 
         ``r_ref`` (3, m): the CoM reference; ``support_left``/``support_right``: support
-        feet, whose commands are replaced by zero.
+        feet, whose commands are replaced by zero. Raises ValueError naming the argument
+        for a wrong shape or a non-finite value.
         """
-        q = _vector(q, self.nq, "q")
-        twists = _vector(twists36, 6 * len(TARGETS), "twists36")
-        r_ref = _vector(r_ref, 3, "r_ref")
+        q = self._checked(q, self.nq, "q")
+        twists = self._checked(twists36, 6 * len(TARGETS), "twists36")
+        r_ref = self._checked(r_ref, 3, "r_ref")
         plant, ctx, W = self._plant, self._context, self._world
         plant.SetPositions(ctx, q)
         A_G, p_G, mass = self.centroidal_momentum_matrix()
 
-        # Jacobians of the end effectors: (6 x nv) each; base columns are X_i.
+        # Jacobians of the end effectors: (6 x nv) each; their base columns are X_i.
         Js = [plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, f, self._zero3, W, W)
               for f in self._frames]
         J_full = np.array(Js[:_NUM_FULL])                                # (4, 6, nv)
         X = J_full[:, :, :6]                                             # (4, 6, 6)
-        J = np.take_along_axis(J_full, self._full_cols[:, None, :], axis=2)  # (4, 6, 6)
+        J = J_full[self._I0, self._I1, self._I2]                         # (4, 6, 6) limb columns
         J_head = Js[_NUM_FULL][:3, self._head_cols]                      # (3, 2)
         X_head = Js[_NUM_FULL][:3, :6]                                   # (3, 6) = [E3 0]
 
-        Jinv, s_min, lam2 = self.damped_inverse(J)
-        Jinv_head, s_min_h, lam2_h = self.damped_inverse(J_head)
+        Jinv, s_min, lam2 = self._damped_inverse_fast(J)
+        Jinv_head, s_min_h, lam2_h = self._head_inverse(J_head)
 
-        # Commands.
-        V_ref = np.empty((_NUM_FULL, 6))
-        for i, limb in enumerate(LIMBS[:_NUM_FULL]):
-            o = _TWIST_OFFSET[limb.target]
-            V_ref[i] = twists[o:o + 6]
+        # Commands: support feet zeroed; the head's angular part; the torso is V_B_ref.
+        V_ref = twists[self._twist_index]                                # (4, 6)
         if support_right:
             V_ref[0] = 0.0
         if support_left:
             V_ref[1] = 0.0
-        o = _TWIST_OFFSET["head"]
-        w_head_ref = twists[o:o + 3].copy()
-        o = _TWIST_OFFSET["torso"]
-        V_B_ref = twists[o:o + 6]
+        w_head_ref = twists[self._head_twist]
+        V_B_ref = twists[self._torso_twist]
 
         # Eq. (3).
-        A_limbs = np.swapaxes(A_G[:, self._full_cols], 0, 1)              # (4, 6, 6)
+        A_limbs = A_G[:, self._full_cols].transpose(1, 0, 2)              # (4, 6, 6)
         AJ = np.matmul(A_limbs, Jinv)                                     # A_i J_i^#
         AJ_head = A_G[:, self._head_cols] @ Jinv_head                     # (6, 3)
         A_bar = A_G[:, :6] - np.matmul(AJ, X).sum(axis=0) - AJ_head @ X_head
         c = np.matmul(AJ, V_ref[:, :, None]).sum(axis=0)[:, 0] + AJ_head @ w_head_ref
         h_ref = np.empty(6)
         h_ref[:3] = self.L_ref
-        h_ref[3:] = mass * self.k * (r_ref - p_G)
+        h_ref[3:] = (mass * self.k) * (r_ref - p_G)
         rows = self.selected_rows
         SA = A_bar[rows]
-        b = (h_ref - c)[rows]
-        r = b - SA @ V_B_ref
+        r = (h_ref - c)[rows] - SA @ V_B_ref
         try:
-            y = np.linalg.solve(SA @ SA.T, r)
-            V_B = V_B_ref + SA.T @ y
+            V_B = V_B_ref + SA.T @ np.linalg.solve(SA @ SA.T, r)
         except np.linalg.LinAlgError:  # rank-deficient S A_bar: least-squares fallback
             V_B = V_B_ref + np.linalg.pinv(SA) @ r
 
         # Eq. (2).
-        theta = np.matmul(Jinv, (V_ref - np.matmul(X, V_B))[:, :, None])[:, :, 0]   # (4, 6)
+        theta = np.matmul(Jinv, (V_ref - X @ V_B)[:, :, None])[:, :, 0]  # (4, 6)
         theta_head = Jinv_head @ (w_head_ref - X_head @ V_B)
         v = np.zeros(self.nv)
         v[:6] = V_B
@@ -430,12 +431,24 @@ class ResolvedMomentumControl:
         v[self._head_cols] = theta_head
         h = A_G @ v
         return RmcSolution(
-            v=v, V_B=V_B.copy(),
-            theta_dot={**{l.name: theta[i] for i, l in enumerate(LIMBS[:_NUM_FULL])}, "head": theta_head},
+            v=v, V_B=V_B,
+            theta_dot={"right_leg": theta[0], "left_leg": theta[1], "right_arm": theta[2],
+                       "left_arm": theta[3], "head": theta_head},
             h_ref=h_ref, h=h, selected_rows=rows, com=p_G, mass=mass,
-            V_ref={**{l.name: V_ref[i] for i, l in enumerate(LIMBS[:_NUM_FULL])}, "head": w_head_ref,
-                   "torso": V_B_ref.copy()},
-            sigma_min=np.r_[s_min, s_min_h], damping_sq=np.r_[lam2, lam2_h], A_G=A_G)
+            V_ref={"right_leg": V_ref[0], "left_leg": V_ref[1], "right_arm": V_ref[2],
+                   "left_arm": V_ref[3], "head": w_head_ref, "torso": V_B_ref},
+            sigma_min=np.append(s_min, s_min_h), damping_sq=np.append(lam2, lam2_h), A_G=A_G)
+
+    def _checked(self, value, size: int, name: str) -> np.ndarray:
+        x = np.asarray(value, dtype=float)
+        if x.shape != (size,):
+            if x.size == size and x.ndim == 2 and 1 in x.shape:   # a column or row vector
+                x = x.reshape(size)
+            else:
+                raise ValueError(f"{name}: expected a vector of {size} values, got shape {x.shape}")
+        if not math.isfinite(float(x.sum())):
+            raise ValueError(f"{name}: expected finite values, got {x}")
+        return x
 
     def integrate(self, q, v, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """``(q_next, at_limit)``: one explicit step of ``v`` from ``q``, joints clamped."""
