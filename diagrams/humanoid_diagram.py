@@ -20,10 +20,16 @@ from pydrake.multibody.plant import (AddMultibodyPlant, CoulombFriction, Multibo
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from diagrams.scenario import Scenario
 from systems.disturbance_forces import DisturbanceForces
+from systems.foot_state_machine import REASON_TEXT, SupervisorParams, SupervisorReason, SupportState
+from systems.foot_state_supervisor import FootStateSupervisor
+from systems.input_device import InputDevice
+from systems.joystick import TimelineSource
+from systems.meshcat_joystick import MeshcatJoystickSource
+from systems.rmc_motion_generator import RmcMotionGenerator
 from systems.foot_sensors import FootSensors
 from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, JOINT_NAMES, add_humanoid
 from systems.stance import com_target, sole_pose, solve_stance
@@ -34,7 +40,6 @@ GROUND_STIFFNESS = 1.0e6  # N/m, point-contact stiffness of the ground (the sole
 #: sole contacts (series stiffness k/2 each) under the robot's weight, so that the
 #: first sample already carries the weight and the ZMP is defined from t = 0.
 INITIAL_SOLE_PENETRATION = 58.0 * 9.81 / (8 * GROUND_STIFFNESS / 2)
-SUPPORT_STATE_NAMES = ("CS", "LBS", "LS", "RBS", "RS")
 
 
 @dataclass
@@ -116,12 +121,10 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False)
 
     station = HumanoidStation(scenario=scenario, diagram=None, plant=plant, scene_graph=scene_graph,
                               instance=instance, sensors=sensors, q0=q0, meshcat=meshcat)
-    _add_controllers(builder, station)
-
     log_ports = {name: sensors.GetOutputPort(name) for name in (
         "zmp", "com", "wrench_l", "wrench_r", "p_l_sole", "p_r_sole", "p_waist",
         "rpy_l_sole", "rpy_r_sole", "rpy_waist", "waist_angular_velocity")}
-    log_ports.update(station.systems.pop("_log_ports", {}))
+    log_ports.update(_add_controllers(builder, station, live=live))
     for name, port in log_ports.items():
         logger = LogVectorOutput(port, builder, publish_period=CONTROL_PERIOD)
         logger.set_name(f"log_{name}")
@@ -136,17 +139,57 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False)
     return station
 
 
-def _add_controllers(builder: DiagramBuilder, station: HumanoidStation) -> None:
-    """The control chain from operator to PD actuators (here: hold the initial posture)."""
-    plant = station.plant
-    q_joints0 = station.q0[7:]
-    hold = builder.AddSystem(ConstantVectorSource(np.r_[q_joints0, np.zeros(len(q_joints0))]))
-    hold.set_name("posture_hold")
-    builder.Connect(hold.get_output_port(), plant.get_desired_state_input_port(station.instance))
-    com0 = ConstantVectorSource(_com_of(plant, station.q0))
-    builder.AddSystem(com0)
-    com0.set_name("com_ref_hold")
-    station.systems["_log_ports"] = {"com_ref": com0.get_output_port()}
+def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live: bool) -> dict:
+    """The control chain: InputDevice -> FootStateSupervisor -> RMC generator -> plant PD actuators.
+
+    Returns the extra ports to log, by log key.
+    """
+    scenario, plant, sensors = station.scenario, station.plant, station.sensors
+    dev = scenario.input_device
+    if live:
+        if station.meshcat is None:
+            raise ValueError("live operation needs a Meshcat instance (--meshcat)")
+        source = MeshcatJoystickSource(station.meshcat)
+    else:
+        source = TimelineSource(scenario.operator)
+    device = builder.AddSystem(InputDevice(source, max_linear_speed=dev.max_linear_speed,
+                                           max_angular_speed=dev.max_angular_speed,
+                                           filter_cutoff=dev.filter_cutoff, period=CONTROL_PERIOD))
+    device.set_name("input_device")
+
+    sv = scenario.supervisor
+    com0 = _com_of(plant, station.q0)
+    supervisor = builder.AddSystem(FootStateSupervisor(
+        SupervisorParams(force_threshold=sv.force_threshold, zmp_margin=sv.zmp_margin,
+                         com_shift_speed=sv.com_shift_speed, max_linear_speed=dev.max_linear_speed),
+        r_ref_initial=com0, initial_state=SupportState[sv.initial_state], period_sec=CONTROL_PERIOD))
+    supervisor.set_name("foot_state_supervisor")
+    builder.Connect(device.get_target_twists_output_port(), supervisor.get_operator_twists_input_port())
+    builder.Connect(device.get_return_to_cs_output_port(), supervisor.get_return_to_cs_input_port())
+    builder.Connect(sensors.GetOutputPort("foot_normal_forces"), supervisor.get_foot_normal_forces_input_port())
+    builder.Connect(sensors.GetOutputPort("zmp"), supervisor.get_zmp_input_port())
+    builder.Connect(sensors.GetOutputPort("sole_poses"), supervisor.get_sole_poses_input_port())
+
+    rmc = builder.AddSystem(RmcMotionGenerator(scenario.rmc, station.q0, period=CONTROL_PERIOD))
+    rmc.set_name("rmc_motion_generator")
+    builder.Connect(supervisor.get_gated_twists_output_port(), rmc.GetInputPort("target_twists"))
+    builder.Connect(supervisor.get_r_ref_output_port(), rmc.GetInputPort("r_ref"))
+    builder.Connect(supervisor.get_support_feet_output_port(), rmc.GetInputPort("support_feet"))
+    builder.Connect(rmc.GetOutputPort("desired_state"), plant.get_desired_state_input_port(station.instance))
+
+    station.systems.update(input_device=device, supervisor=supervisor, rmc=rmc)
+    return {
+        "com_ref": rmc.GetOutputPort("com_ref"),
+        "zmp_ref": rmc.GetOutputPort("zmp_ref"),
+        "momentum_ref": rmc.GetOutputPort("momentum_ref"),
+        "q_ref": rmc.GetOutputPort("q_ref"),
+        "r_ref": supervisor.get_r_ref_output_port(),
+        "support_state_code": supervisor.get_support_state_output_port(),
+        "supervisor_reason_code": supervisor.get_reason_output_port(),
+        "operator_twists": device.get_target_twists_output_port(),
+        "lever_raw": device.get_lever_raw_output_port(),
+        "bad_input_count": device.get_bad_input_count_output_port(),
+    }
 
 
 def _com_of(plant: MultibodyPlant, q: np.ndarray) -> np.ndarray:
@@ -201,11 +244,11 @@ def collect_log(station: HumanoidStation, root_context) -> dict[str, np.ndarray]
         log[name] = log[name][keep[:len(log[name])]][:n]
     log["fz_l"] = log["wrench_l"][:, 5].copy()
     log["fz_r"] = log["wrench_r"][:, 5].copy()
-    if "support_state_code" in log:
-        codes = log.pop("support_state_code")[:, 0].astype(int)
-        log["support_state"] = np.array([SUPPORT_STATE_NAMES[c] for c in codes])
-    else:
-        log["support_state"] = np.full(n, "CS")
+    codes = log.pop("support_state_code")[:, 0].astype(int)
+    log["support_state"] = np.array([SupportState(c).name for c in codes])
+    reasons = log.pop("supervisor_reason_code")[:, 0].astype(int)
+    log["supervisor_reason"] = np.array([REASON_TEXT[SupervisorReason(c)] for c in reasons])
+    log["bad_input_count"] = log["bad_input_count"][:, 0]
     return log
 
 

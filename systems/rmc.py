@@ -33,7 +33,7 @@ Eq. (2)
     exact; near one (a stretched knee: ``s_min -> 0``) the joint rates stay below about
     ``1 / (2 damping)`` per unit of twist. ``damping`` (m) is the scenario's
     ``rmc.damping``, ``eps`` (m) is :attr:`ResolvedMomentumControl.singular_threshold`
-    (default 0.04 m, below the limbs' smallest singular value at half-sitting). The
+    (default 0.02 m; at half-sitting the legs' smallest singular value is 0.095 m, the arms' 0.050 m). The
     singular values mix angular and linear rows: the small one of a stretched leg is
     a linear (m/rad) direction, so both are lengths. While damped, an end effector no
     longer follows its command exactly (a support foot may creep); the momentum
@@ -219,7 +219,7 @@ class ResolvedMomentumControl:
     """
 
     def __init__(self, plant: MultibodyPlant, *, k: float = 10.0, selection=DEFAULT_SELECTION,
-                 L_ref=(0.0, 0.0, 0.0), damping: float = 0.01, singular_threshold: float = 0.04):
+                 L_ref=(0.0, 0.0, 0.0), damping: float = 0.01, singular_threshold: float = 0.02):
         if not plant.is_finalized():
             raise ValueError("plant: must be finalized")
         if plant.time_step() != 0.0:
@@ -264,9 +264,15 @@ class ResolvedMomentumControl:
         self._twist_index = np.array([np.arange(6) + _TWIST_OFFSET[l.target] for l in LIMBS[:_NUM_FULL]])
         self._head_twist = np.arange(3) + _TWIST_OFFSET["head"]
         self._torso_twist = np.arange(6) + _TWIST_OFFSET["torso"]
+        self._limb_rows = self._full_cols.reshape(-1)
+        self._T = np.zeros((self.nv, 6))
+        self._T[:6] = np.eye(6)
+        self._u = np.zeros(self.nv)
         self.q_lower = plant.GetPositionLowerLimits()[7:].copy()
         self.q_upper = plant.GetPositionUpperLimits()[7:].copy()
         self._zero3 = np.zeros(3)
+        self._skew = np.zeros((3, 3))
+        self._base_frame = base.body_frame()
         self._eye6 = np.eye(6)
 
     @classmethod
@@ -304,16 +310,17 @@ class ResolvedMomentumControl:
         if q is not None:
             plant.SetPositions(ctx, q)
         M = plant.CalcMassMatrix(ctx)
-        p_G = plant.CalcCenterOfMassPositionInWorld(ctx)
-        p_Bo = plant.GetPositions(ctx)[4:7]
+        m = float(M[3, 3])
+        # M[0:3, 3:6] = m [p_G - p_Bo]x (the coupling of L_Bo with v_Bo): the CoM offset.
+        cx, cy, cz = float(M[2, 4]) / m, float(M[0, 5]) / m, float(M[1, 3]) / m
+        p_Bo = self._base_frame.CalcPoseInWorld(ctx).translation() if q is None else q[4:7]
+        p_G = np.array([p_Bo[0] + cx, p_Bo[1] + cy, p_Bo[2] + cz])
+        # A[0:3] = M[0:3] + [p_Bo - p_G]x M[3:6] (tiny numpy ops are slow: one matmul).
+        S = self._skew
+        S[0, 1], S[0, 2], S[1, 0], S[1, 2], S[2, 0], S[2, 1] = cz, -cy, -cz, cx, cy, -cx
         A = M[:6].copy()
-        dx, dy, dz = p_Bo[0] - p_G[0], p_Bo[1] - p_G[1], p_Bo[2] - p_G[2]
-        P = M[3:6]
-        # A[0:3] += skew(d) @ P, written out (tiny numpy ops are slow).
-        A[0] += dy * P[2] - dz * P[1]
-        A[1] += dz * P[0] - dx * P[2]
-        A[2] += dx * P[1] - dy * P[0]
-        return A, p_G, float(M[3, 3])
+        A[:3] += S @ M[3:6]
+        return A, p_G, m
 
     def damped_inverse(self, J: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(J^#, s_min, lambda^2)`` for a stack (n, 6, 6) of Jacobians (general, by SVD).
@@ -329,6 +336,8 @@ class ResolvedMomentumControl:
 
     def _lambda_sq(self, s_min: np.ndarray) -> np.ndarray:
         eps = self.singular_threshold
+        if float(s_min.min()) >= eps:
+            return np.zeros(s_min.shape)
         return np.where(s_min < eps, self.damping ** 2 * (1.0 - (s_min / eps) ** 2), 0.0)
 
     def _damped_inverse_fast(self, J: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -377,12 +386,11 @@ class ResolvedMomentumControl:
         feet, whose commands are replaced by zero. Raises ValueError naming the argument
         for a wrong shape or a non-finite value.
         """
-        q = self._checked(q, self.nq, "q")
-        twists = self._checked(twists36, 6 * len(TARGETS), "twists36")
-        r_ref = self._checked(r_ref, 3, "r_ref")
+        q = self._shaped(q, self.nq, "q")
+        twists = self._shaped(twists36, 6 * len(TARGETS), "twists36")
+        r_ref = self._shaped(r_ref, 3, "r_ref")
         plant, ctx, W = self._plant, self._context, self._world
-        plant.SetPositions(ctx, q)
-        A_G, p_G, mass = self.centroidal_momentum_matrix()
+        A_G, p_G, mass = self.centroidal_momentum_matrix(q)   # sets q in the context
 
         # Jacobians of the end effectors: (6 x nv) each; their base columns are X_i.
         Js = [plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, f, self._zero3, W, W)
@@ -405,12 +413,17 @@ class ResolvedMomentumControl:
         w_head_ref = twists[self._head_twist]
         V_B_ref = twists[self._torso_twist]
 
-        # Eq. (3).
-        A_limbs = A_G[:, self._full_cols].transpose(1, 0, 2)              # (4, 6, 6)
-        AJ = np.matmul(A_limbs, Jinv)                                     # A_i J_i^#
-        AJ_head = A_G[:, self._head_cols] @ Jinv_head                     # (6, 3)
-        A_bar = A_G[:, :6] - np.matmul(AJ, X).sum(axis=0) - AJ_head @ X_head
-        c = np.matmul(AJ, V_ref[:, :, None]).sum(axis=0)[:, 0] + AJ_head @ w_head_ref
+        # Eq. (2) as v = T V_B + u: T (nv x 6) has E6 in the base rows and -J_i^# X_i in
+        # limb i's rows; u has J_i^# V_i_ref there (held joints: zero rows).
+        T, u = self._T, self._u
+        T[self._limb_rows] = -np.matmul(Jinv, X).reshape(6 * _NUM_FULL, 6)
+        T[self._head_cols] = -(Jinv_head @ X_head)
+        u[self._limb_rows] = np.matmul(Jinv, V_ref[:, :, None]).reshape(6 * _NUM_FULL)
+        u[self._head_cols] = Jinv_head @ w_head_ref
+
+        # Eq. (3): A_bar = A_G T = A_B - sum A_i J_i^# X_i, and sum A_i J_i^# V_i_ref = A_G u.
+        A_bar = A_G @ T
+        c = A_G @ u
         h_ref = np.empty(6)
         h_ref[:3] = self.L_ref
         h_ref[3:] = (mass * self.k) * (r_ref - p_G)
@@ -421,15 +434,16 @@ class ResolvedMomentumControl:
             V_B = V_B_ref + SA.T @ np.linalg.solve(SA @ SA.T, r)
         except np.linalg.LinAlgError:  # rank-deficient S A_bar: least-squares fallback
             V_B = V_B_ref + np.linalg.pinv(SA) @ r
-
-        # Eq. (2).
-        theta = np.matmul(Jinv, (V_ref - X @ V_B)[:, :, None])[:, :, 0]  # (4, 6)
-        theta_head = Jinv_head @ (w_head_ref - X_head @ V_B)
-        v = np.zeros(self.nv)
-        v[:6] = V_B
-        v[self._full_cols] = theta
-        v[self._head_cols] = theta_head
+        v = T @ V_B + u
+        theta = v[self._full_cols]
+        theta_head = v[self._head_cols]
+        if not math.isfinite(float(v.sum())):   # a NaN/inf input propagates here: name it
+            self._check_finite(q=q, twists36=twists, r_ref=r_ref)
+            raise ValueError(f"q: no finite solution at this configuration (v = {v})")
         h = A_G @ v
+        sigma, lam = np.empty(len(LIMBS)), np.empty(len(LIMBS))
+        sigma[:_NUM_FULL], sigma[_NUM_FULL] = s_min, s_min_h
+        lam[:_NUM_FULL], lam[_NUM_FULL] = lam2, lam2_h
         return RmcSolution(
             v=v, V_B=V_B,
             theta_dot={"right_leg": theta[0], "left_leg": theta[1], "right_arm": theta[2],
@@ -437,18 +451,23 @@ class ResolvedMomentumControl:
             h_ref=h_ref, h=h, selected_rows=rows, com=p_G, mass=mass,
             V_ref={"right_leg": V_ref[0], "left_leg": V_ref[1], "right_arm": V_ref[2],
                    "left_arm": V_ref[3], "head": w_head_ref, "torso": V_B_ref},
-            sigma_min=np.append(s_min, s_min_h), damping_sq=np.append(lam2, lam2_h), A_G=A_G)
+            sigma_min=sigma, damping_sq=lam, A_G=A_G)
 
-    def _checked(self, value, size: int, name: str) -> np.ndarray:
+    @staticmethod
+    def _shaped(value, size: int, name: str) -> np.ndarray:
         x = np.asarray(value, dtype=float)
         if x.shape != (size,):
             if x.size == size and x.ndim == 2 and 1 in x.shape:   # a column or row vector
                 x = x.reshape(size)
             else:
                 raise ValueError(f"{name}: expected a vector of {size} values, got shape {x.shape}")
-        if not math.isfinite(float(x.sum())):
-            raise ValueError(f"{name}: expected finite values, got {x}")
         return x
+
+    @staticmethod
+    def _check_finite(**inputs) -> None:
+        for name, x in inputs.items():
+            if not np.all(np.isfinite(x)):
+                raise ValueError(f"{name}: expected finite values, got {x}")
 
     def integrate(self, q, v, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """``(q_next, at_limit)``: one explicit step of ``v`` from ``q``, joints clamped."""

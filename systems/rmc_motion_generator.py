@@ -1,0 +1,245 @@
+"""RmcMotionGenerator: the Resolved Momentum Control motion generator as a LeafSystem.
+
+A thin wrapper of :class:`systems.rmc.ResolvedMomentumControl` (the math, tested
+without a diagram): every ``period`` it reads the ports, solves eqs. (2), (3), (5) on its
+own reference model and integrates that model's configuration one step.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.common.value import AbstractValue
+from pydrake.math import RollPitchYaw
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from systems.humanoid_model import NUM_JOINTS, SOLE_FRAMES, add_humanoid
+from systems.joystick import TWIST_SIZE
+from systems.rmc import GRAVITY, ResolvedMomentumControl, zmp_from_momentum
+
+
+@dataclass
+class ReferenceKinematics:
+    """Kinematics of the reference model at the state's q (W, SI units)."""
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    waist_rpy: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    sole_poses: np.ndarray = field(default_factory=lambda: np.zeros(8))
+    zmp: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+
+class RmcMotionGenerator(LeafSystem):
+    """Resolved Momentum Control (the paper's eqs. 2, 3, 5) on a reference humanoid model.
+
+    Control law, every ``period`` s (discrete update at t = 0, period, 2 period, ...):
+    ``P_ref = m k (r_ref - r_c)`` and ``L_ref`` (config) give ``h_ref = [L_ref; P_ref]``;
+    eq. (3) gives the base twist ``V_B`` that reproduces the selected components
+    ``S h_ref`` with every limb following its target twist through eq. (2),
+    ``theta_dot_i = J_i^# (V_i_ref - X_i V_B)``; the reference configuration integrates
+    ``v = [V_B; theta_dot]`` one step (joints clamped to their limits). Support feet get a
+    zero twist whatever the command; the ``torso`` twist is V_B_ref (null-space term).
+    It computes on its own reference model, never on the measured state. See
+    ``systems/rmc.py`` for conventions, the damped inverse and the CMM.
+
+    Parameters: ``config`` has fields ``k`` (1/s), ``selection`` (names among Px Py Pz Lx
+    Ly Lz), ``L_ref`` (3, N m s), ``damping`` (m), e.g. ``diagrams.scenario.RmcConfig``;
+    ``q0`` (37): initial generalized positions of the reference model
+    [qw qx qy qz, x y z, 30 joints]; ``period`` (s).
+
+    Discrete state: ``q`` (37, the reference positions after the last tick), ``v`` (36,
+    the generalized velocities realized by the last tick, [w_B; v_B; joint rates]; zero
+    before the first), ``momentum`` (9: [L; P] (6) realized by the last tick and Pdot (3),
+    the backward difference of P over the last tick, kg m/s^2).
+
+    Input ports:
+      - ``target_twists`` (36): target-point twists [w (rad/s); v (m/s)] in W, in
+        ``systems.joystick.TARGETS`` order (head, right_hand, left_hand, torso,
+        right_foot, left_foot). The head uses its angular part only.
+      - ``r_ref`` (3, m): CoM reference in W.
+      - ``support_feet`` (2): [left, right], 1.0 = support foot (held still), 0.0 = free
+        (values > 0.5 count as support).
+    Output ports (all from the state; kinematics from one cache entry):
+      - ``q_ref`` (30, rad): joint positions in JOINT_NAMES (actuator) order.
+      - ``v_ref`` (30, rad/s): joint rates of the last tick.
+      - ``desired_state`` (60): [q_ref; v_ref], for MultibodyPlant's desired-state port.
+      - ``base_pose_ref`` (7): waist pose [qw qx qy qz (unit quaternion), x y z (m)] in W.
+      - ``waist_rpy_ref`` (3, rad): waist roll, pitch, yaw.
+      - ``com_ref`` (3, m): the reference model's CoM.
+      - ``zmp_ref`` (2, m): ZMP on the ground z = 0 from the reference momentum rate,
+        ``p_zmp = p_c,xy - z_c Pdot_xy / (Pdot_z + m g)``, neglecting the rate of angular
+        momentum about the CoM (exact for L_dot = 0; Pdot from the last two ticks);
+        at rest it is the CoM's ground projection.
+      - ``momentum_ref`` (6): [L (N m s, about the CoM); P (kg m/s)] realized by the
+        last tick on the reference model (= the solved one unless a joint was clamped).
+      - ``sole_poses_ref`` (8): [x, y, z (m), yaw (rad)] of the left, then the right sole.
+    """
+
+    def __init__(self, config, q0, period: float = 0.005, *, ground_height: float = 0.0):
+        super().__init__()
+        if not (period > 0 and np.isfinite(period)):
+            raise ValueError(f"period: must be a positive time in s, got {period!r}")
+        self._period = float(period)
+        self._ground_height = float(ground_height)
+        plant = MultibodyPlant(0.0)
+        add_humanoid(plant)
+        plant.Finalize()
+        self._plant = plant
+        self._rmc = ResolvedMomentumControl.from_config(plant, config)
+        nq, nv = plant.num_positions(), plant.num_velocities()
+        q0 = np.asarray(q0, dtype=float).reshape(-1)
+        if q0.shape != (nq,) or not np.all(np.isfinite(q0)):
+            raise ValueError(f"q0: expected {nq} finite generalized positions, got shape {q0.shape}")
+        q0 = q0.copy()
+        q0[:4] /= np.linalg.norm(q0[:4])
+        self._q0 = q0
+        self._out_context = plant.CreateDefaultContext()
+        self._soles = [plant.GetFrameByName(SOLE_FRAMES[s]) for s in ("left", "right")]
+        self._mass = plant.CalcTotalMass(self._out_context)
+
+        self._q_state = self.DeclareDiscreteState(q0)
+        self._v_state = self.DeclareDiscreteState(nv)
+        self._momentum_state = self.DeclareDiscreteState(9)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period, offset_sec=0.0, update=self._update)
+
+        self._target_twists_port = self.DeclareVectorInputPort("target_twists", TWIST_SIZE)
+        self._r_ref_port = self.DeclareVectorInputPort("r_ref", 3)
+        self._support_feet_port = self.DeclareVectorInputPort("support_feet", 2)
+
+        self._kinematics_cache = self.DeclareCacheEntry(
+            description="reference kinematics",
+            value_producer=ValueProducer(allocate=AbstractValue.Make(ReferenceKinematics()).Clone,
+                                         calc=self._calc_kinematics),
+            prerequisites_of_calc={self.xd_ticket()})
+
+        nj = NUM_JOINTS
+        self._q_ref_port = self.DeclareVectorOutputPort(
+            "q_ref", nj, lambda c, o: o.SetFromVector(self._q(c)[7:]), prerequisites_of_calc={self.xd_ticket()})
+        self._v_ref_port = self.DeclareVectorOutputPort(
+            "v_ref", nj, lambda c, o: o.SetFromVector(self._v(c)[6:]), prerequisites_of_calc={self.xd_ticket()})
+        self._desired_state_port = self.DeclareVectorOutputPort(
+            "desired_state", 2 * nj, self._calc_desired_state, prerequisites_of_calc={self.xd_ticket()})
+        self._base_pose_ref_port = self.DeclareVectorOutputPort(
+            "base_pose_ref", 7, lambda c, o: o.SetFromVector(self._q(c)[:7]),
+            prerequisites_of_calc={self.xd_ticket()})
+        self._waist_rpy_ref_port = self.DeclareVectorOutputPort(
+            "waist_rpy_ref", 3, lambda c, o: o.SetFromVector(self._kin(c).waist_rpy),
+            prerequisites_of_calc={self.xd_ticket()})
+        self._com_ref_port = self.DeclareVectorOutputPort(
+            "com_ref", 3, lambda c, o: o.SetFromVector(self._kin(c).com), prerequisites_of_calc={self.xd_ticket()})
+        self._zmp_ref_port = self.DeclareVectorOutputPort(
+            "zmp_ref", 2, lambda c, o: o.SetFromVector(self._kin(c).zmp), prerequisites_of_calc={self.xd_ticket()})
+        self._momentum_ref_port = self.DeclareVectorOutputPort(
+            "momentum_ref", 6, lambda c, o: o.SetFromVector(
+                c.get_discrete_state(self._momentum_state).get_value()[:6]),
+            prerequisites_of_calc={self.xd_ticket()})
+        self._sole_poses_ref_port = self.DeclareVectorOutputPort(
+            "sole_poses_ref", 8, lambda c, o: o.SetFromVector(self._kin(c).sole_poses),
+            prerequisites_of_calc={self.xd_ticket()})
+
+    # -- the tick ------------------------------------------------------------
+
+    def _update(self, context, discrete_state) -> None:
+        q = context.get_discrete_state(self._q_state).get_value()
+        twists = self._target_twists_port.Eval(context)
+        r_ref = self._r_ref_port.Eval(context)
+        feet = self._support_feet_port.Eval(context)
+        q_next, sol = self._rmc.step(q, twists, r_ref, feet[0] > 0.5, feet[1] > 0.5, self._period)
+        P_prev = context.get_discrete_state(self._momentum_state).get_value()[3:6]
+        momentum = np.empty(9)
+        momentum[:6] = sol.h_realized
+        momentum[6:] = (sol.h_realized[3:] - P_prev) / self._period
+        discrete_state.get_mutable_vector(self._q_state).SetFromVector(q_next)
+        discrete_state.get_mutable_vector(self._v_state).SetFromVector(sol.v_realized)
+        discrete_state.get_mutable_vector(self._momentum_state).SetFromVector(momentum)
+
+    # -- outputs -------------------------------------------------------------
+
+    def _q(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._q_state).get_value()
+
+    def _v(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._v_state).get_value()
+
+    def _kin(self, context) -> ReferenceKinematics:
+        return self._kinematics_cache.Eval(context)
+
+    def _calc_desired_state(self, context, output) -> None:
+        x = np.empty(2 * NUM_JOINTS)
+        x[:NUM_JOINTS] = self._q(context)[7:]
+        x[NUM_JOINTS:] = self._v(context)[6:]
+        output.SetFromVector(x)
+
+    def _calc_kinematics(self, context, value) -> None:
+        q = self._q(context)
+        plant, pc = self._plant, self._out_context
+        plant.SetPositions(pc, q)
+        out = ReferenceKinematics()
+        out.com = plant.CalcCenterOfMassPositionInWorld(pc)
+        out.waist_rpy = RollPitchYaw(Quaternion(q[:4] / np.linalg.norm(q[:4]))).vector()
+        for i, frame in enumerate(self._soles):
+            X = frame.CalcPoseInWorld(pc)
+            out.sole_poses[4 * i:4 * i + 3] = X.translation()
+            out.sole_poses[4 * i + 3] = RollPitchYaw(X.rotation()).yaw_angle()
+        P_dot = context.get_discrete_state(self._momentum_state).get_value()[6:9]
+        out.zmp = zmp_from_momentum(out.com, P_dot, self._mass, self._ground_height, GRAVITY)
+        value.set_value(out)
+
+    # -- accessors -----------------------------------------------------------
+
+    def get_target_twists_input_port(self):
+        return self._target_twists_port
+
+    def get_r_ref_input_port(self):
+        return self._r_ref_port
+
+    def get_support_feet_input_port(self):
+        return self._support_feet_port
+
+    def get_q_ref_output_port(self):
+        return self._q_ref_port
+
+    def get_v_ref_output_port(self):
+        return self._v_ref_port
+
+    def get_desired_state_output_port(self):
+        return self._desired_state_port
+
+    def get_base_pose_ref_output_port(self):
+        return self._base_pose_ref_port
+
+    def get_waist_rpy_ref_output_port(self):
+        return self._waist_rpy_ref_port
+
+    def get_com_ref_output_port(self):
+        return self._com_ref_port
+
+    def get_zmp_ref_output_port(self):
+        return self._zmp_ref_port
+
+    def get_momentum_ref_output_port(self):
+        return self._momentum_ref_port
+
+    def get_sole_poses_ref_output_port(self):
+        return self._sole_poses_ref_port
+
+    @property
+    def rmc(self) -> ResolvedMomentumControl:
+        """The math object (its reference plant and context)."""
+        return self._rmc
+
+    @property
+    def reference_plant(self) -> MultibodyPlant:
+        return self._plant
+
+    @property
+    def period(self) -> float:
+        return self._period
+
+    @property
+    def q0(self) -> np.ndarray:
+        return self._q0.copy()
+
+    def reference_positions(self, context) -> np.ndarray:
+        """The reference model's full generalized positions (37) in this system's ``context``."""
+        return self._q(context).copy()
