@@ -1,0 +1,61 @@
+"""The paper's Experiment 1 (Fig. 7) in closed loop: foot position control with balance autonomy."""
+import numpy as np
+import pytest
+
+from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
+from diagrams.scenario import load_scenario
+
+MOTION_START = 1.0  # s, the first operator segment of the scenario
+
+
+@pytest.fixture(scope="module")
+def run():
+    scenario = load_scenario("experiment1")
+    assert scenario.rmc.k == 10.0 and scenario.rmc.selection == ["Px", "Py", "Pz", "Lz"]
+    assert scenario.input_device.filter_cutoff == 200.0
+    return simulate(MakeHumanoidDiagram(scenario))
+
+
+def motion(log):
+    return (log["t"] >= MOTION_START) & (log["t"] <= 13.5)
+
+
+def test_no_fall_and_the_right_foot_stays_in_the_air(run):
+    assert not run.fell, run.fall_reason
+    log = run.log
+    assert set(log["support_state"]) == {"LS"}
+    assert np.all(log["fz_r"] == 0.0)
+    assert np.all(log["p_r_sole"][:, 2] > 0.02)
+
+
+def test_right_foot_travels_at_least_10_cm_each_way(run):
+    log = run.log
+    i0 = np.searchsorted(log["t"], MOTION_START)
+    dx = log["p_r_sole"][:, 0] - log["p_r_sole"][i0, 0]
+    assert dx.max() >= 0.10 and dx.min() <= -0.10
+    # along x only: y and z of the foot hold within a few millimetres
+    assert np.ptp(log["p_r_sole"][motion(log), 1]) < 0.005
+
+
+def test_torso_moves_opposite_to_the_foot(run):
+    log = run.log
+    m = motion(log)
+    i0 = np.searchsorted(log["t"], MOTION_START)
+    foot = log["p_r_sole"][m, 0] - log["p_r_sole"][i0, 0]
+    waist = log["p_waist"][m, 0] - log["p_waist"][i0, 0]
+    assert np.corrcoef(foot, waist)[0, 1] < -0.95
+    assert np.ptp(waist) > 0.015  # the body really moves, by centimetres
+    # the CoM itself stays where eq. (5) holds it, over the left sole centre
+    assert np.ptp(log["com"][m, 0]) < 0.01
+
+
+def test_zmp_held_within_15_mm_of_its_initial_position(run):
+    log = run.log
+    i0 = np.searchsorted(log["t"], MOTION_START)
+    deviation = np.linalg.norm(log["zmp"][motion(log)] - log["zmp"][i0], axis=1)
+    assert deviation.max() < 0.015
+
+
+def test_left_support_foot_did_not_move(run):
+    log = run.log
+    assert np.max(np.abs(log["p_l_sole"] - log["p_l_sole"][0])) < 1e-3
