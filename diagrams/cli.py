@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
         save_log(result.log, args.log)
     if args.plot:
         from diagrams.plotting import plot_log
-        plot_log(result.log, args.plot, title=f"{args.scenario}: {scenario.description.strip()[:80]}")
+        plot_log(result.log, args.plot, title=f"{args.scenario}: {scenario.description.strip()[:80]}", scenario_name=args.scenario)
     if result.fell:
         print(f"foot-teleop: the robot fell at t = {result.log['t'][-1]:.2f} s: {result.fall_reason}",
               file=sys.stderr)

@@ -1,41 +1,272 @@
-"""Plots of a run's log: the panels people look at instead of reading numbers."""
+"""Plots of a run's log: the panels people look at instead of reading numbers.
+
+The ``*_figure`` functions return :class:`matplotlib.figure.Figure` objects made with
+pyplot, so they display inline in a notebook; nothing here picks a backend at import.
+:func:`plot_log` (the CLI's ``--plot``) saves them to PNG files and closes them.
+
+The ``experiment*_criteria`` functions compute the numbers the paper reads off
+Fig. 7 and Fig. 9 from a log, for the notebooks and for reports.
+"""
 from __future__ import annotations
+
+import sys
+from pathlib import Path
 
 import numpy as np
 
 SUPPORT_STATES = ("CS", "LBS", "LS", "RBS", "RS")
+TWIST_TARGETS = ("head", "right_hand", "left_hand", "torso", "right_foot", "left_foot")
+RIGHT_FOOT = TWIST_TARGETS.index("right_foot")
+#: Columns of ``operator_twists`` for the right foot's vx and vz.
+RIGHT_FOOT_VX = 6 * RIGHT_FOOT + 3
+RIGHT_FOOT_VZ = 6 * RIGHT_FOOT + 5
+#: The supervisor's foot-load threshold [N] (a sole carrying less is "unloaded").
+FORCE_THRESHOLD = 50.0
+#: The paper's Experiment 1 band: the ZMP stays within +-15 mm of its initial value.
+ZMP_BAND = 0.015
+#: The left sole's support polygon about the sole origin (paper, Experiment 2) [m].
+LEFT_SOLE_X = (-0.11, 0.135)
+LEFT_SOLE_Y = (-0.08, 0.06)
 
 
-def plot_log(log: dict, path: str, *, title: str = "") -> None:
-    """ZMP and CoM (x, y), foot normal forces and support state against time, saved to ``path``."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+# ---------------------------------------------------------------- log helpers
 
+def _codes(log: dict) -> np.ndarray:
+    return np.array([SUPPORT_STATES.index(str(s)) for s in log["support_state"]], dtype=int)
+
+
+def support_transitions(log: dict) -> list[tuple[float, str, str]]:
+    """(time, from, to) of every support state change in the log."""
+    states = np.asarray(log["support_state"]).astype(str)
+    idx = np.nonzero(states[1:] != states[:-1])[0] + 1
+    return [(float(log["t"][i]), states[i - 1], states[i]) for i in idx]
+
+
+def reason_changes(log: dict) -> list[tuple[float, str]]:
+    """(time, new reason) of every change of ``supervisor_reason`` ('' = none)."""
+    if "supervisor_reason" not in log or len(log["t"]) == 0:
+        return []
+    reasons = np.asarray(log["supervisor_reason"]).astype(str)
+    idx = np.nonzero(reasons[1:] != reasons[:-1])[0] + 1
+    out = [(float(log["t"][i]), reasons[i]) for i in idx]
+    if reasons[0]:
+        out.insert(0, (float(log["t"][0]), reasons[0]))
+    return out
+
+
+def motion_start_index(log: dict) -> int:
+    """Index of the first sample with a nonzero right-foot linear command (0 if none)."""
+    tw = np.asarray(log["operator_twists"])[:, 6 * RIGHT_FOOT + 3:6 * RIGHT_FOOT + 6]
+    moving = np.nonzero(np.any(np.abs(tw) > 1e-9, axis=1))[0]
+    return int(moving[0]) if len(moving) else 0
+
+
+def left_sole_bounds(log: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """World x_lo, x_hi, y_lo, y_hi (N each) of the left sole's polygon, about ``p_l_sole``."""
+    p = np.asarray(log["p_l_sole"])
+    return (p[:, 0] + LEFT_SOLE_X[0], p[:, 0] + LEFT_SOLE_X[1],
+            p[:, 1] + LEFT_SOLE_Y[0], p[:, 1] + LEFT_SOLE_Y[1])
+
+
+def experiment1_criteria(log: dict) -> dict:
+    """Fig. 7's numbers: the right foot's x travel and the ZMP's largest deviation
+    from its value at the start of the foot motion (the paper: within +-15 mm)."""
+    i0 = motion_start_index(log)
+    x_r = np.asarray(log["p_r_sole"])[i0:, 0]
+    zmp = np.asarray(log["zmp"])[i0:]
+    dev = zmp - zmp[0]
+    max_dev = float(np.max(np.abs(dev))) if len(dev) else 0.0
+    return {
+        "motion_start": float(log["t"][i0]),
+        "foot_x_travel": float(x_r.max() - x_r.min()) if len(x_r) else 0.0,
+        "foot_x_range": (float(x_r.min() - x_r[0]), float(x_r.max() - x_r[0])) if len(x_r) else (0.0, 0.0),
+        "zmp_dev_x_mm": 1e3 * float(np.max(np.abs(dev[:, 0]))) if len(dev) else 0.0,
+        "zmp_dev_y_mm": 1e3 * float(np.max(np.abs(dev[:, 1]))) if len(dev) else 0.0,
+        "zmp_max_dev_mm": 1e3 * max_dev,
+        "zmp_within_band": bool(max_dev <= ZMP_BAND),
+    }
+
+
+def experiment2_criteria(log: dict) -> dict:
+    """Fig. 9's numbers: when LBS -> LS happened (paper: about 16 s), how high the
+    right foot rose, and whether the ZMP stayed inside the left sole's polygon
+    from the transition until the support state changed again."""
+    t = np.asarray(log["t"])
+    z_r = np.asarray(log["p_r_sole"])[:, 2]
+    t_ls = next((tt for tt, a, b in support_transitions(log) if a == "LBS" and b == "LS"), None)
+    out = {"t_lbs_to_ls": t_ls, "max_lift": float(z_r.max() - z_r[0]) if len(z_r) else 0.0,
+           "zmp_inside_left_sole": None, "zmp_margin_mm": None}
+    if t_ls is None:
+        return out
+    i0 = int(np.searchsorted(t, t_ls))
+    states = np.asarray(log["support_state"]).astype(str)
+    later = np.nonzero(states[i0:] != "LS")[0]
+    i1 = i0 + int(later[0]) if len(later) else len(t)
+    zmp = np.asarray(log["zmp"])[i0:i1]
+    x_lo, x_hi, y_lo, y_hi = (b[i0:i1] for b in left_sole_bounds(log))
+    margin = np.min(np.stack([zmp[:, 0] - x_lo, x_hi - zmp[:, 0], zmp[:, 1] - y_lo, y_hi - zmp[:, 1]]))
+    out.update(max_lift=float(z_r[i0:].max() - z_r[i0]),
+               ls_interval=(float(t[i0]), float(t[i1 - 1])),
+               zmp_inside_left_sole=bool(margin >= 0.0), zmp_margin_mm=1e3 * float(margin))
+    return out
+
+
+# ---------------------------------------------------------------- drawing helpers
+
+def _finish(ax, ylabel: str, legend: bool = True) -> None:
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    if legend and ax.get_legend_handles_labels()[1]:
+        ax.legend(loc="best", fontsize=7)
+
+
+def _support_panel(ax, log: dict, *, mark_reasons: bool = True) -> None:
     t = log["t"]
-    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
-    for ax, i, axis in ((axes[0], 0, "x"), (axes[1], 1, "y")):
+    ax.step(t, _codes(log), where="post", label="support state")
+    ax.set_yticks(range(len(SUPPORT_STATES)), SUPPORT_STATES)
+    ax.set_ylim(-0.5, len(SUPPORT_STATES) - 0.5)
+    for tt, a, b in support_transitions(log):
+        ax.annotate(f"{a}->{b}", (tt, SUPPORT_STATES.index(b)), xytext=(3, 3),
+                    textcoords="offset points", fontsize=7)
+    if mark_reasons:
+        for k, (tt, reason) in enumerate(reason_changes(log)):
+            ax.axvline(tt, color="tab:red", ls=":", lw=0.8,
+                       label="supervisor reason changes" if k == 0 else None)
+            ax.annotate(reason or "(no reason)", (tt, len(SUPPORT_STATES) - 0.6), xytext=(2, 0),
+                        textcoords="offset points", fontsize=6, rotation=270, va="top",
+                        color="tab:red")
+    _finish(ax, "support state")
+
+
+def _force_panel(ax, log: dict) -> None:
+    t = log["t"]
+    ax.plot(t, log["fz_l"], label="left sole f_z")
+    ax.plot(t, log["fz_r"], label="right sole f_z")
+    ax.axhline(FORCE_THRESHOLD, color="k", ls="--", lw=0.8,
+               label=f"{FORCE_THRESHOLD:.0f} N threshold")
+    _finish(ax, "force [N]")
+
+
+def _subplots(n: int, height: float):
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(n, 1, figsize=(9, height), sharex=True)
+    return fig, np.atleast_1d(axes)
+
+
+# ---------------------------------------------------------------- figures
+
+def overview_figure(log: dict, title: str = ""):
+    """Any scenario: operator commands, sole/waist x, ZMP/CoM x and y, foot forces, support state."""
+    t = log["t"]
+    fig, axes = _subplots(6, 14)
+    ax = axes[0]
+    tw = np.asarray(log["operator_twists"])
+    for k, target in enumerate(TWIST_TARGETS):
+        for j, axis in enumerate("xyz"):
+            col = 6 * k + 3 + j
+            if np.any(np.abs(tw[:, col]) > 1e-12):
+                ax.plot(t, tw[:, col], label=f"{target} v{axis}")
+    if not ax.get_lines():
+        ax.text(0.5, 0.5, "no linear operator command", transform=ax.transAxes,
+                ha="center", va="center", fontsize=8)
+    _finish(ax, "command [m/s]")
+    ax = axes[1]
+    ax.plot(t, log["p_l_sole"][:, 0], label="left sole x")
+    ax.plot(t, log["p_r_sole"][:, 0], label="right sole x")
+    ax.plot(t, log["p_waist"][:, 0], label="waist x")
+    _finish(ax, "x [m]")
+    for ax, i, axis in ((axes[2], 0, "x"), (axes[3], 1, "y")):
         ax.plot(t, log["zmp"][:, i], label=f"ZMP {axis} (measured)")
         ax.plot(t, log["com"][:, i], label=f"CoM {axis} (measured)")
         ax.plot(t, log["com_ref"][:, i], "--", label=f"CoM {axis} (reference)")
         if "r_ref" in log:
             ax.plot(t, log["r_ref"][:, i], ":", label=f"r_ref {axis}")
-        ax.set_ylabel(f"{axis} [m]")
-        ax.legend(loc="best", fontsize=8)
-        ax.grid(True, alpha=0.3)
-    axes[2].plot(t, log["fz_l"], label="left sole f_z")
-    axes[2].plot(t, log["fz_r"], label="right sole f_z")
-    axes[2].set_ylabel("force [N]")
-    axes[2].legend(loc="best", fontsize=8)
-    axes[2].grid(True, alpha=0.3)
-    codes = np.array([SUPPORT_STATES.index(s) for s in log["support_state"]])
-    axes[3].step(t, codes, where="post")
-    axes[3].set_yticks(range(len(SUPPORT_STATES)), SUPPORT_STATES)
-    axes[3].set_ylabel("support state")
-    axes[3].set_xlabel("time [s]")
-    axes[3].grid(True, alpha=0.3)
+        _finish(ax, f"{axis} [m]")
+    _force_panel(axes[4], log)
+    _support_panel(axes[5], log)
+    axes[-1].set_xlabel("time [s]")
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
+
+
+def fig7_figure(log: dict):
+    """The paper's Fig. 7 (Experiment 1): right foot x, waist x, ZMP x, ZMP y against
+    time, each relative to its value at the start of the foot motion; the +-15 mm
+    band about the ZMP's initial value is shaded."""
+    t = log["t"]
+    i0 = motion_start_index(log)
+    fig, axes = _subplots(4, 10)
+    series = (("right foot x", log["p_r_sole"][:, 0], "foot x [m]"),
+              ("waist x", log["p_waist"][:, 0], "waist x [m]"),
+              ("ZMP x", log["zmp"][:, 0], "ZMP x [m]"),
+              ("ZMP y", log["zmp"][:, 1], "ZMP y [m]"))
+    for ax, (name, y, ylabel) in zip(axes, series):
+        ax.plot(t, y - y[i0], label=f"{name} (rel. to t = {t[i0]:.2f} s)")
+        if name.startswith("ZMP"):
+            ax.axhspan(-ZMP_BAND, ZMP_BAND, color="tab:green", alpha=0.15,
+                       label=f"±{1e3 * ZMP_BAND:.0f} mm band")
+            ax.set_ylim(-2.5 * ZMP_BAND, 2.5 * ZMP_BAND)
+        ax.axvline(t[i0], color="0.5", ls=":", lw=0.8)
+        _finish(ax, ylabel)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle("Fig. 7: foot position control with balance autonomy", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def fig9_figure(log: dict):
+    """The paper's Fig. 9 (Experiment 2): right foot z command, r_ref / CoM / ZMP in y
+    and in x (left sole's polygon shaded), support state, foot forces."""
+    t = log["t"]
+    fig, axes = _subplots(5, 12)
+    ax = axes[0]
+    ax.plot(t, log["operator_twists"][:, RIGHT_FOOT_VZ], label="right foot vz command")
+    ax.axhline(0.0, color="0.5", lw=0.5)
+    _finish(ax, "vz [m/s]")
+    x_lo, x_hi, y_lo, y_hi = left_sole_bounds(log)
+    for ax, i, axis, lo, hi in ((axes[1], 1, "y", y_lo, y_hi), (axes[2], 0, "x", x_lo, x_hi)):
+        ax.fill_between(t, lo, hi, color="tab:green", alpha=0.12, step="post",
+                        label="left sole polygon")
+        ax.plot(t, log["r_ref"][:, i], label=f"r_ref {axis}")
+        ax.plot(t, log["com"][:, i], label=f"CoM {axis} (measured)")
+        ax.plot(t, log["zmp"][:, i], label=f"ZMP {axis} (measured)", lw=0.8)
+        _finish(ax, f"{axis} [m]")
+    _support_panel(axes[3], log, mark_reasons=False)
+    _force_panel(axes[4], log)
+    for tt, a, b in support_transitions(log):
+        for ax in axes:
+            ax.axvline(tt, color="0.4", ls=":", lw=0.8)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle("Fig. 9: stepping motion", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+SCENARIO_FIGURES = {"experiment1": ("fig7", fig7_figure), "experiment2": ("fig9", fig9_figure)}
+
+
+def plot_log(log: dict, path: str, *, title: str = "", scenario_name: str = "") -> list[str]:
+    """Saves the overview to ``path``; for ``experiment1`` / ``experiment2`` also the
+    Fig. 7 / Fig. 9 figure as ``<stem>_fig7.png`` / ``<stem>_fig9.png`` next to it.
+    Returns the paths written."""
+    import matplotlib
+    if "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg")   # the CLI: no display; a notebook keeps its own backend
+    import matplotlib.pyplot as plt
+
+    written = []
+    figures = [(str(path), overview_figure(log, title=title))]
+    name = Path(scenario_name).stem if scenario_name else ""
+    if name in SCENARIO_FIGURES:
+        suffix, make = SCENARIO_FIGURES[name]
+        p = Path(path)
+        figures.append((str(p.with_name(f"{p.stem}_{suffix}{p.suffix}")), make(log)))
+    for out, fig in figures:
+        try:
+            fig.savefig(out, dpi=110)
+            written.append(out)
+        finally:
+            plt.close(fig)
+    return written
