@@ -20,7 +20,7 @@ from pydrake.multibody.plant import (AddMultibodyPlant, CoulombFriction, Multibo
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import LogVectorOutput, MatrixGain, VectorLogSink
 
 from diagrams.scenario import Scenario
 from systems.disturbance_forces import DisturbanceForces
@@ -30,9 +30,11 @@ from systems.input_device import InputDevice
 from systems.joystick import TimelineSource
 from systems.meshcat_joystick import MeshcatJoystickSource
 from systems.rmc_motion_generator import RmcMotionGenerator
+from systems.stabilizer import Stabilizer
 from systems.foot_sensors import FootSensors
 from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, JOINT_NAMES, add_humanoid
 from systems.stance import com_target, sole_pose, solve_stance
+from systems.zmp import sole_polygon_in_world
 
 CONTROL_PERIOD = 0.005  # s, every controller's tick and the log's sample period
 GROUND_STIFFNESS = 1.0e6  # N/m, point-contact stiffness of the ground (the soles' is the same)
@@ -60,13 +62,14 @@ class HumanoidStation:
         return self.plant.GetMyContextFromRoot(root_context)
 
 
-def _add_ground(plant: MultibodyPlant) -> None:
+def _add_ground(plant: MultibodyPlant, tilt_deg) -> None:
     props = ProximityProperties()
     AddContactMaterial(dissipation=2.0, point_stiffness=GROUND_STIFFNESS, friction=CoulombFriction(1.0, 1.0),
                        properties=props)
     # A thick box rather than a HalfSpace: same point contact, and no warning from
     # the deformable-contact pipeline, which does not support rigid half spaces.
-    X_WG = RigidTransform([0.0, 0.0, -0.5])
+    R_WG = RotationMatrix(RollPitchYaw(np.radians(tilt_deg[0]), -np.radians(tilt_deg[1]), 0.0))
+    X_WG = RigidTransform(R_WG, R_WG.multiply([0.0, 0.0, -0.5]))
     plant.RegisterCollisionGeometry(plant.world_body(), X_WG, Box(20.0, 20.0, 1.0), "ground", props)
     plant.RegisterVisualGeometry(plant.world_body(), X_WG, Box(20.0, 20.0, 1.0),
                                  "ground_visual", np.array([0.55, 0.6, 0.55, 1.0]))
@@ -80,16 +83,46 @@ def _set_pd_gains(plant: MultibodyPlant, scenario: Scenario) -> None:
         actuator.set_controller_gains(PdControllerGains(p=g.kp, d=g.kd))
 
 
+def apply_model_error(station: "HumanoidStation", plant_context) -> None:
+    """Scales the plant's link masses in ``plant_context`` by (1 + scenario.mass_error).
+
+    Only the simulated plant changes; the RMC generator and the stabilizer keep the
+    nominal reference model, so this is a model error as a real robot has one.
+    """
+    scenario, plant = station.scenario, station.plant
+    if scenario.mass_error == 0.0:
+        return
+    names = scenario.mass_error_bodies
+    for index in plant.GetBodyIndices(station.instance):
+        body = plant.get_body(index)
+        if not names or body.name() in names:
+            body.SetMass(plant_context, body.default_mass() * (1.0 + scenario.mass_error))
+
+
 def initial_positions(plant: MultibodyPlant, scenario: Scenario) -> np.ndarray:
     """The scenario's initial stance as full generalized positions."""
     st = scenario.stance
-    X_WSl = sole_pose(st.left_foot, st.left_foot_lift - INITIAL_SOLE_PENETRATION)
-    X_WSr = sole_pose(st.right_foot, st.right_foot_lift - INITIAL_SOLE_PENETRATION)
+    # On tilted ground the soles start level, lifted so that their highest corner on the
+    # slope just touches it (the stabilizer's foot adjustment then lays them flat).
+    lift = {}
+    for side, foot, extra in (("left", st.left_foot, st.left_foot_lift), ("right", st.right_foot, st.right_foot_lift)):
+        corners = sole_polygon_in_world(side, np.r_[foot[:2], 0.0], foot[2])
+        lift[side] = extra + max(ground_height_at(scenario.ground_tilt_deg, c) for c in corners)
+    X_WSl = sole_pose(st.left_foot, lift["left"] - INITIAL_SOLE_PENETRATION)
+    X_WSr = sole_pose(st.right_foot, lift["right"] - INITIAL_SOLE_PENETRATION)
     context = plant.CreateDefaultContext()
     yaw = 0.5 * (st.left_foot[2] + st.right_foot[2])
     return solve_stance(plant, context, X_WSl=X_WSl, X_WSr=X_WSr,
                         com_target_xy=com_target(st.com_over, X_WSl, X_WSr),
-                        waist_height=st.waist_height, waist_yaw=yaw, other_joints=st.joints)
+                        waist_height=st.waist_height + min(lift.values()), waist_yaw=yaw,
+                        other_joints=st.joints)
+
+
+def ground_height_at(tilt_deg, p_xy) -> float:
+    """Height (m) of the (tilted) ground plane through the origin at the point ``p_xy``."""
+    R = RotationMatrix(RollPitchYaw(np.radians(tilt_deg[0]), -np.radians(tilt_deg[1]), 0.0)).matrix()
+    n = R[:, 2]
+    return float(-(n[0] * p_xy[0] + n[1] * p_xy[1]) / n[2])
 
 
 def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False) -> HumanoidStation:
@@ -104,9 +137,12 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False)
     plant, scene_graph = AddMultibodyPlant(config, builder)
     plant.set_name("plant")
     instance = add_humanoid(plant)
-    _add_ground(plant)
+    _add_ground(plant, scenario.ground_tilt_deg)
     _set_pd_gains(plant, scenario)
     plant.Finalize()
+    for name in scenario.mass_error_bodies:
+        if not plant.HasBodyNamed(name):
+            raise ValueError(f"mass_error_bodies: no link named {name!r}")
     q0 = initial_positions(plant, scenario)
     plant.SetDefaultPositions(q0)
 
@@ -175,13 +211,36 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
     builder.Connect(supervisor.get_gated_twists_output_port(), rmc.GetInputPort("target_twists"))
     builder.Connect(supervisor.get_r_ref_output_port(), rmc.GetInputPort("r_ref"))
     builder.Connect(supervisor.get_support_feet_output_port(), rmc.GetInputPort("support_feet"))
-    builder.Connect(rmc.GetOutputPort("desired_state"), plant.get_desired_state_input_port(station.instance))
+    extra_logs = {}
+    if scenario.stabilizer.enabled:
+        stabilizer = builder.AddSystem(Stabilizer(scenario.stabilizer, station.q0, period=CONTROL_PERIOD))
+        stabilizer.set_name("stabilizer")
+        for name in ("q_ref", "v_ref", "base_pose_ref", "waist_rpy_ref"):
+            builder.Connect(rmc.GetOutputPort(name), stabilizer.GetInputPort(name))
+        # The stabilizer's ZMP reference is the static one, the reference CoM's ground
+        # projection: with S = [Px Py Pz Lz] the generator leaves Lx, Ly free, so its
+        # momentum-rate ZMP misses their share and would bias the ZMP control.
+        static_zmp = builder.AddSystem(MatrixGain(np.eye(2, 3)))
+        static_zmp.set_name("static_zmp_ref")
+        builder.Connect(rmc.GetOutputPort("com_ref"), static_zmp.get_input_port())
+        builder.Connect(static_zmp.get_output_port(), stabilizer.GetInputPort("zmp_ref"))
+        builder.Connect(supervisor.get_support_feet_output_port(), stabilizer.GetInputPort("support_feet"))
+        for sensor_port, stabilizer_port in (("wrench_l",) * 2, ("wrench_r",) * 2, ("zmp",) * 2,
+                                             ("rpy_waist", "waist_rpy"), ("waist_angular_velocity",) * 2):
+            builder.Connect(sensors.GetOutputPort(sensor_port), stabilizer.GetInputPort(stabilizer_port))
+        builder.Connect(stabilizer.get_desired_state_output_port(),
+                        plant.get_desired_state_input_port(station.instance))
+        station.systems["stabilizer"] = stabilizer
+        extra_logs["stabilizer_state"] = stabilizer.get_stabilizer_state_output_port()
+    else:
+        builder.Connect(rmc.GetOutputPort("desired_state"), plant.get_desired_state_input_port(station.instance))
 
     station.systems.update(input_device=device, supervisor=supervisor, rmc=rmc)
-    return {
+    return extra_logs | {
         "com_ref": rmc.GetOutputPort("com_ref"),
         "zmp_ref": rmc.GetOutputPort("zmp_ref"),
         "momentum_ref": rmc.GetOutputPort("momentum_ref"),
+        "rpy_waist_ref": rmc.GetOutputPort("waist_rpy_ref"),
         "q_ref": rmc.GetOutputPort("q_ref"),
         "r_ref": supervisor.get_r_ref_output_port(),
         "support_state_code": supervisor.get_support_state_output_port(),
@@ -265,6 +324,7 @@ def simulate(station: HumanoidStation, *, duration: float | None = None, progres
     simulator.set_target_realtime_rate(realtime_rate)
     root = simulator.get_mutable_context()
     plant_context = station.plant_context(root)
+    apply_model_error(station, plant_context)
     simulator.Initialize()
     start = time.perf_counter()
     last_print = start

@@ -17,6 +17,7 @@ from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from systems.humanoid_model import HALF_SITTING, JOINT_GROUPS, JOINT_NAMES
 from systems.joystick import OperatorEntry, TimelineError, validate_timeline
+from systems.stabilizer_laws import StabilizerGains
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 CONTACT_APPROXIMATIONS = ("lagged", "sap", "similar")
@@ -79,11 +80,17 @@ class InputDeviceConfig:
 class RmcConfig:
     """Resolved Momentum Control: eq. (5) gain ``k`` (1/s), selected momentum
     components ``selection`` (of Px Py Pz Lx Ly Lz), ``L_ref`` (N m s), the damping
-    ``damping`` (m) of the limbs' damped least-squares inverse."""
+    ``damping`` (m) of the limbs' damped least-squares inverse, the weight
+    ``rotation_weight`` (m^2) of the waist's rotation against its translation in eq. (3)'s
+    generalized inverse, and ``attitude_gain`` (1/s) of the null-space term that holds the
+    reference waist's attitude (0: V_B_ref is the torso command alone, as printed)."""
     k: float = 10.0
     selection: list[str] = field(default_factory=lambda: ["Px", "Py", "Pz", "Lz"])
     L_ref: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     damping: float = 0.01
+    rotation_weight: float = 10.0
+    attitude_gain: float = 2.0
+    idle_hands: str = "ride"
 
 
 @dataclass
@@ -124,7 +131,15 @@ class Scenario:
     input_device: InputDeviceConfig = field(default_factory=InputDeviceConfig)
     rmc: RmcConfig = field(default_factory=RmcConfig)
     supervisor: SupervisorConfig = field(default_factory=SupervisorConfig)
+    stabilizer: StabilizerGains = field(default_factory=StabilizerGains)
     fall: FallCriteria = field(default_factory=FallCriteria)
+    #: Ground inclination [roll, pitch] (deg) about the world origin; pitch > 0 rises toward +x.
+    ground_tilt_deg: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    #: Model error: the plant's link masses are (1 + mass_error) times the reference
+    #: model's (the one the RMC generator computes on), for the links named in
+    #: ``mass_error_bodies`` (empty: every link).
+    mass_error: float = 0.0
+    mass_error_bodies: list[str] = field(default_factory=list)
 
 
 # ---------------------------------------------------------------- loading
@@ -279,11 +294,21 @@ def validate_scenario(s: Scenario) -> None:
              "rmc.selection", f"distinct components among {', '.join(MOMENTUM_COMPONENTS)}", s.rmc.selection)
     _require(len(s.rmc.L_ref) == 3 and _finite(s.rmc.L_ref), "rmc.L_ref", "[Lx, Ly, Lz] in N m s", s.rmc.L_ref)
     _require(s.rmc.damping >= 0, "rmc.damping", "a non-negative length in m", s.rmc.damping)
+    _require(s.rmc.idle_hands in ("hold", "ride"), "rmc.idle_hands", "one of hold, ride", s.rmc.idle_hands)
+    _require(s.rmc.rotation_weight > 0, "rmc.rotation_weight", "a positive weight in m^2", s.rmc.rotation_weight)
+    _require(s.rmc.attitude_gain >= 0, "rmc.attitude_gain", "a non-negative gain in 1/s", s.rmc.attitude_gain)
     sv = s.supervisor
     _require(sv.force_threshold > 0, "supervisor.force_threshold", "a positive force in N", sv.force_threshold)
     _require(sv.zmp_margin >= 0, "supervisor.zmp_margin", "a non-negative length in m", sv.zmp_margin)
     _require(sv.com_shift_speed > 0, "supervisor.com_shift_speed", "a positive speed in m/s", sv.com_shift_speed)
     _require(sv.initial_state in SUPPORT_STATES, "supervisor.initial_state",
              f"one of {', '.join(SUPPORT_STATES)}", sv.initial_state)
+    try:
+        s.stabilizer.validate()
+    except ValueError as e:
+        raise ScenarioError(str(e)) from None
+    _require(len(s.ground_tilt_deg) == 2 and _finite(s.ground_tilt_deg) and max(map(abs, s.ground_tilt_deg)) <= 10,
+             "ground_tilt_deg", "[roll, pitch] within +-10 deg", s.ground_tilt_deg)
+    _require(-0.5 <= s.mass_error <= 0.5, "mass_error", "a fraction in [-0.5, 0.5]", s.mass_error)
     _require(s.fall.min_waist_height > 0, "fall.min_waist_height", "a positive height in m", s.fall.min_waist_height)
     _require(0 < s.fall.max_tilt_deg < 90, "fall.max_tilt_deg", "in (0, 90) deg", s.fall.max_tilt_deg)

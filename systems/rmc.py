@@ -122,6 +122,7 @@ LIMB_NAMES: tuple[str, ...] = tuple(limb.name for limb in LIMBS)
 #: Joints that RMC holds at zero rate.
 HELD_JOINTS: tuple[str, ...] = ("chest_yaw", "chest_pitch", "r_gripper", "l_gripper")
 _NUM_FULL = 4  # the four 6-DOF limbs come first in LIMBS
+IDLE_HANDS = ("hold", "ride")
 
 _TWIST_OFFSET = {name: 6 * k for k, name in enumerate(TARGETS)}
 
@@ -219,7 +220,8 @@ class ResolvedMomentumControl:
     """
 
     def __init__(self, plant: MultibodyPlant, *, k: float = 10.0, selection=DEFAULT_SELECTION,
-                 L_ref=(0.0, 0.0, 0.0), damping: float = 0.01, singular_threshold: float = 0.02):
+                 L_ref=(0.0, 0.0, 0.0), damping: float = 0.01, singular_threshold: float = 0.02,
+                 rotation_weight: float = 10.0, idle_hands: str = "hold"):
         if not plant.is_finalized():
             raise ValueError("plant: must be finalized")
         if plant.time_step() != 0.0:
@@ -231,8 +233,20 @@ class ResolvedMomentumControl:
             raise ValueError(f"damping: must be a non-negative length in m, got {damping!r}")
         if not (math.isfinite(singular_threshold) and singular_threshold > 0):
             raise ValueError(f"singular_threshold: must be a positive length in m, got {singular_threshold!r}")
+        if not (math.isfinite(rotation_weight) and rotation_weight > 0):
+            raise ValueError(f"rotation_weight: must be a positive weight in m^2, got {rotation_weight!r}")
+        if idle_hands not in IDLE_HANDS:
+            raise ValueError(f"idle_hands: {idle_hands!r} is not one of {', '.join(IDLE_HANDS)}")
+        # "hold": a hand without a command keeps its pose in W (the paper's zero target
+        # velocity); "ride": its arm joints are held instead, so it moves with the chest.
+        self.idle_hands = idle_hands
         self._plant = plant
         self._context = plant.CreateDefaultContext()
+        # Eq. (3)'s generalized inverse is weighted: min (w |omega_B|^2 + |v_B|^2), so that
+        # the momentum is made by translating the waist rather than by tilting it
+        # (the plain pseudo-inverse compares rad/s with m/s one to one).
+        self.rotation_weight = float(rotation_weight)
+        self._W_inv = np.r_[np.full(3, 1.0 / rotation_weight), np.ones(3)]
         self.k = float(k)
         self.selected_rows = selection_rows(selection)
         self.selection = tuple(selection)
@@ -281,6 +295,9 @@ class ResolvedMomentumControl:
         for name in ("k", "selection", "L_ref", "damping"):
             if not hasattr(config, name):
                 raise ValueError(f"config: has no field {name!r}; needs k, selection, L_ref, damping")
+        for name in ("rotation_weight", "idle_hands"):
+            if hasattr(config, name):
+                kwargs.setdefault(name, getattr(config, name))
         return cls(plant, k=config.k, selection=config.selection, L_ref=config.L_ref,
                    damping=config.damping, **kwargs)
 
@@ -419,6 +436,11 @@ class ResolvedMomentumControl:
         T[self._limb_rows] = -np.matmul(Jinv, X).reshape(6 * _NUM_FULL, 6)
         T[self._head_cols] = -(Jinv_head @ X_head)
         u[self._limb_rows] = np.matmul(Jinv, V_ref[:, :, None]).reshape(6 * _NUM_FULL)
+        if self.idle_hands == "ride":
+            for i in (2, 3):                      # right_arm, left_arm
+                if not V_ref[i].any():
+                    T[self._full_cols[i]] = 0.0
+                    u[self._full_cols[i]] = 0.0
         u[self._head_cols] = Jinv_head @ w_head_ref
 
         # Eq. (3): A_bar = A_G T = A_B - sum A_i J_i^# X_i, and sum A_i J_i^# V_i_ref = A_G u.
@@ -430,10 +452,12 @@ class ResolvedMomentumControl:
         rows = self.selected_rows
         SA = A_bar[rows]
         r = (h_ref - c)[rows] - SA @ V_B_ref
+        SW = SA * self._W_inv                       # S A_bar W^-1
         try:
-            V_B = V_B_ref + SA.T @ np.linalg.solve(SA @ SA.T, r)
+            V_B = V_B_ref + self._W_inv * (SA.T @ np.linalg.solve(SW @ SA.T, r))
         except np.linalg.LinAlgError:  # rank-deficient S A_bar: least-squares fallback
-            V_B = V_B_ref + np.linalg.pinv(SA) @ r
+            sqrt_w = np.sqrt(self._W_inv)
+            V_B = V_B_ref + sqrt_w * (np.linalg.pinv(SA * sqrt_w) @ r)
         v = T @ V_B + u
         theta = v[self._full_cols]
         theta_head = v[self._head_cols]

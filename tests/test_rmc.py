@@ -144,8 +144,11 @@ def test_selected_momentum_and_twists_reproduced(plant, rmc, supports):
             assert v[6 + JOINT_NAMES.index(name)] == 0.0
 
 
-def test_eq3_against_independent_pseudo_inverse(plant, rmc):
-    """V_B equals (S A_bar)^+ S (h_ref - sum A_i J_i^-1 V_i_ref) + (E - (S A_bar)^+ S A_bar) V_B_ref."""
+@pytest.mark.parametrize("weight", [1.0, 10.0])
+def test_eq3_against_independent_pseudo_inverse(plant, weight):
+    """V_B equals A# S (h_ref - sum A_i J_i^-1 V_i_ref) + (E - A# S A_bar) V_B_ref, with A# the
+    generalized inverse of S A_bar weighted by W = diag(w E3, E3) (w = 1: the printed pseudo-inverse)."""
+    rmc = ResolvedMomentumControl(plant, rotation_weight=weight)
     rng = np.random.default_rng(7)
     q = random_q(plant, rng, rmc=rmc)
     twists = random_twists(rng)
@@ -162,7 +165,8 @@ def test_eq3_against_independent_pseudo_inverse(plant, rmc):
         A_bar -= A_G[:, cols] @ Jinv @ Xi
         c += A_G[:, cols] @ Jinv @ V
     S = np.eye(6)[[MOMENTUM_ROW[s] for s in ("Px", "Py", "Pz", "Lz")]]
-    SA_pinv = np.linalg.pinv(S @ A_bar)
+    W_half_inv = np.diag(np.r_[np.full(3, weight ** -0.5), np.ones(3)])
+    SA_pinv = W_half_inv @ np.linalg.pinv(S @ A_bar @ W_half_inv)
     V_B_ref = twists[twist_slice("torso")]
     V_B = SA_pinv @ S @ (sol.h_ref - c) + (np.eye(6) - SA_pinv @ S @ A_bar) @ V_B_ref
     np.testing.assert_allclose(sol.V_B, V_B, atol=1e-9)

@@ -1,0 +1,277 @@
+"""The stabilizer's control laws (plain numpy): section III-A's reflex controller.
+
+After Yokoi et al. 2001 and Kajita et al. 2010 (the HRP-2 stabilizer; hrpsys-base's
+Stabilizer and mc_rtc's LIPM stabilizer are the reference implementations). The robot
+is position controlled: every law here changes the *reference poses* of the waist and
+the soles, and the legs' analytic IK turns them into joint commands.
+
+Notation: W world, B waist, S a sole frame; ``tau`` ground-reaction torque about the
+sole origin in sole axes; ``f`` normal force (N). Every state variable is clamped.
+
+1. Body inclination control (``inclination``), waist roll/pitch error e = theta - theta_ref
+   (rad, from the IMU) and rate w (rad/s)::
+
+       d(phi)/dt = -k_incl * e - d_incl * w - phi / T_incl,   |phi| <= max_incl
+
+   phi (roll, pitch) rotates the commanded waist about its origin relative to the feet,
+   so the support leg(s) carry the correction.
+2. ZMP control (``zmp``): with the measured ZMP p low-passed at ``zmp_filter`` rad/s,
+   p_f, and the reference ZMP p_ref::
+
+       d(dp)/dt = k_zmp * (p_ref - p_f) - dp / T_zmp,   |dp| <= max_waist_offset
+
+   dp (x, y) moves the waist, hence the CoM, relative to the feet: moving the CoM toward
+   p_ref moves the static ZMP there. (The ZMP's immediate response to a CoM
+   acceleration has the opposite sign; the filter and a small k_zmp keep the loop well
+   below the pendulum's frequency.)
+3. Foot adjustment (``foot``), per foot in contact, ankle damping control of the roll
+   and pitch torques tau toward their targets tau_d::
+
+       d(a)/dt = (tau - tau_d) / D_foot - a / T_foot,   |a| <= max_ankle_offset
+
+   a (roll, pitch) rotates that sole's reference about its ankle: a sole pressed at its
+   toe (tau_y < tau_y_d) turns toe-up until the torque is the target, so each sole
+   lies flat on tilted ground. A free foot has tau_d = 0 and also yields in z::
+
+       d(z)/dt = f / D_z - z / T_free      (soft touchdown: the foot gives way)
+
+   and out of contact every offset returns to zero with T_free.
+4. Force distribution (double support): the reference ZMP splits the weight between
+   the sole centres c_l, c_r by its position along the segment between them,
+   alpha = clamp(<p_ref - c_l, c_r - c_l> / |c_r - c_l|^2, 0, 1),
+   f_l_d = (1 - alpha) f_total, f_r_d = alpha f_total; each sole's target CoP is its
+   centre plus the reference ZMP's offset from the segment (clamped into the sole),
+   giving tau_d. The difference f_l - f_r follows its target through the legs'
+   lengths (Kajita's foot force difference control)::
+
+       d(dz)/dt = k_force * ((f_l_d - f_r_d) - (f_l - f_r)) - dz / T_force,
+       left sole z -= dz / 2, right sole z += dz / 2,      |dz| <= max_z_offset
+
+   In single support the support sole's target CoP is the reference ZMP, clamped into it.
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center, sole_corners
+from systems.zmp import convex_hull, distance_inside_polygon
+
+SIDES = ("left", "right")
+
+
+@dataclass
+class StabilizerGains:
+    """Gains (units in brackets) and clamps; each subsystem can be switched off."""
+    enabled: bool = True           # False: no stabilizer in the diagram (RMC drives the PDs)
+    inclination: bool = True
+    zmp: bool = True
+    foot: bool = True
+    k_incl: float = 4.0            # [1/s] inclination error -> waist correction rate
+    d_incl: float = 0.3            # [-] inclination rate -> waist correction rate
+    T_incl: float = 2.0            # [s] leak of the correction
+    max_incl: float = 0.15         # [rad]
+    k_zmp: float = 1.0             # [1/s]
+    zmp_filter: float = 2.0        # [rad/s] low-pass of the measured ZMP (k_zmp * zmp_filter << g / z_c)
+    T_zmp: float = 10.0            # [s]
+    max_waist_offset: float = 0.04 # [m]
+    zmp_edge_margin: float = 0.015 # [m] the ZMP control integrates only this far inside the support polygon
+    D_foot: float = 150.0          # [N m s/rad] ankle damping
+    T_foot: float = 10.0           # [s]
+    max_ankle_offset: float = 0.2  # [rad]
+    k_force: float = 1.0e-4        # [m/(N s)] foot force difference gain
+    T_force: float = 10.0          # [s]
+    max_z_offset: float = 0.03     # [m]
+    D_z: float = 3000.0            # [N s/m] free-foot vertical damping
+    T_free: float = 0.3            # [s] return of a free foot's offsets
+    contact_force: float = 20.0    # [N] a foot below this is out of contact
+    edge_margin: float = 0.02      # [m] single support: how far inside its edges a sole's CoP is kept
+
+    def validate(self) -> None:
+        for name, value in vars(self).items():
+            if isinstance(value, bool):
+                continue
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"stabilizer.{name}: {value!r} is not allowed; must be a positive number")
+
+
+@dataclass
+class StabilizerState:
+    """The laws' integrators (all zero at rest)."""
+    phi: np.ndarray = field(default_factory=lambda: np.zeros(2))        # waist roll, pitch [rad]
+    dp: np.ndarray = field(default_factory=lambda: np.zeros(2))         # waist x, y offset [m]
+    zmp_f: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))  # filtered ZMP [m]
+    ankle: dict = field(default_factory=lambda: {s: np.zeros(2) for s in SIDES})  # roll, pitch [rad]
+    z: dict = field(default_factory=lambda: {s: 0.0 for s in SIDES})    # sole height offsets [m]
+    dz: float = 0.0                                                      # force difference [m]
+
+    def to_vector(self) -> np.ndarray:
+        return np.r_[self.phi, self.dp, self.zmp_f, self.ankle["left"], self.ankle["right"],
+                     self.z["left"], self.z["right"], self.dz]
+
+    @staticmethod
+    def from_vector(x: np.ndarray) -> "StabilizerState":  # noqa: D102
+        s = StabilizerState()
+        s.phi, s.dp, s.zmp_f = x[0:2].copy(), x[2:4].copy(), x[4:6].copy()
+        s.ankle = {"left": x[6:8].copy(), "right": x[8:10].copy()}
+        s.z = {"left": float(x[10]), "right": float(x[11])}
+        s.dz = float(x[12])
+        return s
+
+    SIZE = 13
+
+
+@dataclass
+class StabilizerInputs:
+    """One tick's measurements and references (W unless noted)."""
+    zmp_ref: np.ndarray            # (2) m
+    waist_rpy_ref: np.ndarray      # (3) rad
+    support: dict                  # side -> bool
+    wrench: dict                   # side -> (6) [torque; force] about the sole origin, W axes
+    zmp: np.ndarray                # (2) m, NaN when unloaded
+    waist_rpy: np.ndarray          # (3) rad
+    waist_rate: np.ndarray         # (3) rad/s, W
+    R_WS: dict                     # side -> (3x3) reference sole orientation
+    p_WS: dict                     # side -> (3) reference sole origin
+
+
+def _clip(x, limit):
+    return np.clip(x, -limit, limit)
+
+
+def support_margin(p_xy: np.ndarray, inp: StabilizerInputs) -> float:
+    """Signed distance (m) of ``p_xy`` inside the support polygon (hull of the support soles)."""
+    corners = np.vstack([inp.p_WS[s][:2] + sole_corners(s) @ inp.R_WS[s][:2, :2].T
+                         for s in SIDES if inp.support[s]] or [np.zeros((1, 2))])
+    hull = convex_hull(corners)
+    if len(hull) < 3:
+        return -np.inf
+    return distance_inside_polygon(p_xy, hull)
+
+
+def clamp_into_sole(p_xy: np.ndarray, side: str, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
+    """The point of ``side``'s sole polygon nearest to ``p_xy`` (m, W), and it in the sole frame."""
+    local = R_WS[:2, :2].T @ (np.asarray(p_xy) - p_WS[:2])
+    local = np.array([np.clip(local[0], *SOLE_X), np.clip(local[1], *SOLE_Y[side])])
+    return p_WS[:2] + R_WS[:2, :2] @ local, local
+
+
+def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains"):
+    """Target normal forces (N) and CoPs (sole frame, m) of both soles.
+
+    Double support: the reference ZMP splits the weight along the segment between the
+    sole centres (alpha); each sole's target CoP is its centre plus the common offset
+    that makes the soles' CoPs add up to the *measured* ZMP, so that the ankles only
+    even out the soles (flat contact) and never move the total ZMP, which is the ZMP
+    control's job. Single support: the support sole's target CoP is its measured CoP
+    kept ``edge_margin`` inside the sole's edges (the ankle yields only when the sole
+    is about to roll over an edge).
+    """
+    centres = {s: inp.p_WS[s][:2] + inp.R_WS[s][:2, :2] @ sole_center(s) for s in SIDES}
+    fz = {s: max(float(inp.wrench[s][5]), 0.0) for s in SIDES}
+    f_total = fz["left"] + fz["right"]
+    cop_local, force = {}, {s: 0.0 for s in SIDES}
+    p_ref = np.asarray(inp.zmp_ref, float)
+    if inp.support["left"] and inp.support["right"]:
+        seg = centres["right"] - centres["left"]
+        alpha = float(np.clip((p_ref - centres["left"]) @ seg / (seg @ seg), 0.0, 1.0))
+        force = {"left": (1.0 - alpha) * f_total, "right": alpha * f_total}
+        zmp = np.asarray(inp.zmp, float)
+        if f_total > gains.contact_force and np.all(np.isfinite(zmp)):
+            offset = zmp - (fz["left"] * centres["left"] + fz["right"] * centres["right"]) / f_total
+        else:
+            offset = np.zeros(2)
+        for s in SIDES:
+            _, cop_local[s] = clamp_into_sole(centres[s] + offset, s, inp.p_WS[s], inp.R_WS[s])
+    else:
+        for s in SIDES:
+            cop_local[s] = np.zeros(2)
+            if inp.support[s]:
+                force[s] = f_total
+                if fz[s] > gains.contact_force:
+                    tau_S = inp.R_WS[s].T @ np.asarray(inp.wrench[s][:3])
+                    measured = np.array([-tau_S[1], tau_S[0]]) / fz[s]
+                    m = gains.edge_margin
+                    cop_local[s] = np.array([np.clip(measured[0], SOLE_X[0] + m, SOLE_X[1] - m),
+                                             np.clip(measured[1], SOLE_Y[s][0] + m, SOLE_Y[s][1] - m)])
+    return force, cop_local
+
+
+def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, dt: float) -> StabilizerState:
+    """One tick of every law; returns the new state (the input state is not modified)."""
+    new = StabilizerState.from_vector(state.to_vector())
+    g = gains
+
+    # 1. body inclination
+    if g.inclination:
+        e = np.asarray(inp.waist_rpy[:2]) - np.asarray(inp.waist_rpy_ref[:2])
+        w = np.asarray(inp.waist_rate[:2])
+        new.phi = _clip(state.phi + dt * (-g.k_incl * e - g.d_incl * w - state.phi / g.T_incl), g.max_incl)
+    else:
+        new.phi = np.zeros(2)
+
+    # 2. ZMP control
+    zmp_valid = bool(np.all(np.isfinite(inp.zmp)))
+    if zmp_valid:
+        if not np.all(np.isfinite(state.zmp_f)):
+            new.zmp_f = np.asarray(inp.zmp, float).copy()
+        else:
+            a = 1.0 - np.exp(-g.zmp_filter * dt)
+            new.zmp_f = state.zmp_f + a * (np.asarray(inp.zmp) - state.zmp_f)
+    if g.zmp and zmp_valid:
+        # Anti-windup: a ZMP at the support polygon's edge means the feet are tipping
+        # (a push); the error then says nothing about the CoM's static offset.
+        integrate = support_margin(np.asarray(inp.zmp), inp) > g.zmp_edge_margin
+        error = (np.asarray(inp.zmp_ref) - new.zmp_f) if integrate else np.zeros(2)
+        new.dp = _clip(state.dp + dt * (g.k_zmp * error - state.dp / g.T_zmp), g.max_waist_offset)
+    else:
+        new.dp = state.dp * (1.0 - dt / g.T_zmp) if g.zmp else np.zeros(2)
+
+    # 3. and 4. foot adjustment with force distribution
+    fz = {s: float(inp.wrench[s][5]) for s in SIDES}
+    f_total = fz["left"] + fz["right"]
+    force_d, cop_d = cop_targets(inp, g)
+    double = inp.support["left"] and inp.support["right"]
+    for s in SIDES:
+        in_contact = fz[s] > g.contact_force
+        if g.foot and in_contact:
+            tau_S = inp.R_WS[s].T @ np.asarray(inp.wrench[s][:3])
+            f = fz[s]
+            # target torque about the sole origin for a CoP at cop_d: tau_x = y f, tau_y = -x f
+            tau_d = np.array([cop_d[s][1] * f, -cop_d[s][0] * f]) if inp.support[s] else np.zeros(2)
+            rate = (tau_S[:2] - tau_d) / g.D_foot - state.ankle[s] / g.T_foot
+            new.ankle[s] = _clip(state.ankle[s] + dt * rate, g.max_ankle_offset)
+        else:
+            new.ankle[s] = state.ankle[s] * max(0.0, 1.0 - dt / g.T_free)
+        if g.foot and not inp.support[s]:
+            # a free foot yields to the ground (soft touchdown)
+            new.z[s] = float(np.clip(state.z[s] + dt * (max(fz[s], 0.0) / g.D_z - state.z[s] / g.T_free),
+                                     0.0, g.max_z_offset))
+        else:
+            new.z[s] = state.z[s] * max(0.0, 1.0 - dt / g.T_free)
+    if g.foot and double:
+        error = (force_d["left"] - force_d["right"]) - (fz["left"] - fz["right"])
+        new.dz = float(np.clip(state.dz + dt * (g.k_force * error - state.dz / g.T_force),
+                               -g.max_z_offset, g.max_z_offset))
+    else:
+        new.dz = state.dz * max(0.0, 1.0 - dt / g.T_free)
+    return new
+
+
+def _rot(axis: int, angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    if axis == 0:
+        return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def modified_poses(state: StabilizerState, p_WB, R_WB, p_WS: dict, R_WS: dict, ankle_height: float):
+    """The commanded waist and sole poses: the references with every law's offset applied."""
+    R_B = _rot(0, state.phi[0]) @ _rot(1, state.phi[1]) @ R_WB
+    p_B = np.asarray(p_WB) + np.r_[state.dp, 0.0]
+    soles = {}
+    for s in SIDES:
+        R = R_WS[s] @ _rot(0, state.ankle[s][0]) @ _rot(1, state.ankle[s][1])
+        p_ankle = p_WS[s] + R_WS[s][:, 2] * ankle_height
+        z = state.z[s] + (-0.5 * state.dz if s == "left" else 0.5 * state.dz)
+        soles[s] = (p_ankle - R[:, 2] * ankle_height + np.array([0.0, 0.0, z]), R)
+    return p_B, R_B, soles
