@@ -39,15 +39,18 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
 4. Force distribution (double support): the reference ZMP splits the weight between
    the sole centres c_l, c_r by its position along the segment between them,
    alpha = clamp(<p_ref - c_l, c_r - c_l> / |c_r - c_l|^2, 0, 1),
-   f_l_d = (1 - alpha) f_total, f_r_d = alpha f_total; each sole's target CoP is its
-   centre plus the reference ZMP's offset from the segment (clamped into the sole),
+   f_l_d = (1 - alpha) f_total, f_r_d = alpha f_total, each at least min_support_force
+   (a support sole is never lifted by this law); each sole's target CoP is its centre
+   plus the common offset that makes the two CoPs add up to the *measured* ZMP (so the
+   ankles flatten the soles and never move the total ZMP, which is law 2's job),
    giving tau_d. The difference f_l - f_r follows its target through the legs'
    lengths (Kajita's foot force difference control)::
 
        d(dz)/dt = k_force * ((f_l_d - f_r_d) - (f_l - f_r)) - dz / T_force,
        left sole z -= dz / 2, right sole z += dz / 2,      |dz| <= max_z_offset
 
-   In single support the support sole's target CoP is the reference ZMP, clamped into it.
+   In single support the support sole's target CoP is its measured CoP kept
+   edge_margin inside its edges: the ankle yields only when the sole would roll over.
 """
 from dataclasses import dataclass, field
 
@@ -85,6 +88,7 @@ class StabilizerGains:
     T_free: float = 0.3            # [s] return of a free foot's offsets
     contact_force: float = 20.0    # [N] a foot below this is out of contact
     edge_margin: float = 0.02      # [m] single support: how far inside its edges a sole's CoP is kept
+    min_support_force: float = 30.0  # [N] double support: least normal force targeted on each sole
 
     def validate(self) -> None:
         for name, value in vars(self).items():
@@ -174,7 +178,11 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains"):
     if inp.support["left"] and inp.support["right"]:
         seg = centres["right"] - centres["left"]
         alpha = float(np.clip((p_ref - centres["left"]) @ seg / (seg @ seg), 0.0, 1.0))
-        force = {"left": (1.0 - alpha) * f_total, "right": alpha * f_total}
+        # A support sole keeps at least min_support_force: pressed, not lifted, by the
+        # force control (below the supervisor's threshold, so the other foot may lift).
+        f_min = min(gains.min_support_force, 0.5 * f_total)
+        f_left = float(np.clip((1.0 - alpha) * f_total, f_min, f_total - f_min))
+        force = {"left": f_left, "right": f_total - f_left}
         zmp = np.asarray(inp.zmp, float)
         if f_total > gains.contact_force and np.all(np.isfinite(zmp)):
             offset = zmp - (fz["left"] * centres["left"] + fz["right"] * centres["right"]) / f_total
@@ -224,7 +232,7 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
         error = (np.asarray(inp.zmp_ref) - new.zmp_f) if integrate else np.zeros(2)
         new.dp = _clip(state.dp + dt * (g.k_zmp * error - state.dp / g.T_zmp), g.max_waist_offset)
     else:
-        new.dp = state.dp * (1.0 - dt / g.T_zmp) if g.zmp else np.zeros(2)
+        new.dp = state.dp * max(0.0, 1.0 - dt / g.T_zmp) if g.zmp else np.zeros(2)
 
     # 3. and 4. foot adjustment with force distribution
     fz = {s: float(inp.wrench[s][5]) for s in SIDES}

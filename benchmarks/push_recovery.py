@@ -1,0 +1,61 @@
+"""Push recovery benchmark: the largest waist push survived with and without the stabilizer.
+
+Run: ``python benchmarks/push_recovery.py [--iterations N] [--hi 80] [--plot FILE.png]``.
+
+For double support (CS, ``standing``) and single support (LS, ``experiment1`` standing
+still), forward (+x) and lateral (+y) 0.1 s pushes on the waist at t = 1.5 s, 3 s of
+settling: bisects the largest impulse survived (resolution hi / 2**N N s) without and
+with the stabilizer, checks the ratio against the 1.5 target, and measures the ZMP's
+recovery (back within 10 mm of the static reference, com_ref's ground projection, for
+good) after a push at 80 % of the stabilized maximum, against 1.5 s. Progress goes to
+stderr, the table to stdout. With ``--plot``, also plots the ZMP error of a forward CS
+push at 80 % of the stabilizer-off maximum, with and without the stabilizer.
+"""
+import argparse
+import math
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from diagrams.push_recovery import RATIO_TARGET, RECOVERY_TARGET, plot_zmp_error, push_table  # noqa: E402
+
+
+def format_table(rows, resolution) -> str:
+    header = ["case", "direction", "max impulse off (N s)", "on (N s)", "ratio on/off",
+              "target", "met?", f"ZMP recovery (s) within {RECOVERY_TARGET} s?"]
+    lines = []
+    for r in rows:
+        rec = f"{r['recovery']:.2f}" if math.isfinite(r["recovery"]) else "inf"
+        lines.append([r["case"], r["direction"], f"{r['off']:.1f}", f"{r['on']:.1f}",
+                      f"{r['ratio']:.2f}", f"{RATIO_TARGET}", "yes" if r["met"] else "NO",
+                      f"{rec} at {r['recovery_impulse']:.1f} N s: {'yes' if r['recovery_met'] else 'NO'}"])
+    widths = [max(len(h), *(len(l[i]) for l in lines)) for i, h in enumerate(header)]
+    fmt = lambda cells: "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths)) + " |"  # noqa: E731
+    out = [fmt(header), "|" + "|".join("-" * (w + 2) for w in widths) + "|"]
+    out += [fmt(l) for l in lines]
+    out.append(f"\nimpulse resolution {resolution:.3f} N s (bisection over [0, hi]); push 0.1 s on the "
+               f"waist at t = 1.5 s, 3 s settling; recovery measured with the stabilizer at 80 % of its maximum.")
+    return "\n".join(out)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--iterations", type=int, default=7, help="bisection steps (default 7)")
+    parser.add_argument("--hi", type=float, default=80.0, help="upper end of the bisection (N s)")
+    parser.add_argument("--plot", type=Path, default=None, help="PNG of the ZMP error for a forward CS push")
+    args = parser.parse_args()
+
+    rows = push_table(iterations=args.iterations, progress=True, hi=args.hi)
+    print(format_table(rows, args.hi / 2 ** args.iterations), flush=True)
+
+    if args.plot is not None:
+        off = next(r["off"] for r in rows if r["case"] == "CS" and r["direction"] == "forward")
+        impulse = 0.8 * off
+        print(f"plotting a forward CS push of {impulse:.1f} N s to {args.plot}", file=sys.stderr, flush=True)
+        plot_zmp_error("standing", "forward", impulse, args.plot)
+        print(f"plot: {args.plot} (forward CS push, {impulse:.1f} N s = 80 % of the stabilizer-off maximum)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,217 @@
+"""Push recovery: how hard a push on the waist the humanoid survives, with and without
+the stabilizer, and how fast its ZMP comes back to the reference afterwards.
+
+A push is a constant force on the ``waist`` origin for ``push_duration`` s (0.1 s by
+default), along +x (``forward``) or +y (``lateral``) in world axes; its impulse (N s)
+is ``force * push_duration``. The robot stands still (the operator timeline is cleared)
+in the base scenario's stance: ``standing`` is double support (CS), ``experiment1`` is
+single support on the left foot (LS, right foot 3 cm up).
+
+* :func:`push_scenario` builds the scenario of one push;
+* :func:`survives` runs it and says whether the robot stayed up (the scenario's fall
+  criteria, checked every 0.1 s until ``settle`` s after the push);
+* :func:`max_survived_impulse` bisects over the impulse; its resolution is
+  ``hi / 2**iterations`` (80 / 2**7 = 0.625 N s by default), and the value returned is
+  the largest impulse *found* survived (a lower bound of the true maximum, within that
+  resolution, under the assumption that survival is monotonic in the impulse);
+* :func:`zmp_recovery_time` is the time after the push's end until the measured ZMP stays
+  within ``tol`` of the *static* ZMP reference, the horizontal projection of the RMC's
+  CoM reference ``com_ref[:, :2]``, for the rest of the run;
+* :func:`push_table` gathers the four cases CS/LS x forward/lateral;
+* :func:`plot_zmp_error` plots the ZMP error norm for one push, with and without the
+  stabilizer.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from diagrams.humanoid_diagram import MakeHumanoidDiagram, SimulationResult, simulate
+from diagrams.scenario import Disturbance, Scenario, load_scenario
+
+#: Unit push directions (world axes).
+DIRECTIONS = {"forward": (1.0, 0.0, 0.0), "lateral": (0.0, 1.0, 0.0)}
+#: The support cases of the table and the shipped scenario each starts from.
+CASES = {"CS": "standing", "LS": "experiment1"}
+#: The issue's targets.
+RATIO_TARGET = 1.5
+ZMP_TOLERANCE = 0.010      # m
+RECOVERY_TARGET = 1.5      # s after the push's end
+RECOVERY_FRACTION = 0.8    # recovery measured at this fraction of the stabilized maximum
+
+
+def _base_scenario(base: str | Scenario) -> Scenario:
+    return copy.deepcopy(base) if isinstance(base, Scenario) else load_scenario(base)
+
+
+def push_scenario(base: str | Scenario, direction: str, impulse: float, *, stabilizer: bool,
+                  push_start: float = 1.5, push_duration: float = 0.1,
+                  settle: float = 3.0) -> Scenario:
+    """The scenario of one waist push of ``impulse`` N s along ``direction``.
+
+    ``base`` is a scenario (copied, not modified) or the name of a shipped one. Its
+    disturbances are replaced by the single push, its operator timeline is cleared, the
+    stabilizer is switched on or off (``stabilizer``; its subsystems keep the base's
+    settings), and the run lasts until ``settle`` s after the push's end.
+    """
+    if direction not in DIRECTIONS:
+        raise ValueError(f"direction {direction!r}: one of {', '.join(DIRECTIONS)}")
+    if push_duration <= 0 or push_start < 0 or settle < 0:
+        raise ValueError("push_duration > 0, push_start >= 0 and settle >= 0 are required")
+    s = _base_scenario(base)
+    force = impulse / push_duration
+    s.disturbances = [Disturbance(start=push_start, end=push_start + push_duration, body="waist",
+                                  force=[force * c for c in DIRECTIONS[direction]])]
+    s.operator = []
+    s.stabilizer.enabled = bool(stabilizer)
+    s.duration = push_start + push_duration + settle
+    s.description = (f"{impulse:.3g} N s {direction} waist push at t = {push_start} s "
+                     f"for {push_duration} s, stabilizer {'on' if stabilizer else 'off'}")
+    return s
+
+
+def survives(base: str | Scenario, direction: str, impulse: float, *, stabilizer: bool,
+             **push) -> tuple[bool, SimulationResult]:
+    """Runs one push (:func:`push_scenario` with ``push`` keywords); (not fallen, result)."""
+    scenario = push_scenario(base, direction, impulse, stabilizer=stabilizer, **push)
+    result = simulate(MakeHumanoidDiagram(scenario))
+    return (not result.fell), result
+
+
+def max_survived_impulse(base: str | Scenario, direction: str, *, stabilizer: bool,
+                         hi: float = 80.0, iterations: int = 7, progress: bool = False,
+                         **push) -> float:
+    """The largest impulse (N s) survived, by bisection over [0, ``hi``].
+
+    Each of the ``iterations`` steps runs one push at the middle of the bracket and keeps
+    the half where survival changes; the result is the bracket's lower end, the largest
+    impulse found survived (0.0 if none), within ``hi / 2**iterations`` N s below the
+    true threshold (assuming survival is monotonic in the impulse). ``hi`` itself is never
+    run: a result of ``hi - hi / 2**iterations`` means the threshold may lie beyond ``hi``.
+    """
+    lo, up = 0.0, float(hi)
+    for i in range(iterations):
+        mid = 0.5 * (lo + up)
+        ok, result = survives(base, direction, mid, stabilizer=stabilizer, **push)
+        if ok:
+            lo = mid
+        else:
+            up = mid
+        if progress:
+            why = "survived" if ok else f"fell ({result.fall_reason})"
+            print(f"    step {i + 1}/{iterations}: {mid:7.3f} N s {why}", file=sys.stderr, flush=True)
+    return lo
+
+
+def zmp_error(log: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(t, |ZMP - static reference| in m): the reference is ``com_ref[:, :2]``; NaN where unloaded."""
+    t = np.asarray(log["t"], float)
+    err = np.linalg.norm(np.asarray(log["zmp"], float)[:, :2] - np.asarray(log["com_ref"], float)[:, :2],
+                         axis=1)
+    return t, err
+
+
+def zmp_recovery_time(result: SimulationResult, push_end: float, tol: float = ZMP_TOLERANCE) -> float:
+    """Seconds after ``push_end`` until |ZMP - reference| < ``tol`` for the rest of the run.
+
+    The reference is the static ZMP reference, the CoM reference's ground projection
+    ``com_ref[:, :2]`` (not the RMC's dynamic ``zmp_ref``). A sample without a ZMP (no
+    foot loaded: NaN) counts as outside. ``inf`` if the robot fell, if the run ends
+    outside the band or has no sample after ``push_end``; 0.0 if the ZMP never leaves it.
+    """
+    if result.fell:
+        return math.inf
+    t, err = zmp_error(result.log)
+    after = t >= push_end - 1e-9
+    if not np.any(after):
+        return math.inf
+    t, err = t[after], err[after]
+    outside = ~(err < tol)          # NaN is outside
+    if not np.any(outside):
+        return 0.0
+    last = int(np.flatnonzero(outside)[-1])
+    if last == len(t) - 1:
+        return math.inf
+    return float(t[last + 1] - push_end)
+
+
+def push_table(iterations: int = 7, progress: bool = True, *, hi: float = 80.0, **push) -> list[dict]:
+    """Rows for CS/LS x forward/lateral pushes.
+
+    Each row: ``case``, ``direction``, ``off``/``on`` (largest impulse survived without /
+    with the stabilizer, N s, resolution ``hi / 2**iterations``), ``ratio`` (on / off),
+    ``met`` (ratio >= 1.5), ``recovery_impulse`` (80 % of ``on``), ``recovery`` (the
+    :func:`zmp_recovery_time` of that push with the stabilizer, s; inf if it fell or
+    never came back), ``recovery_met`` (recovery <= 1.5 s).
+    """
+    push_start = push.get("push_start", 1.5)
+    push_duration = push.get("push_duration", 0.1)
+    rows = []
+    for case, base in CASES.items():
+        for direction in DIRECTIONS:
+            row = {"case": case, "direction": direction}
+            for key, on in (("off", False), ("on", True)):
+                if progress:
+                    print(f"{case} {direction}, stabilizer {key}:", file=sys.stderr, flush=True)
+                row[key] = max_survived_impulse(base, direction, stabilizer=on, hi=hi,
+                                                iterations=iterations, progress=progress, **push)
+            row["ratio"] = row["on"] / row["off"] if row["off"] > 0 else math.inf
+            row["met"] = row["ratio"] >= RATIO_TARGET
+            impulse = RECOVERY_FRACTION * row["on"]
+            _, result = survives(base, direction, impulse, stabilizer=True, **push)
+            row["recovery_impulse"] = impulse
+            row["recovery"] = zmp_recovery_time(result, push_start + push_duration)
+            row["recovery_met"] = row["recovery"] <= RECOVERY_TARGET
+            if progress:
+                print(f"  recovery at {impulse:.2f} N s: {row['recovery']:.3f} s"
+                      + (f" (fell: {result.fall_reason})" if result.fell else ""), file=sys.stderr, flush=True)
+            rows.append(row)
+    return rows
+
+
+def plot_zmp_error(base: str | Scenario, direction: str, impulse: float, path: str | Path, *,
+                   tol: float = ZMP_TOLERANCE, **push):
+    """Plots |ZMP - static reference| (mm) vs time for the same push without and with the
+    stabilizer, the 0-``tol`` band and the push interval shaded; saves it to ``path``.
+
+    Returns ``{"off": result, "on": result}``.
+    """
+    import matplotlib
+    if "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    push_start = push.get("push_start", 1.5)
+    push_duration = push.get("push_duration", 0.1)
+    results = {}
+    fig, ax = plt.subplots(figsize=(8, 5))
+    ax.axhspan(0.0, tol * 1e3, color="tab:green", alpha=0.15, label=f"within {tol * 1e3:.0f} mm")
+    ax.axvspan(push_start, push_start + push_duration, color="tab:red", alpha=0.2,
+               label=f"push {impulse:.1f} N s {direction}")
+    ax.axvline(push_start + push_duration + RECOVERY_TARGET, color="0.4", ls=":", lw=1,
+               label=f"push end + {RECOVERY_TARGET} s")
+    for key, on, color in (("off", False, "tab:orange"), ("on", True, "tab:blue")):
+        _, result = survives(base, direction, impulse, stabilizer=on, **push)
+        results[key] = result
+        t, err = zmp_error(result.log)
+        rec = zmp_recovery_time(result, push_start + push_duration, tol)
+        label = f"stabilizer {key}: " + (f"fell ({result.fall_reason})" if result.fell else
+                                         f"recovered in {rec:.2f} s" if math.isfinite(rec) else
+                                         "not back within the band")
+        ax.plot(t, err * 1e3, color=color, lw=1.2, label=label)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("|ZMP - reference| (mm)")
+    ax.set_title(f"ZMP error after a {direction} waist push of {impulse:.1f} N s in {push_duration} s\n"
+                 "(reference: the CoM reference's ground projection)", fontsize=10)
+    ax.set_ylim(bottom=0.0)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return results

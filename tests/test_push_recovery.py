@@ -1,0 +1,100 @@
+"""Push recovery tools (diagrams/push_recovery.py): scenario, survival, bisection, recovery, plot."""
+import math
+
+import numpy as np
+import pytest
+
+from diagrams import push_recovery
+from diagrams.humanoid_diagram import SimulationResult
+from diagrams.push_recovery import (max_survived_impulse, plot_zmp_error, push_scenario, survives,
+                                    zmp_recovery_time)
+from diagrams.scenario import load_scenario, validate_scenario
+
+
+def test_push_scenario_builds_one_waist_push_and_clears_the_operator():
+    base = load_scenario("experiment1")
+    assert base.operator, "experiment1 ships an operator timeline"
+    s = push_scenario(base, "lateral", 12.0, stabilizer=False, push_start=1.0, push_duration=0.2, settle=2.0)
+    validate_scenario(s)
+    assert s.operator == []
+    assert len(s.disturbances) == 1
+    d = s.disturbances[0]
+    assert d.body == "waist"
+    assert (d.start, d.end) == pytest.approx((1.0, 1.2))
+    np.testing.assert_allclose(d.force, [0.0, 60.0, 0.0])   # 12 N s / 0.2 s along +y
+    assert s.duration == pytest.approx(3.2)
+    assert s.stabilizer.enabled is False
+    assert base.operator and base.stabilizer.enabled, "the base is not modified"
+
+    f = push_scenario("standing", "forward", 5.0, stabilizer=True)
+    np.testing.assert_allclose(f.disturbances[0].force, [50.0, 0.0, 0.0])
+    assert (f.disturbances[0].start, f.disturbances[0].end) == pytest.approx((1.5, 1.6))
+    assert f.stabilizer.enabled is True
+    with pytest.raises(ValueError):
+        push_scenario("standing", "up", 5.0, stabilizer=True)
+
+
+def test_small_push_is_survived_and_the_zmp_recovers():
+    ok, result = survives("standing", "forward", 5.0, stabilizer=True, push_start=0.5, settle=2.0)
+    assert ok, result.fall_reason
+    t = result.log["t"]
+    assert t[-1] == pytest.approx(2.6, abs=0.01)
+    push_end = 0.6
+    # The push did move the ZMP out of the band, and it came back within 1.5 s.
+    err = np.linalg.norm(result.log["zmp"] - result.log["com_ref"][:, :2], axis=1)
+    assert np.nanmax(err[(t > 0.5) & (t < 1.0)]) > 0.010
+    rec = zmp_recovery_time(result, push_end)
+    assert 0.0 < rec <= 1.5
+
+
+def test_huge_push_falls_with_and_without_the_stabilizer():
+    for on in (False, True):
+        ok, result = survives("standing", "forward", 150.0, stabilizer=on, push_start=0.3, settle=1.5)
+        assert not ok and result.fell and result.fall_reason
+        assert zmp_recovery_time(result, 0.4) == math.inf
+
+
+def test_max_survived_impulse_bisects(monkeypatch):
+    calls = []
+
+    def fake_survives(base, direction, impulse, *, stabilizer, **push):
+        calls.append((base, direction, impulse, stabilizer, push))
+        return impulse <= 50.0, None
+
+    monkeypatch.setattr(push_recovery, "survives", fake_survives)
+    # [0, 80] -> 40 survived -> [40, 80] -> 60 fell -> [40, 60]: 40, resolution 80 / 2**2 = 20.
+    assert max_survived_impulse("standing", "forward", stabilizer=True, hi=80.0, iterations=2,
+                                settle=1.0) == 40.0
+    assert [c[2] for c in calls] == [40.0, 60.0]
+    assert all(c[:2] == ("standing", "forward") and c[3] is True and c[4] == {"settle": 1.0} for c in calls)
+
+    calls.clear()
+    monkeypatch.setattr(push_recovery, "survives", lambda *a, **k: (calls.append(a[2]) or False, None))
+    assert max_survived_impulse("standing", "lateral", stabilizer=False, hi=80.0, iterations=3) == 0.0
+    assert calls == [40.0, 20.0, 10.0]
+
+
+def _result(t, err_x, fell=False):
+    t = np.asarray(t, float)
+    zmp = np.column_stack([np.asarray(err_x, float), np.zeros_like(t)])
+    log = {"t": t, "zmp": zmp, "com_ref": np.zeros((len(t), 3))}
+    return SimulationResult(log=log, fell=fell, fall_reason="fell" if fell else "", wall_time=1.0)
+
+
+def test_zmp_recovery_time_logic():
+    t = np.arange(0.0, 3.0, 0.005)
+    err = np.where((t > 1.0) & (t < 1.8), 0.03, 0.002)
+    assert zmp_recovery_time(_result(t, err), push_end=1.1) == pytest.approx(1.8 - 1.1, abs=0.006)
+    assert zmp_recovery_time(_result(t, np.full_like(t, 0.002)), push_end=1.1) == 0.0
+    assert zmp_recovery_time(_result(t, np.where(t > 2.9, 0.02, 0.0)), push_end=1.1) == math.inf
+    nan = np.where((t > 1.0) & (t < 2.0), np.nan, 0.0)     # unloaded: outside the band
+    assert zmp_recovery_time(_result(t, nan), push_end=1.1) == pytest.approx(0.9, abs=0.006)
+    assert zmp_recovery_time(_result(t, err, fell=True), push_end=1.1) == math.inf
+
+
+def test_plot_zmp_error_writes_a_png(tmp_path):
+    path = tmp_path / "zmp_error.png"
+    results = plot_zmp_error("standing", "forward", 5.0, path, push_start=0.2, settle=0.3)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert set(results) == {"off", "on"}
+    assert all(r.log["t"][-1] == pytest.approx(0.6, abs=0.01) for r in results.values())

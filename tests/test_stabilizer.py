@@ -1,0 +1,243 @@
+"""Tests of systems/stabilizer.py: the Stabilizer LeafSystem alone, every input fixed.
+
+The reference is the standing scenario's configuration q0; the wrenches put half the
+weight at each sole centre and the ZMP at their midpoint, so the inputs are consistent
+and only the perturbation a test adds (IMU tilt, ZMP offset) drives the laws. The
+commanded configuration is checked by forward kinematics on a separate plant.
+
+The system declares only a periodic discrete update (no forced one), so one tick is
+``EvalUniquePeriodicDiscreteUpdate``; ``CalcForcedDiscreteVariableUpdate`` would leave
+the state as it is.
+"""
+import numpy as np
+import pytest
+from pydrake.math import RollPitchYaw
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.analysis import Simulator
+
+from diagrams.humanoid_diagram import initial_positions
+from diagrams.scenario import load_scenario
+from systems.humanoid_model import NUM_JOINTS, SOLE_FRAMES, add_humanoid, sole_center
+from systems.stabilizer import Stabilizer
+from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerState
+
+PERIOD = 0.005
+INPUTS = {"q_ref": 30, "v_ref": 30, "base_pose_ref": 7, "waist_rpy_ref": 3, "zmp_ref": 2, "support_feet": 2,
+          "wrench_l": 6, "wrench_r": 6, "zmp": 2, "waist_rpy": 3, "waist_angular_velocity": 3}
+LEGS = slice(0, 12)
+
+
+@pytest.fixture(scope="module")
+def plant():
+    p = MultibodyPlant(0.0)
+    add_humanoid(p)
+    p.Finalize()
+    return p
+
+
+@pytest.fixture(scope="module")
+def q0(plant):
+    return initial_positions(plant, load_scenario("standing"))
+
+
+@pytest.fixture(scope="module")
+def reference(plant, q0):
+    """Sole poses, sole centres (W) and the waist pose of q0, and the weight."""
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q0)
+    X_WS = {s: plant.GetFrameByName(SOLE_FRAMES[s]).CalcPoseInWorld(context) for s in SIDES}
+    centres = {s: X_WS[s].multiply(np.r_[sole_center(s), 0.0]) for s in SIDES}
+    X_WB = plant.GetBodyByName("waist").EvalPoseInWorld(context)
+    return dict(X_WS=X_WS, centres=centres, X_WB=X_WB, weight=plant.CalcTotalMass(context) * 9.81)
+
+
+@pytest.fixture(scope="module")
+def stabilizer(q0):
+    return Stabilizer(StabilizerGains(), q0, PERIOD)
+
+
+def sole_wrench(X_WS, cop_W, f):
+    """[torque; force] (W axes) about the sole origin of a vertical force f at the W point cop_W."""
+    force = np.array([0.0, 0.0, f])
+    return np.r_[np.cross(cop_W - X_WS.translation(), force), force]
+
+
+def consistent_inputs(q0, ref, v_ref=None, shift=np.zeros(2)):
+    """Every port's value: the reference, half the weight at each sole's centre (+ shift), level IMU."""
+    cop = {s: ref["centres"][s] + np.r_[shift, 0.0] for s in SIDES}
+    zmp = 0.5 * (cop["left"][:2] + cop["right"][:2])
+    return {
+        "q_ref": q0[7:].copy(), "v_ref": np.zeros(NUM_JOINTS) if v_ref is None else v_ref,
+        "base_pose_ref": q0[:7].copy(),
+        "waist_rpy_ref": RollPitchYaw(ref["X_WB"].rotation()).vector(),
+        "zmp_ref": 0.5 * (ref["centres"]["left"][:2] + ref["centres"]["right"][:2]),
+        "support_feet": np.array([1.0, 1.0]),
+        "wrench_l": sole_wrench(ref["X_WS"]["left"], cop["left"], ref["weight"] / 2),
+        "wrench_r": sole_wrench(ref["X_WS"]["right"], cop["right"], ref["weight"] / 2),
+        "zmp": zmp, "waist_rpy": RollPitchYaw(ref["X_WB"].rotation()).vector(),
+        "waist_angular_velocity": np.zeros(3),
+    }
+
+
+def fixed_context(system, values):
+    context = system.CreateDefaultContext()
+    for name, value in values.items():
+        system.GetInputPort(name).FixValue(context, np.asarray(value, float))
+    return context
+
+
+def tick(system, context, n=1):
+    for _ in range(n):
+        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+
+
+def desired(system, context):
+    return system.get_desired_state_output_port().Eval(context)
+
+
+def held_waist(plant, q0, q_cmd, ref, side):
+    """The waist pose of the commanded joints when ``side``'s sole is held at its reference pose."""
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.r_[q0[:7], q_cmd])
+    X_WB = plant.GetBodyByName("waist").EvalPoseInWorld(context)
+    X_WS = plant.GetFrameByName(SOLE_FRAMES[side]).CalcPoseInWorld(context)
+    return ref["X_WS"][side].multiply(X_WS.inverse().multiply(X_WB))
+
+
+# ---------------------------------------------------------------------------------------------
+
+def test_ports(stabilizer):
+    assert stabilizer.num_input_ports() == len(INPUTS)
+    for name, size in INPUTS.items():
+        assert stabilizer.GetInputPort(name).size() == size
+    assert stabilizer.num_output_ports() == 2
+    assert stabilizer.get_desired_state_output_port().get_name() == "desired_state"
+    assert stabilizer.get_desired_state_output_port().size() == 2 * NUM_JOINTS
+    assert stabilizer.get_stabilizer_state_output_port().get_name() == "stabilizer_state"
+    assert stabilizer.get_stabilizer_state_output_port().size() == StabilizerState.SIZE
+    assert stabilizer.GetOutputPort("desired_state").size() == 60
+
+
+def test_rejects_invalid_gains(q0):
+    with pytest.raises(ValueError, match=r"stabilizer\.k_incl"):
+        Stabilizer(StabilizerGains(k_incl=0.0), q0)
+
+
+def test_one_periodic_update_every_period(stabilizer):
+    event = stabilizer.GetUniquePeriodicDiscreteUpdateAttribute()
+    assert event.period_sec() == PERIOD and event.offset_sec() == 0.0
+
+
+def test_initial_output_is_q0_at_rest(stabilizer, q0):
+    context = stabilizer.CreateDefaultContext()
+    np.testing.assert_array_equal(desired(stabilizer, context), np.r_[q0[7:], np.zeros(NUM_JOINTS)])
+    x = stabilizer.get_stabilizer_state_output_port().Eval(context)
+    np.testing.assert_array_equal(x, StabilizerState().to_vector())
+
+
+def test_consistent_inputs_command_the_reference(stabilizer, q0, reference):
+    context = fixed_context(stabilizer, consistent_inputs(q0, reference))
+    for _ in range(5):
+        tick(stabilizer, context)
+        np.testing.assert_allclose(desired(stabilizer, context)[:NUM_JOINTS], q0[7:], rtol=0, atol=1e-9)
+    x = stabilizer.get_stabilizer_state_output_port().Eval(context)
+    np.testing.assert_allclose(np.delete(x, [4, 5]), 0.0, atol=1e-9)
+
+
+def test_desired_state_is_q_cmd_then_v_ref(stabilizer, q0, reference):
+    v_ref = np.linspace(-0.3, 0.3, NUM_JOINTS)
+    values = consistent_inputs(q0, reference, v_ref=v_ref)
+    values["waist_rpy"] = values["waist_rpy"] + [0.0, 0.05, 0.0]
+    context = fixed_context(stabilizer, values)
+    tick(stabilizer, context, 3)
+    out = desired(stabilizer, context)
+    assert out.shape == (2 * NUM_JOINTS,)
+    np.testing.assert_array_equal(out[NUM_JOINTS:], v_ref)
+    # arms, chest, neck and hands pass through; the legs carry the correction
+    np.testing.assert_array_equal(out[12:NUM_JOINTS], q0[7 + 12:])
+    assert np.max(np.abs(out[LEGS] - q0[7:19])) > 1e-4
+
+
+def test_imu_pitched_forward_pitches_the_waist_back(stabilizer, plant, q0, reference):
+    values = consistent_inputs(q0, reference)
+    values["waist_rpy"] = values["waist_rpy"] + [0.0, 0.05, 0.0]   # the waist leans forward
+    context = fixed_context(stabilizer, values)
+    n = 10
+    tick(stabilizer, context, n)
+    q_cmd = desired(stabilizer, context)[:NUM_JOINTS]
+    phi = StabilizerState.from_vector(stabilizer.get_stabilizer_state_output_port().Eval(context)).phi
+    assert phi[1] < 0 and phi[0] == 0.0
+    ref_pitch = RollPitchYaw(reference["X_WB"].rotation()).pitch_angle()
+    for side in SIDES:
+        X = held_waist(plant, q0, q_cmd, reference, side)
+        rpy = RollPitchYaw(X.rotation())
+        assert rpy.pitch_angle() < ref_pitch - 1e-3
+        # by exactly the inclination correction, about the waist origin (which stays put)
+        assert rpy.pitch_angle() == pytest.approx(ref_pitch + phi[1], abs=1e-9)
+        assert rpy.roll_angle() == pytest.approx(0.0, abs=1e-9)
+        np.testing.assert_allclose(X.translation(), reference["X_WB"].translation(), atol=1e-9)
+    # the correction is the law's: n ticks of -k_incl * e with the leak
+    g = stabilizer.gains
+    expected = 0.0
+    for _ in range(n):
+        expected = expected + PERIOD * (-g.k_incl * 0.05 - expected / g.T_incl)
+    assert phi[1] == pytest.approx(expected, rel=1e-12)
+
+
+def test_zmp_behind_the_reference_moves_the_waist_forward(stabilizer, plant, q0, reference):
+    # the soles' CoPs (and the ZMP) 3 cm behind their centres: consistent, so the ankles keep still
+    context = fixed_context(stabilizer, consistent_inputs(q0, reference, shift=np.array([-0.03, 0.0])))
+    tick(stabilizer, context, 20)
+    state = StabilizerState.from_vector(stabilizer.get_stabilizer_state_output_port().Eval(context))
+    assert state.dp[0] > 0 and abs(state.dp[1]) < 1e-12
+    for s in SIDES:
+        np.testing.assert_allclose(state.ankle[s], 0.0, atol=1e-9)
+    q_cmd = desired(stabilizer, context)[:NUM_JOINTS]
+    for side in SIDES:
+        X = held_waist(plant, q0, q_cmd, reference, side)
+        dx = X.translation() - reference["X_WB"].translation()
+        assert dx[0] == pytest.approx(state.dp[0], abs=1e-9) and dx[0] > 0
+        np.testing.assert_allclose(dx[1:], 0.0, atol=1e-9)
+
+
+def test_reference_zmp_on_the_left_sole_lowers_the_left_sole(stabilizer, plant, q0, reference):
+    values = consistent_inputs(q0, reference)
+    values["zmp_ref"] = reference["centres"]["left"][:2]
+    context = fixed_context(stabilizer, values)
+    tick(stabilizer, context, 10)
+    state = StabilizerState.from_vector(stabilizer.get_stabilizer_state_output_port().Eval(context))
+    assert state.dz > 0
+    q_cmd = desired(stabilizer, context)[:NUM_JOINTS]
+    # with the right sole held, the commanded left sole lies dz lower
+    X_WB = held_waist(plant, q0, q_cmd, reference, "right")
+    c = plant.CreateDefaultContext()
+    plant.SetPositions(c, np.r_[q0[:7], q_cmd])
+    X_BSl = plant.GetBodyByName("waist").EvalPoseInWorld(c).inverse().multiply(
+        plant.GetFrameByName(SOLE_FRAMES["left"]).CalcPoseInWorld(c))
+    p_left = X_WB.multiply(X_BSl).translation()
+    assert p_left[2] - reference["X_WS"]["left"].translation()[2] == pytest.approx(-state.dz, abs=1e-9)
+
+
+def test_simulator_ticks_match_the_update(stabilizer, q0, reference):
+    values = consistent_inputs(q0, reference)
+    values["waist_rpy"] = values["waist_rpy"] + [0.02, -0.03, 0.0]
+    values["zmp"] = values["zmp"] + [0.01, 0.0]
+    manual = fixed_context(stabilizer, values)
+    context = fixed_context(stabilizer, values)
+    sim = Simulator(stabilizer, context)
+    sim.Initialize()
+    sim.AdvanceTo(10 * PERIOD)
+    # events at t = 0, ..., 9 * PERIOD; the one at 10 * PERIOD is the next step's
+    tick(stabilizer, manual, 10)
+    for group in range(2):
+        np.testing.assert_array_equal(context.get_discrete_state(group).value(),
+                                      manual.get_discrete_state(group).value())
+    assert np.all(np.isfinite(desired(stabilizer, context)))
+
+
+def test_unnormalized_base_quaternion_is_accepted(stabilizer, q0, reference):
+    values = consistent_inputs(q0, reference)
+    values["base_pose_ref"] = np.r_[2.0 * q0[:4], q0[4:7]]
+    context = fixed_context(stabilizer, values)
+    tick(stabilizer, context)
+    np.testing.assert_allclose(desired(stabilizer, context)[:NUM_JOINTS], q0[7:], atol=1e-9)

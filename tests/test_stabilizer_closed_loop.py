@@ -1,0 +1,84 @@
+"""The stabilizer in closed loop: tilted ground and model error (issue 4)."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
+from diagrams.scenario import load_scenario
+from systems.humanoid_model import sole_center
+from systems.zmp import shift_wrench
+
+HERE = Path(__file__).parent / "scenarios"
+G = 9.81
+
+
+def torque_about_sole_centre(log, side):
+    """Tangential ground-reaction torque (N m) about the sole's centre, per sample."""
+    key = "l" if side == "left" else "r"
+    out = []
+    for w, p, rpy in zip(log[f"wrench_{key}"], log[f"p_{key}_sole"], log[f"rpy_{key}_sole"]):
+        c, s = np.cos(rpy[2]), np.sin(rpy[2])
+        centre = p + np.r_[np.array([[c, -s], [s, c]]) @ sole_center(side), 0.0]
+        out.append(np.linalg.norm(shift_wrench(w, p, centre)[:2]))
+    return np.array(out)
+
+
+@pytest.fixture(scope="module")
+def tilted():
+    runs = {}
+    for foot in (True, False):
+        scenario = load_scenario(str(HERE / "tilted_ground.yaml"))
+        scenario.stabilizer.foot = foot
+        runs[foot] = simulate(MakeHumanoidDiagram(scenario))
+    return runs
+
+
+def test_tilted_ground_soles_flat_with_foot_adjustment(tilted):
+    result = tilted[True]
+    assert not result.fell
+    late = result.log["t"] >= 4.0
+    for side in ("left", "right"):
+        assert np.max(torque_about_sole_centre(result.log, side)[late]) < 5.0
+        # the sole lies on the 3 deg slope
+        assert np.degrees(result.log[f"rpy_{side[0]}_sole"][late, 0]).mean() == pytest.approx(3.0, abs=0.3)
+    # and the body stays upright
+    assert np.max(np.abs(np.degrees(result.log["rpy_waist"][late, :2]))) < 1.0
+
+
+def test_tilted_ground_not_flat_without_foot_adjustment(tilted):
+    result = tilted[False]
+    late = result.log["t"] >= 4.0
+    worst = max(np.min(torque_about_sole_centre(result.log, side)[late]) for side in ("left", "right"))
+    assert worst > 5.0
+
+
+@pytest.mark.parametrize("bodies", [[], ["chest", "head"]], ids=["all_links", "upper_body"])
+def test_model_error_standing_meets_its_numbers(bodies):
+    scenario = load_scenario("standing")
+    scenario.mass_error, scenario.mass_error_bodies = 0.10, bodies
+    station = MakeHumanoidDiagram(scenario)
+    result = simulate(station)
+    assert not result.fell and scenario.stabilizer.enabled
+    log, t = result.log, result.log["t"]
+    plant_mass = sum(station.plant.get_body(i).default_mass() * (1.1 if (not bodies or station.plant.get_body(i).name() in bodies) else 1.0)
+                     for i in station.plant.GetBodyIndices(station.instance))
+    assert plant_mass > 58.0 * 1.01
+    fz = (log["fz_l"] + log["fz_r"])[t >= 1.0]
+    assert np.all(np.abs(fz - plant_mass * G) < 0.02 * plant_mass * G)
+    assert np.ptp(log["p_waist"][t >= 1.0, 2]) < 0.005
+    assert np.max(np.linalg.norm(log["zmp"][t >= 2.0] - log["com"][t >= 2.0, :2], axis=1)) < 0.01
+
+
+@pytest.mark.parametrize("bodies", [[], ["chest", "head"]], ids=["all_links", "upper_body"])
+def test_model_error_experiment1_meets_its_numbers(bodies):
+    scenario = load_scenario("experiment1")
+    scenario.mass_error, scenario.mass_error_bodies = 0.10, bodies
+    result = simulate(MakeHumanoidDiagram(scenario))
+    assert not result.fell
+    log, t = result.log, result.log["t"]
+    i0 = np.searchsorted(t, 1.0)
+    motion = (t >= 1.0) & (t <= 13.5)
+    dx = log["p_r_sole"][:, 0] - log["p_r_sole"][i0, 0]
+    assert dx.max() >= 0.10 and dx.min() <= -0.10
+    assert np.max(np.linalg.norm(log["zmp"][motion] - log["zmp"][i0], axis=1)) < 0.015

@@ -1,0 +1,618 @@
+"""Tests of systems/stabilizer_laws.py: each law's sign, rate and clamp on hand-made inputs.
+
+No simulation: the soles are level (or yawed where said) at the standing stance's
+placements, and the wrenches are those of a sole pressed at a chosen CoP, so every
+expected rate is computed by hand from the module docstring's laws.
+"""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
+from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, clamp_into_sole,
+                                     cop_targets, modified_poses, step, support_margin)
+
+DT = 0.005
+G = StabilizerGains()
+WEIGHT = 58.0 * 9.81
+ANKLE = 0.105
+P_WS = {"left": np.array([0.0, 0.095, 0.0]), "right": np.array([0.0, -0.095, 0.0])}
+CENTRE = {s: P_WS[s][:2] + sole_center(s) for s in SIDES}   # level soles: sole axes = W axes
+MID = 0.5 * (CENTRE["left"] + CENTRE["right"])
+
+
+def rz(yaw):
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def wrench(side, cop_local, f, R=np.eye(3)):
+    """[torque; force] about the sole origin (W axes) of a normal force f at the sole-frame CoP."""
+    r = R @ np.r_[cop_local, 0.0]
+    force = R @ np.array([0.0, 0.0, f])
+    return np.r_[np.cross(r, force), force]
+
+
+def inputs(*, support=("left", "right"), cop=None, f=None, zmp=None, zmp_ref=None,
+           waist_rpy=(0, 0, 0), waist_rate=(0, 0, 0), R=None):
+    """Standing inputs: by default half the weight at each sole centre, ZMP at the midpoint."""
+    cop = {s: sole_center(s) for s in SIDES} | (cop or {})
+    f = {s: WEIGHT / 2 for s in SIDES} | (f or {})
+    R = {s: np.eye(3) for s in SIDES} | (R or {})
+    w = {s: wrench(s, cop[s], f[s], R[s]) for s in SIDES}
+    if zmp is None:  # the measured ZMP of these wrenches
+        tot = sum(f.values())
+        zmp = sum(f[s] * (P_WS[s][:2] + (R[s] @ np.r_[cop[s], 0.0])[:2]) for s in SIDES) / tot if tot > 0 \
+            else np.full(2, np.nan)
+    return StabilizerInputs(
+        zmp_ref=np.array(MID if zmp_ref is None else zmp_ref, float), waist_rpy_ref=np.zeros(3),
+        support={s: s in support for s in SIDES}, wrench=w, zmp=np.asarray(zmp, float),
+        waist_rpy=np.asarray(waist_rpy, float), waist_rate=np.asarray(waist_rate, float),
+        R_WS=R, p_WS={s: P_WS[s].copy() for s in SIDES})
+
+
+def zero_state():
+    return StabilizerState()
+
+
+def gains(**kw):
+    return dataclasses.replace(StabilizerGains(), **kw)
+
+
+# ---------------------------------------------------------------------------------------------
+# rest
+
+def test_consistent_standing_inputs_leave_every_offset_zero():
+    new = step(G, zero_state(), inputs(), DT)
+    np.testing.assert_allclose(new.phi, 0.0, atol=1e-15)
+    np.testing.assert_allclose(new.dp, 0.0, atol=1e-15)
+    for s in SIDES:
+        np.testing.assert_allclose(new.ankle[s], 0.0, atol=1e-12)
+        assert new.z[s] == 0.0
+    assert abs(new.dz) < 1e-15
+
+
+def test_step_does_not_modify_its_input_state():
+    state = StabilizerState.from_vector(np.arange(13) * 1e-3)
+    before = state.to_vector().copy()
+    step(G, state, inputs(waist_rpy=(0.1, 0.1, 0), zmp=[-0.05, 0.02], cop={"left": [0.1, 0.0]}), DT)
+    np.testing.assert_array_equal(state.to_vector(), before)
+
+
+# ---------------------------------------------------------------------------------------------
+# 1. body inclination
+
+def test_waist_pitched_forward_commands_the_waist_back():
+    e = 0.05  # measured pitch > 0 about +y: the waist leans forward
+    new = step(G, zero_state(), inputs(waist_rpy=(0, e, 0)), DT)
+    assert new.phi[1] < 0
+    assert new.phi[1] == pytest.approx(-G.k_incl * e * DT, rel=1e-12)
+    assert new.phi[0] == 0.0
+    # the commanded waist's z axis leans back (-x)
+    p_B, R_B, _ = modified_poses(new, np.zeros(3), np.eye(3), P_WS, {s: np.eye(3) for s in SIDES}, ANKLE)
+    assert R_B[0, 2] < 0
+    np.testing.assert_allclose(R_B[0, 2], np.sin(new.phi[1]), rtol=1e-12)
+
+
+def test_waist_rolled_left_commands_a_roll_right():
+    e = 0.04  # roll > 0 about +x: the waist leans to its right (-y)... the correction has the opposite sign
+    new = step(G, zero_state(), inputs(waist_rpy=(e, 0, 0)), DT)
+    assert new.phi[0] == pytest.approx(-G.k_incl * e * DT, rel=1e-12)
+    assert new.phi[1] == 0.0
+
+
+def test_inclination_rate_damping_and_leak():
+    w = 0.5
+    new = step(G, zero_state(), inputs(waist_rate=(0, w, 0)), DT)
+    assert new.phi[1] == pytest.approx(-G.d_incl * w * DT, rel=1e-12)
+    state = zero_state()
+    state.phi = np.array([0.02, -0.03])
+    new = step(G, state, inputs(), DT)
+    np.testing.assert_allclose(new.phi, state.phi * (1 - DT / G.T_incl), rtol=1e-12)
+
+
+def test_inclination_error_is_relative_to_the_reference_attitude():
+    inp = inputs(waist_rpy=(0.1, 0.2, 0.3))
+    inp.waist_rpy_ref = np.array([0.1, 0.2, -0.3])  # yaw is not controlled
+    new = step(G, zero_state(), inp, DT)
+    np.testing.assert_allclose(new.phi, 0.0, atol=1e-15)
+
+
+# ---------------------------------------------------------------------------------------------
+# 2. ZMP control
+
+def test_zmp_behind_the_reference_moves_the_waist_forward():
+    zmp = MID + [-0.04, 0.0]  # inside the polygon, 0.0675 m from its back edge
+    assert support_margin(zmp, inputs()) > G.zmp_edge_margin
+    # first tick: the filter starts at the measurement
+    s1 = step(G, zero_state(), inputs(zmp=zmp), DT)
+    np.testing.assert_array_equal(s1.zmp_f, zmp)
+    np.testing.assert_allclose(s1.dp, G.k_zmp * (MID - zmp) * DT, rtol=1e-12)
+    assert s1.dp[0] > 0 and s1.dp[1] == 0.0
+    # next tick, a new measurement: the error is the *filtered* ZMP's
+    zmp2 = MID + [-0.02, 0.01]
+    s2 = step(G, s1, inputs(zmp=zmp2), DT)
+    a = 1 - np.exp(-G.zmp_filter * DT)
+    zmp_f = s1.zmp_f + a * (zmp2 - s1.zmp_f)
+    np.testing.assert_allclose(s2.zmp_f, zmp_f, rtol=1e-12)
+    np.testing.assert_allclose(s2.dp, s1.dp + DT * (G.k_zmp * (MID - zmp_f) - s1.dp / G.T_zmp), rtol=1e-12)
+    # the waist (hence the CoM) moves toward the reference ZMP
+    p_B, _, _ = modified_poses(s2, np.zeros(3), np.eye(3), P_WS, {s: np.eye(3) for s in SIDES}, ANKLE)
+    assert p_B[0] > 0
+    np.testing.assert_array_equal(p_B, np.r_[s2.dp, 0.0])
+
+
+def test_zmp_lateral_error():
+    zmp = MID + [0.0, 0.03]  # the ZMP is to the left of the reference: the waist moves right
+    new = step(G, zero_state(), inputs(zmp=zmp), DT)
+    assert new.dp[1] == pytest.approx(-G.k_zmp * 0.03 * DT, rel=1e-12)
+
+
+@pytest.mark.parametrize("zmp", [[SOLE_X[0] + 0.01, 0.0],        # 0.01 m inside the back edge
+                                 [SOLE_X[1] - 0.005, 0.05],       # 0.005 m inside the front edge
+                                 [0.0, SOLE_Y["left"][1] + 0.095 - 0.01],  # near the left edge
+                                 [SOLE_X[0] - 0.05, 0.0]])        # outside
+def test_zmp_at_the_polygon_edge_does_not_integrate(zmp):
+    inp = inputs(zmp=zmp)
+    assert support_margin(np.asarray(zmp), inp) <= G.zmp_edge_margin
+    new = step(G, zero_state(), inp, DT)
+    np.testing.assert_array_equal(new.dp, 0.0)
+    state = zero_state()
+    state.dp = np.array([0.01, -0.005])
+    new = step(G, state, inp, DT)  # only the leak acts
+    np.testing.assert_allclose(new.dp, state.dp * (1 - DT / G.T_zmp), rtol=1e-12)
+
+
+def test_anti_windup_uses_the_single_support_polygon():
+    # between the feet: inside the double-support hull but outside the left sole
+    inp = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, zmp=MID + [0.0, 0.0], zmp_ref=CENTRE["left"])
+    assert support_margin(np.asarray(inp.zmp), inp) < 0
+    assert np.all(step(G, zero_state(), inp, DT).dp == 0.0)
+    inp.zmp = CENTRE["left"] - [0.03, 0.0]
+    assert support_margin(inp.zmp, inp) > G.zmp_edge_margin
+    assert step(G, zero_state(), inp, DT).dp[0] > 0
+
+
+def test_unloaded_zmp_holds_the_filter_and_leaks_dp():
+    state = zero_state()
+    state.dp = np.array([0.01, 0.02])
+    state.zmp_f = np.array([0.03, 0.04])
+    new = step(G, state, inputs(zmp=[np.nan, np.nan]), DT)
+    np.testing.assert_array_equal(new.zmp_f, state.zmp_f)
+    np.testing.assert_allclose(new.dp, state.dp * (1 - DT / G.T_zmp), rtol=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------
+# 3. ankle damping control
+
+def test_double_support_toe_pressure_turns_the_sole_toe_up():
+    f = WEIGHT / 2
+    cop_l = sole_center("left") + [0.08, 0.0]   # the left sole pressed at its toe
+    inp = inputs(cop={"left": cop_l})
+    force_d, cop_d = cop_targets(inp, G)
+    # the targets keep the total (measured) ZMP: each shifted by half the left's shift
+    np.testing.assert_allclose(cop_d["left"], sole_center("left") + [0.04, 0.0], atol=1e-12)
+    np.testing.assert_allclose(cop_d["right"], sole_center("right") + [0.04, 0.0], atol=1e-12)
+    tau_l = wrench("left", cop_l, f)[:2]
+    tau_d_l = np.array([cop_d["left"][1] * f, -cop_d["left"][0] * f])
+    assert tau_l[1] < tau_d_l[1]   # tau_y more negative than its target
+    new = step(G, zero_state(), inp, DT)
+    np.testing.assert_allclose(new.ankle["left"], DT * (tau_l - tau_d_l) / G.D_foot, rtol=1e-9, atol=1e-15)
+    assert new.ankle["left"][1] < 0       # toe up
+    assert new.ankle["right"][1] > 0      # the other sole, whose CoP is now behind its target: toe down
+    assert abs(new.ankle["left"][0]) < 1e-12
+    # modified_poses: rotated about the ankle, the toe goes up
+    _, _, soles = modified_poses(new, np.zeros(3), np.eye(3), P_WS, {s: np.eye(3) for s in SIDES}, ANKLE)
+    p, R = soles["left"]
+    assert R[2, 0] > 0   # sole x axis points up
+    np.testing.assert_allclose(p + R[:, 2] * ANKLE, P_WS["left"] + [0, 0, ANKLE], atol=1e-15)
+
+
+def test_single_support_sole_at_its_toe_edge_turns_toe_up():
+    f = WEIGHT
+    x = SOLE_X[1] - 0.005   # 5 mm from the toe edge, inside edge_margin
+    inp = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, cop={"left": [x, 0.0]}, zmp_ref=CENTRE["left"])
+    force_d, cop_d = cop_targets(inp, G)
+    assert force_d == {"left": pytest.approx(f), "right": 0.0}
+    np.testing.assert_allclose(cop_d["left"], [SOLE_X[1] - G.edge_margin, 0.0], atol=1e-12)
+    new = step(G, zero_state(), inp, DT)
+    tau_y, tau_y_d = -x * f, -(SOLE_X[1] - G.edge_margin) * f
+    assert new.ankle["left"][1] == pytest.approx(DT * (tau_y - tau_y_d) / G.D_foot, rel=1e-9)
+    assert new.ankle["left"][1] < 0
+    assert new.ankle["left"][0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_single_support_cop_inside_the_margins_does_not_move_the_ankle():
+    inp = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, cop={"left": [0.05, -0.03]}, zmp_ref=CENTRE["left"])
+    new = step(G, zero_state(), inp, DT)
+    np.testing.assert_allclose(new.ankle["left"], 0.0, atol=1e-12)
+
+
+def test_left_edge_pressure_turns_the_sole_roll_positive():
+    # double support: the left sole pressed at its left edge, the right at its centre
+    cop_l = np.array([sole_center("left")[0], SOLE_Y["left"][1] - 0.005])
+    inp = inputs(cop={"left": cop_l})
+    _, cop_d = cop_targets(inp, G)
+    f = WEIGHT / 2
+    tau_x, tau_x_d = cop_l[1] * f, cop_d["left"][1] * f
+    assert tau_x > tau_x_d
+    new = step(G, zero_state(), inp, DT)
+    assert new.ankle["left"][0] == pytest.approx(DT * (tau_x - tau_x_d) / G.D_foot, rel=1e-9)
+    assert new.ankle["left"][0] > 0
+    _, _, soles = modified_poses(new, np.zeros(3), np.eye(3), P_WS, {s: np.eye(3) for s in SIDES}, ANKLE)
+    assert soles["left"][1][2, 1] > 0   # the sole's y axis (its left edge) goes up
+    # single support, the same at the edge
+    inp = inputs(support=("right",), f={"left": 0.0, "right": WEIGHT}, cop={"right": [0.0, SOLE_Y["right"][1] - 0.001]},
+                 zmp_ref=CENTRE["right"])
+    assert step(G, zero_state(), inp, DT).ankle["right"][0] > 0
+
+
+def test_ankle_rate_is_computed_in_the_sole_frame():
+    # a yawed sole pressed at its toe: the torque in W is a mix of x and y, the law is not
+    yaw = 0.6
+    R = {"left": rz(yaw)}
+    inp = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, cop={"left": [SOLE_X[1], 0.0]}, R=R,
+                 zmp_ref=CENTRE["left"])
+    new = step(G, zero_state(), inp, DT)
+    expected = DT * (-SOLE_X[1] - (-(SOLE_X[1] - G.edge_margin))) * WEIGHT / G.D_foot
+    assert new.ankle["left"][1] == pytest.approx(expected, rel=1e-9)
+    assert new.ankle["left"][0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_ankle_leak_and_out_of_contact_return():
+    state = zero_state()
+    state.ankle = {"left": np.array([0.05, -0.05]), "right": np.array([-0.02, 0.03])}
+    # right unloaded: returns with T_free; left in contact at its target: leaks with T_foot
+    inp = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, cop={"left": [0.0, 0.0]}, zmp_ref=CENTRE["left"])
+    new = step(G, state, inp, DT)
+    np.testing.assert_allclose(new.ankle["left"], state.ankle["left"] * (1 - DT / G.T_foot), rtol=1e-9)
+    np.testing.assert_allclose(new.ankle["right"], state.ankle["right"] * (1 - DT / G.T_free), rtol=1e-12)
+
+
+def test_free_foot_in_contact_complies_to_zero_torque():
+    # a free (non-support) foot touching the ground with its heel: the target torque is zero
+    f = 100.0
+    cop_r = np.array([-0.08, 0.0])
+    inp = inputs(support=("left",), f={"left": WEIGHT - f, "right": f}, cop={"right": cop_r},
+                 zmp_ref=CENTRE["left"])
+    new = step(G, zero_state(), inp, DT)
+    tau = wrench("right", cop_r, f)[:2]
+    np.testing.assert_allclose(new.ankle["right"], DT * tau / G.D_foot, rtol=1e-12, atol=1e-15)
+    assert new.ankle["right"][1] > 0   # heel pressed: toe down, heel up
+
+
+# ---------------------------------------------------------------------------------------------
+# 4. force distribution
+
+@pytest.mark.parametrize("where, alpha", [("left", 0.0), ("right", 1.0), ("mid", 0.5),
+                                          ("beyond_left", 0.0), ("beyond_right", 1.0), ("quarter", 0.25)])
+def test_force_targets_split_the_weight_by_the_reference_zmp(where, alpha):
+    p = {"left": CENTRE["left"], "right": CENTRE["right"], "mid": MID,
+         "beyond_left": CENTRE["left"] + [0.05, 0.2], "beyond_right": CENTRE["right"] + [-0.02, -0.3],
+         "quarter": 0.75 * CENTRE["left"] + 0.25 * CENTRE["right"] + [0.03, 0.0]}[where]
+    f = {"left": 300.0, "right": 200.0}
+    force, _ = cop_targets(inputs(zmp_ref=p, f=f), G)
+    # each support sole keeps at least min_support_force
+    left = float(np.clip((1 - alpha) * 500.0, G.min_support_force, 500.0 - G.min_support_force))
+    assert force["left"] == pytest.approx(left, abs=1e-9)
+    assert force["right"] == pytest.approx(500.0 - left, abs=1e-9)
+    assert min(force.values()) >= G.min_support_force
+
+
+def test_cop_targets_follow_the_measured_zmp_and_stay_in_the_soles():
+    # the measured ZMP 2 cm ahead of the weighted centres: both targets 2 cm ahead of the centres
+    inp = inputs(zmp=MID + [0.02, 0.0])
+    _, cop = cop_targets(inp, G)
+    for s in SIDES:
+        np.testing.assert_allclose(cop[s], sole_center(s) + [0.02, 0.0], atol=1e-12)
+    # far away: clamped into each sole
+    inp = inputs(zmp=MID + [1.0, 1.0])
+    _, cop = cop_targets(inp, G)
+    for s in SIDES:
+        assert cop[s][0] == pytest.approx(SOLE_X[1])
+        assert cop[s][1] == pytest.approx(SOLE_Y[s][1])
+    # unloaded or NaN ZMP: the sole centres
+    for inp in (inputs(zmp=[np.nan, np.nan]), inputs(f={"left": 5.0, "right": 5.0})):
+        _, cop = cop_targets(inp, G)
+        for s in SIDES:
+            np.testing.assert_allclose(cop[s], sole_center(s), atol=1e-12)
+
+
+def test_single_support_targets():
+    inp = inputs(support=("right",), f={"left": 0.0, "right": WEIGHT}, cop={"right": [0.5, -0.5]},
+                 zmp_ref=CENTRE["right"])
+    force, cop = cop_targets(inp, G)
+    assert force == {"left": 0.0, "right": pytest.approx(WEIGHT)}
+    np.testing.assert_array_equal(cop["left"], [0.0, 0.0])
+    np.testing.assert_allclose(cop["right"], [SOLE_X[1] - G.edge_margin, SOLE_Y["right"][0] + G.edge_margin])
+    # a support sole that is (still) unloaded: target at its origin
+    inp = inputs(support=("right",), f={"left": WEIGHT, "right": 0.0}, zmp_ref=CENTRE["right"])
+    np.testing.assert_array_equal(cop_targets(inp, G)[1]["right"], [0.0, 0.0])
+
+
+def test_reference_zmp_at_the_left_centre_pushes_the_left_sole_down():
+    inp = inputs(zmp_ref=CENTRE["left"])   # half the weight on each sole
+    force, _ = cop_targets(inp, G)
+    assert force["left"] == pytest.approx(WEIGHT - G.min_support_force)
+    assert force["right"] == pytest.approx(G.min_support_force)
+    new = step(G, zero_state(), inp, DT)
+    assert new.dz == pytest.approx(DT * G.k_force * (WEIGHT - 2 * G.min_support_force), rel=1e-12)
+    assert new.dz > 0
+    _, _, soles = modified_poses(new, np.zeros(3), np.eye(3), P_WS, {s: np.eye(3) for s in SIDES}, ANKLE)
+    assert soles["left"][0][2] == pytest.approx(-new.dz / 2, rel=1e-12)
+    assert soles["right"][0][2] == pytest.approx(new.dz / 2, rel=1e-12)
+    np.testing.assert_allclose(soles["left"][0][:2], P_WS["left"][:2], atol=1e-15)
+
+
+def test_force_difference_leak_and_single_support_return():
+    state = zero_state()
+    state.dz = 0.01
+    new = step(G, state, inputs(), DT)   # the force difference is at its target
+    assert new.dz == pytest.approx(0.01 * (1 - DT / G.T_force), rel=1e-12)
+    new = step(G, state, inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, zmp_ref=CENTRE["left"]), DT)
+    assert new.dz == pytest.approx(0.01 * (1 - DT / G.T_free), rel=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------
+# free-foot z yielding
+
+def test_free_foot_touching_the_ground_rises_and_returns_when_unloaded():
+    f = 100.0
+    assert f > G.contact_force
+    inp = inputs(support=("left",), f={"left": WEIGHT - f, "right": f}, zmp_ref=CENTRE["left"])
+    new = step(G, zero_state(), inp, DT)
+    assert new.z["right"] == pytest.approx(DT * f / G.D_z, rel=1e-12)
+    assert new.z["left"] == 0.0
+    _, _, soles = modified_poses(new, np.zeros(3), np.eye(3), P_WS, {s: np.eye(3) for s in SIDES}, ANKLE)
+    # (the free foot's ankle also complies to its torque: a rotation about the ankle, O(a^2) in z)
+    assert soles["right"][0][2] == pytest.approx(new.z["right"], abs=1e-9) and soles["right"][0][2] > 0
+    # unloaded: decays with T_free
+    state = zero_state()
+    state.z["right"] = 0.02
+    inp = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, zmp_ref=CENTRE["left"])
+    new = step(G, state, inp, DT)
+    assert new.z["right"] == pytest.approx(0.02 * (1 - DT / G.T_free), rel=1e-12)
+    for _ in range(int(5 * G.T_free / DT)):
+        new = step(G, new, inp, DT)
+    assert 0.0 <= new.z["right"] < 0.02 * np.exp(-4.5)
+
+
+def test_free_foot_ignores_a_negative_normal_force():
+    inp = inputs(support=("left",), f={"left": WEIGHT, "right": -50.0}, zmp_ref=CENTRE["left"])
+    assert step(G, zero_state(), inp, DT).z["right"] == 0.0
+
+
+def test_a_support_foot_does_not_yield_in_z():
+    state = zero_state()
+    state.z["left"] = 0.01
+    new = step(G, state, inputs(), DT)
+    assert new.z["left"] == pytest.approx(0.01 * (1 - DT / G.T_free), rel=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------
+# toggles
+
+def _disturbed(support=("left", "right")):
+    """Inputs that drive every law: tilted IMU, ZMP off, edge pressure, free foot loaded."""
+    f = {"left": WEIGHT / 2, "right": WEIGHT / 2}
+    return inputs(support=support, waist_rpy=(0.05, 0.08, 0), waist_rate=(0.2, 0.3, 0), f=f,
+                  cop={"left": [0.12, 0.05], "right": [-0.1, -0.05]},
+                  zmp=(MID if len(support) == 2 else CENTRE["left"]) + [0.03, 0.02],
+                  zmp_ref=CENTRE["left"])
+
+
+@pytest.mark.parametrize("support", [("left", "right"), ("left",)])
+def test_toggles_zero_their_laws_offsets(support):
+    inp = _disturbed(support)
+    full = step(G, zero_state(), inp, DT)
+    assert np.all(full.phi != 0) and np.all(full.dp != 0) and np.any(full.ankle["left"] != 0)
+    assert (full.dz != 0) if len(support) == 2 else (full.z["right"] != 0)
+
+    off = step(gains(inclination=False), zero_state(), inp, DT)
+    np.testing.assert_array_equal(off.phi, 0.0)
+    np.testing.assert_array_equal(off.dp, full.dp)
+
+    off = step(gains(zmp=False), zero_state(), inp, DT)
+    np.testing.assert_array_equal(off.dp, 0.0)
+    np.testing.assert_array_equal(off.phi, full.phi)
+
+    off = step(gains(foot=False), zero_state(), inp, DT)
+    for s in SIDES:
+        np.testing.assert_array_equal(off.ankle[s], 0.0)
+        assert off.z[s] == 0.0
+    assert off.dz == 0.0
+    np.testing.assert_array_equal(off.phi, full.phi)
+    np.testing.assert_array_equal(off.dp, full.dp)
+
+
+def test_toggles_off_from_a_nonzero_state():
+    state = StabilizerState.from_vector(np.r_[0.1, -0.1, 0.02, -0.02, 0.0, 0.0, 0.1, -0.1, 0.1, -0.1,
+                                              0.01, 0.02, 0.02])
+    inp = _disturbed()
+    assert np.all(step(gains(inclination=False), state, inp, DT).phi == 0)
+    assert np.all(step(gains(zmp=False), state, inp, DT).dp == 0)
+    # foot off: the offsets are not dropped at once but return to zero with T_free (no jump)
+    new = step(gains(foot=False), state, inp, DT)
+    k = 1 - DT / G.T_free
+    for s in SIDES:
+        np.testing.assert_allclose(new.ankle[s], state.ankle[s] * k, rtol=1e-12)
+        assert new.z[s] == pytest.approx(state.z[s] * k, rel=1e-12)
+    assert new.dz == pytest.approx(state.dz * k, rel=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------
+# clamps
+
+@pytest.mark.parametrize("support", [("left", "right"), ("left",), ("right",)])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_every_clamp_holds_for_huge_inputs(support, sign):
+    big = 1e9 * sign
+    inp = inputs(support=support, waist_rpy=(big, big, 0), waist_rate=(big, big, 0),
+                 zmp_ref=MID + [big, big], zmp=MID if len(support) == 2 else CENTRE[support[0]],
+                 f={s: 1e9 for s in SIDES})
+    for s in SIDES:
+        inp.wrench[s][:3] = [big, -big, big]
+    for dt in (DT, 0.1, 1.0):
+        state = zero_state()
+        for _ in range(200):
+            state = step(G, state, inp, dt)
+            assert np.all(np.abs(state.phi) <= G.max_incl)
+            assert np.all(np.abs(state.dp) <= G.max_waist_offset)
+            for s in SIDES:
+                assert np.all(np.abs(state.ankle[s]) <= G.max_ankle_offset)
+                assert 0.0 <= state.z[s] <= G.max_z_offset
+            assert abs(state.dz) <= G.max_z_offset
+            assert np.all(np.isfinite(state.to_vector()[[0, 1, 2, 3, 6, 7, 8, 9, 10, 11, 12]]))
+        # and they saturate
+        assert np.all(np.abs(state.phi) == G.max_incl)
+        assert np.all(np.abs(state.dp) == G.max_waist_offset)
+
+
+def test_clamps_hold_when_the_laws_switch_to_their_return_branches():
+    # a saturated state, then the inputs vanish (ZMP invalid, feet unloaded, toggles off)
+    state = StabilizerState.from_vector(np.r_[G.max_incl, -G.max_incl, G.max_waist_offset, -G.max_waist_offset,
+                                              0.0, 0.0, G.max_ankle_offset, -G.max_ankle_offset,
+                                              -G.max_ankle_offset, G.max_ankle_offset,
+                                              G.max_z_offset, G.max_z_offset, -G.max_z_offset])
+    inp = inputs(f={"left": 0.0, "right": 0.0}, zmp=[np.nan, np.nan])
+    for g in (G, gains(foot=False)):
+        for dt in (DT, 0.1, G.T_free, 2 * G.T_free, 2 * G.T_incl):
+            new = step(g, state, inp, dt)
+            assert np.all(np.abs(new.phi) <= G.max_incl)
+            assert np.all(np.abs(new.dp) <= G.max_waist_offset)
+            for s in SIDES:
+                assert np.all(np.abs(new.ankle[s]) <= G.max_ankle_offset)
+                assert 0.0 <= new.z[s] <= G.max_z_offset
+            assert abs(new.dz) <= G.max_z_offset
+
+
+def test_dp_clamp_holds_for_a_huge_time_step_with_the_zmp_unloaded():
+    state = zero_state()
+    state.dp = np.array([G.max_waist_offset, 0.0])
+    new = step(G, state, inputs(zmp=[np.nan, np.nan]), 3 * G.T_zmp)
+    assert np.all(np.abs(new.dp) <= G.max_waist_offset)
+
+
+# ---------------------------------------------------------------------------------------------
+# geometry helpers
+
+def test_support_margin():
+    both = inputs()
+    # the double-support hull spans y in [-0.155, 0.155] and x in SOLE_X
+    assert support_margin(MID, both) == pytest.approx(SOLE_X[1] - MID[0])
+    assert support_margin(np.array([0.0, 0.15]), both) == pytest.approx(0.005)
+    assert support_margin(np.array([0.2, 0.0]), both) == pytest.approx(-(0.2 - SOLE_X[1]))
+    left = inputs(support=("left",))
+    assert support_margin(CENTRE["left"], left) == pytest.approx(0.07)   # half the sole's width
+    assert support_margin(MID, left) < 0
+    assert support_margin(MID, inputs(support=())) == -np.inf
+    # a yawed sole's polygon turns with it
+    yaw = np.pi / 2
+    inp = inputs(support=("left",), R={"left": rz(yaw)})
+    p = P_WS["left"][:2] + rz(yaw)[:2, :2] @ [SOLE_X[1] - 0.01, 0.0]
+    assert support_margin(p, inp) == pytest.approx(0.01)
+
+
+def test_clamp_into_sole():
+    R = np.eye(3)
+    inside = P_WS["left"][:2] + [0.05, -0.02]
+    w, local = clamp_into_sole(inside, "left", P_WS["left"], R)
+    np.testing.assert_allclose(w, inside, atol=1e-15)
+    np.testing.assert_allclose(local, [0.05, -0.02], atol=1e-15)
+    w, local = clamp_into_sole(P_WS["right"][:2] + [1.0, 1.0], "right", P_WS["right"], R)
+    np.testing.assert_allclose(local, [SOLE_X[1], SOLE_Y["right"][1]])
+    np.testing.assert_allclose(w, P_WS["right"][:2] + local)
+    w, local = clamp_into_sole(P_WS["left"][:2] + [-1.0, -1.0], "left", P_WS["left"], R)
+    np.testing.assert_allclose(local, [SOLE_X[0], SOLE_Y["left"][0]])
+    # yawed sole: the local point is in the sole frame, the world point is its image
+    Rz = rz(0.7)
+    p = P_WS["left"] + [0.1, 0.2, 0.0]
+    w, local = clamp_into_sole(p[:2] + [5.0, 0.0], "left", p, Rz)
+    assert SOLE_X[0] <= local[0] <= SOLE_X[1] and SOLE_Y["left"][0] <= local[1] <= SOLE_Y["left"][1]
+    np.testing.assert_allclose(w, p[:2] + Rz[:2, :2] @ local, atol=1e-15)
+    assert local[0] == pytest.approx(SOLE_X[1])
+
+
+# ---------------------------------------------------------------------------------------------
+# state, gains, poses
+
+def test_state_vector_round_trip():
+    x = np.random.default_rng(0).normal(size=StabilizerState.SIZE)
+    s = StabilizerState.from_vector(x)
+    np.testing.assert_array_equal(s.to_vector(), x)
+    assert len(StabilizerState().to_vector()) == StabilizerState.SIZE
+    np.testing.assert_array_equal(StabilizerState.from_vector(StabilizerState().to_vector()).to_vector(),
+                                  StabilizerState().to_vector())   # NaN filter survives
+    # from_vector copies
+    x[:] = 0.0
+    assert np.all(s.to_vector() != 0.0)
+    # the layout of the docstring's order
+    np.testing.assert_array_equal(s.phi, s.to_vector()[0:2])
+    assert s.z["right"] == s.to_vector()[11] and s.dz == s.to_vector()[12]
+
+
+def test_default_state_is_at_rest():
+    s = StabilizerState()
+    assert np.all(s.phi == 0) and np.all(s.dp == 0) and s.dz == 0.0
+    assert np.all(np.isnan(s.zmp_f))
+
+
+def test_gains_validate_accepts_the_defaults():
+    StabilizerGains().validate()
+
+
+_NUMERIC = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (float, "float")]
+
+
+def test_every_numeric_gain_is_checked():
+    assert len(_NUMERIC) == 20
+
+
+@pytest.mark.parametrize("name", _NUMERIC)
+@pytest.mark.parametrize("value", [0.0, -1.0, np.nan, np.inf])
+def test_gains_validate_rejects_a_non_positive_gain(name, value):
+    with pytest.raises(ValueError, match=rf"stabilizer\.{name}\b"):
+        gains(**{name: value}).validate()
+
+
+def test_modified_poses_with_zero_offsets_is_the_reference():
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        p_WB = rng.normal(size=3)
+        R_WB = rz(rng.normal()) @ np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        p_WS = {s: rng.normal(size=3) for s in SIDES}
+        R_WS = {s: rz(rng.normal()) for s in SIDES}
+        state = zero_state()
+        state.zmp_f = rng.normal(size=2)   # not an offset
+        p_B, R_B, soles = modified_poses(state, p_WB, R_WB, p_WS, R_WS, ANKLE)
+        np.testing.assert_array_equal(p_B, p_WB)
+        np.testing.assert_array_equal(R_B, R_WB)
+        for s in SIDES:
+            # the sole is rotated about its ankle: p + R z h - R z h, exact up to one rounding
+            np.testing.assert_allclose(soles[s][0], p_WS[s], rtol=0, atol=4e-15)
+            np.testing.assert_array_equal(soles[s][1], R_WS[s])
+
+
+def test_modified_poses_keeps_the_ankle_point_for_any_ankle_offset():
+    R_WS = {s: rz(0.3) for s in SIDES}
+    state = zero_state()
+    state.ankle = {"left": np.array([0.1, -0.15]), "right": np.array([-0.2, 0.05])}
+    _, _, soles = modified_poses(state, np.zeros(3), np.eye(3), P_WS, R_WS, ANKLE)
+    for s in SIDES:
+        p, R = soles[s]
+        np.testing.assert_allclose(p + R[:, 2] * ANKLE, P_WS[s] + R_WS[s][:, 2] * ANKLE, atol=1e-15)
+        np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-15)
+        # roll then pitch in the sole frame
+        a0, a1 = state.ankle[s]
+        np.testing.assert_allclose(R_WS[s].T @ R, _rx(a0) @ _ry(a1), atol=1e-15)
+
+
+def _rx(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def _ry(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
