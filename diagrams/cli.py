@@ -1,16 +1,20 @@
 """The ``foot-teleop`` command line. Thin: it parses arguments and calls the library.
 
 Exit codes: 0 success; 1 the robot fell (scenario ``fall`` criteria: waist below
-``min_waist_height``, tilt beyond ``max_tilt_deg``, or a NaN in the state); 2 bad input.
+``min_waist_height``, tilt beyond ``max_tilt_deg``, or a NaN in the state); 2 bad input;
+3 an internal error (a bug: the traceback is printed). Ctrl-C stops a run early and still
+writes the log and plot of what was simulated.
 """
 from __future__ import annotations
 
 import argparse
 import sys
+import traceback
+from pathlib import Path
 
 import numpy as np
 
-EXIT_OK, EXIT_FELL, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FELL, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -49,6 +53,16 @@ def main(argv: list[str] | None = None) -> int:
     for flag, path, ext in (("--log", args.log, ".npz"), ("--plot", args.plot, ".png")):
         if path is not None and not path.endswith(ext):
             return _fail(f"{flag}: {path!r} must end with {ext}")
+        if path is not None and not Path(path).resolve().parent.is_dir():
+            return _fail(f"{flag}: the folder of {path!r} does not exist")
+    try:
+        return _simulate(args, scenario)
+    except Exception:  # a bug, not bad input: keep the traceback, but not exit code 1 (a fall)
+        traceback.print_exc()
+        return EXIT_INTERNAL
+
+
+def _simulate(args, scenario) -> int:
 
     from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate, save_log
     meshcat = None
@@ -68,6 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.plot:
         from diagrams.plotting import plot_log
         plot_log(result.log, args.plot, title=f"{args.scenario}: {scenario.description.strip()[:80]}", scenario_name=args.scenario)
+    if result.interrupted:
+        print(f"foot-teleop: interrupted at t = {result.log['t'][-1]:.2f} s", file=sys.stderr)
     if result.fell:
         print(f"foot-teleop: the robot fell at t = {result.log['t'][-1]:.2f} s: {result.fall_reason}",
               file=sys.stderr)

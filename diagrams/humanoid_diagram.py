@@ -266,6 +266,7 @@ class SimulationResult:
     fell: bool
     fall_reason: str
     wall_time: float
+    interrupted: bool = False
 
     @property
     def realtime_factor(self) -> float:
@@ -329,11 +330,16 @@ def simulate(station: HumanoidStation, *, duration: float | None = None, progres
     start = time.perf_counter()
     last_print = start
     fall_reason = ""
+    interrupted = False
     t = 0.0
     step = 0.1
     while t < duration - 1e-9:
         t = min(duration, t + step)
-        simulator.AdvanceTo(t)
+        try:
+            simulator.AdvanceTo(t)
+        except KeyboardInterrupt:  # Ctrl-C: keep what was simulated
+            interrupted = True
+            break
         fall_reason = fall_check(station, plant_context)
         if fall_reason and stop_on_fall:
             break
@@ -347,7 +353,7 @@ def simulate(station: HumanoidStation, *, duration: float | None = None, progres
         print(f"\r  t = {t:6.2f} / {duration:.2f} s  done in {wall:.1f} s ({t / wall:.2f}x real time)",
               file=sys.stderr, flush=True)
     return SimulationResult(log=collect_log(station, root), fell=bool(fall_reason),
-                            fall_reason=fall_reason, wall_time=wall)
+                            fall_reason=fall_reason, wall_time=wall, interrupted=interrupted)
 
 
 def save_log(log: dict[str, np.ndarray], path: str) -> None:

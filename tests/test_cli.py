@@ -43,3 +43,16 @@ def test_fall_exits_1(tmp_path):
     push.write_text("base: standing\nduration: 3.0\n"
                     "disturbances: [{start: 0.5, end: 0.8, body: waist, force: [1500.0, 0.0, 0.0]}]\n")
     assert main(["simulate", str(push), "--quiet"]) == 1
+
+
+def test_missing_output_folder_is_bad_input_before_the_run(tmp_path, capsys):
+    assert main(["simulate", "standing", "--log", str(tmp_path / "no" / "such" / "s.npz")]) == 2
+    assert "--log" in capsys.readouterr().err
+
+
+def test_unknown_operator_target_exits_2_naming_it(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("base: standing\noperator:\n"
+                   "  - {start: 0.0, end: 1.0, target: left_knee, mode: translate, lever: [0, 0, 1]}\n")
+    r = run_cli("simulate", str(bad))
+    assert r.returncode == 2 and "left_knee" in r.stderr and "Traceback" not in r.stderr
