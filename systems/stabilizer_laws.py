@@ -14,7 +14,8 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
        d(phi)/dt = -k_incl * e - d_incl * w - phi / T_incl,   |phi| <= max_incl
 
    phi (roll, pitch) rotates the commanded waist about its origin relative to the feet,
-   so the support leg(s) carry the correction.
+   so the support leg(s) carry the correction. Like law 2 it holds (leaks only) while the
+   ZMP is within ``zmp_edge_margin`` of the support polygon's edge: the soles are tipping.
 2. ZMP control (``zmp``): with the measured ZMP p low-passed at ``zmp_filter`` rad/s,
    p_f, and the reference ZMP p_ref::
 
@@ -77,7 +78,7 @@ class StabilizerGains:
     zmp_filter: float = 2.0        # [rad/s] low-pass of the measured ZMP (k_zmp * zmp_filter << g / z_c)
     T_zmp: float = 10.0            # [s]
     max_waist_offset: float = 0.04 # [m]
-    zmp_edge_margin: float = 0.015 # [m] the ZMP control integrates only this far inside the support polygon
+    zmp_edge_margin: float = 0.015 # [m] laws 1, 2 integrate only with the ZMP this far inside the support polygon
     D_foot: float = 150.0          # [N m s/rad] ankle damping
     T_foot: float = 10.0           # [s]
     max_ankle_offset: float = 0.2  # [rad]
@@ -166,7 +167,8 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains"):
     sole centres (alpha); each sole's target CoP is its centre plus the common offset
     that makes the soles' CoPs add up to the *measured* ZMP, so that the ankles only
     even out the soles (flat contact) and never move the total ZMP, which is the ZMP
-    control's job. Single support: the support sole's target CoP is its measured CoP
+    control's job; kept ``edge_margin`` inside the sole's edges, so that a sole rocking
+    on an edge is laid flat again. Single support: the support sole's target CoP is its measured CoP
     kept ``edge_margin`` inside the sole's edges (the ankle yields only when the sole
     is about to roll over an edge).
     """
@@ -189,7 +191,8 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains"):
         else:
             offset = np.zeros(2)
         for s in SIDES:
-            _, cop_local[s] = clamp_into_sole(centres[s] + offset, s, inp.p_WS[s], inp.R_WS[s])
+            _, cop = clamp_into_sole(centres[s] + offset, s, inp.p_WS[s], inp.R_WS[s])
+            cop_local[s] = _inside_edges(cop, s, gains.edge_margin)
     else:
         for s in SIDES:
             cop_local[s] = np.zeros(2)
@@ -198,10 +201,14 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains"):
                 if fz[s] > gains.contact_force:
                     tau_S = inp.R_WS[s].T @ np.asarray(inp.wrench[s][:3])
                     measured = np.array([-tau_S[1], tau_S[0]]) / fz[s]
-                    m = gains.edge_margin
-                    cop_local[s] = np.array([np.clip(measured[0], SOLE_X[0] + m, SOLE_X[1] - m),
-                                             np.clip(measured[1], SOLE_Y[s][0] + m, SOLE_Y[s][1] - m)])
+                    cop_local[s] = _inside_edges(measured, s, gains.edge_margin)
     return force, cop_local
+
+
+def _inside_edges(cop_local: np.ndarray, side: str, margin: float) -> np.ndarray:
+    """``cop_local`` (sole frame, m) kept ``margin`` inside the sole's edges."""
+    return np.array([np.clip(cop_local[0], SOLE_X[0] + margin, SOLE_X[1] - margin),
+                     np.clip(cop_local[1], SOLE_Y[side][0] + margin, SOLE_Y[side][1] - margin)])
 
 
 def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, dt: float) -> StabilizerState:
@@ -209,16 +216,22 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
     new = StabilizerState.from_vector(state.to_vector())
     g = gains
 
+    zmp_valid = bool(np.all(np.isfinite(inp.zmp)))
+    # Anti-windup for laws 1 and 2: a ZMP at the support polygon's edge means the soles
+    # are tipping (a push); the errors then say nothing about a static offset, and
+    # integrating them pumps the rocking instead of damping it.
+    settled = zmp_valid and support_margin(np.asarray(inp.zmp), inp) > g.zmp_edge_margin
+
     # 1. body inclination
     if g.inclination:
         e = np.asarray(inp.waist_rpy[:2]) - np.asarray(inp.waist_rpy_ref[:2])
         w = np.asarray(inp.waist_rate[:2])
-        new.phi = _clip(state.phi + dt * (-g.k_incl * e - g.d_incl * w - state.phi / g.T_incl), g.max_incl)
+        drive = (-g.k_incl * e - g.d_incl * w) if settled else np.zeros(2)
+        new.phi = _clip(state.phi + dt * (drive - state.phi / g.T_incl), g.max_incl)
     else:
         new.phi = np.zeros(2)
 
     # 2. ZMP control
-    zmp_valid = bool(np.all(np.isfinite(inp.zmp)))
     if zmp_valid:
         if not np.all(np.isfinite(state.zmp_f)):
             new.zmp_f = np.asarray(inp.zmp, float).copy()
@@ -226,10 +239,7 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
             a = 1.0 - np.exp(-g.zmp_filter * dt)
             new.zmp_f = state.zmp_f + a * (np.asarray(inp.zmp) - state.zmp_f)
     if g.zmp and zmp_valid:
-        # Anti-windup: a ZMP at the support polygon's edge means the feet are tipping
-        # (a push); the error then says nothing about the CoM's static offset.
-        integrate = support_margin(np.asarray(inp.zmp), inp) > g.zmp_edge_margin
-        error = (np.asarray(inp.zmp_ref) - new.zmp_f) if integrate else np.zeros(2)
+        error = (np.asarray(inp.zmp_ref) - new.zmp_f) if settled else np.zeros(2)
         new.dp = _clip(state.dp + dt * (g.k_zmp * error - state.dp / g.T_zmp), g.max_waist_offset)
     else:
         new.dp = state.dp * max(0.0, 1.0 - dt / g.T_zmp) if g.zmp else np.zeros(2)
@@ -257,7 +267,8 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
         else:
             new.z[s] = state.z[s] * max(0.0, 1.0 - dt / g.T_free)
     if g.foot and double:
-        error = (force_d["left"] - force_d["right"]) - (fz["left"] - fz["right"])
+        # held, like laws 1 and 2, while the soles tip over an edge of the support polygon
+        error = ((force_d["left"] - force_d["right"]) - (fz["left"] - fz["right"])) if settled else 0.0
         new.dz = float(np.clip(state.dz + dt * (g.k_force * error - state.dz / g.T_force),
                                -g.max_z_offset, g.max_z_offset))
     else:

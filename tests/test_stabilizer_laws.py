@@ -164,6 +164,21 @@ def test_zmp_at_the_polygon_edge_does_not_integrate(zmp):
     np.testing.assert_allclose(new.dp, state.dp * (1 - DT / G.T_zmp), rtol=1e-12)
 
 
+@pytest.mark.parametrize("zmp", [[SOLE_X[1] - 0.005, 0.05], [SOLE_X[0] - 0.05, 0.0]])
+def test_tipping_soles_hold_inclination_and_force_difference(zmp):
+    """With the ZMP at (or past) the support polygon's edge, laws 1 and 4 only leak."""
+    inp = inputs(zmp=zmp, waist_rpy=(0.05, 0.08, 0.0), f={"left": 500.0, "right": 80.0})
+    state = zero_state()
+    state.phi, state.dz = np.array([0.01, -0.02]), 0.004
+    new = step(G, state, inp, DT)
+    np.testing.assert_allclose(new.phi, state.phi * (1 - DT / G.T_incl), rtol=1e-12)
+    assert new.dz == pytest.approx(state.dz * (1 - DT / G.T_force), rel=1e-12)
+    # the same inputs with the ZMP well inside: both laws act
+    settled = step(G, state, inputs(waist_rpy=(0.05, 0.08, 0.0), f={"left": 500.0, "right": 80.0}), DT)
+    assert np.all(settled.phi < new.phi)
+    assert settled.dz != pytest.approx(new.dz, rel=1e-6)
+
+
 def test_anti_windup_uses_the_single_support_polygon():
     # between the feet: inside the double-support hull but outside the left sole
     inp = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, zmp=MID + [0.0, 0.0], zmp_ref=CENTRE["left"])
@@ -306,12 +321,12 @@ def test_cop_targets_follow_the_measured_zmp_and_stay_in_the_soles():
     _, cop = cop_targets(inp, G)
     for s in SIDES:
         np.testing.assert_allclose(cop[s], sole_center(s) + [0.02, 0.0], atol=1e-12)
-    # far away: clamped into each sole
+    # far away: clamped into each sole, edge_margin inside its edges (a rocking sole is laid flat)
     inp = inputs(zmp=MID + [1.0, 1.0])
     _, cop = cop_targets(inp, G)
     for s in SIDES:
-        assert cop[s][0] == pytest.approx(SOLE_X[1])
-        assert cop[s][1] == pytest.approx(SOLE_Y[s][1])
+        assert cop[s][0] == pytest.approx(SOLE_X[1] - G.edge_margin)
+        assert cop[s][1] == pytest.approx(SOLE_Y[s][1] - G.edge_margin)
     # unloaded or NaN ZMP: the sole centres
     for inp in (inputs(zmp=[np.nan, np.nan]), inputs(f={"left": 5.0, "right": 5.0})):
         _, cop = cop_targets(inp, G)
