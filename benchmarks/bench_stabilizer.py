@@ -117,8 +117,9 @@ def main():
         med, p99 = _stats(s)
         print(f"{name:34s} {med:12.1f} {p99:10.1f}")
     med = _stats(tick)[0]
-    print(f"full tick median: {med:.0f} us = {100 * med / (PERIOD * 1e6):.1f} % of the period "
-          f"(target < 250 us: {'met' if med < 250 else 'NOT met'})")
+    # No target is set for the stabilizer; the RMC generator's 250 us is shown for scale.
+    print(f"full tick median: {med:.0f} us = {100 * med / (PERIOD * 1e6):.1f} % of the 5 ms period "
+          f"(the RMC generator's target, 250 us, for scale: {'below' if med < 250 else 'above'})")
 
 
 if __name__ == "__main__":

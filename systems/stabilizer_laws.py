@@ -53,6 +53,7 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    In single support the support sole's target CoP is its measured CoP kept
    edge_margin inside its edges: the ankle yields only when the sole would roll over.
 """
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -145,12 +146,23 @@ def _clip(x, limit):
 
 def support_margin(p_xy: np.ndarray, inp: StabilizerInputs) -> float:
     """Signed distance (m) of ``p_xy`` inside the support polygon (hull of the support soles)."""
-    corners = np.vstack([inp.p_WS[s][:2] + sole_corners(s) @ inp.R_WS[s][:2, :2].T
-                         for s in SIDES if inp.support[s]] or [np.zeros((1, 2))])
-    hull = convex_hull(corners)
+    hull = _support_hull(tuple(
+        (s, *np.round(inp.p_WS[s][:2], 7), *np.round(inp.R_WS[s][:2, :2].ravel(), 9))
+        for s in SIDES if inp.support[s]))
     if len(hull) < 3:
         return -np.inf
     return distance_inside_polygon(p_xy, hull)
+
+
+@functools.lru_cache(maxsize=64)
+def _support_hull(soles: tuple) -> np.ndarray:
+    """Hull of the soles (side, x, y, R[:2,:2] row-major): cached, since the support soles
+    stand still for many ticks while the hull costs tens of microseconds in Python."""
+    if not soles:
+        return np.zeros((0, 2))
+    corners = np.vstack([np.array(sole[1:3]) + sole_corners(sole[0]) @ np.array(sole[3:]).reshape(2, 2).T
+                         for sole in soles])
+    return convex_hull(corners)
 
 
 def clamp_into_sole(p_xy: np.ndarray, side: str, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
