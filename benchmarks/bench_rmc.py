@@ -10,33 +10,20 @@ import argparse
 import time
 
 import numpy as np
-from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import RmcConfig, Scenario
-from systems.humanoid_model import add_humanoid
+from systems.humanoid_model import make_reference_plant
 from systems.joystick import twist_slice
 from systems.rmc import ResolvedMomentumControl
 from systems.rmc_motion_generator import RmcMotionGenerator
 
+from timing import stats as _stats, time_calls as _time  # noqa: E402  (sibling module)
+
 PERIOD = 0.005
-
-
-def _stats(samples):
-    us = np.asarray(samples) * 1e6
-    return np.median(us), np.percentile(us, 99)
-
-
-def _time(f, n):
-    out = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        f()
-        out.append(time.perf_counter() - t0)
-    return out
 
 
 def main():
@@ -44,9 +31,7 @@ def main():
     parser.add_argument("--ticks", type=int, default=2000)
     n = parser.parse_args().ticks
 
-    plant = MultibodyPlant(0.0)
-    add_humanoid(plant)
-    plant.Finalize()
+    plant = make_reference_plant()
     q0 = initial_positions(plant, Scenario())
     twists = np.zeros(36)
     twists[twist_slice("right_foot")] = [0.0, 0.0, 0.05, 0.02, 0.0, 0.01]

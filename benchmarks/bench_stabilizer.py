@@ -15,31 +15,18 @@ import time
 
 import numpy as np
 from pydrake.math import RollPitchYaw
-from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 
 from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import load_scenario
-from systems.humanoid_model import ANKLE_HEIGHT, NUM_JOINTS, SOLE_FRAMES, add_humanoid, sole_center
+from systems.humanoid_model import ANKLE_HEIGHT, NUM_JOINTS, SOLE_FRAMES, make_reference_plant, sole_center
 from systems.leg_ik import leg_ik
 from systems.stabilizer import Stabilizer
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
 
+from timing import stats as _stats, time_calls as _time  # noqa: E402  (sibling module)
+
 PERIOD = 0.005
-
-
-def _stats(samples):
-    us = np.asarray(samples) * 1e6
-    return np.median(us), np.percentile(us, 99)
-
-
-def _time(f, n):
-    out = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        f()
-        out.append(time.perf_counter() - t0)
-    return out
 
 
 def _inputs(plant, q0):
@@ -66,9 +53,7 @@ def main():
     parser.add_argument("--ticks", type=int, default=2000)
     n = parser.parse_args().ticks
 
-    plant = MultibodyPlant(0.0)
-    add_humanoid(plant)
-    plant.Finalize()
+    plant = make_reference_plant()
     q0 = initial_positions(plant, load_scenario("standing"))
     values, X_WS = _inputs(plant, q0)
     gains = StabilizerGains()

@@ -32,7 +32,7 @@ from systems.meshcat_joystick import MeshcatJoystickSource
 from systems.rmc_motion_generator import RmcMotionGenerator
 from systems.stabilizer import Stabilizer
 from systems.foot_sensors import FootSensors
-from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, JOINT_NAMES, add_humanoid
+from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, add_humanoid
 from systems.stance import com_target, sole_pose, solve_stance
 from systems.zmp import sole_polygon_in_world
 

@@ -82,14 +82,13 @@ class RmcConfig:
     components ``selection`` (of Px Py Pz Lx Ly Lz), ``L_ref`` (N m s), the damping
     ``damping`` (m) of the limbs' damped least-squares inverse, the weight
     ``rotation_weight`` (m^2) of the waist's rotation against its translation in eq. (3)'s
-    generalized inverse, and ``attitude_gain`` (1/s) of the null-space term that holds the
-    reference waist's attitude (0: V_B_ref is the torso command alone, as printed)."""
+    generalized inverse, and ``idle_hands``: a hand without a command ``hold``s its pose in W
+    (as printed) or ``ride``s with the chest (its arm joints held)."""
     k: float = 10.0
     selection: list[str] = field(default_factory=lambda: ["Px", "Py", "Pz", "Lz"])
     L_ref: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     damping: float = 0.01
     rotation_weight: float = 10.0
-    attitude_gain: float = 2.0
     idle_hands: str = "ride"
 
 
@@ -296,7 +295,6 @@ def validate_scenario(s: Scenario) -> None:
     _require(s.rmc.damping >= 0, "rmc.damping", "a non-negative length in m", s.rmc.damping)
     _require(s.rmc.idle_hands in ("hold", "ride"), "rmc.idle_hands", "one of hold, ride", s.rmc.idle_hands)
     _require(s.rmc.rotation_weight > 0, "rmc.rotation_weight", "a positive weight in m^2", s.rmc.rotation_weight)
-    _require(s.rmc.attitude_gain >= 0, "rmc.attitude_gain", "a non-negative gain in 1/s", s.rmc.attitude_gain)
     sv = s.supervisor
     _require(sv.force_threshold > 0, "supervisor.force_threshold", "a positive force in N", sv.force_threshold)
     _require(sv.zmp_margin >= 0, "supervisor.zmp_margin", "a non-negative length in m", sv.zmp_margin)

@@ -15,7 +15,6 @@ Joint axes at zero angle: yaw about z, roll about x, pitch about y
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 

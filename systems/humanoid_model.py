@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 import pydrake
-from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
@@ -125,6 +124,15 @@ def add_humanoid(plant: MultibodyPlant, *, name: str = "humanoid"):
     parser.package_map().AddPackageXml(str(PACKAGE_XML))
     (instance,) = parser.AddModels(url=MODEL_URL)
     return instance
+
+
+def make_reference_plant() -> MultibodyPlant:
+    """A continuous (time_step 0), finalized plant holding only the humanoid: the
+    controllers' reference model, for kinematics and momentum, never simulated."""
+    plant = MultibodyPlant(0.0)
+    add_humanoid(plant)
+    plant.Finalize()
+    return plant
 
 
 def joint_vector(values: dict[str, float]) -> np.ndarray:

@@ -12,12 +12,14 @@ import numpy as np
 from models.make_humanoid import ANKLE_HEIGHT, HIP_Y, HIP_Z, SHANK, THIGH
 
 
-def _rx(a):
+def rot_x(a: float) -> np.ndarray:
+    """Rotation matrix about x by ``a`` rad."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
 
 
-def _ry(a):
+def rot_y(a: float) -> np.ndarray:
+    """Rotation matrix about y by ``a`` rad."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
 
@@ -44,7 +46,7 @@ def leg_ik(side: str, p_WB: np.ndarray, R_WB: np.ndarray, p_WS: np.ndarray, R_WS
     elif ankle_roll < -np.pi / 2:
         ankle_roll += np.pi
     ankle_pitch = -float(np.arctan2(r[0], np.sign(r[2]) * np.hypot(r[1], r[2]))) - q6a
-    R = R_WB.T @ R_WS @ _rx(-ankle_roll) @ _ry(-ankle_pitch - knee)
+    R = R_WB.T @ R_WS @ rot_x(-ankle_roll) @ rot_y(-ankle_pitch - knee)
     hip_yaw = float(np.arctan2(-R[0, 1], R[1, 1]))
     cz, sz = np.cos(hip_yaw), np.sin(hip_yaw)
     hip_roll = float(np.arctan2(R[2, 1], -R[0, 1] * sz + R[1, 1] * cz))

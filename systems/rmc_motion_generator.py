@@ -15,13 +15,10 @@ from pydrake.math import RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from systems.humanoid_model import NUM_JOINTS, SOLE_FRAMES, add_humanoid
+from systems.humanoid_model import NUM_JOINTS, SOLE_FRAMES, make_reference_plant
 from systems.joystick import TWIST_SIZE
-from pydrake.math import RotationMatrix
-from systems.joystick import twist_slice
-from systems.rmc import GRAVITY, ResolvedMomentumControl, quaternion_step, zmp_from_momentum
+from systems.rmc import GRAVITY, ResolvedMomentumControl, zmp_from_momentum
 
-_TORSO_SLICE = twist_slice("torso")
 
 
 @dataclass
@@ -85,9 +82,7 @@ class RmcMotionGenerator(LeafSystem):
             raise ValueError(f"period: must be a positive time in s, got {period!r}")
         self._period = float(period)
         self._ground_height = float(ground_height)
-        plant = MultibodyPlant(0.0)
-        add_humanoid(plant)
-        plant.Finalize()
+        plant = make_reference_plant()
         self._plant = plant
         self._rmc = ResolvedMomentumControl.from_config(plant, config)
         nq, nv = plant.num_positions(), plant.num_velocities()
@@ -101,14 +96,7 @@ class RmcMotionGenerator(LeafSystem):
         self._soles = [plant.GetFrameByName(SOLE_FRAMES[s]) for s in ("left", "right")]
         self._mass = plant.CalcTotalMass(self._out_context)
 
-        # Waist attitude hold (null-space term): the reference waist is turned back toward
-        # a desired attitude R_des, which starts at q0's and follows the operator's torso
-        # rotation commands: omega_hold = attitude_gain * log(R_des R_WB^T).
-        self._attitude_gain = float(getattr(config, "attitude_gain", 0.0))
-        if not (np.isfinite(self._attitude_gain) and self._attitude_gain >= 0):
-            raise ValueError(f"attitude_gain: must be a non-negative gain in 1/s, got {self._attitude_gain!r}")
         self._q_state = self.DeclareDiscreteState(q0)
-        self._attitude_state = self.DeclareDiscreteState(q0[:4])
         self._v_state = self.DeclareDiscreteState(nv)
         self._momentum_state = self.DeclareDiscreteState(9)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period, offset_sec=0.0, update=self._update)
@@ -153,15 +141,6 @@ class RmcMotionGenerator(LeafSystem):
     def _update(self, context, discrete_state) -> None:
         q = context.get_discrete_state(self._q_state).get_value()
         twists = self._target_twists_port.Eval(context)
-        quat_des = context.get_discrete_state(self._attitude_state).get_value()
-        if self._attitude_gain > 0.0:
-            twists = twists.copy()
-            w_torso = twists[_TORSO_SLICE][:3].copy()
-            R_des = RotationMatrix(Quaternion(quat_des / np.linalg.norm(quat_des)))
-            R_WB = RotationMatrix(Quaternion(q[:4] / np.linalg.norm(q[:4])))
-            error = R_des.multiply(R_WB.inverse()).ToAngleAxis()
-            twists[_TORSO_SLICE][:3] += self._attitude_gain * error.angle() * error.axis()
-            quat_des = quaternion_step(quat_des, w_torso, self._period)
         r_ref = self._r_ref_port.Eval(context)
         feet = self._support_feet_port.Eval(context)
         q_next, sol = self._rmc.step(q, twists, r_ref, feet[0] > 0.5, feet[1] > 0.5, self._period)
@@ -170,7 +149,6 @@ class RmcMotionGenerator(LeafSystem):
         momentum[:6] = sol.h_realized
         momentum[6:] = (sol.h_realized[3:] - P_prev) / self._period
         discrete_state.get_mutable_vector(self._q_state).SetFromVector(q_next)
-        discrete_state.get_mutable_vector(self._attitude_state).SetFromVector(quat_des)
         discrete_state.get_mutable_vector(self._v_state).SetFromVector(sol.v_realized)
         discrete_state.get_mutable_vector(self._momentum_state).SetFromVector(momentum)
 

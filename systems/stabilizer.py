@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
-from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.math import RotationMatrix
+from pydrake.systems.framework import LeafSystem
 
-from systems.humanoid_model import ANKLE_HEIGHT, NUM_JOINTS, SOLE_FRAMES, add_humanoid
+from systems.humanoid_model import ANKLE_HEIGHT, NUM_JOINTS, SOLE_FRAMES, make_reference_plant
 from systems.leg_ik import leg_ik
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
 
@@ -42,10 +42,7 @@ class Stabilizer(LeafSystem):
         gains.validate()
         self._gains = gains
         self._period = float(period)
-        from pydrake.multibody.plant import MultibodyPlant
-        self._plant = MultibodyPlant(0.0)
-        add_humanoid(self._plant)
-        self._plant.Finalize()
+        self._plant = make_reference_plant()
         self._plant_context = self._plant.CreateDefaultContext()
         self._soles = {s: self._plant.GetFrameByName(SOLE_FRAMES[s]) for s in SIDES}
 

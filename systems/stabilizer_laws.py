@@ -59,6 +59,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center, sole_corners
+from systems.leg_ik import rot_x, rot_y
 from systems.zmp import convex_hull, distance_inside_polygon
 
 SIDES = ("left", "right")
@@ -258,7 +259,6 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
 
     # 3. and 4. foot adjustment with force distribution
     fz = {s: float(inp.wrench[s][5]) for s in SIDES}
-    f_total = fz["left"] + fz["right"]
     force_d, cop_d = cop_targets(inp, g)
     double = inp.support["left"] and inp.support["right"]
     for s in SIDES:
@@ -288,20 +288,13 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
     return new
 
 
-def _rot(axis: int, angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    if axis == 0:
-        return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
-
-
 def modified_poses(state: StabilizerState, p_WB, R_WB, p_WS: dict, R_WS: dict, ankle_height: float):
     """The commanded waist and sole poses: the references with every law's offset applied."""
-    R_B = _rot(0, state.phi[0]) @ _rot(1, state.phi[1]) @ R_WB
+    R_B = rot_x(state.phi[0]) @ rot_y(state.phi[1]) @ R_WB
     p_B = np.asarray(p_WB) + np.r_[state.dp, 0.0]
     soles = {}
     for s in SIDES:
-        R = R_WS[s] @ _rot(0, state.ankle[s][0]) @ _rot(1, state.ankle[s][1])
+        R = R_WS[s] @ rot_x(state.ankle[s][0]) @ rot_y(state.ankle[s][1])
         p_ankle = p_WS[s] + R_WS[s][:, 2] * ankle_height
         z = state.z[s] + (-0.5 * state.dz if s == "left" else 0.5 * state.dz)
         soles[s] = (p_ankle - R[:, 2] * ankle_height + np.array([0.0, 0.0, z]), R)

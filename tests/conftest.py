@@ -1,5 +1,7 @@
 import os
 
+import pytest
+
 os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -22,3 +24,11 @@ def make_local_meshcat():
             del os.environ["DRAKE_ALLOW_NETWORK"]
         else:
             os.environ["DRAKE_ALLOW_NETWORK"] = saved
+
+
+@pytest.fixture(scope="session")
+def plant():
+    """The humanoid's reference plant (continuous, finalized), shared by the unit tests."""
+    from systems.humanoid_model import make_reference_plant
+
+    return make_reference_plant()

@@ -1,19 +1,11 @@
 import numpy as np
 import pytest
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
 from systems.humanoid_model import (HALF_SITTING, JOINT_GROUPS, JOINT_NAMES, MODEL_HEIGHT, MODEL_MASS,
                                     add_humanoid, joint_vector, sole_center, sole_corners,
                                     standing_positions)
-
-
-@pytest.fixture(scope="module")
-def plant():
-    p = MultibodyPlant(0.0)
-    add_humanoid(p)
-    p.Finalize()
-    return p
 
 
 def test_mass_is_58_kg(plant):

@@ -1,18 +1,8 @@
 import numpy as np
 import pytest
 from pydrake.math import RollPitchYaw
-from pydrake.multibody.plant import MultibodyPlant
 
-from systems.humanoid_model import add_humanoid
 from systems.leg_ik import leg_ik
-
-
-@pytest.fixture(scope="module")
-def plant():
-    p = MultibodyPlant(0.0)
-    add_humanoid(p)
-    p.Finalize()
-    return p
 
 
 @pytest.mark.parametrize("seed", range(5))

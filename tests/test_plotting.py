@@ -16,7 +16,7 @@ def synthetic_log(n: int = 200, *, lift: bool = True) -> dict:
     right foot rises; the right foot also moves in x from sample 20."""
     t = 0.005 * np.arange(1, n + 1)
     k = np.arange(n)
-    z2, z3, z6 = np.zeros((n, 2)), np.zeros((n, 3)), np.zeros((n, 6))
+    z3, z6 = np.zeros((n, 3)), np.zeros((n, 6))
     twists = np.zeros((n, 36))
     twists[20:100, plotting.RIGHT_FOOT_VX] = 0.05
     twists[:60, plotting.RIGHT_FOOT_VZ] = -0.025

@@ -18,14 +18,6 @@ DT = 0.005
 
 
 @pytest.fixture(scope="module")
-def plant():
-    p = MultibodyPlant(0.0)
-    add_humanoid(p)
-    p.Finalize()
-    return p
-
-
-@pytest.fixture(scope="module")
 def rmc(plant):
     return ResolvedMomentumControl.from_config(plant, RmcConfig())
 

@@ -6,25 +6,15 @@ import numpy as np
 import pytest
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw
-from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 
 from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import RmcConfig, Scenario
-from systems.humanoid_model import JOINT_NAMES, add_humanoid
 from systems.joystick import twist_slice
 from systems.rmc import ResolvedMomentumControl, zmp_from_momentum
 from systems.rmc_motion_generator import RmcMotionGenerator
 
 PERIOD = 0.005
-
-
-@pytest.fixture(scope="module")
-def plant():
-    p = MultibodyPlant(0.0)
-    add_humanoid(p)
-    p.Finalize()
-    return p
 
 
 @pytest.fixture(scope="module")
@@ -180,3 +170,28 @@ def test_kinematics_cache_depends_on_state_only(gen):
     gen.get_r_ref_input_port().FixValue(ctx, com0 + [0.1, 0, 0])
     np.testing.assert_array_equal(gen.get_com_ref_output_port().Eval(ctx), com0)
     np.testing.assert_array_equal(gen.get_zmp_ref_output_port().Eval(ctx), zmp0)
+
+
+
+def _waist_turn_after_com_shift(q0, **config):
+    """Reference waist rpy change (rad) after a 3 cm forward, 5 cm sideways CoM shift, both feet down."""
+    gen = RmcMotionGenerator(RmcConfig(**config), q0, PERIOD)
+    ctx, com0 = _context(gen)
+    gen.get_r_ref_input_port().FixValue(ctx, com0 + [0.03, -0.05, 0.0])
+    _simulate(gen, ctx, 1.5)
+    np.testing.assert_allclose(gen.get_com_ref_output_port().Eval(ctx)[:2], com0[:2] + [0.03, -0.05], atol=1e-3)
+    rpy0 = RollPitchYaw(Quaternion(q0[:4] / np.linalg.norm(q0[:4]))).vector()
+    return np.abs(gen.get_waist_rpy_ref_output_port().Eval(ctx) - rpy0)
+
+
+def test_weighted_inverse_shifts_the_com_by_translating_not_tilting(q0):
+    plain = _waist_turn_after_com_shift(q0, rotation_weight=1.0, idle_hands="hold")
+    weighted = _waist_turn_after_com_shift(q0, rotation_weight=10.0, idle_hands="hold")
+    assert weighted[:2].max() < 0.5 * plain[:2].max()
+
+
+def test_idle_hands_ride_avoid_the_yaw_that_fixed_hands_force(q0):
+    hold = _waist_turn_after_com_shift(q0, idle_hands="hold")
+    ride = _waist_turn_after_com_shift(q0, idle_hands="ride")
+    assert hold[2] > 0.05          # Lz = 0 with hands fixed in W yaws the waist
+    assert ride[2] < hold[2] / 3

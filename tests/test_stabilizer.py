@@ -12,12 +12,11 @@ the state as it is.
 import numpy as np
 import pytest
 from pydrake.math import RollPitchYaw
-from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 
 from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import load_scenario
-from systems.humanoid_model import NUM_JOINTS, SOLE_FRAMES, add_humanoid, sole_center
+from systems.humanoid_model import NUM_JOINTS, SOLE_FRAMES, sole_center
 from systems.stabilizer import Stabilizer
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerState
 
@@ -25,14 +24,6 @@ PERIOD = 0.005
 INPUTS = {"q_ref": 30, "v_ref": 30, "base_pose_ref": 7, "waist_rpy_ref": 3, "zmp_ref": 2, "support_feet": 2,
           "wrench_l": 6, "wrench_r": 6, "zmp": 2, "waist_rpy": 3, "waist_angular_velocity": 3}
 LEGS = slice(0, 12)
-
-
-@pytest.fixture(scope="module")
-def plant():
-    p = MultibodyPlant(0.0)
-    add_humanoid(p)
-    p.Finalize()
-    return p
 
 
 @pytest.fixture(scope="module")
