@@ -90,3 +90,20 @@ def test_support_foot_never_moved(log):
     # the left sole is a support sole throughout (LBS, LS, CS): it neither lifts nor slides
     assert np.max(np.abs(log["p_l_sole"] - log["p_l_sole"][0])) < 0.002
     assert np.min(log["fz_l"]) > 10.0
+
+
+def test_without_the_force_distribution_the_loaded_foot_never_lifts():
+    """Double support on stiff position-controlled legs is statically indeterminate: with
+    the CoM over the left sole the right sole still carries load, and only the stabilizer's
+    foot force difference control takes it off. Without it, the supervisor never lifts."""
+    scenario = load_scenario("experiment2")
+    scenario.duration = 19.0
+    scenario.stabilizer.enabled = False
+    result = simulate(MakeHumanoidDiagram(scenario))
+    log = result.log
+    assert not result.fell
+    assert "LS" not in set(log["support_state"])
+    late = log["t"] > 17.0
+    assert np.all(log["fz_r"][late] >= THRESHOLD)
+    assert set(log["supervisor_reason"][late]) == {"lift waits: right foot still loaded"}
+    assert np.max(log["p_r_sole"][:, 2]) < 0.002
