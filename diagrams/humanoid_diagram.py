@@ -62,13 +62,18 @@ class HumanoidStation:
         return self.plant.GetMyContextFromRoot(root_context)
 
 
+def ground_rotation(tilt_deg) -> RotationMatrix:
+    """R_WG of the ground for ``ground_tilt_deg`` = [roll, pitch] (deg); pitch > 0 rises toward +x."""
+    return RotationMatrix(RollPitchYaw(np.radians(tilt_deg[0]), -np.radians(tilt_deg[1]), 0.0))
+
+
 def _add_ground(plant: MultibodyPlant, tilt_deg) -> None:
     props = ProximityProperties()
     AddContactMaterial(dissipation=2.0, point_stiffness=GROUND_STIFFNESS, friction=CoulombFriction(1.0, 1.0),
                        properties=props)
     # A thick box rather than a HalfSpace: same point contact, and no warning from
     # the deformable-contact pipeline, which does not support rigid half spaces.
-    R_WG = RotationMatrix(RollPitchYaw(np.radians(tilt_deg[0]), -np.radians(tilt_deg[1]), 0.0))
+    R_WG = ground_rotation(tilt_deg)
     X_WG = RigidTransform(R_WG, R_WG.multiply([0.0, 0.0, -0.5]))
     plant.RegisterCollisionGeometry(plant.world_body(), X_WG, Box(20.0, 20.0, 1.0), "ground", props)
     plant.RegisterVisualGeometry(plant.world_body(), X_WG, Box(20.0, 20.0, 1.0),
@@ -120,8 +125,7 @@ def initial_positions(plant: MultibodyPlant, scenario: Scenario) -> np.ndarray:
 
 def ground_height_at(tilt_deg, p_xy) -> float:
     """Height (m) of the (tilted) ground plane through the origin at the point ``p_xy``."""
-    R = RotationMatrix(RollPitchYaw(np.radians(tilt_deg[0]), -np.radians(tilt_deg[1]), 0.0)).matrix()
-    n = R[:, 2]
+    n = ground_rotation(tilt_deg).matrix()[:, 2]
     return float(-(n[0] * p_xy[0] + n[1] * p_xy[1]) / n[2])
 
 
