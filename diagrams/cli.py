@@ -67,8 +67,8 @@ def _simulate(args, scenario) -> int:
     from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate, save_log
     meshcat = None
     if args.meshcat:
-        from pydrake.geometry import Meshcat
-        meshcat = Meshcat()
+        from pydrake.geometry import Meshcat, MeshcatParams
+        meshcat = Meshcat(MeshcatParams(host="localhost"))  # this machine only
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
     try:
         station = MakeHumanoidDiagram(scenario, meshcat=meshcat, live=args.meshcat)

@@ -171,8 +171,10 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False)
         station.loggers[name] = logger
 
     if meshcat is not None:
-        from pydrake.visualization import AddDefaultVisualization
-        AddDefaultVisualization(builder, meshcat=meshcat)
+        # MeshcatVisualizer alone: AddDefaultVisualization would also publish LCM
+        # (multicast) for drake_visualizer, which this project never does.
+        from pydrake.geometry import MeshcatVisualizer
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
 
     station.diagram = builder.Build()
     station.diagram.set_name("humanoid_teleop")

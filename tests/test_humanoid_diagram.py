@@ -84,3 +84,23 @@ def test_forward_push_moves_zmp_and_robot_stays_up():
     i = np.argmax(np.abs(pushed.log["zmp"][window, 0] - calm.log["zmp"][window, 0]))
     assert pushed.log["zmp"][window, 0][i] > calm.log["zmp"][window, 0][i]
     assert abs(pushed.log["p_waist"][-1, 2] - calm.log["p_waist"][-1, 2]) < 0.01
+
+
+def test_live_operation_through_meshcat_runs_the_same_chain():
+    """--meshcat: the operator is the Meshcat keyboard/gamepad source behind the same ports."""
+    from conftest import make_local_meshcat
+    from systems.meshcat_joystick import MeshcatJoystickSource
+
+    meshcat = make_local_meshcat()
+    station = MakeHumanoidDiagram(load_scenario("standing"), meshcat=meshcat, live=True)
+    device = station.systems["input_device"]
+    assert isinstance(device.source, MeshcatJoystickSource)
+    result = simulate(station, duration=0.3)
+    assert not result.fell
+    assert np.all(result.log["operator_twists"] == 0.0)   # nobody at the keys
+    assert set(result.log["support_state"]) == {"CS"}
+
+
+def test_live_operation_needs_meshcat():
+    with pytest.raises(ValueError, match="Meshcat"):
+        MakeHumanoidDiagram(load_scenario("standing"), live=True)
