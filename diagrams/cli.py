@@ -27,6 +27,9 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--plot", metavar="FILE.png", help="draw ZMP, CoM and foot forces against time")
     sim.add_argument("--meshcat", action="store_true",
                      help="visualize in Meshcat (localhost) at real time and drive the robot live")
+    sim.add_argument("--lcm", metavar="URL",
+                     help="take the operator from a remote station over LCM at URL (channel "
+                          "FOOT_TELEOP_JOYSTICK; see systems/lcm_joystick.py), at real time")
     sim.add_argument("--quiet", action="store_true", help="no progress output")
     sub.add_parser("scenarios", help="list the shipped scenarios")
     return p
@@ -70,13 +73,22 @@ def _simulate(args, scenario) -> int:
         from pydrake.geometry import Meshcat, MeshcatParams
         meshcat = Meshcat(MeshcatParams(host="localhost"))  # this machine only
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
+    source = None
+    if args.lcm:
+        from pydrake.lcm import DrakeLcm
+        from systems.lcm_joystick import LcmJoystickSource
+        try:
+            source = LcmJoystickSource(DrakeLcm(args.lcm))
+        except RuntimeError as e:
+            return _fail(f"--lcm: {e}")
     try:
-        station = MakeHumanoidDiagram(scenario, meshcat=meshcat, live=args.meshcat)
+        station = MakeHumanoidDiagram(scenario, meshcat=meshcat, live=args.meshcat and source is None,
+                                      operator_source=source)
     except ValueError as e:
         return _fail(str(e))
     duration = scenario.duration if args.duration is None else args.duration
     result = simulate(station, duration=duration, progress=not args.quiet and duration > 2.0,
-                      realtime_rate=1.0 if meshcat is not None else 0.0)
+                      realtime_rate=1.0 if meshcat is not None or source is not None else 0.0)
     if args.log:
         save_log(result.log, args.log)
     if args.plot:

@@ -129,11 +129,13 @@ def ground_height_at(tilt_deg, p_xy) -> float:
     return float(-(n[0] * p_xy[0] + n[1] * p_xy[1]) / n[2])
 
 
-def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False) -> HumanoidStation:
+def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
+                        operator_source=None) -> HumanoidStation:
     """Builds the humanoid diagram for ``scenario``; visualizes in ``meshcat`` if given.
 
-    With ``live`` (needs ``meshcat``), the operator is the Meshcat keyboard/gamepad
-    instead of the scenario's timeline.
+    The operator is the scenario's timeline, unless ``live`` (needs ``meshcat``): the
+    Meshcat keyboard/gamepad, or ``operator_source``: any object with the joystick-source
+    interface ``read(t, t_prev) -> SourceReading``, e.g. ``LcmJoystickSource``.
     """
     builder = DiagramBuilder()
     config = MultibodyPlantConfig(time_step=scenario.plant_time_step,
@@ -164,7 +166,7 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False)
     log_ports = {name: sensors.GetOutputPort(name) for name in (
         "zmp", "com", "wrench_l", "wrench_r", "p_l_sole", "p_r_sole", "p_waist",
         "rpy_l_sole", "rpy_r_sole", "rpy_waist", "waist_angular_velocity")}
-    log_ports.update(_add_controllers(builder, station, live=live))
+    log_ports.update(_add_controllers(builder, station, live=live, operator_source=operator_source))
     for name, port in log_ports.items():
         logger = LogVectorOutput(port, builder, publish_period=CONTROL_PERIOD)
         logger.set_name(f"log_{name}")
@@ -181,14 +183,19 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False)
     return station
 
 
-def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live: bool) -> dict:
+def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live: bool,
+                     operator_source=None) -> dict:
     """The control chain: InputDevice -> FootStateSupervisor -> RMC generator -> plant PD actuators.
 
     Returns the extra ports to log, by log key.
     """
     scenario, plant, sensors = station.scenario, station.plant, station.sensors
     dev = scenario.input_device
-    if live:
+    if live and operator_source is not None:
+        raise ValueError("operator: choose one source, live Meshcat or operator_source")
+    if operator_source is not None:
+        source = operator_source
+    elif live:
         if station.meshcat is None:
             raise ValueError("live operation needs a Meshcat instance (--meshcat)")
         source = MeshcatJoystickSource(station.meshcat)

@@ -56,3 +56,13 @@ def test_unknown_operator_target_exits_2_naming_it(tmp_path):
                    "  - {start: 0.0, end: 1.0, target: left_knee, mode: translate, lever: [0, 0, 1]}\n")
     r = run_cli("simulate", str(bad))
     assert r.returncode == 2 and "left_knee" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_lcm_operator_in_process(capsys):
+    assert main(["simulate", "standing", "--lcm", "memq://", "--duration", "0.3", "--quiet"]) == 0
+
+
+def test_lcm_refused_url_is_bad_input(capsys):
+    # the suite runs with DRAKE_ALLOW_NETWORK=none: a multicast URL is refused, never opened
+    assert main(["simulate", "standing", "--lcm", "udpm://239.255.76.67:7667", "--duration", "0.3"]) == 2
+    assert "--lcm" in capsys.readouterr().err
