@@ -21,7 +21,7 @@ from systems.joystick import twist_slice
 from systems.rmc import ResolvedMomentumControl
 from systems.rmc_motion_generator import RmcMotionGenerator
 
-from timing import stats as _stats, time_calls as _time  # noqa: E402  (sibling module)
+from timing import print_table, time_calls as _time  # noqa: E402  (sibling module)
 
 PERIOD = 0.005
 
@@ -61,13 +61,9 @@ def main():
     step = _time(lambda: rmc.step(q, twists, r_ref, True, False, PERIOD), n)
     cmm = _time(lambda: rmc.centroidal_momentum_matrix(q), n)
 
-    print(f"RMC motion generator, {n} ticks, control period {PERIOD * 1e3:.0f} ms")
-    print(f"{'':34s} {'median (us)':>12s} {'p99 (us)':>10s}")
-    for name, s in (("full tick (Simulator, LeafSystem)", tick), ("step (solve + integrate)", step),
-                    ("solve (eqs. 2, 3, 5)", solve), ("centroidal momentum matrix", cmm)):
-        med, p99 = _stats(s)
-        print(f"{name:34s} {med:12.1f} {p99:10.1f}")
-    med = _stats(tick)[0]
+    med = print_table("RMC motion generator", [
+        ("full tick (Simulator, LeafSystem)", tick), ("step (solve + integrate)", step),
+        ("solve (eqs. 2, 3, 5)", solve), ("centroidal momentum matrix", cmm)], PERIOD)
     print(f"full tick median: {med:.0f} us = {100 * med / (PERIOD * 1e6):.1f} % of the period "
           f"(target < 250 us: {'met' if med < 250 else 'NOT met'})")
 

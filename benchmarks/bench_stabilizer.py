@@ -24,7 +24,7 @@ from systems.leg_ik import leg_ik
 from systems.stabilizer import Stabilizer
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
 
-from timing import stats as _stats, time_calls as _time  # noqa: E402  (sibling module)
+from timing import print_table, time_calls as _time  # noqa: E402  (sibling module)
 
 PERIOD = 0.005
 
@@ -95,13 +95,9 @@ def main():
     p_B, R_B, soles = modified_poses(state, q0[4:7], R_WB, inp.p_WS, inp.R_WS, ANKLE_HEIGHT)
     ik = _time(lambda: leg_ik("left", p_B, R_B, *soles["left"]), n)
 
-    print(f"Stabilizer, {n} ticks, control period {PERIOD * 1e3:.0f} ms")
-    print(f"{'':34s} {'median (us)':>12s} {'p99 (us)':>10s}")
-    for name, s in (("full tick (Simulator, LeafSystem)", tick), ("discrete update (Eval...Update)", update),
-                    ("laws: step (all four laws)", laws), ("leg_ik (one leg)", ik)):
-        med, p99 = _stats(s)
-        print(f"{name:34s} {med:12.1f} {p99:10.1f}")
-    med = _stats(tick)[0]
+    med = print_table("Stabilizer", [
+        ("full tick (Simulator, LeafSystem)", tick), ("discrete update (Eval...Update)", update),
+        ("laws: step (all four laws)", laws), ("leg_ik (one leg)", ik)], PERIOD)
     # No target is set for the stabilizer; the RMC generator's 250 us is shown for scale.
     print(f"full tick median: {med:.0f} us = {100 * med / (PERIOD * 1e6):.1f} % of the 5 ms period "
           f"(the RMC generator's target, 250 us, for scale: {'below' if med < 250 else 'above'})")

@@ -18,3 +18,13 @@ def time_calls(f, n):
         f()
         out.append(time.perf_counter() - t0)
     return out
+
+
+def print_table(title: str, rows, period: float) -> float:
+    """Prints ``rows`` [(name, samples)] as median / p99 (µs); returns the first row's median."""
+    print(f"{title}, {len(rows[0][1])} ticks, control period {period * 1e3:.0f} ms")
+    print(f"{'':34s} {'median (us)':>12s} {'p99 (us)':>10s}")
+    for name, samples in rows:
+        med, p99 = stats(samples)
+        print(f"{name:34s} {med:12.1f} {p99:10.1f}")
+    return stats(rows[0][1])[0]
