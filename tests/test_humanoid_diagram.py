@@ -4,7 +4,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
+from diagrams.cli import main
+from diagrams.humanoid_diagram import MakeHumanoidDiagram, load_log, simulate
 from diagrams.scenario import load_scenario
 from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_world
 
@@ -13,10 +14,11 @@ MASS = 58.0
 
 
 @pytest.fixture(scope="module")
-def standing_log():
-    result = simulate(MakeHumanoidDiagram(load_scenario("standing")), duration=10.0)
-    assert not result.fell, result.fall_reason
-    return result.log
+def standing_log(tmp_path_factory):
+    """Exactly issue 2's command: foot-teleop simulate standing --duration 10 --log s.npz."""
+    path = tmp_path_factory.mktemp("standing") / "s.npz"
+    assert main(["simulate", "standing", "--duration", "10", "--log", str(path), "--quiet"]) == 0
+    return load_log(str(path))
 
 
 def support_hull(log, i):
