@@ -301,6 +301,15 @@ def fall_check(station: HumanoidStation, plant_context) -> str:
     return ""
 
 
+def supervisor_status(station: HumanoidStation, root_context) -> str:
+    """The support state and the supervisor's reason, e.g. "LBS  lift waits: ...", for a live display."""
+    supervisor = station.systems["supervisor"]
+    context = supervisor.GetMyContextFromRoot(root_context)
+    state = SupportState(int(supervisor.get_support_state_output_port().Eval(context)[0])).name
+    reason = REASON_TEXT[SupervisorReason(int(supervisor.get_reason_output_port().Eval(context)[0]))]
+    return f"{state}  {reason}".rstrip()
+
+
 def collect_log(station: HumanoidStation, root_context) -> dict[str, np.ndarray]:
     """The loggers' contents as named arrays (N rows, time first); see README for keys."""
     log: dict[str, np.ndarray] = {}
@@ -359,8 +368,8 @@ def simulate(station: HumanoidStation, *, duration: float | None = None, progres
         now = time.perf_counter()
         if progress and now - last_print > 1.0:
             last_print = now
-            print(f"\r  t = {t:6.2f} / {duration:.2f} s  ({t / (now - start):.2f}x real time)",
-                  end="", file=sys.stderr, flush=True)
+            print(f"\r  t = {t:6.2f} / {duration:.2f} s  ({t / (now - start):.2f}x real time)  "
+                  f"{supervisor_status(station, root):<60s}", end="", file=sys.stderr, flush=True)
     wall = time.perf_counter() - start
     if progress:
         print(f"\r  t = {t:6.2f} / {duration:.2f} s  done in {wall:.1f} s ({t / wall:.2f}x real time)",

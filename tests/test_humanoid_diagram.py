@@ -106,3 +106,14 @@ def test_live_operation_through_meshcat_runs_the_same_chain():
 def test_live_operation_needs_meshcat():
     with pytest.raises(ValueError, match="Meshcat"):
         MakeHumanoidDiagram(load_scenario("standing"), live=True)
+
+
+def test_supervisor_status_for_the_live_display():
+    from pydrake.systems.analysis import Simulator
+    from diagrams.humanoid_diagram import supervisor_status
+
+    station = MakeHumanoidDiagram(load_scenario("experiment2"))
+    simulator = Simulator(station.diagram)
+    simulator.AdvanceTo(12.5)   # lifting, r_ref still on its way back to the left sole
+    assert supervisor_status(station, simulator.get_context()) == \
+        "LBS  lift waits: r_ref not yet at left sole centre"
