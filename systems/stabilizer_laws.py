@@ -16,8 +16,10 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    phi (roll, pitch) rotates the commanded waist about its origin relative to the feet,
    so the support leg(s) carry the correction. Like law 2 it holds (leaks only) while the
    ZMP is within ``zmp_edge_margin`` of the support polygon's edge: the soles are tipping.
-2. ZMP control (``zmp``): with the measured ZMP p low-passed at ``zmp_filter`` rad/s,
-   p_f, and the reference ZMP p_ref::
+2. ZMP control (``zmp``): with the measured ZMP p low-passed at ``zmp_filter`` rad/s
+   (``zmp_filter_double`` in double support, whose wide polygon allows a faster return;
+   in single support the faster filter lets the operator's foot motion, through the
+   uncontrolled Lx, Ly, push the ZMP around), p_f, and the reference ZMP p_ref::
 
        d(dp)/dt = k_zmp * (p_ref - p_f) - dp / T_zmp,   |dp| <= max_waist_offset
 
@@ -78,6 +80,7 @@ class StabilizerGains:
     max_incl: float = 0.15         # [rad]
     k_zmp: float = 1.0             # [1/s]
     zmp_filter: float = 2.0        # [rad/s] low-pass of the measured ZMP (k_zmp * zmp_filter << g / z_c)
+    zmp_filter_double: float = 4.0 # [rad/s] the same in double support (a wide polygon: a faster return)
     T_zmp: float = 10.0            # [s]
     max_waist_offset: float = 0.04 # [m]
     zmp_edge_margin: float = 0.015 # [m] laws 1, 2 integrate only with the ZMP this far inside the support polygon
@@ -249,7 +252,8 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
         if not np.all(np.isfinite(state.zmp_f)):
             new.zmp_f = np.asarray(inp.zmp, float).copy()
         else:
-            a = 1.0 - np.exp(-g.zmp_filter * dt)
+            double = inp.support["left"] and inp.support["right"]
+            a = 1.0 - np.exp(-(g.zmp_filter_double if double else g.zmp_filter) * dt)
             new.zmp_f = state.zmp_f + a * (np.asarray(inp.zmp) - state.zmp_f)
     if g.zmp and zmp_valid:
         error = (np.asarray(inp.zmp_ref) - new.zmp_f) if settled else np.zeros(2)

@@ -133,7 +133,7 @@ def test_zmp_behind_the_reference_moves_the_waist_forward():
     # next tick, a new measurement: the error is the *filtered* ZMP's
     zmp2 = MID + [-0.02, 0.01]
     s2 = step(G, s1, inputs(zmp=zmp2), DT)
-    a = 1 - np.exp(-G.zmp_filter * DT)
+    a = 1 - np.exp(-G.zmp_filter_double * DT)   # double support: the faster filter
     zmp_f = s1.zmp_f + a * (zmp2 - s1.zmp_f)
     np.testing.assert_allclose(s2.zmp_f, zmp_f, rtol=1e-12)
     np.testing.assert_allclose(s2.dp, s1.dp + DT * (G.k_zmp * (MID - zmp_f) - s1.dp / G.T_zmp), rtol=1e-12)
@@ -581,7 +581,7 @@ _NUMERIC = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (fl
 
 
 def test_every_numeric_gain_is_checked():
-    assert len(_NUMERIC) == 20
+    assert len(_NUMERIC) == 21
 
 
 @pytest.mark.parametrize("name", _NUMERIC)
@@ -631,3 +631,15 @@ def _rx(a):
 def _ry(a):
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def test_the_zmp_filter_is_slower_in_single_support():
+    """Single support filters the measured ZMP at zmp_filter, double support at zmp_filter_double."""
+    start = zero_state()
+    start.zmp_f = MID.copy()
+    zmp = MID + [0.01, 0.0]
+    single = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, zmp=zmp)
+    for inp, rate in ((inputs(zmp=zmp), G.zmp_filter_double), (single, G.zmp_filter)):
+        new = step(G, start, inp, DT)
+        np.testing.assert_allclose(new.zmp_f, MID + (1 - np.exp(-rate * DT)) * (zmp - MID), rtol=1e-12)
+    assert G.zmp_filter < G.zmp_filter_double
