@@ -25,6 +25,7 @@ SHANK = 0.30           # m
 ANKLE_HEIGHT = 0.105   # m, ankle axis above the sole surface
 SOLE_X = (-0.11, 0.135)        # m, about the ankle (paper's support polygon)
 SOLE_Y_LEFT = (-0.08, 0.06)    # m, about the left ankle; mirrored for the right
+SOLE_Y = {"left": SOLE_Y_LEFT, "right": (-SOLE_Y_LEFT[1], -SOLE_Y_LEFT[0])}
 CONTACT_SPHERE_RADIUS = 0.004  # m
 CHEST_Z = 0.10         # m, chest joints above the waist origin
 SHOULDER = (0.0, 0.21, 0.32)   # m, shoulder point in the chest frame (left)
@@ -66,7 +67,7 @@ def _box_inertia(m, s):
 
 
 def _sole_spheres(side: int) -> list[str]:
-    ys = SOLE_Y_LEFT if side > 0 else (-SOLE_Y_LEFT[1], -SOLE_Y_LEFT[0])
+    ys = SOLE_Y["left" if side > 0 else "right"]
     out = []
     r = CONTACT_SPHERE_RADIUS
     for i, x in enumerate(SOLE_X):
@@ -110,7 +111,7 @@ def build() -> tuple[list[Link], list[Joint], list[str]]:
 
 
 def _add_leg(links, joints, frames, p, s):
-    ys = SOLE_Y_LEFT if s > 0 else (-SOLE_Y_LEFT[1], -SOLE_Y_LEFT[0])
+    ys = SOLE_Y["left" if s > 0 else "right"]
     sole_center = ((SOLE_X[0] + SOLE_X[1]) / 2, (ys[0] + ys[1]) / 2)
     sole_size = (SOLE_X[1] - SOLE_X[0], ys[1] - ys[0])
     foot_h = 0.08

@@ -60,18 +60,20 @@ import math
 
 import numpy as np
 
-TARGETS = ("head", "right_hand", "left_hand", "torso", "right_foot", "left_foot")
-"""Target points in the order of the stacked twist vector."""
+from models.make_humanoid import SOLE_X, SOLE_Y
+from systems.joystick import TARGETS  # target points in the order of the stacked twist vector
+
+
 
 TWIST_SIZE = 6
 NUM_TWISTS = TWIST_SIZE * len(TARGETS)
 VZ = 5
 """Index of the linear z velocity inside one twist [wx, wy, wz, vx, vy, vz]."""
 
-SOLE_X_RANGE = (-0.11, 0.135)
-"""Sole polygon x range about the ankle in the sole frame (m), both feet."""
-SOLE_Y_RANGE = {"left": (-0.08, 0.06), "right": (-0.06, 0.08)}
-"""Sole polygon y range about the ankle in the sole frame (m)."""
+SOLE_X_RANGE = SOLE_X
+"""Sole polygon x range about the ankle in the sole frame (m), both feet (the model's)."""
+SOLE_Y_RANGE = SOLE_Y
+"""Sole polygon y range about the ankle in the sole frame (m), per foot (the model's)."""
 
 
 class SupportState(enum.IntEnum):

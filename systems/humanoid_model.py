@@ -18,6 +18,8 @@ import pydrake
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
+from models.make_humanoid import ANKLE_HEIGHT, SOLE_X, SOLE_Y  # re-exported: the sole polygon
+
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 PACKAGE_XML = MODELS_DIR / "package.xml"
 MODEL_URL = "package://stable_foot_teleop_models/humanoid/humanoid.sdf"
@@ -45,10 +47,9 @@ BASE_BODY = "waist"
 SOLE_FRAMES = {"left": "l_sole", "right": "r_sole"}
 HAND_FRAMES = {"left": "l_hand", "right": "r_hand"}
 
-#: Support polygon of a sole about its ankle, in the sole frame (m): the paper's numbers.
-SOLE_X = (-0.11, 0.135)
-SOLE_Y = {"left": (-0.08, 0.06), "right": (-0.06, 0.08)}
-ANKLE_HEIGHT = 0.105  # m, ankle axis above the sole surface
+#: Support polygon of a sole about its ankle, in the sole frame (m): the paper's numbers,
+#: SOLE_X (both feet) and SOLE_Y[side]; ANKLE_HEIGHT (m), the ankle axis above the sole.
+#: One source: the model generator that wrote the SDF from them (imported above).
 MODEL_HEIGHT = 1.54   # m, standing straight (all joints zero)
 MODEL_MASS = 58.0     # kg
 

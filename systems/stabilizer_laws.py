@@ -233,7 +233,8 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
     g = gains
 
     zmp_valid = bool(np.all(np.isfinite(inp.zmp)))
-    # Anti-windup for laws 1 and 2: a ZMP at the support polygon's edge means the soles
+    double = inp.support["left"] and inp.support["right"]
+    # Anti-windup for laws 1, 2 and 4: a ZMP at the support polygon's edge means the soles
     # are tipping (a push); the errors then say nothing about a static offset, and
     # integrating them pumps the rocking instead of damping it.
     settled = zmp_valid and support_margin(np.asarray(inp.zmp), inp) > g.zmp_edge_margin
@@ -252,7 +253,6 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
         if not np.all(np.isfinite(state.zmp_f)):
             new.zmp_f = np.asarray(inp.zmp, float).copy()
         else:
-            double = inp.support["left"] and inp.support["right"]
             a = 1.0 - np.exp(-(g.zmp_filter_double if double else g.zmp_filter) * dt)
             new.zmp_f = state.zmp_f + a * (np.asarray(inp.zmp) - state.zmp_f)
     if g.zmp and zmp_valid:
@@ -264,7 +264,6 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
     # 3. and 4. foot adjustment with force distribution
     fz = {s: float(inp.wrench[s][5]) for s in SIDES}
     force_d, cop_d = cop_targets(inp, g)
-    double = inp.support["left"] and inp.support["right"]
     for s in SIDES:
         in_contact = fz[s] > g.contact_force
         if g.foot and in_contact:
