@@ -320,10 +320,10 @@ def collect_log(station: HumanoidStation, root_context) -> dict[str, np.ndarray]
         log[name] = data.data().T.copy()
     # The t = 0 sample precedes the plant's first step: its contact results are still
     # empty (no foot force, no ZMP). The log starts at the first step, t = 5 ms.
+    # Every logger has the same period and triggers, hence the same sample times.
     keep = log["t"] > 0.0
-    n = int(np.count_nonzero(keep[:min(len(v) for v in log.values())]))
     for name in list(log):
-        log[name] = log[name][keep[:len(log[name])]][:n]
+        log[name] = log[name][keep]
     log["fz_l"] = log["wrench_l"][:, 5].copy()
     log["fz_r"] = log["wrench_r"][:, 5].copy()
     codes = log.pop("support_state_code")[:, 0].astype(int)
