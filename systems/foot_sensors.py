@@ -15,7 +15,7 @@ from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from systems.humanoid_model import BASE_BODY, SOLE_FRAMES
-from systems.zmp import zmp_from_wrenches
+from systems.zmp import shift_wrench, zmp_from_wrenches
 
 
 @dataclass
@@ -115,8 +115,8 @@ class FootSensors(LeafSystem):
                     f = -info.contact_force()
                 else:
                     continue
-                d = info.contact_point() - out.p_sole[side]
-                out.wrench[side] += np.r_[np.cross(d, f), f]
+                # a point force at the contact, moved to the sole origin
+                out.wrench[side] += shift_wrench(np.r_[0.0, 0.0, 0.0, f], info.contact_point(), out.p_sole[side])
         out.zmp, _ = zmp_from_wrenches([out.wrench["left"], out.wrench["right"]],
                                        [out.p_sole["left"], out.p_sole["right"]], z_ground=self._ground_height)
         out.com = plant.CalcCenterOfMassPositionInWorld(pc)
