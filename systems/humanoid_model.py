@@ -33,6 +33,9 @@ JOINT_NAMES: tuple[str, ...] = (
     + tuple(f"r_{j}" for j in ARM_JOINTS) + ("r_gripper",)
     + tuple(f"l_{j}" for j in ARM_JOINTS) + ("l_gripper",))
 NUM_JOINTS = len(JOINT_NAMES)  # 30
+#: Each leg's six joints (LEG_JOINTS order) within the 30 joint positions.
+LEG_SLICES = {side: slice(JOINT_NAMES.index(f"{side[0]}_hip_yaw"), JOINT_NAMES.index(f"{side[0]}_hip_yaw") + 6)
+              for side in ("right", "left")}
 
 #: Joint groups for PD gains (scenario ``pd_gains``).
 JOINT_GROUPS: dict[str, tuple[str, ...]] = {

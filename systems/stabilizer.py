@@ -6,11 +6,10 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
-from systems.humanoid_model import ANKLE_HEIGHT, NUM_JOINTS, SOLE_FRAMES, make_reference_plant
+from systems.humanoid_model import ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, make_reference_plant
 from systems.leg_ik import leg_ik
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
 
-_LEG = {"right": slice(0, 6), "left": slice(6, 12)}
 
 
 class Stabilizer(LeafSystem):
@@ -86,6 +85,6 @@ class Stabilizer(LeafSystem):
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
-            q_cmd[_LEG[s]] = leg_ik(s, p_B, R_B, *soles[s])
+            q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
         discrete_state.get_mutable_value(self._laws_state)[:] = new.to_vector()
         discrete_state.get_mutable_value(self._command_state)[:] = np.r_[q_cmd, u["v_ref"]]

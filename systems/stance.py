@@ -5,10 +5,9 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 
-from systems.humanoid_model import JOINT_NAMES, SOLE_FRAMES, joint_vector, sole_center
+from systems.humanoid_model import LEG_SLICES, joint_vector, sole_center
 from systems.leg_ik import leg_ik
 
-_LEG_SLICES = {"right": slice(0, 6), "left": slice(6, 12)}
 
 
 def sole_pose(xy_yaw, lift: float = 0.0) -> RigidTransform:
@@ -34,7 +33,7 @@ def solve_stance(plant: MultibodyPlant, context, *, X_WSl: RigidTransform, X_WSr
     q[:4] = R_WB.ToQuaternion().wxyz()
     for _ in range(iterations):
         for side, X in (("left", X_WSl), ("right", X_WSr)):
-            joints[_LEG_SLICES[side]] = leg_ik(side, p_WB, R_WB.matrix(), X.translation(), X.rotation().matrix())
+            joints[LEG_SLICES[side]] = leg_ik(side, p_WB, R_WB.matrix(), X.translation(), X.rotation().matrix())
         q[4:7] = p_WB
         q[7:] = joints
         plant.SetPositions(context, q)
@@ -52,12 +51,3 @@ def com_target(stance_com_over: str, X_WSl: RigidTransform, X_WSr: RigidTransfor
     c_l = X_WSl.multiply(np.r_[sole_center("left"), 0.0])[:2]
     c_r = X_WSr.multiply(np.r_[sole_center("right"), 0.0])[:2]
     return {"left": c_l, "right": c_r, "center": 0.5 * (c_l + c_r)}[stance_com_over]
-
-
-def sole_center_in_world(plant: MultibodyPlant, context, side: str) -> np.ndarray:
-    """The centre (3, m) of ``side``'s sole polygon, in W, for the configuration in ``context``."""
-    X = plant.GetFrameByName(SOLE_FRAMES[side]).CalcPoseInWorld(context)
-    return X.multiply(np.r_[sole_center(side), 0.0])
-
-
-__all__ = ["solve_stance", "sole_pose", "com_target", "sole_center_in_world", "JOINT_NAMES"]
