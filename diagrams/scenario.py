@@ -9,6 +9,7 @@ missing or ill-typed field is a :class:`ScenarioError` that names the field
 
 import dataclasses
 import math
+import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +24,7 @@ SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 CONTACT_APPROXIMATIONS = ("lagged", "sap", "similar")
 SUPPORT_STATES = ("CS", "LBS", "LS", "RBS", "RS")
 MOMENTUM_COMPONENTS = ("Px", "Py", "Pz", "Lx", "Ly", "Lz")
+_UNION_TYPES = (typing.Union, types.UnionType)  # Optional[x] and x | None
 
 
 class ScenarioError(ValueError):
@@ -192,7 +194,7 @@ def _type_name(tp) -> str:
         return f"a list of {_type_name(typing.get_args(tp)[0])}"
     if origin is dict:
         return f"a map of {_type_name(typing.get_args(tp)[1])}"
-    if origin in (typing.Union, getattr(__import__('types'), 'UnionType', None)):
+    if origin in _UNION_TYPES:
         return " or ".join(_type_name(a) for a in typing.get_args(tp) if a is not type(None))
     return {float: "a number", int: "an integer", str: "a string", bool: "true or false"}.get(tp, str(tp))
 
@@ -201,7 +203,7 @@ def check_fields(value, tp, path: str) -> None:
     """Raises ScenarioError for an unknown field, a missing required one, or a wrong type."""
     name = path or "scenario"
     origin = typing.get_origin(tp)
-    if origin in (typing.Union, getattr(__import__('types'), 'UnionType', None)):
+    if origin in _UNION_TYPES:
         args = [a for a in typing.get_args(tp) if a is not type(None)]
         if value is None:
             return
