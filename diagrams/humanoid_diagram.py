@@ -251,12 +251,16 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
         builder.Connect(static_zmp.get_output_port(), stabilizer.GetInputPort("zmp_ref"))
         builder.Connect(supervisor.get_support_feet_output_port(), stabilizer.GetInputPort("support_feet"))
         for sensor_port, stabilizer_port in (("wrench_l",) * 2, ("wrench_r",) * 2, ("zmp",) * 2,
-                                             ("rpy_waist", "waist_rpy"), ("waist_angular_velocity",) * 2):
+                                             ("rpy_waist", "waist_rpy"), ("waist_angular_velocity",) * 2,
+                                             ("p_waist",) * 2, ("com",) * 2, ("com_velocity",) * 2,
+                                             ("sole_poses",) * 2):
             builder.Connect(sensors.GetOutputPort(sensor_port), stabilizer.GetInputPort(stabilizer_port))
         builder.Connect(stabilizer.get_desired_state_output_port(),
                         plant.get_desired_state_input_port(station.instance))
         station.systems["stabilizer"] = stabilizer
         extra_logs["stabilizer_state"] = stabilizer.get_stabilizer_state_output_port()
+        extra_logs["capture_step_state"] = stabilizer.get_capture_step_state_output_port()
+        extra_logs["stabilizer_zmp_ref"] = stabilizer.get_zmp_reference_output_port()
     else:
         builder.Connect(rmc.GetOutputPort("desired_state"), plant.get_desired_state_input_port(station.instance))
 

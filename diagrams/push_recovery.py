@@ -171,19 +171,27 @@ def ankle_strategy_bound(base: str | Scenario, direction: str, *, push_duration:
     return lip_push_bound(mass, float(p_WCom[2]), distance, push_duration)
 
 
+def zmp_reference(log: dict) -> np.ndarray:
+    """(N x 2, m, W) the static ZMP reference: the stabilizer's (``stabilizer_zmp_ref``,
+    which after a capture step's touchdown is mapped onto the new stance) when it ran,
+    else the CoM reference's ground projection ``com_ref[:, :2]``."""
+    if "stabilizer_zmp_ref" in log:
+        return np.asarray(log["stabilizer_zmp_ref"], float)[:, :2]
+    return np.asarray(log["com_ref"], float)[:, :2]
+
+
 def zmp_error(log: dict) -> tuple[np.ndarray, np.ndarray]:
-    """(t, |ZMP - static reference| in m): the reference is ``com_ref[:, :2]``; NaN where unloaded."""
+    """(t, |ZMP - static reference| in m), the reference of :func:`zmp_reference`; NaN where unloaded."""
     t = np.asarray(log["t"], float)
-    err = np.linalg.norm(np.asarray(log["zmp"], float)[:, :2] - np.asarray(log["com_ref"], float)[:, :2],
-                         axis=1)
+    err = np.linalg.norm(np.asarray(log["zmp"], float)[:, :2] - zmp_reference(log), axis=1)
     return t, err
 
 
 def zmp_recovery_time(result: SimulationResult, push_end: float, tol: float = ZMP_TOLERANCE) -> float:
     """Seconds after ``push_end`` until |ZMP - reference| < ``tol`` for the rest of the run.
 
-    The reference is the static ZMP reference, the CoM reference's ground projection
-    ``com_ref[:, :2]`` (not the RMC's dynamic ``zmp_ref``). A sample without a ZMP (no
+    The reference is the static ZMP reference of :func:`zmp_reference` (not the RMC's
+    dynamic ``zmp_ref``). A sample without a ZMP (no
     foot loaded: NaN) counts as outside. ``inf`` if the robot fell, if the run ends
     outside the band or has no sample after ``push_end``; 0.0 if the ZMP never leaves it.
     """

@@ -26,6 +26,7 @@ class Measurement:
     wrench: dict = field(default_factory=lambda: {"left": np.zeros(6), "right": np.zeros(6)})
     zmp: np.ndarray = field(default_factory=lambda: np.zeros(2))
     com: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    com_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     p_sole: dict = field(default_factory=lambda: {"left": np.zeros(3), "right": np.zeros(3)})
     rpy_sole: dict = field(default_factory=lambda: {"left": np.zeros(3), "right": np.zeros(3)})
     p_waist: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -45,7 +46,7 @@ class FootSensors(LeafSystem):
       - ``foot_normal_forces`` (2): [f_z left, f_z right] (N).
       - ``zmp`` (2): measured ZMP (m) on the ground plane z = ``ground_height``,
         from both feet's wrenches; NaN when the robot carries less than 1 N.
-      - ``com`` (3): CoM position (m).
+      - ``com`` (3): CoM position (m); ``com_velocity`` (3): its velocity (m/s).
       - ``sole_poses`` (8): [x, y, z (m), yaw (rad)] of the left, then the right sole.
       - ``p_l_sole``, ``p_r_sole``, ``p_waist`` (3, m) and ``rpy_l_sole``,
         ``rpy_r_sole``, ``rpy_waist`` (3, rad roll-pitch-yaw).
@@ -80,6 +81,7 @@ class FootSensors(LeafSystem):
             [m(c).wrench["left"][5], m(c).wrench["right"][5]]))
         self.DeclareVectorOutputPort("zmp", 2, lambda c, o: o.SetFromVector(m(c).zmp))
         self.DeclareVectorOutputPort("com", 3, lambda c, o: o.SetFromVector(m(c).com))
+        self.DeclareVectorOutputPort("com_velocity", 3, lambda c, o: o.SetFromVector(m(c).com_velocity))
         self.DeclareVectorOutputPort("sole_poses", 8, lambda c, o: o.SetFromVector(np.r_[
             m(c).p_sole["left"], m(c).rpy_sole["left"][2], m(c).p_sole["right"], m(c).rpy_sole["right"][2]]))
         self.DeclareVectorOutputPort("p_l_sole", 3, lambda c, o: o.SetFromVector(m(c).p_sole["left"]))
@@ -123,6 +125,7 @@ class FootSensors(LeafSystem):
         out.zmp, _ = zmp_from_wrenches([out.wrench["left"], out.wrench["right"]],
                                        [out.p_sole["left"], out.p_sole["right"]], z_ground=self._ground_height)
         out.com = plant.CalcCenterOfMassPositionInWorld(pc)
+        out.com_velocity = plant.CalcCenterOfMassTranslationalVelocityInWorld(pc)
         X_WB = self._waist.EvalPoseInWorld(pc)
         out.p_waist = X_WB.translation().copy()
         out.rpy_waist = RollPitchYaw(X_WB.rotation()).vector()

@@ -3,11 +3,13 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
-from pydrake.math import RotationMatrix
+from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
 from systems.humanoid_model import ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, make_reference_plant
-from systems.leg_ik import leg_ik
+from systems import capture_step
+from systems.capture_step import CaptureStepState
+from systems.leg_ik import leg_ik, rot_x, rot_y
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
 
 
@@ -31,9 +33,18 @@ class Stabilizer(LeafSystem):
         sole origin, W axes.
       - ``zmp`` (2, m): measured ZMP (NaN when unloaded).
       - ``waist_rpy`` (3, rad), ``waist_angular_velocity`` (3, rad/s): the IMU.
+      - ``p_waist`` (3, m): the measured waist origin (state estimator).
+      - ``com`` (3, m), ``com_velocity`` (3, m/s): the measured CoM (capture step).
+      - ``sole_poses`` (8): measured [x, y, z (m), yaw (rad)] of the left, then the right
+        sole (capture step: where the swing foot really landed).
     Output ports:
       - ``desired_state`` (60): [q_cmd; v_cmd] for the plant's PD actuators.
       - ``stabilizer_state`` (13): the laws' integrators (see StabilizerState.to_vector).
+      - ``capture_step_state`` (9): the capture step's phase (0 idle, 1 swing, 2 landed),
+        side (0 left, 1 right), time in phase (s), swing start and landing sole origins (m),
+        the measured waist at touchdown (m) and the body's tilt then (rotation vector, rad).
+      - ``zmp_reference`` (2, m): the ZMP reference the ZMP control regulates to, in W:
+        ``zmp_ref``, mapped into W after a capture step's touchdown.
     """
 
     def __init__(self, gains: StabilizerGains, q0: np.ndarray, period: float = 0.005):
@@ -49,19 +60,32 @@ class Stabilizer(LeafSystem):
         self._ports = {}
         for name, size in (("q_ref", n), ("v_ref", n), ("base_pose_ref", 7), ("waist_rpy_ref", 3),
                            ("zmp_ref", 2), ("support_feet", 2), ("wrench_l", 6), ("wrench_r", 6),
-                           ("zmp", 2), ("waist_rpy", 3), ("waist_angular_velocity", 3)):
+                           ("zmp", 2), ("waist_rpy", 3), ("waist_angular_velocity", 3),
+                           ("p_waist", 3), ("com", 3), ("com_velocity", 3), ("sole_poses", 8)):
             self._ports[name] = self.DeclareVectorInputPort(name, size)
         self._laws_state = self.DeclareDiscreteState(StabilizerState().to_vector())
+        self._step_state = self.DeclareDiscreteState(CaptureStepState().to_vector())
+        self._plant.SetPositions(self._plant_context, q0)
+        self._zmp_reference_state = self.DeclareDiscreteState(
+            self._plant.CalcCenterOfMassPositionInWorld(self._plant_context)[:2])
         self._command_state = self.DeclareDiscreteState(np.r_[q0[7:], np.zeros(n)])
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period, offset_sec=0.0, update=self._update)
         self._desired_state_port = self.DeclareStateOutputPort("desired_state", self._command_state)
         self._stabilizer_state_port = self.DeclareStateOutputPort("stabilizer_state", self._laws_state)
+        self._capture_step_state_port = self.DeclareStateOutputPort("capture_step_state", self._step_state)
+        self._zmp_reference_port = self.DeclareStateOutputPort("zmp_reference", self._zmp_reference_state)
 
     def get_desired_state_output_port(self):
         return self._desired_state_port
 
     def get_stabilizer_state_output_port(self):
         return self._stabilizer_state_port
+
+    def get_zmp_reference_output_port(self):
+        return self._zmp_reference_port
+
+    def get_capture_step_state_output_port(self):
+        return self._capture_step_state_port
 
     @property
     def gains(self) -> StabilizerGains:
@@ -79,12 +103,44 @@ class Stabilizer(LeafSystem):
             wrench={"left": u["wrench_l"], "right": u["wrench_r"]}, zmp=u["zmp"],
             waist_rpy=u["waist_rpy"], waist_rate=u["waist_angular_velocity"],
             R_WS={s: X[s].rotation().matrix() for s in SIDES}, p_WS={s: X[s].translation() for s in SIDES})
+        step_state = CaptureStepState.from_vector(context.get_discrete_state(self._step_state).get_value())
+        step_state = capture_step.update(self._gains, step_state, inputs, u["com"], u["com_velocity"], self._period)
         state = StabilizerState.from_vector(context.get_discrete_state(self._laws_state).get_value())
-        new = step(self._gains, state, inputs, self._period)
         R_WB = RotationMatrix(Quaternion(q[:4])).matrix()
+        swing = step_state.swing_side if step_state.phase != capture_step.IDLE else None
+        correction = None
+        if swing is not None:
+            inputs.support[swing] = step_state.phase == capture_step.LANDED
+        if step_state.phase == capture_step.LANDED:
+            inputs.p_WS[swing] = step_state.p_land
+            if step_state.t == 0.0:     # touchdown: the commanded waist against the measured one
+                i = 4 * capture_step.SIDE_INDEX[swing]
+                step_state.p_land[:2] = u["sole_poses"][i:i + 2]
+                inputs.p_WS[swing] = step_state.p_land
+                R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
+                R_B_now = rot_x(state.phi[0]) @ rot_y(state.phi[1]) @ R_WB
+                step_state.p_waist_land = np.asarray(u["p_waist"], float).copy()
+                step_state.tilt_land = capture_step.rotation_vector(R_B_now @ R_meas.T)
+            correction = capture_step.landed_correction(step_state, q[4:7], self._gains.step_upright_time,
+                                                        inputs.p_WS, inputs.R_WS)
+            # the laws regulate the measured ZMP (W) toward the reference mapped into W
+            inputs.zmp_ref = capture_step.to_world(correction, np.r_[u["zmp_ref"], 0.0])[:2]
+        new = step(self._gains, state, inputs, self._period)
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
+        if step_state.phase == capture_step.SWING:
+            R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
+            p_target = capture_step.swing_position(step_state, self._gains.step_time, self._gains.step_height)
+            soles[swing] = capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas,
+                                                               p_target, soles[swing][1])
+        elif correction is not None:
+            # through the reference waist (not p_B): the ZMP control's dp still moves the
+            # waist against the feet
+            R_c, p_c = correction
+            soles = {s: (p_c + R_c @ p, R_c @ R) for s, (p, R) in soles.items()}
+        discrete_state.get_mutable_value(self._zmp_reference_state)[:] = inputs.zmp_ref
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
             q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
         discrete_state.get_mutable_value(self._laws_state)[:] = new.to_vector()
+        discrete_state.get_mutable_value(self._step_state)[:] = step_state.to_vector()
         discrete_state.get_mutable_value(self._command_state)[:] = np.concatenate((q_cmd, u["v_ref"]))

@@ -78,6 +78,7 @@ class StabilizerGains:
     inclination: bool = True
     zmp: bool = True
     foot: bool = True
+    step: bool = True              # the capture step (systems/capture_step.py), beyond the paper
     k_incl: float = 4.0            # [1/s] inclination error -> waist correction rate
     d_incl: float = 0.3            # [-] inclination rate -> waist correction rate
     T_incl: float = 2.0            # [s] leak of the correction
@@ -102,6 +103,14 @@ class StabilizerGains:
     contact_force: float = 20.0    # [N] a foot below this is out of contact
     edge_margin: float = 0.02      # [m] single support: how far inside its edges a sole's CoP is kept
     min_support_force: float = 30.0  # [N] double support: least normal force targeted on each sole
+    step_trigger: float = 0.02     # [m] capture point this far outside the support polygon: step
+    step_time: float = 0.3         # [s] swing duration
+    step_height: float = 0.04      # [m] swing apex above the straight line
+    step_overshoot: float = 0.02   # [m] landing centre beyond the predicted capture point
+    max_step_length: float = 0.4   # [m] landing sole centre from the stance sole centre
+    min_step_width: float = 0.16   # [m] least lateral distance of the landing sole centre (no crossing)
+    step_press: float = 0.005      # [m] the swing ends this far below the stance sole
+    step_upright_time: float = 0.3 # [s] after touchdown the body's tilt is righted with this time constant
 
     def validate(self) -> None:
         for name, value in vars(self).items():

@@ -80,7 +80,7 @@ def test_push_reports_both_runs_and_plots(tmp_path, capsys):
 
 
 def test_push_that_fells_the_stabilized_robot_exits_1(capsys):
-    assert main(["push", "standing", "forward", "60"]) == 1
+    assert main(["push", "standing", "forward", "100"]) == 1
     out = capsys.readouterr().out
     assert out.count("fell at t =") == 2, out
 

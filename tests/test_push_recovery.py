@@ -9,7 +9,10 @@ from diagrams.humanoid_diagram import SimulationResult
 from diagrams.push_recovery import (ankle_strategy_bound, lip_push_bound, max_survived_impulse,
                                     plot_zmp_error, push_scenario, push_table, sloped, survives,
                                     zmp_recovery_time)
+from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import load_scenario, validate_scenario
+from systems.capture_step import LANDED
+from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_world
 
 
 def test_push_scenario_builds_one_waist_push_and_clears_the_operator():
@@ -179,3 +182,32 @@ def test_push_table_takes_its_cases_and_a_slope(monkeypatch):
 def test_ankle_strategy_bound_on_a_slope_counts_both_soles():
     flat = ankle_strategy_bound("standing", "lateral")
     assert ankle_strategy_bound(sloped("standing", 3.0), "lateral") == pytest.approx(flat, rel=0.02)
+
+
+@pytest.mark.parametrize("case", ["standing", "experiment1"])
+def test_a_capture_step_survives_a_forward_push_beyond_the_ankle_strategy(case):
+    """1.7 times the ankle-strategy bound is more than 1.5 times the largest forward push
+    the unstabilized robot survives (33.8 N s in CS, 33.1 N s in LS, by bisection). The
+    stabilizer without its capture step falls there; with it, one foot steps ahead of the
+    other and the robot stands on both, upright, its ZMP inside the new polygon."""
+    impulse = 1.7 * ankle_strategy_bound(case, "forward")
+    scenario = push_scenario(case, "forward", impulse, stabilizer=True, push_start=0.5, settle=2.5)
+    scenario.stabilizer.step = False
+    no_step = simulate(MakeHumanoidDiagram(scenario))
+    assert no_step.fell
+    ok, result = survives(case, "forward", impulse, stabilizer=True, push_start=0.5, settle=2.5)
+    assert ok, result.fall_reason
+    log = result.log
+    phase, side = log["capture_step_state"][-1][:2]
+    assert phase == LANDED
+    swing = "lr"[int(side)]
+    stance = "rl"[int(side)]
+    p_swing, p_stance = log[f"p_{swing}_sole"][-1], log[f"p_{stance}_sole"][-1]
+    assert p_swing[0] - p_stance[0] > 0.2, "the swing foot landed ahead"
+    assert abs(p_swing[2]) < 0.005 and abs(p_stance[2]) < 0.005, "both soles on the ground"
+    hull = convex_hull(np.vstack([sole_polygon_in_world(s, log[f"p_{s[0]}_sole"][-1], log[f"rpy_{s[0]}_sole"][-1][2])
+                                  for s in ("left", "right")]))
+    late = log["t"] > log["t"][-1] - 0.5
+    for zmp in log["zmp"][late]:
+        assert distance_inside_polygon(zmp, hull) > 0.01
+    assert np.all(np.abs(log["rpy_waist"][late][:, :2]) < np.radians(5.0)), "upright"

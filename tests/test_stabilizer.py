@@ -18,11 +18,13 @@ from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import load_scenario
 from systems.humanoid_model import NUM_JOINTS, SOLE_FRAMES, sole_center
 from systems.stabilizer import Stabilizer
+from systems.capture_step import IDLE, SWING, CaptureStepState
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerState
 
 PERIOD = 0.005
 INPUTS = {"q_ref": 30, "v_ref": 30, "base_pose_ref": 7, "waist_rpy_ref": 3, "zmp_ref": 2, "support_feet": 2,
-          "wrench_l": 6, "wrench_r": 6, "zmp": 2, "waist_rpy": 3, "waist_angular_velocity": 3}
+          "wrench_l": 6, "wrench_r": 6, "zmp": 2, "waist_rpy": 3, "waist_angular_velocity": 3,
+          "p_waist": 3, "com": 3, "com_velocity": 3, "sole_poses": 8}
 LEGS = slice(0, 12)
 
 
@@ -39,7 +41,8 @@ def reference(plant, q0):
     X_WS = {s: plant.GetFrameByName(SOLE_FRAMES[s]).CalcPoseInWorld(context) for s in SIDES}
     centres = {s: X_WS[s].multiply(np.r_[sole_center(s), 0.0]) for s in SIDES}
     X_WB = plant.GetBodyByName("waist").EvalPoseInWorld(context)
-    return dict(X_WS=X_WS, centres=centres, X_WB=X_WB, weight=plant.CalcTotalMass(context) * 9.81)
+    return dict(X_WS=X_WS, centres=centres, X_WB=X_WB, weight=plant.CalcTotalMass(context) * 9.81,
+                p_WCom=plant.CalcCenterOfMassPositionInWorld(context))
 
 
 @pytest.fixture(scope="module")
@@ -67,6 +70,8 @@ def consistent_inputs(q0, ref, v_ref=None, shift=np.zeros(2)):
         "wrench_r": sole_wrench(ref["X_WS"]["right"], cop["right"], ref["weight"] / 2),
         "zmp": zmp, "waist_rpy": RollPitchYaw(ref["X_WB"].rotation()).vector(),
         "waist_angular_velocity": np.zeros(3),
+        "p_waist": ref["X_WB"].translation(), "com": ref["p_WCom"], "com_velocity": np.zeros(3),
+        "sole_poses": np.concatenate([np.r_[ref["X_WS"][s].translation(), 0.0] for s in SIDES]),
     }
 
 
@@ -101,12 +106,14 @@ def test_ports(stabilizer):
     assert stabilizer.num_input_ports() == len(INPUTS)
     for name, size in INPUTS.items():
         assert stabilizer.GetInputPort(name).size() == size
-    assert stabilizer.num_output_ports() == 2
+    assert stabilizer.num_output_ports() == 4
     assert stabilizer.get_desired_state_output_port().get_name() == "desired_state"
     assert stabilizer.get_desired_state_output_port().size() == 2 * NUM_JOINTS
     assert stabilizer.get_stabilizer_state_output_port().get_name() == "stabilizer_state"
     assert stabilizer.get_stabilizer_state_output_port().size() == StabilizerState.SIZE
     assert stabilizer.GetOutputPort("desired_state").size() == 60
+    assert stabilizer.get_capture_step_state_output_port().size() == CaptureStepState.SIZE
+    assert stabilizer.get_zmp_reference_output_port().size() == 2
 
 
 def test_rejects_invalid_gains(q0):
@@ -232,3 +239,33 @@ def test_unnormalized_base_quaternion_is_accepted(stabilizer, q0, reference):
     context = fixed_context(stabilizer, values)
     tick(stabilizer, context)
     np.testing.assert_allclose(desired(stabilizer, context)[:NUM_JOINTS], q0[7:], atol=1e-9)
+
+
+def test_a_capture_point_outside_the_feet_starts_a_step_with_the_lighter_foot(stabilizer, q0, reference, plant):
+    values = consistent_inputs(q0, reference)
+    context = fixed_context(stabilizer, values)
+    tick(stabilizer, context, 3)
+    assert stabilizer.get_capture_step_state_output_port().Eval(context)[0] == IDLE
+    # the CoM runs forward at 0.8 m/s (capture point 22 cm ahead), the left foot is the lighter
+    values["com_velocity"] = np.array([0.8, 0.0, 0.0])
+    values["wrench_l"] = sole_wrench(reference["X_WS"]["left"], reference["centres"]["left"], 100.0)
+    context = fixed_context(stabilizer, values)
+    tick(stabilizer, context, 30)      # 0.15 s: the middle of the swing
+    step_state = CaptureStepState.from_vector(stabilizer.get_capture_step_state_output_port().Eval(context))
+    assert step_state.phase == SWING and step_state.swing_side == "left"
+    assert step_state.p_land[0] > 0.3
+    q_cmd = desired(stabilizer, context)[:NUM_JOINTS]
+    p_WS = {s: held_waist(plant, q0, q_cmd, reference, "right").multiply(
+        plant_sole_in_waist(plant, q0, q_cmd, s)) for s in SIDES}
+    # with the right sole held where it is, the left one is up and on its way forward
+    assert p_WS["left"][2] > 0.02
+    assert p_WS["left"][0] > reference["X_WS"]["left"].translation()[0] + 0.05
+    np.testing.assert_allclose(p_WS["right"], reference["X_WS"]["right"].translation(), atol=1e-6)
+
+
+def plant_sole_in_waist(plant, q0, q_cmd, side):
+    """``side``'s sole origin in the waist frame for the commanded joints."""
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.r_[q0[:7], q_cmd])
+    X_WB = plant.GetBodyByName("waist").EvalPoseInWorld(context)
+    return X_WB.inverse().multiply(plant.GetFrameByName(SOLE_FRAMES[side]).CalcPoseInWorld(context).translation())

@@ -1,0 +1,272 @@
+"""Capture step (plain numpy): the stabilizer's stepping reflex, beyond the paper.
+
+The paper's reflexes (section III-A) keep both feet where they are, so no push can be
+survived whose capture point leaves the support polygon for good: the ZMP cannot pass
+the polygon's edge (``diagrams/push_recovery.lip_push_bound``). This law, after the
+emergency step of hrpsys-base's AutoBalancer and the capture-point step of Pratt et al.
+2006, puts a foot down where the robot is falling.
+
+Capture point (instantaneous, linear inverted pendulum)::
+
+    xi = c + v / omega,   omega = sqrt(g / c_z)
+
+with c, v the measured CoM position and velocity (m, m/s) in W.
+
+1. Trigger (idle): xi more than ``step_trigger`` m outside the support polygon. The
+   swing foot is the free foot in single support; in double support the foot on the
+   side the capture point leaves toward (the foot ahead along the lateral component of
+   xi - centre of the polygon; a forward push swings the less loaded one).
+2. Landing point: xi predicted at the end of the swing with the ZMP pinned at the
+   stance polygon's point p nearest to xi::
+
+       xi_T = p + (xi - p) * exp(omega * step_time)
+
+   plus ``step_overshoot`` m along xi - p (so that xi ends inside the new sole). The
+   swing sole's centre is put there, with its distance from the stance sole's centre
+   limited to ``max_step_length`` m and its lateral distance kept at least
+   ``min_step_width`` m on its own side (no crossing).
+3. Swing (``step_time`` s): the sole origin moves on a quintic blend from where it was
+   to the landing point, raised by ``step_height`` * sin(pi s) and ending
+   ``step_press`` m below the stance sole's height; its orientation is kept.
+4. Landed: the foot is a support foot for every law of the stabilizer until the
+   robot is reset; its commanded pose is held relative to the commanded waist.
+
+The swing foot's target is in W. Since the legs are position controlled, the body's
+tilt about the stance foot during the fall would carry the foot with it; the
+stabilizer therefore commands the sole through the *measured* waist pose (see
+:func:`through_measured_waist`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from systems.humanoid_model import SOLE_X, sole_center
+from systems.zmp import convex_hull, distance_inside_polygon
+
+GRAVITY = 9.81  # m/s^2
+
+IDLE, SWING, LANDED = 0, 1, 2
+PHASE_NAMES = {IDLE: "idle", SWING: "swing", LANDED: "landed"}
+SIDE_INDEX = {"left": 0, "right": 1}
+SIDE_NAMES = ("left", "right")
+
+
+@dataclass
+class CaptureStepState:
+    """The reflex's state: phase, swing side, time in phase, swing start and landing point."""
+    phase: int = IDLE
+    side: int = 0
+    t: float = 0.0
+    p_start: np.ndarray = field(default_factory=lambda: np.zeros(3))  # swing sole origin at trigger (m, W)
+    p_land: np.ndarray = field(default_factory=lambda: np.zeros(3))   # landing sole origin (m, W)
+    p_waist_land: np.ndarray = field(default_factory=lambda: np.zeros(3))  # measured waist at touchdown (m)
+    tilt_land: np.ndarray = field(default_factory=lambda: np.zeros(3))  # R_cmd R_meas^T at touchdown (rot. vector, rad)
+
+    SIZE = 15
+
+    def to_vector(self) -> np.ndarray:
+        return np.concatenate(((self.phase, self.side, self.t), self.p_start, self.p_land,
+                               self.p_waist_land, self.tilt_land))
+
+    @staticmethod
+    def from_vector(x: np.ndarray) -> "CaptureStepState":  # noqa: D102
+        return CaptureStepState(phase=int(round(x[0])), side=int(round(x[1])), t=float(x[2]),
+                                p_start=np.array(x[3:6], float), p_land=np.array(x[6:9], float),
+                                p_waist_land=np.array(x[9:12], float), tilt_land=np.array(x[12:15], float))
+
+    @property
+    def swing_side(self) -> str:
+        return SIDE_NAMES[self.side]
+
+
+def capture_point(com: np.ndarray, com_velocity: np.ndarray, z_ground: float = 0.0) -> tuple[np.ndarray, float]:
+    """(xi (2, m), omega (1/s)) of the linear inverted pendulum at the measured CoM."""
+    omega = math.sqrt(GRAVITY / max(float(com[2]) - z_ground, 0.1))
+    return np.asarray(com[:2], float) + np.asarray(com_velocity[:2], float) / omega, omega
+
+
+def nearest_point_in_polygon(p: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """The point of the convex polygon ``corners`` (counter-clockwise) nearest to ``p``."""
+    p = np.asarray(p, float)
+    if distance_inside_polygon(p, corners) >= 0.0:
+        return p.copy()
+    best, best_d = None, np.inf
+    for a, b in zip(corners, np.roll(corners, -1, axis=0)):
+        ab = b - a
+        s = min(max(float((p - a) @ ab / (ab @ ab)), 0.0), 1.0)
+        q = a + s * ab
+        d = float(np.hypot(*(p - q)))
+        if d < best_d:
+            best, best_d = q, d
+    return best
+
+
+def sole_polygon(side: str, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
+    """``side``'s sole polygon (4x2, m, W) from its origin and orientation."""
+    from systems.humanoid_model import sole_corners
+    return np.asarray(p_WS[:2]) + sole_corners(side) @ R_WS[:2, :2].T
+
+
+def choose_swing_side(xi: np.ndarray, support: dict, p_WS: dict, R_WS: dict, fz: dict) -> str:
+    """The foot to step with (see the module docstring, rule 1)."""
+    free = [s for s in SIDE_NAMES if not support[s]]
+    if len(free) == 1:
+        return free[0]
+    centres = {s: p_WS[s][:2] + R_WS[s][:2, :2] @ sole_center(s) for s in SIDE_NAMES}
+    mid = 0.5 * (centres["left"] + centres["right"])
+    across = centres["left"] - centres["right"]
+    lateral = float((xi - mid) @ across) / float(across @ across)
+    if abs(lateral) > 0.5:       # beyond a sole centre sideways: that foot steps out
+        return "left" if lateral > 0 else "right"
+    return "left" if fz["left"] < fz["right"] else "right"
+
+
+def landing_point(xi: np.ndarray, omega: float, side: str, stance: str, p_WS: dict, R_WS: dict,
+                  *, step_time: float, overshoot: float, max_length: float, min_width: float,
+                  min_gap: float = 0.02) -> np.ndarray:
+    """The swing sole's *centre* (2, m, W) at landing (rule 2)."""
+    stance_poly = sole_polygon(stance, p_WS[stance], R_WS[stance])
+    p = nearest_point_in_polygon(xi, stance_poly)
+    out = np.asarray(xi, float) - p
+    xi_T = p + out * math.exp(omega * step_time)
+    norm = float(np.hypot(*out))
+    if norm > 1e-9:
+        xi_T = xi_T + overshoot * out / norm
+    R = R_WS[stance][:2, :2]
+    c_stance = p_WS[stance][:2] + R @ sole_center(stance)
+    local = R.T @ (xi_T - c_stance)              # in the stance sole's axes
+    length = float(np.hypot(*local))
+    if length > max_length:
+        local *= max_length / length
+    sign = 1.0 if side == "left" else -1.0        # the swing foot's side of the stance foot
+    sole_length = SOLE_X[1] - SOLE_X[0]
+    if abs(local[0]) > 0.5 * sole_length:
+        # ahead of or behind the stance sole: clear of it, in line with it at most (no crossing)
+        local[0] = math.copysign(max(abs(local[0]), sole_length + min_gap), local[0])
+        local[1] = sign * max(sign * local[1], 0.0)
+    else:
+        # beside the stance sole: keep the width (the soles would collide)
+        local[1] = sign * max(sign * local[1], min_width)
+    return c_stance + R @ local
+
+
+def swing_position(state: CaptureStepState, step_time: float, step_height: float) -> np.ndarray:
+    """The swing sole origin (3, m, W) at ``state.t`` (rule 3): the horizontal blend ends
+    at ``HORIZONTAL_FRACTION`` of the swing, so that the foot comes down vertically."""
+    s = min(max(state.t / step_time, 0.0), 1.0)
+    h = min(s / HORIZONTAL_FRACTION, 1.0)
+    p = state.p_start + _quintic(h) * (state.p_land - state.p_start)
+    p[2] = state.p_start[2] + _quintic(s) * (state.p_land[2] - state.p_start[2]) + step_height * math.sin(math.pi * s)
+    return p
+
+
+HORIZONTAL_FRACTION = 0.75
+
+
+def _quintic(s: float) -> float:
+    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+def through_measured_waist(p_WB_cmd, R_WB_cmd, p_WB_meas, R_WB_meas, p_WS_target, R_WS_target):
+    """The sole pose to command, in the commanded waist's world, that puts the sole at the
+    target in W when the legs track: X_cmd = X_WB_cmd X_WB_meas^-1 X_WS_target."""
+    R_rel = R_WB_meas.T @ R_WS_target
+    p_rel = R_WB_meas.T @ (np.asarray(p_WS_target) - p_WB_meas)
+    return np.asarray(p_WB_cmd) + R_WB_cmd @ p_rel, R_WB_cmd @ R_rel
+
+
+def _landing_origin(gains, xi, omega, side, inp, time_left) -> np.ndarray:
+    stance = "right" if side == "left" else "left"
+    centre = landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
+                           overshoot=gains.step_overshoot, max_length=gains.max_step_length,
+                           min_width=gains.min_step_width)
+    R = inp.R_WS[side]
+    return np.r_[centre - R[:2, :2] @ sole_center(side), inp.p_WS[stance][2] - gains.step_press]
+
+
+def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: np.ndarray,
+           dt: float) -> CaptureStepState:
+    """One tick of the reflex (``gains``: the StabilizerGains; ``inp``: StabilizerInputs
+    with the reference sole poses). Returns the new state; the input is not modified.
+    The landing point is re-aimed every tick during the first ``retarget_fraction`` of
+    the swing (the push may still be acting when the step starts)."""
+    if not gains.step:
+        return CaptureStepState()
+    new = CaptureStepState.from_vector(state.to_vector())
+    if state.phase == IDLE:
+        support = inp.support
+        if not any(support.values()):
+            return new
+        stance_sides = [s for s in SIDE_NAMES if support[s]]
+        corners = np.vstack([sole_polygon(s, inp.p_WS[s], inp.R_WS[s]) for s in stance_sides])
+        xi, omega = capture_point(com, com_velocity, z_ground=min(inp.p_WS[s][2] for s in stance_sides))
+        if distance_inside_polygon(xi, convex_hull(corners)) > -gains.step_trigger:
+            return new
+        fz = {s: float(inp.wrench[s][5]) for s in SIDE_NAMES}
+        side = choose_swing_side(xi, support, inp.p_WS, inp.R_WS, fz)
+        return CaptureStepState(phase=SWING, side=SIDE_INDEX[side], t=0.0,
+                                p_start=np.asarray(inp.p_WS[side], float).copy(),
+                                p_land=_landing_origin(gains, xi, omega, side, inp, gains.step_time))
+    new.t = state.t + dt
+    if state.phase == SWING:
+        if new.t < RETARGET_FRACTION * gains.step_time:
+            stance = "right" if state.swing_side == "left" else "left"
+            xi, omega = capture_point(com, com_velocity, z_ground=inp.p_WS[stance][2])
+            new.p_land = _landing_origin(gains, xi, omega, state.swing_side, inp, gains.step_time - new.t)
+        touched = (new.t > 0.5 * gains.step_time
+                   and float(inp.wrench[state.swing_side][5]) > gains.contact_force)
+        if touched:     # early touchdown (the body leant toward the foot): land where it is
+            new.p_land = swing_position(state, gains.step_time, 0.0)
+            new.p_land[2] = state.p_land[2]
+        if touched or new.t >= gains.step_time:
+            new.phase, new.t = LANDED, 0.0
+    return new
+
+
+RETARGET_FRACTION = 0.6
+
+
+def rotation_vector(R: np.ndarray) -> np.ndarray:
+    """The rotation vector (3, rad) of the rotation matrix ``R``."""
+    c = min(max(0.5 * (np.trace(R) - 1.0), -1.0), 1.0)
+    angle = math.acos(c)
+    if angle < 1e-9:
+        return np.zeros(3)
+    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2.0 * math.sin(angle))
+    return angle * axis
+
+
+def rotation_matrix(v: np.ndarray) -> np.ndarray:
+    """The rotation matrix of the rotation vector ``v`` (rad), Rodrigues' formula."""
+    angle = float(np.linalg.norm(v))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = np.asarray(v, float) / angle
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
+
+
+def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_time: float,
+                      p_WS: dict, R_WS: dict):
+    """(R, p) of the map from W to the commanded waist's world after touchdown.
+
+    At touchdown it is X_WB_cmd X_WB_meas^-1, so that no leg command jumps. Then, with
+    time constant ``upright_time`` s, its rotation (the body's tilt) decays, which rights
+    the body over both feet, and the waist is carried horizontally from where it landed
+    to above the midpoint of the two sole centres (``p_WS``, ``R_WS``: both soles' poses
+    in W), the middle of the new support polygon."""
+    decay = math.exp(-state.t / upright_time)
+    R = rotation_matrix(state.tilt_land * decay)
+    mid = 0.5 * sum(p_WS[s][:2] + R_WS[s][:2, :2] @ sole_center(s) for s in SIDE_NAMES)
+    anchor = state.p_waist_land.copy()
+    anchor[:2] = mid + decay * (state.p_waist_land[:2] - mid)
+    return R, np.asarray(p_WB_cmd) - R @ anchor
+
+
+def to_world(correction, p_cmd: np.ndarray) -> np.ndarray:
+    """A point of the commanded waist's world (m) in W, through ``correction`` = (R, p)."""
+    R, p = correction
+    return R.T @ (np.asarray(p_cmd, float) - p)

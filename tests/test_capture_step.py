@@ -1,0 +1,181 @@
+"""The capture step's math (systems/capture_step.py), without a diagram."""
+import math
+
+import numpy as np
+import pytest
+
+from systems import capture_step as cs
+from systems.capture_step import (IDLE, LANDED, SWING, CaptureStepState, capture_point, choose_swing_side,
+                                  landed_correction, landing_point, nearest_point_in_polygon,
+                                  rotation_matrix, rotation_vector, swing_position, through_measured_waist)
+from systems.humanoid_model import SOLE_X, sole_center
+from systems.leg_ik import rot_x, rot_y
+from systems.stabilizer_laws import StabilizerGains, StabilizerInputs
+
+G = 9.81
+SOLE_LENGTH = SOLE_X[1] - SOLE_X[0]
+
+
+def soles(left=(0.0, 0.095), right=(0.0, -0.095)):
+    p = {"left": np.array([*left, 0.0]), "right": np.array([*right, 0.0])}
+    return p, {"left": np.eye(3), "right": np.eye(3)}
+
+
+def centre(side, p_WS):
+    return p_WS[side][:2] + sole_center(side)
+
+
+def inputs(support, fz=(300.0, 300.0), **kw):
+    p_WS, R_WS = soles(**kw)
+    return StabilizerInputs(
+        zmp_ref=np.zeros(2), waist_rpy_ref=np.zeros(3), support=support,
+        wrench={"left": np.r_[0, 0, 0, 0, 0, fz[0]], "right": np.r_[0, 0, 0, 0, 0, fz[1]]},
+        zmp=np.zeros(2), waist_rpy=np.zeros(3), waist_rate=np.zeros(3), R_WS=R_WS, p_WS=p_WS)
+
+
+def test_capture_point_of_the_linear_inverted_pendulum():
+    xi, omega = capture_point(np.array([0.01, 0.02, 0.8]), np.zeros(3))
+    assert omega == pytest.approx(math.sqrt(G / 0.8))
+    np.testing.assert_allclose(xi, [0.01, 0.02])
+    xi, omega = capture_point(np.array([0.0, 0.0, 0.8]), np.array([0.5, -0.2, 0.3]))
+    np.testing.assert_allclose(xi, np.array([0.5, -0.2]) / math.sqrt(G / 0.8))
+
+
+def test_nearest_point_in_polygon():
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    np.testing.assert_allclose(nearest_point_in_polygon([0.3, 0.4], square), [0.3, 0.4])
+    np.testing.assert_allclose(nearest_point_in_polygon([1.5, 0.4], square), [1.0, 0.4])
+    np.testing.assert_allclose(nearest_point_in_polygon([-1.0, 2.0], square), [0.0, 1.0])
+
+
+def test_the_swing_foot_is_the_free_one_or_the_one_the_robot_falls_toward():
+    p_WS, R_WS = soles()
+    fz = {"left": 100.0, "right": 400.0}
+    assert choose_swing_side(np.array([0.3, 0.0]), {"left": True, "right": False}, p_WS, R_WS, fz) == "right"
+    assert choose_swing_side(np.array([0.3, 0.0]), {"left": False, "right": True}, p_WS, R_WS, fz) == "left"
+    both = {"left": True, "right": True}
+    # forward: the less loaded foot
+    assert choose_swing_side(np.array([0.3, 0.0]), both, p_WS, R_WS, fz) == "left"
+    assert choose_swing_side(np.array([0.3, 0.0]), both, p_WS, R_WS, {"left": 400.0, "right": 100.0}) == "right"
+    # sideways beyond a sole centre: that foot steps out, whatever the loads
+    assert choose_swing_side(np.array([0.0, 0.3]), both, p_WS, R_WS, fz) == "left"
+    assert choose_swing_side(np.array([0.0, -0.3]), both, p_WS, R_WS, {"left": 400.0, "right": 100.0}) == "right"
+
+
+def test_landing_point_is_the_predicted_capture_point():
+    """xi_T = p + (xi - p) e^(omega T) with p the stance sole's nearest point, plus the overshoot."""
+    p_WS, R_WS = soles()
+    omega, T = math.sqrt(G / 0.76), 0.3
+    c_left = centre("left", p_WS)
+    xi = np.array([0.2, c_left[1]])     # straight ahead of the left sole centre
+    got = landing_point(xi, omega, "right", "left", p_WS, R_WS, step_time=T, overshoot=0.02,
+                        max_length=1.0, min_width=0.16)
+    p = np.array([SOLE_X[1], c_left[1]])
+    expected_x = p[0] + (xi[0] - p[0]) * math.exp(omega * T) + 0.02
+    np.testing.assert_allclose(got, [expected_x, c_left[1]], atol=1e-9)   # in line: a tandem step
+
+
+def test_landing_point_keeps_clear_of_the_stance_sole_and_never_crosses():
+    p_WS, R_WS = soles()
+    kw = dict(step_time=0.3, overshoot=0.0, max_length=0.4, min_width=0.16)
+    c_left = centre("left", p_WS)
+    omega = 3.6
+    # a short step ahead is put clear of the stance sole, in line at most
+    got = landing_point(c_left + [0.14, 0.0], omega, "right", "left", p_WS, R_WS, step_time=0.0,
+                        overshoot=0.0, max_length=0.4, min_width=0.16)
+    assert got[0] - c_left[0] >= SOLE_LENGTH + 0.02 - 1e-9
+    assert got[1] <= c_left[1] + 1e-9
+    # ahead and toward the stance side: stops in line (the right foot does not cross the left)
+    got = landing_point(c_left + [0.2, 0.1], omega, "right", "left", p_WS, R_WS, **kw)
+    assert got[1] == pytest.approx(c_left[1])
+    # beside the stance sole: the width is kept
+    got = landing_point(c_left + [0.02, -0.05], omega, "right", "left", p_WS, R_WS, **kw)
+    assert c_left[1] - got[1] == pytest.approx(0.16)
+    # far: limited to max_step_length from the stance centre
+    got = landing_point(c_left + [0.0, -2.0], omega, "right", "left", p_WS, R_WS, **kw)
+    assert np.hypot(*(got - c_left)) == pytest.approx(0.4)
+
+
+def test_swing_starts_and_ends_where_it_should_and_comes_down_vertically():
+    state = CaptureStepState(phase=SWING, p_start=np.array([0.0, -0.095, 0.03]),
+                             p_land=np.array([0.35, 0.08, -0.005]))
+    T, h = 0.3, 0.04
+    state.t = 0.0
+    np.testing.assert_allclose(swing_position(state, T, h), state.p_start)
+    state.t = T
+    np.testing.assert_allclose(swing_position(state, T, h), state.p_land, atol=1e-12)
+    state.t = cs.HORIZONTAL_FRACTION * T
+    late = swing_position(state, T, h)
+    np.testing.assert_allclose(late[:2], state.p_land[:2])
+    assert late[2] > state.p_land[2] + 0.01, "above the ground when the foot is over its landing point"
+    state.t = 0.5 * T
+    assert swing_position(state, T, h)[2] == pytest.approx(0.5 * (0.03 - 0.005) + h)
+
+
+def test_through_the_measured_waist_puts_the_sole_on_its_world_target():
+    p_cmd, R_cmd = np.array([0.0, 0.0, 0.73]), np.eye(3)
+    p_meas, R_meas = np.array([0.1, 0.01, 0.72]), rot_y(0.2) @ rot_x(-0.05)
+    p_target, R_target = np.array([0.35, -0.09, 0.0]), np.eye(3)
+    p_sole, R_sole = through_measured_waist(p_cmd, R_cmd, p_meas, R_meas, p_target, R_target)
+    # tracked legs hold the sole where the command has it relative to the waist
+    p_world = p_meas + R_meas @ (R_cmd.T @ (p_sole - p_cmd))
+    R_world = R_meas @ R_cmd.T @ R_sole
+    np.testing.assert_allclose(p_world, p_target, atol=1e-12)
+    np.testing.assert_allclose(R_world, R_target, atol=1e-12)
+    same = through_measured_waist(p_cmd, R_cmd, p_cmd, R_cmd, p_target, R_target)
+    np.testing.assert_allclose(same[0], p_target)
+
+
+def test_rotation_vector_round_trip():
+    for v in (np.zeros(3), np.array([0.0, 0.2, 0.0]), np.array([0.1, -0.3, 0.05])):
+        np.testing.assert_allclose(rotation_vector(rotation_matrix(v)), v, atol=1e-12)
+    np.testing.assert_allclose(rotation_matrix(np.array([0.0, 0.2, 0.0])), rot_y(0.2), atol=1e-12)
+
+
+def test_landed_correction_starts_continuous_and_rights_the_body_over_both_feet():
+    p_WS, R_WS = soles(left=(0.35, 0.08))
+    p_cmd, R_cmd = np.array([0.0, 0.0, 0.73]), np.eye(3)
+    p_meas, R_meas = np.array([0.2, 0.0, 0.75]), rot_y(0.2)
+    state = CaptureStepState(phase=LANDED, t=0.0, p_waist_land=p_meas,
+                             tilt_land=rotation_vector(R_cmd @ R_meas.T))
+    R, p = landed_correction(state, p_cmd, 0.3, p_WS, R_WS)
+    # X_cmd X_meas^-1: a sole where it is in W is commanded where the legs already hold it
+    np.testing.assert_allclose(R, R_cmd @ R_meas.T, atol=1e-12)
+    np.testing.assert_allclose(p, p_cmd - R @ p_meas, atol=1e-12)
+    state.t = 10.0
+    R, p = landed_correction(state, p_cmd, 0.3, p_WS, R_WS)
+    np.testing.assert_allclose(R, np.eye(3), atol=1e-9)
+    mid = 0.5 * (centre("left", p_WS) + centre("right", p_WS))
+    # the commanded waist now stands above the middle of the two soles, at its landing height
+    np.testing.assert_allclose(cs.to_world((R, p), p_cmd), [*mid, p_meas[2]], atol=1e-9)
+
+
+def test_update_triggers_retargets_and_lands():
+    g = StabilizerGains()
+    inp = inputs({"left": True, "right": False}, fz=(560.0, 0.0))
+    com = np.array([0.012, 0.085, 0.765])
+    state = cs.update(g, CaptureStepState(), inp, com, np.array([0.1, 0.0, 0.0]), 0.005)
+    assert state.phase == IDLE, "a capture point inside the sole: no step"
+    state = cs.update(g, CaptureStepState(), inp, com, np.array([0.6, 0.0, 0.0]), 0.005)
+    assert state.phase == SWING and state.swing_side == "right"
+    np.testing.assert_allclose(state.p_start, inp.p_WS["right"])
+    first = state.p_land.copy()
+    assert first[0] > SOLE_LENGTH and first[2] == pytest.approx(-g.step_press)
+    faster = cs.update(g, state, inp, com, np.array([0.9, 0.0, 0.0]), 0.005)
+    assert faster.p_land[0] > first[0], "re-aimed while the push still acts"
+    late = CaptureStepState.from_vector(faster.to_vector())
+    late.t = 0.6 * g.step_time
+    inp.wrench["right"][5] = 100.0      # the sole touched the ground before the end of the swing
+    landed = cs.update(g, late, inp, com, np.array([0.9, 0.0, 0.0]), 0.005)
+    assert landed.phase == LANDED and landed.t == 0.0
+    np.testing.assert_allclose(landed.p_land[:2], swing_position(late, g.step_time, 0.0)[:2])
+    g.step = False
+    assert cs.update(g, landed, inp, com, np.zeros(3), 0.005).phase == IDLE
+
+
+def test_state_vector_round_trip():
+    s = CaptureStepState(phase=LANDED, side=1, t=0.25, p_start=np.arange(3.0), p_land=np.arange(3.0, 6.0),
+                         p_waist_land=np.arange(6.0, 9.0), tilt_land=np.arange(9.0, 12.0))
+    v = s.to_vector()
+    assert v.shape == (CaptureStepState.SIZE,)
+    np.testing.assert_allclose(CaptureStepState.from_vector(v).to_vector(), v)
