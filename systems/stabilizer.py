@@ -23,6 +23,15 @@ class Stabilizer(LeafSystem):
     analytic IK, on its own copy of the reference model; the output copies the state.
     Arms, chest, neck and hands pass through unchanged.
 
+    Capture step (``systems/capture_step.py``, law 5, beyond the paper): during the swing
+    the swing sole is commanded through the measured waist pose, so that it lands at its
+    target in W although the body tips about the stance foot; after touchdown every sole
+    goes through ``capture_step.landed_correction`` (continuous at touchdown, then righting
+    the body above the middle of the new stance), and the ZMP control's reference is
+    mapped into W the same way. The step lasts until the diagram is reset: the supervisor
+    and the RMC generator keep their old stance (a departure from design.md, where only
+    the operator moves feet).
+
     Input ports:
       - ``q_ref`` (30, rad), ``v_ref`` (30, rad/s): the motion generator's joints.
       - ``base_pose_ref`` (7): reference waist pose [qw qx qy qz x y z] (m).

@@ -57,6 +57,12 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
 
    In single support the support sole's target CoP is its measured CoP kept
    edge_margin inside its edges: the ankle yields only when the sole would roll over.
+5. Capture step (``step``, ``systems/capture_step.py``; not in the paper): when the
+   capture point of the measured CoM leaves the support polygon by ``step_trigger``, a
+   foot is put down where the linear inverted pendulum predicts it at the end of a
+   ``step_time`` swing. Laws 1-4 cannot survive such a push: the ZMP cannot leave the
+   polygon. The Stabilizer applies it (it owns the sole poses); the supervisor and the
+   RMC generator do not know of it.
 """
 import functools
 from dataclasses import dataclass, field

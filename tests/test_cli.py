@@ -97,3 +97,12 @@ def test_push_bad_numbers_exit_2_naming_them(capsys, args, needle):
 def test_push_bad_direction_is_refused_by_the_parser():
     r = run_cli("push", "standing", "up", "5")
     assert r.returncode == 2 and "invalid choice: 'up'" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_push_reports_a_capture_step(capsys):
+    assert main(["push", "experiment1", "forward", "50"]) == 0
+    out = capsys.readouterr().out
+    off = next(l for l in out.splitlines() if "stabilizer off" in l)
+    on = next(l for l in out.splitlines() if "stabilizer on" in l)
+    assert "fell at t =" in off, out
+    assert "stood" in on and "a capture step with the right foot" in on, out

@@ -94,6 +94,11 @@ def test_support_foot_never_moved(log):
     assert np.min(log["fz_l"]) > 10.0
 
 
+def test_no_capture_step_in_the_operators_step(log):
+    # the operator's slow step never throws the capture point out of the polygon
+    assert np.all(log["capture_step_state"][:, 0] == 0)
+
+
 def test_without_the_force_distribution_the_loaded_foot_never_lifts():
     """Double support on stiff position-controlled legs is statically indeterminate: with
     the CoM over the left sole the right sole still carries load, and only the stabilizer's
