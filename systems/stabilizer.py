@@ -132,8 +132,11 @@ class Stabilizer(LeafSystem):
                 step_state.tilt_land = capture_step.rotation_vector(R_B_now @ R_meas.T)
             correction = capture_step.landed_correction(step_state, q[4:7], self._gains.step_upright_time,
                                                         inputs.p_WS, inputs.R_WS)
-            # the laws regulate the measured ZMP (W) toward the reference mapped into W
-            inputs.zmp_ref = capture_step.to_world(correction, np.r_[u["zmp_ref"], 0.0])[:2]
+            # the laws regulate the measured ZMP (W) toward the static ZMP of the commanded
+            # stance (computed last tick, below), at touchdown toward the reference mapped into W
+            inputs.zmp_ref = (capture_step.to_world(correction, np.r_[u["zmp_ref"], 0.0])[:2]
+                              if step_state.t == 0.0 else
+                              context.get_discrete_state(self._zmp_reference_state).get_value().copy())
         new = step(self._gains, state, inputs, self._period)
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
         if step_state.phase == capture_step.SWING:
@@ -146,6 +149,14 @@ class Stabilizer(LeafSystem):
             # waist against the feet
             R_c, p_c = correction
             soles = {s: (p_c + R_c @ p, R_c @ R) for s, (p, R) in soles.items()}
+            # the split stance's legs move the CoM against the reference model's: the static
+            # ZMP reference is the CoM of the commanded stance without the ZMP control's dp
+            q_static = q.copy()
+            for s in SIDES:
+                q_static[7:][LEG_SLICES[s]] = leg_ik(s, q[4:7], R_B, *soles[s])
+            self._plant.SetPositions(self._plant_context, q_static)
+            inputs.zmp_ref = capture_step.to_world(
+                correction, self._plant.CalcCenterOfMassPositionInWorld(self._plant_context))[:2]
         discrete_state.get_mutable_value(self._zmp_reference_state)[:] = inputs.zmp_ref
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
