@@ -28,8 +28,17 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
 3. Swing (``step_time`` s): the sole origin moves on a quintic blend from where it was
    to the landing point, raised by ``step_height`` * sin(pi s) and ending
    ``step_press`` m below the stance sole's height; its orientation is kept.
-4. Landed: the foot is a support foot for every law of the stabilizer until the
-   robot is reset; its commanded pose is held relative to the commanded waist.
+4. Landed (at the end of the swing, or earlier once the swing sole carries more than
+   ``contact_force``): both soles are taken where the sensors say they are (the stance
+   sole may have slid while the body tipped about its edge) and both are support soles
+   for every law of the stabilizer until the robot is reset. The map from W to the
+   commanded waist's world (:func:`landed_correction`) starts at the measured body pose,
+   so that no joint command jumps, then rights the body (``step_upright_time``), carries
+   the waist above the CoM's rest point, the capture point at touchdown kept
+   ``step_rest_margin`` inside the new polygon (``step_rest_time``, about 1 / omega: the
+   linear inverted pendulum stops there with its ZMP held on it), and from there above
+   the middle of the two soles (``step_settle_time``). The ZMP control's reference is
+   then the CoM of the commanded stance mapped into W.
 
 The swing foot's target is in W. Since the legs are position controlled, the body's
 tilt about the stance foot during the fall would carry the foot with it; the
@@ -64,18 +73,25 @@ class CaptureStepState:
     p_land: np.ndarray = field(default_factory=lambda: np.zeros(3))   # landing sole origin (m, W)
     p_waist_land: np.ndarray = field(default_factory=lambda: np.zeros(3))  # measured waist at touchdown (m)
     tilt_land: np.ndarray = field(default_factory=lambda: np.zeros(3))  # R_cmd R_meas^T at touchdown (rot. vector, rad)
+    com_rest: np.ndarray = field(default_factory=lambda: np.zeros(2))     # the CoM's rest point (m, W)
+    waist_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))  # waist - CoM at touchdown (m)
+    p_stance: np.ndarray = field(default_factory=lambda: np.zeros(3))   # stance sole origin at touchdown (m, W)
+    yaw_land: np.ndarray = field(default_factory=lambda: np.zeros(2))   # [swing, stance] sole yaw at touchdown (rad)
 
-    SIZE = 15
+    SIZE = 24
 
     def to_vector(self) -> np.ndarray:
         return np.concatenate(((self.phase, self.side, self.t), self.p_start, self.p_land,
-                               self.p_waist_land, self.tilt_land))
+                               self.p_waist_land, self.tilt_land, self.com_rest, self.waist_offset,
+                               self.p_stance, self.yaw_land))
 
     @staticmethod
     def from_vector(x: np.ndarray) -> "CaptureStepState":  # noqa: D102
         return CaptureStepState(phase=int(round(x[0])), side=int(round(x[1])), t=float(x[2]),
                                 p_start=np.array(x[3:6], float), p_land=np.array(x[6:9], float),
-                                p_waist_land=np.array(x[9:12], float), tilt_land=np.array(x[12:15], float))
+                                p_waist_land=np.array(x[9:12], float), tilt_land=np.array(x[12:15], float),
+                                com_rest=np.array(x[15:17], float), waist_offset=np.array(x[17:19], float),
+                                p_stance=np.array(x[19:22], float), yaw_land=np.array(x[22:24], float))
 
     @property
     def swing_side(self) -> str:
@@ -249,24 +265,63 @@ def rotation_matrix(v: np.ndarray) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
 
 
-def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_time: float,
-                      p_WS: dict, R_WS: dict):
+def rest_point(xi: np.ndarray, p_WS: dict, R_WS: dict, margin: float) -> np.ndarray:
+    """Where the CoM comes to rest after touchdown (2, m, W): the capture point, kept
+    ``margin`` m inside the hull of both soles (the linear inverted pendulum stops at
+    its capture point when the ZMP stays there)."""
+    hull = convex_hull(np.vstack([sole_polygon(s, p_WS[s], R_WS[s]) for s in SIDE_NAMES]))
+    p = np.asarray(xi, float)
+    if distance_inside_polygon(p, hull) >= margin:
+        return p.copy()
+    centroid = hull.mean(axis=0)
+    # along the line to the hull's centroid, to the first point ``margin`` inside
+    lo, hi = 0.0, 1.0
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        if distance_inside_polygon(p + mid * (centroid - p), hull) >= margin:
+            hi = mid
+        else:
+            lo = mid
+    return p + hi * (centroid - p)
+
+
+def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_time: float, rest_time: float,
+                      settle_time: float, p_mid: np.ndarray):
     """(R, p) of the map from W to the commanded waist's world after touchdown.
 
-    At touchdown it is X_WB_cmd X_WB_meas^-1, so that no leg command jumps. Then, with
-    time constant ``upright_time`` s, its rotation (the body's tilt) decays, which rights
+    At touchdown it is X_WB_cmd X_WB_meas^-1, so that no leg command jumps. Then its
+    rotation (the body's tilt) decays with time constant ``upright_time`` s, which rights
     the body over both feet, and the waist is carried horizontally from where it landed
-    to above the midpoint of the two sole centres (``p_WS``, ``R_WS``: both soles' poses
-    in W), the middle of the new support polygon."""
-    decay = math.exp(-state.t / upright_time)
-    R = rotation_matrix(state.tilt_land * decay)
-    mid = 0.5 * sum(p_WS[s][:2] + R_WS[s][:2, :2] @ sole_center(s) for s in SIDE_NAMES)
+
+    * to above the CoM's rest point ``state.com_rest`` with ``rest_time`` (about 1 /
+      omega: the path of a linear inverted pendulum to its capture point with the ZMP
+      held there), and from there
+    * to above ``p_mid`` (2, m, W), the middle of the two soles, with the slower
+      ``settle_time`` s, which loads the other foot too
+
+    ("above": plus the waist's offset from the CoM at touchdown, ``state.waist_offset``).
+    """
+    fast, slow = math.exp(-state.t / rest_time), math.exp(-state.t / settle_time)
+    R = rotation_matrix(state.tilt_land * math.exp(-state.t / upright_time))
+    rest = np.asarray(state.com_rest, float) + state.waist_offset
+    mid = np.asarray(p_mid[:2], float) + state.waist_offset
     anchor = state.p_waist_land.copy()
-    anchor[:2] = mid + decay * (state.p_waist_land[:2] - mid)
+    anchor[:2] = mid + slow * (rest - mid) + fast * (state.p_waist_land[:2] - rest)
     return R, np.asarray(p_WB_cmd) - R @ anchor
+
+
+def soles_midpoint(p_WS: dict, R_WS: dict) -> np.ndarray:
+    """The midpoint (2, m, W) of the two sole centres."""
+    return 0.5 * sum(p_WS[s][:2] + R_WS[s][:2, :2] @ sole_center(s) for s in SIDE_NAMES)
 
 
 def to_world(correction, p_cmd: np.ndarray) -> np.ndarray:
     """A point of the commanded waist's world (m) in W, through ``correction`` = (R, p)."""
     R, p = correction
     return R.T @ (np.asarray(p_cmd, float) - p)
+
+
+def rot_z(yaw: float) -> np.ndarray:
+    """Rotation matrix about z by ``yaw`` rad."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

@@ -10,6 +10,7 @@ from systems.humanoid_model import ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FR
 from systems import capture_step
 from systems.capture_step import CaptureStepState
 from systems.leg_ik import leg_ik, rot_x, rot_y
+from systems.capture_step import rot_z
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
 
 
@@ -121,17 +122,29 @@ class Stabilizer(LeafSystem):
         if swing is not None:
             inputs.support[swing] = step_state.phase == capture_step.LANDED
         if step_state.phase == capture_step.LANDED:
-            inputs.p_WS[swing] = step_state.p_land
-            if step_state.t == 0.0:     # touchdown: the commanded waist against the measured one
-                i = 4 * capture_step.SIDE_INDEX[swing]
+            stance = "right" if swing == "left" else "left"
+            if step_state.t == 0.0:
+                # touchdown: both soles where they really are (the stance sole may have slid
+                # while the body tipped about its edge), the commanded waist against the measured one
+                i, j = 4 * capture_step.SIDE_INDEX[swing], 4 * capture_step.SIDE_INDEX[stance]
                 step_state.p_land[:2] = u["sole_poses"][i:i + 2]
-                inputs.p_WS[swing] = step_state.p_land
+                step_state.p_stance = np.r_[u["sole_poses"][j:j + 2], inputs.p_WS[stance][2]]
+                step_state.yaw_land = np.array([u["sole_poses"][i + 3], u["sole_poses"][j + 3]])
+            inputs.p_WS[swing], inputs.p_WS[stance] = step_state.p_land, step_state.p_stance
+            inputs.R_WS[swing], inputs.R_WS[stance] = rot_z(step_state.yaw_land[0]), rot_z(step_state.yaw_land[1])
+            if step_state.t == 0.0:
                 R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
                 R_B_now = rot_x(state.phi[0]) @ rot_y(state.phi[1]) @ R_WB
                 step_state.p_waist_land = np.asarray(u["p_waist"], float).copy()
                 step_state.tilt_land = capture_step.rotation_vector(R_B_now @ R_meas.T)
-            correction = capture_step.landed_correction(step_state, q[4:7], self._gains.step_upright_time,
-                                                        inputs.p_WS, inputs.R_WS)
+                xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_land[2])
+                step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS,
+                                                              self._gains.step_rest_margin)
+                step_state.waist_offset = u["p_waist"][:2] - u["com"][:2]
+            correction = capture_step.landed_correction(
+                step_state, q[4:7], self._gains.step_upright_time, self._gains.step_rest_time,
+                self._gains.step_settle_time,
+                capture_step.soles_midpoint(inputs.p_WS, inputs.R_WS))
             # the laws regulate the measured ZMP (W) toward the static ZMP of the commanded
             # stance (computed last tick, below), at touchdown toward the reference mapped into W
             inputs.zmp_ref = (capture_step.to_world(correction, np.r_[u["zmp_ref"], 0.0])[:2]

@@ -117,6 +117,9 @@ class StabilizerGains:
     min_step_width: float = 0.16   # [m] least lateral distance of the landing sole centre (no crossing)
     step_press: float = 0.005      # [m] the swing ends this far below the stance sole
     step_upright_time: float = 0.3 # [s] after touchdown the body's tilt is righted with this time constant
+    step_rest_time: float = 0.28   # [s] ... and the waist carried to its rest point (about 1 / omega)
+    step_rest_margin: float = 0.03 # [m] the CoM's rest point after a step: the capture point this far inside
+    step_settle_time: float = 1.5  # [s] ... from there to the middle of the two soles, this time constant
 
     def validate(self) -> None:
         for name, value in vars(self).items():

@@ -11,6 +11,7 @@ from systems.capture_step import (IDLE, LANDED, SWING, CaptureStepState, capture
 from systems.humanoid_model import SOLE_X, sole_center
 from systems.leg_ik import rot_x, rot_y
 from systems.stabilizer_laws import StabilizerGains, StabilizerInputs
+from systems.zmp import convex_hull, distance_inside_polygon
 
 G = 9.81
 SOLE_LENGTH = SOLE_X[1] - SOLE_X[0]
@@ -126,28 +127,56 @@ def test_through_the_measured_waist_puts_the_sole_on_its_world_target():
     np.testing.assert_allclose(same[0], p_target)
 
 
+def test_rot_z():
+    np.testing.assert_allclose(cs.rot_z(0.3)[:2, :2], [[math.cos(0.3), -math.sin(0.3)], [math.sin(0.3), math.cos(0.3)]])
+
+
 def test_rotation_vector_round_trip():
     for v in (np.zeros(3), np.array([0.0, 0.2, 0.0]), np.array([0.1, -0.3, 0.05])):
         np.testing.assert_allclose(rotation_vector(rotation_matrix(v)), v, atol=1e-12)
     np.testing.assert_allclose(rotation_matrix(np.array([0.0, 0.2, 0.0])), rot_y(0.2), atol=1e-12)
 
 
-def test_landed_correction_starts_continuous_and_rights_the_body_over_both_feet():
+def test_landed_correction_starts_continuous_then_stops_the_waist_and_settles_it_in_the_middle():
     p_WS, R_WS = soles(left=(0.35, 0.08))
     p_cmd, R_cmd = np.array([0.0, 0.0, 0.73]), np.eye(3)
     p_meas, R_meas = np.array([0.2, 0.0, 0.75]), rot_y(0.2)
-    state = CaptureStepState(phase=LANDED, t=0.0, p_waist_land=p_meas,
-                             tilt_land=rotation_vector(R_cmd @ R_meas.T))
-    R, p = landed_correction(state, p_cmd, 0.3, p_WS, R_WS)
+    offset = np.array([0.004, -0.003])
+    state = CaptureStepState(phase=LANDED, t=0.0, p_waist_land=p_meas, tilt_land=rotation_vector(R_cmd @ R_meas.T),
+                             com_rest=np.array([0.3, 0.02]), waist_offset=offset)
+    mid = cs.soles_midpoint(p_WS, R_WS)
+    np.testing.assert_allclose(mid, 0.5 * (centre("left", p_WS) + centre("right", p_WS)))
+    times = dict(upright_time=0.3, rest_time=0.28, settle_time=1.5)
+
+    def correction(t):
+        state.t = t
+        return landed_correction(state, p_cmd, times["upright_time"], times["rest_time"],
+                                 times["settle_time"], mid)
+
+    R, p = correction(0.0)
     # X_cmd X_meas^-1: a sole where it is in W is commanded where the legs already hold it
     np.testing.assert_allclose(R, R_cmd @ R_meas.T, atol=1e-12)
     np.testing.assert_allclose(p, p_cmd - R @ p_meas, atol=1e-12)
-    state.t = 10.0
-    R, p = landed_correction(state, p_cmd, 0.3, p_WS, R_WS)
+    # after the fast time constants the waist stands above the CoM's rest point ...
+    waist = cs.to_world(correction(2.0), p_cmd)
+    slow = math.exp(-2.0 / 1.5)
+    np.testing.assert_allclose(waist[:2], mid + offset + slow * (state.com_rest - mid), atol=1e-3)
+    np.testing.assert_allclose(correction(2.0)[0], np.eye(3), atol=1e-3)
+    # ... and in the end above the middle of the two soles, upright, at its landing height
+    R, p = correction(30.0)
     np.testing.assert_allclose(R, np.eye(3), atol=1e-9)
-    mid = 0.5 * (centre("left", p_WS) + centre("right", p_WS))
-    # the commanded waist now stands above the middle of the two soles, at its landing height
-    np.testing.assert_allclose(cs.to_world((R, p), p_cmd), [*mid, p_meas[2]], atol=1e-9)
+    np.testing.assert_allclose(cs.to_world((R, p), p_cmd), [*(mid + offset), p_meas[2]], atol=1e-9)
+
+
+def test_rest_point_is_the_capture_point_kept_inside_both_soles():
+    p_WS, R_WS = soles(left=(0.35, 0.08))
+    inside = centre("left", p_WS) + [-0.02, 0.0]
+    np.testing.assert_allclose(cs.rest_point(inside, p_WS, R_WS, 0.03), inside)
+    beyond = centre("left", p_WS) + [0.3, 0.0]
+    rest = cs.rest_point(beyond, p_WS, R_WS, 0.03)
+    hull = convex_hull(np.vstack([cs.sole_polygon(s, p_WS[s], R_WS[s]) for s in ("left", "right")]))
+    assert distance_inside_polygon(rest, hull) == pytest.approx(0.03, abs=1e-4)
+    assert rest[0] < beyond[0]
 
 
 def test_update_triggers_retargets_and_lands():
@@ -175,7 +204,9 @@ def test_update_triggers_retargets_and_lands():
 
 def test_state_vector_round_trip():
     s = CaptureStepState(phase=LANDED, side=1, t=0.25, p_start=np.arange(3.0), p_land=np.arange(3.0, 6.0),
-                         p_waist_land=np.arange(6.0, 9.0), tilt_land=np.arange(9.0, 12.0))
+                         p_waist_land=np.arange(6.0, 9.0), tilt_land=np.arange(9.0, 12.0),
+                         com_rest=np.arange(12.0, 14.0), waist_offset=np.arange(14.0, 16.0),
+                         p_stance=np.arange(16.0, 19.0), yaw_land=np.arange(19.0, 21.0))
     v = s.to_vector()
     assert v.shape == (CaptureStepState.SIZE,)
     np.testing.assert_allclose(CaptureStepState.from_vector(v).to_vector(), v)
