@@ -17,6 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
+#: diagrams.push_recovery.DIRECTIONS, named here so that the parser needs no pydrake import
+PUSH_DIRECTIONS = ("forward", "lateral", "lateral_right")
+
 EXIT_OK, EXIT_FELL, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 
@@ -37,7 +40,8 @@ def _parser() -> argparse.ArgumentParser:
     push = sub.add_parser("push", help="push the waist once, with and without the stabilizer")
     push.add_argument("scenario", help="the stance: standing (CS), experiment1 (LS, its timeline cleared), "
                                        "another shipped name or a YAML file")
-    push.add_argument("direction", choices=("forward", "lateral"), help="+x or +y in world axes")
+    push.add_argument("direction", choices=PUSH_DIRECTIONS,
+                      help="forward +x, lateral +y (toward the left foot), lateral_right -y, in world axes")
     push.add_argument("impulse", type=float, help="N s (force x push duration), > 0")
     push.add_argument("--push-duration", type=float, default=0.1, metavar="S", help="s (default 0.1)")
     push.add_argument("--plot", metavar="FILE.png", help="draw the ZMP error of both runs")

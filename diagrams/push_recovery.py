@@ -2,7 +2,7 @@
 the stabilizer, and how fast its ZMP comes back to the reference afterwards.
 
 A push is a constant force on the ``waist`` origin for ``push_duration`` s (0.1 s by
-default), along +x (``forward``) or +y (``lateral``) in world axes; its impulse (N s)
+default), along +x (``forward``), +y (``lateral``) or -y (``lateral_right``) in world axes; its impulse (N s)
 is ``force * push_duration``. The robot stands still (the operator timeline is cleared)
 in the base scenario's stance: ``standing`` is double support (CS), ``experiment1`` is
 single support on the left foot (LS, right foot 3 cm up).
@@ -44,8 +44,14 @@ GRAVITY = 9.81             # m/s^2
 #: A sole the stance lifts by more than this is not a support (m).
 SUPPORT_HEIGHT = 0.005
 
-#: Unit push directions (world axes).
-DIRECTIONS = {"forward": (1.0, 0.0, 0.0), "lateral": (0.0, 1.0, 0.0)}
+#: Unit push directions (world axes): ``lateral`` is +y (toward the left foot, the support
+#: foot in LS), ``lateral_right`` is -y (toward the right foot, the free foot in LS).
+DIRECTIONS = {"forward": (1.0, 0.0, 0.0), "lateral": (0.0, 1.0, 0.0), "lateral_right": (0.0, -1.0, 0.0)}
+#: The directions of the table: the issue's forward and lateral, and in LS also the
+#: lateral push toward the free foot, the one a capture step can catch (in CS it is the
+#: mirror image of ``lateral``).
+TABLE_DIRECTIONS = ("forward", "lateral")
+CASE_DIRECTIONS = {"LS": ("forward", "lateral", "lateral_right")}
 #: The support cases of the table and the shipped scenario each starts from.
 CASES = {"CS": "standing", "LS": "experiment1"}
 #: The issue's targets.
@@ -223,7 +229,7 @@ def sloped(base: str | Scenario, roll_deg: float) -> Scenario:
 def push_table(iterations: int = 7, progress: bool = True, *, hi: float = 80.0, cases: dict | None = None,
                **push) -> list[dict]:
     """Rows for the ``cases`` (name -> base scenario or its name; default ``CASES``, CS and
-    LS) x forward/lateral pushes.
+    LS) x their directions (``CASE_DIRECTIONS``, else ``TABLE_DIRECTIONS``).
 
     Each row: ``case``, ``direction``, ``off``/``on`` (largest impulse survived without /
     with the stabilizer, N s, resolution ``hi / 2**iterations``), ``bound`` (the
@@ -236,7 +242,7 @@ def push_table(iterations: int = 7, progress: bool = True, *, hi: float = 80.0, 
     push_duration = push.get("push_duration", 0.1)
     rows = []
     for case, base in (CASES if cases is None else cases).items():
-        for direction in DIRECTIONS:
+        for direction in CASE_DIRECTIONS.get(case, TABLE_DIRECTIONS):
             row = {"case": case, "direction": direction}
             for key, on in (("off", False), ("on", True)):
                 if progress:
@@ -291,7 +297,7 @@ def plot_zmp_error(base: str | Scenario, direction: str, impulse: float, path: s
     ax.set_xlabel("t (s)")
     ax.set_ylabel("|ZMP - reference| (mm)")
     ax.set_title(f"ZMP error after a {direction} waist push of {impulse:.1f} N s in {push_duration} s\n"
-                 "(reference: the CoM reference's ground projection)", fontsize=10)
+                 "(reference: the stabilizer's static ZMP reference)", fontsize=10)
     ax.set_ylim(bottom=0.0)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, fontsize=8)

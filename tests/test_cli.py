@@ -106,3 +106,9 @@ def test_push_reports_a_capture_step(capsys):
     on = next(l for l in out.splitlines() if "stabilizer on" in l)
     assert "fell at t =" in off, out
     assert "stood" in on and "a capture step with the right foot" in on, out
+
+
+def test_push_directions_are_the_push_recovery_ones():
+    from diagrams.cli import PUSH_DIRECTIONS
+    from diagrams.push_recovery import DIRECTIONS
+    assert set(PUSH_DIRECTIONS) == set(DIRECTIONS)

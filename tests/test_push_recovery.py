@@ -211,3 +211,18 @@ def test_a_capture_step_survives_a_forward_push_beyond_the_ankle_strategy(case):
     for zmp in log["zmp"][late]:
         assert distance_inside_polygon(zmp, hull) > 0.01
     assert np.all(np.abs(log["rpy_waist"][late][:, :2]) < np.radians(5.0)), "upright"
+
+
+def test_a_capture_step_catches_a_single_support_push_toward_the_free_foot():
+    """In LS a lateral push toward the free (right) foot: the unstabilized robot falls at
+    30 N s (by the sweep in issue 4's note; its limit is below 1.5 x 20 N s), the
+    stabilized one puts the right foot down beside the left and stands."""
+    ok, _ = survives("experiment1", "lateral_right", 30.0, stabilizer=False)
+    assert not ok
+    ok, result = survives("experiment1", "lateral_right", 30.0, stabilizer=True)
+    assert ok, result.fall_reason
+    log = result.log
+    assert log["capture_step_state"][-1][0] == LANDED and log["capture_step_state"][-1][1] == 1
+    p_l, p_r = log["p_l_sole"][-1], log["p_r_sole"][-1]
+    assert p_l[1] - p_r[1] > 0.16, "the right foot landed beside the left one, not on it"
+    assert abs(p_r[2]) < 0.005
