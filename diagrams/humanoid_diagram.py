@@ -257,6 +257,9 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
             builder.Connect(sensors.GetOutputPort(sensor_port), stabilizer.GetInputPort(stabilizer_port))
         builder.Connect(stabilizer.get_desired_state_output_port(),
                         plant.get_desired_state_input_port(station.instance))
+        # after a capture step the stabilizer hands the new stance to the generator and the supervisor
+        builder.Connect(stabilizer.get_reanchor_output_port(), rmc.get_reanchor_input_port())
+        builder.Connect(stabilizer.get_reanchor_output_port(), supervisor.get_reanchor_input_port())
         station.systems["stabilizer"] = stabilizer
         extra_logs["stabilizer_state"] = stabilizer.get_stabilizer_state_output_port()
         extra_logs["capture_step_state"] = stabilizer.get_capture_step_state_output_port()
@@ -271,6 +274,7 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
         "momentum_ref": rmc.GetOutputPort("momentum_ref"),
         "rpy_waist_ref": rmc.GetOutputPort("waist_rpy_ref"),
         "q_ref": rmc.GetOutputPort("q_ref"),
+        "sole_poses_ref": rmc.GetOutputPort("sole_poses_ref"),
         "r_ref": supervisor.get_r_ref_output_port(),
         "support_state_code": supervisor.get_support_state_output_port(),
         "supervisor_reason_code": supervisor.get_reason_output_port(),

@@ -35,10 +35,19 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    commanded waist's world (:func:`landed_correction`) starts at the measured body pose,
    so that no joint command jumps, then rights the body (``step_upright_time``), carries
    the waist above the CoM's rest point, the capture point at touchdown kept
-   ``step_rest_margin`` inside the new polygon (``step_rest_time``, about 1 / omega: the
-   linear inverted pendulum stops there with its ZMP held on it), and from there above
-   the middle of the two soles (``step_settle_time``). The ZMP control's reference is
-   then the CoM of the commanded stance mapped into W.
+   ``step_rest_margin`` inside the new polygon (``step_rest_time``, about 1 / omega:
+   the linear inverted pendulum stops at its capture point with its ZMP held on it),
+   and from there above the middle of the two soles (``step_settle_time``). In the last
+   second before the hand-over, the waist's offset from the CoM is steered so that the
+   commanded stance's CoM lies on the line through the sole centres, where the
+   supervisor's CS reference will be (no jump of r_ref against the CoM). The ZMP control's reference is then the CoM of the commanded stance mapped
+   into W.
+5. Re-anchor (``step_reanchor_time`` s after touchdown): the stabilizer publishes the
+   commanded stance as a configuration of the reference model in W (``reanchor``: a
+   count, q, its CoM); the RMC generator adopts it as its reference configuration and
+   the supervisor returns to CS with r_ref at that CoM, at the next tick; one tick later
+   the reflex is idle again and the references are the new stance: the operator can go
+   on, and another push can be caught.
 
 The swing foot's target is in W. Since the legs are position controlled, the body's
 tilt about the stance foot during the fall would carry the foot with it; the
@@ -57,8 +66,10 @@ from systems.zmp import convex_hull, distance_inside_polygon
 
 GRAVITY = 9.81  # m/s^2
 
-IDLE, SWING, LANDED = 0, 1, 2
-PHASE_NAMES = {IDLE: "idle", SWING: "swing", LANDED: "landed"}
+IDLE, SWING, LANDED, REANCHOR = 0, 1, 2, 3
+PHASE_NAMES = {IDLE: "idle", SWING: "swing", LANDED: "landed", REANCHOR: "re-anchor"}
+#: The re-anchor request: [count, q (37: the reference model's positions in W), CoM (3, m)].
+REANCHOR_SIZE = 41
 SIDE_INDEX = {"left": 0, "right": 1}
 SIDE_NAMES = ("left", "right")
 
@@ -77,13 +88,14 @@ class CaptureStepState:
     waist_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))  # waist - CoM at touchdown (m)
     p_stance: np.ndarray = field(default_factory=lambda: np.zeros(3))   # stance sole origin at touchdown (m, W)
     yaw_land: np.ndarray = field(default_factory=lambda: np.zeros(2))   # [swing, stance] sole yaw at touchdown (rad)
+    reanchor_ticks: int = 0     # ticks spent re-anchoring
 
-    SIZE = 24
+    SIZE = 25
 
     def to_vector(self) -> np.ndarray:
         return np.concatenate(((self.phase, self.side, self.t), self.p_start, self.p_land,
                                self.p_waist_land, self.tilt_land, self.com_rest, self.waist_offset,
-                               self.p_stance, self.yaw_land))
+                               self.p_stance, self.yaw_land, (self.reanchor_ticks,)))
 
     @staticmethod
     def from_vector(x: np.ndarray) -> "CaptureStepState":  # noqa: D102
@@ -91,7 +103,8 @@ class CaptureStepState:
                                 p_start=np.array(x[3:6], float), p_land=np.array(x[6:9], float),
                                 p_waist_land=np.array(x[9:12], float), tilt_land=np.array(x[12:15], float),
                                 com_rest=np.array(x[15:17], float), waist_offset=np.array(x[17:19], float),
-                                p_stance=np.array(x[19:22], float), yaw_land=np.array(x[22:24], float))
+                                p_stance=np.array(x[19:22], float), yaw_land=np.array(x[22:24], float),
+                                reanchor_ticks=int(round(x[24])))
 
     @property
     def swing_side(self) -> str:
@@ -227,6 +240,12 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
                                 p_start=np.asarray(inp.p_WS[side], float).copy(),
                                 p_land=_landing_origin(gains, xi, omega, side, inp, gains.step_time))
     new.t = state.t + dt
+    if state.phase == LANDED and new.t >= gains.step_reanchor_time:
+        new.phase, new.reanchor_ticks = REANCHOR, 0       # this tick publishes the request
+    elif state.phase == REANCHOR:
+        if state.reanchor_ticks >= 1:
+            return CaptureStepState()  # the references are the new stance since this tick
+        new.reanchor_ticks = state.reanchor_ticks + 1      # the others adopt it this tick
     if state.phase == SWING:
         if new.t < RETARGET_FRACTION * gains.step_time:
             stance = "right" if state.swing_side == "left" else "left"
@@ -285,8 +304,13 @@ def rest_point(xi: np.ndarray, p_WS: dict, R_WS: dict, margin: float) -> np.ndar
     return p + hi * (centroid - p)
 
 
+def landed(state: CaptureStepState) -> bool:
+    """Whether the swing foot is down (landed or being re-anchored)."""
+    return state.phase in (LANDED, REANCHOR)
+
+
 def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_time: float, rest_time: float,
-                      settle_time: float, p_mid: np.ndarray):
+                      settle_time: float, p_WS: dict, R_WS: dict):
     """(R, p) of the map from W to the commanded waist's world after touchdown.
 
     At touchdown it is X_WB_cmd X_WB_meas^-1, so that no leg command jumps. Then its
@@ -296,18 +320,26 @@ def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_tim
     * to above the CoM's rest point ``state.com_rest`` with ``rest_time`` (about 1 /
       omega: the path of a linear inverted pendulum to its capture point with the ZMP
       held there), and from there
-    * to above ``p_mid`` (2, m, W), the middle of the two soles, with the slower
+    * to above the middle of the two soles (``p_WS``, ``R_WS``) with the slower
       ``settle_time`` s, which loads the other foot too
 
-    ("above": plus the waist's offset from the CoM at touchdown, ``state.waist_offset``).
+    ("above": plus ``state.waist_offset``, the waist's offset from the CoM).
     """
     fast, slow = math.exp(-state.t / rest_time), math.exp(-state.t / settle_time)
     R = rotation_matrix(state.tilt_land * math.exp(-state.t / upright_time))
     rest = np.asarray(state.com_rest, float) + state.waist_offset
-    mid = np.asarray(p_mid[:2], float) + state.waist_offset
+    mid = soles_midpoint(p_WS, R_WS) + state.waist_offset
     anchor = state.p_waist_land.copy()
     anchor[:2] = mid + slow * (rest - mid) + fast * (state.p_waist_land[:2] - rest)
     return R, np.asarray(p_WB_cmd) - R @ anchor
+
+
+def off_segment(p: np.ndarray, p_WS: dict, R_WS: dict) -> np.ndarray:
+    """The offset (2, m) from ``p`` to the line through the two sole centres, across it."""
+    c_l, c_r = (p_WS[s][:2] + R_WS[s][:2, :2] @ sole_center(s) for s in SIDE_NAMES)
+    u = (c_r - c_l) / max(float(np.hypot(*(c_r - c_l))), 1e-9)
+    d = c_l - np.asarray(p, float)
+    return d - float(d @ u) * u
 
 
 def soles_midpoint(p_WS: dict, R_WS: dict) -> np.ndarray:

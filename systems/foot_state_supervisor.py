@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from systems.capture_step import REANCHOR_SIZE
 from systems.foot_state_machine import (
     NUM_TWISTS,
     MachineState,
@@ -13,6 +14,7 @@ from systems.foot_state_machine import (
     SupportState,
     SupervisorReason,
     step_machine,
+    sole_centre,
     support_feet,
 )
 
@@ -45,6 +47,10 @@ class FootStateSupervisor(LeafSystem):
         zmp (2): measured ZMP [x, y] (m) in W.
         sole_poses (8): [x, y, z, yaw] of the left then the right sole frame
             in W (m, rad).
+        reanchor (41, optional): [count, q (37), CoM (3, m)], the stabilizer's
+            capture step stance; when the count goes up the machine goes to
+            LBS or RBS (the foot nearer that CoM) with r_ref at that CoM,
+            projected onto the new sole segment (both feet are down).
 
     Output ports:
         support_state (1): SupportState value (CS=0, LBS=1, LS=2, RBS=3, RS=4).
@@ -87,6 +93,7 @@ class FootStateSupervisor(LeafSystem):
             name="foot_normal_forces", size=2)
         self._zmp_port = self.DeclareVectorInputPort(name="zmp", size=2)
         self._sole_poses_port = self.DeclareVectorInputPort(name="sole_poses", size=8)
+        self._reanchor_port = self.DeclareVectorInputPort(name="reanchor", size=REANCHOR_SIZE)
 
         left_support, right_support = support_feet(initial_state)
         self._support_state_index = self.DeclareDiscreteState(
@@ -98,6 +105,7 @@ class FootStateSupervisor(LeafSystem):
         self._reason_index = self.DeclareDiscreteState(
             BasicVector([float(SupervisorReason.NONE)]))
         self._segment_index = self.DeclareDiscreteState(BasicVector([np.nan, 0.0]))
+        self._reanchor_count_index = self.DeclareDiscreteState(1)
 
         self._support_state_port = self.DeclareStateOutputPort(
             "support_state", self._support_state_index)
@@ -123,6 +131,15 @@ class FootStateSupervisor(LeafSystem):
             s=float(s),
             r_ref=np.array(context.get_discrete_state(self._r_ref_index).value()),
             initialised=bool(initialised > 0.5))
+        if self._reanchor_port.HasValue(context):
+            request = self._reanchor_port.Eval(context)
+            if request[0] > context.get_discrete_state(self._reanchor_count_index).value()[0]:
+                # a capture step moved the feet: both are down; r_ref stays where the CoM is
+                # (xBS holds it anywhere on the segment, CS would move it to the middle), the
+                # designated support being the nearer foot
+                machine = MachineState(state=self._nearer_support(request[-3:], self._sole_poses_port.Eval(context)),
+                                       s=np.nan, r_ref=np.array(request[-3:]), initialised=False)
+                discrete_state.set_value(self._reanchor_count_index, request[:1])
         sole_poses = self._sole_poses_port.Eval(context)
         forces = self._foot_normal_forces_port.Eval(context)
         inputs = SupervisorInputs(
@@ -141,6 +158,13 @@ class FootStateSupervisor(LeafSystem):
             [float(outputs.left_is_support), float(outputs.right_is_support)])
         discrete_state.set_value(self._reason_index, [float(outputs.reason)])
         discrete_state.set_value(self._segment_index, [machine.s, 1.0])
+
+    @staticmethod
+    def _nearer_support(com, sole_poses) -> SupportState:
+        c_l = sole_centre(sole_poses[:4], "left")
+        c_r = sole_centre(sole_poses[4:], "right")
+        nearer_left = np.hypot(*(com[:2] - c_l)) <= np.hypot(*(com[:2] - c_r))
+        return SupportState.LBS if nearer_left else SupportState.RBS
 
     def get_operator_twists_input_port(self):
         """Input port operator_twists (36; rad/s, m/s)."""
@@ -161,6 +185,10 @@ class FootStateSupervisor(LeafSystem):
     def get_sole_poses_input_port(self):
         """Input port sole_poses (8: left then right [x, y, z, yaw], m, rad, W)."""
         return self._sole_poses_port
+
+    def get_reanchor_input_port(self):
+        """Input port reanchor (41, optional: [count, q (37), CoM (3)])."""
+        return self._reanchor_port
 
     def get_support_state_output_port(self):
         """Output port support_state (1: SupportState value)."""

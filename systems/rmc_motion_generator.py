@@ -15,6 +15,7 @@ from pydrake.math import RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
+from systems.capture_step import REANCHOR_SIZE
 from systems.humanoid_model import NUM_JOINTS, SOLE_FRAMES, make_reference_plant
 from systems.joystick import TWIST_SIZE
 from systems.rmc import GRAVITY, ResolvedMomentumControl, zmp_from_momentum
@@ -60,6 +61,9 @@ class RmcMotionGenerator(LeafSystem):
       - ``r_ref`` (3, m): CoM reference in W.
       - ``support_feet`` (2): [left, right], 1.0 = support foot (held still), 0.0 = free
         (values > 0.5 count as support).
+      - ``reanchor`` (41, optional): [count, q (37), CoM (3)], the stabilizer's capture
+        step stance; when the count goes up, the tick adopts q as the reference
+        configuration (velocities and momentum zero) instead of integrating.
     Output ports (all from the state; kinematics from one cache entry):
       - ``q_ref`` (30, rad): joint positions in JOINT_NAMES (actuator) order.
       - ``v_ref`` (30, rad/s): joint rates of the last tick.
@@ -99,11 +103,13 @@ class RmcMotionGenerator(LeafSystem):
         self._q_state = self.DeclareDiscreteState(q0)
         self._v_state = self.DeclareDiscreteState(nv)
         self._momentum_state = self.DeclareDiscreteState(9)
+        self._reanchor_count = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period, offset_sec=0.0, update=self._update)
 
         self._target_twists_port = self.DeclareVectorInputPort("target_twists", TWIST_SIZE)
         self._r_ref_port = self.DeclareVectorInputPort("r_ref", 3)
         self._support_feet_port = self.DeclareVectorInputPort("support_feet", 2)
+        self._reanchor_port = self.DeclareVectorInputPort("reanchor", REANCHOR_SIZE)
 
         self._kinematics_cache = self.DeclareCacheEntry(
             description="reference kinematics",
@@ -139,6 +145,16 @@ class RmcMotionGenerator(LeafSystem):
     # -- the tick ------------------------------------------------------------
 
     def _update(self, context, discrete_state) -> None:
+        if self._reanchor_port.HasValue(context):
+            request = self._reanchor_port.Eval(context)
+            if request[0] > context.get_discrete_state(self._reanchor_count).get_value()[0]:
+                q = np.array(request[1:1 + self._q0.size])
+                q[:4] /= np.linalg.norm(q[:4])
+                discrete_state.get_mutable_vector(self._q_state).SetFromVector(q)
+                discrete_state.get_mutable_vector(self._v_state).SetZero()
+                discrete_state.get_mutable_vector(self._momentum_state).SetZero()
+                discrete_state.get_mutable_vector(self._reanchor_count).SetFromVector(request[:1])
+                return
         q = context.get_discrete_state(self._q_state).get_value()
         twists = self._target_twists_port.Eval(context)
         r_ref = self._r_ref_port.Eval(context)
@@ -194,6 +210,9 @@ class RmcMotionGenerator(LeafSystem):
 
     def get_support_feet_input_port(self):
         return self._support_feet_port
+
+    def get_reanchor_input_port(self):
+        return self._reanchor_port
 
     def get_q_ref_output_port(self):
         return self._q_ref_port

@@ -6,13 +6,11 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
-from systems.humanoid_model import ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, make_reference_plant
 from systems import capture_step
-from systems.capture_step import CaptureStepState
+from systems.capture_step import REANCHOR_SIZE, CaptureStepState, rot_z
+from systems.humanoid_model import ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, make_reference_plant
 from systems.leg_ik import leg_ik, rot_x, rot_y
-from systems.capture_step import rot_z
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
-
 
 
 class Stabilizer(LeafSystem):
@@ -29,9 +27,10 @@ class Stabilizer(LeafSystem):
     target in W although the body tips about the stance foot; after touchdown every sole
     goes through ``capture_step.landed_correction`` (continuous at touchdown, then righting
     the body above the middle of the new stance), and the ZMP control's reference is
-    mapped into W the same way. The step lasts until the diagram is reset: the supervisor
-    and the RMC generator keep their old stance (a departure from design.md, where only
-    the operator moves feet).
+    mapped into W the same way. ``step_reanchor_time`` s after touchdown the commanded
+    stance is published on ``reanchor`` for the RMC generator and the supervisor to
+    adopt (a departure from design.md, where only the operator moves feet and the
+    generator integrates its reference alone).
 
     Input ports:
       - ``q_ref`` (30, rad), ``v_ref`` (30, rad/s): the motion generator's joints.
@@ -50,11 +49,14 @@ class Stabilizer(LeafSystem):
     Output ports:
       - ``desired_state`` (60): [q_cmd; v_cmd] for the plant's PD actuators.
       - ``stabilizer_state`` (13): the laws' integrators (see StabilizerState.to_vector).
-      - ``capture_step_state`` (9): the capture step's phase (0 idle, 1 swing, 2 landed),
-        side (0 left, 1 right), time in phase (s), swing start and landing sole origins (m),
-        the measured waist at touchdown (m) and the body's tilt then (rotation vector, rad).
+      - ``capture_step_state`` (25): the capture step (``CaptureStepState.to_vector``):
+        phase (0 idle, 1 swing, 2 landed, 3 re-anchor), side (0 left, 1 right), time in
+        phase (s), swing start and landing sole origins (m), and the touchdown's records.
       - ``zmp_reference`` (2, m): the ZMP reference the ZMP control regulates to, in W:
         ``zmp_ref``, mapped into W after a capture step's touchdown.
+      - ``reanchor`` (41): [count, q (37), CoM (3, m)]: the count goes up by one when a
+        capture step's stance is published as the reference model's configuration q in
+        W (``systems.capture_step`` rule 5); zero before the first.
     """
 
     def __init__(self, gains: StabilizerGains, q0: np.ndarray, period: float = 0.005):
@@ -79,11 +81,13 @@ class Stabilizer(LeafSystem):
         self._zmp_reference_state = self.DeclareDiscreteState(
             self._plant.CalcCenterOfMassPositionInWorld(self._plant_context)[:2])
         self._command_state = self.DeclareDiscreteState(np.r_[q0[7:], np.zeros(n)])
+        self._reanchor_state = self.DeclareDiscreteState(np.zeros(REANCHOR_SIZE))
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period, offset_sec=0.0, update=self._update)
         self._desired_state_port = self.DeclareStateOutputPort("desired_state", self._command_state)
         self._stabilizer_state_port = self.DeclareStateOutputPort("stabilizer_state", self._laws_state)
         self._capture_step_state_port = self.DeclareStateOutputPort("capture_step_state", self._step_state)
         self._zmp_reference_port = self.DeclareStateOutputPort("zmp_reference", self._zmp_reference_state)
+        self._reanchor_port = self.DeclareStateOutputPort("reanchor", self._reanchor_state)
 
     def get_desired_state_output_port(self):
         return self._desired_state_port
@@ -96,6 +100,9 @@ class Stabilizer(LeafSystem):
 
     def get_capture_step_state_output_port(self):
         return self._capture_step_state_port
+
+    def get_reanchor_output_port(self):
+        return self._reanchor_port
 
     @property
     def gains(self) -> StabilizerGains:
@@ -113,42 +120,23 @@ class Stabilizer(LeafSystem):
             wrench={"left": u["wrench_l"], "right": u["wrench_r"]}, zmp=u["zmp"],
             waist_rpy=u["waist_rpy"], waist_rate=u["waist_angular_velocity"],
             R_WS={s: X[s].rotation().matrix() for s in SIDES}, p_WS={s: X[s].translation() for s in SIDES})
-        step_state = CaptureStepState.from_vector(context.get_discrete_state(self._step_state).get_value())
-        step_state = capture_step.update(self._gains, step_state, inputs, u["com"], u["com_velocity"], self._period)
+        previous = CaptureStepState.from_vector(context.get_discrete_state(self._step_state).get_value())
+        step_state = capture_step.update(self._gains, previous, inputs, u["com"], u["com_velocity"], self._period)
         state = StabilizerState.from_vector(context.get_discrete_state(self._laws_state).get_value())
         R_WB = RotationMatrix(Quaternion(q[:4])).matrix()
         swing = step_state.swing_side if step_state.phase != capture_step.IDLE else None
         correction = None
         if swing is not None:
-            inputs.support[swing] = step_state.phase == capture_step.LANDED
-        if step_state.phase == capture_step.LANDED:
-            stance = "right" if swing == "left" else "left"
-            if step_state.t == 0.0:
-                # touchdown: both soles where they really are (the stance sole may have slid
-                # while the body tipped about its edge), the commanded waist against the measured one
-                i, j = 4 * capture_step.SIDE_INDEX[swing], 4 * capture_step.SIDE_INDEX[stance]
-                step_state.p_land[:2] = u["sole_poses"][i:i + 2]
-                step_state.p_stance = np.r_[u["sole_poses"][j:j + 2], inputs.p_WS[stance][2]]
-                step_state.yaw_land = np.array([u["sole_poses"][i + 3], u["sole_poses"][j + 3]])
-            inputs.p_WS[swing], inputs.p_WS[stance] = step_state.p_land, step_state.p_stance
-            inputs.R_WS[swing], inputs.R_WS[stance] = rot_z(step_state.yaw_land[0]), rot_z(step_state.yaw_land[1])
-            if step_state.t == 0.0:
-                R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
-                R_B_now = rot_x(state.phi[0]) @ rot_y(state.phi[1]) @ R_WB
-                step_state.p_waist_land = np.asarray(u["p_waist"], float).copy()
-                step_state.tilt_land = capture_step.rotation_vector(R_B_now @ R_meas.T)
-                xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_land[2])
-                step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS,
-                                                              self._gains.step_rest_margin)
-                step_state.waist_offset = u["p_waist"][:2] - u["com"][:2]
-            correction = capture_step.landed_correction(
-                step_state, q[4:7], self._gains.step_upright_time, self._gains.step_rest_time,
-                self._gains.step_settle_time,
-                capture_step.soles_midpoint(inputs.p_WS, inputs.R_WS))
+            inputs.support[swing] = capture_step.landed(step_state)
+        if capture_step.landed(step_state):
+            if previous.phase == capture_step.SWING:
+                self._touchdown(step_state, u, inputs, rot_x(state.phi[0]) @ rot_y(state.phi[1]) @ R_WB)
+            self._landed_soles(step_state, inputs)
+            correction = self._correction(step_state, q[4:7], inputs)
             # the laws regulate the measured ZMP (W) toward the static ZMP of the commanded
             # stance (computed last tick, below), at touchdown toward the reference mapped into W
             inputs.zmp_ref = (capture_step.to_world(correction, np.r_[u["zmp_ref"], 0.0])[:2]
-                              if step_state.t == 0.0 else
+                              if previous.phase == capture_step.SWING else
                               context.get_discrete_state(self._zmp_reference_state).get_value().copy())
         new = step(self._gains, state, inputs, self._period)
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
@@ -164,12 +152,20 @@ class Stabilizer(LeafSystem):
             soles = {s: (p_c + R_c @ p, R_c @ R) for s, (p, R) in soles.items()}
             # the split stance's legs move the CoM against the reference model's: the static
             # ZMP reference is the CoM of the commanded stance without the ZMP control's dp
-            q_static = q.copy()
-            for s in SIDES:
-                q_static[7:][LEG_SLICES[s]] = leg_ik(s, q[4:7], R_B, *soles[s])
-            self._plant.SetPositions(self._plant_context, q_static)
+            q_static = self._stance_configuration(q, R_B, soles)
             inputs.zmp_ref = capture_step.to_world(
                 correction, self._plant.CalcCenterOfMassPositionInWorld(self._plant_context))[:2]
+            if step_state.t > self._gains.step_reanchor_time - 1.0:
+                # bring the handed-over stance's CoM onto the line through the sole centres,
+                # where the supervisor's reference will be: no r_ref against CoM error for the
+                # generator to correct at once
+                _, com = self._anchor_configuration(q_static, correction, inputs)
+                error = capture_step.off_segment(com[:2], inputs.p_WS, inputs.R_WS)
+                step_state.waist_offset = step_state.waist_offset + (self._period / self._gains.step_rest_time) * error
+            if step_state.phase == capture_step.REANCHOR and step_state.reanchor_ticks == 0:
+                q_W, com = self._anchor_configuration(q_static, correction, inputs)
+                count = context.get_discrete_state(self._reanchor_state).get_value()[0] + 1.0
+                discrete_state.get_mutable_value(self._reanchor_state)[:] = np.concatenate(([count], q_W, com))
         discrete_state.get_mutable_value(self._zmp_reference_state)[:] = inputs.zmp_ref
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
@@ -177,3 +173,59 @@ class Stabilizer(LeafSystem):
         discrete_state.get_mutable_value(self._laws_state)[:] = new.to_vector()
         discrete_state.get_mutable_value(self._step_state)[:] = step_state.to_vector()
         discrete_state.get_mutable_value(self._command_state)[:] = np.concatenate((q_cmd, u["v_ref"]))
+
+    # -- the capture step's touchdown and re-anchoring ---------------------------------------
+
+    def _touchdown(self, step_state: CaptureStepState, u: dict, inputs: StabilizerInputs, R_B) -> None:
+        """Records the touchdown: both soles where they really are (the stance sole may have
+        slid while the body tipped about its edge), the commanded waist against the measured
+        one, and the CoM's rest point."""
+        swing = step_state.swing_side
+        stance = "right" if swing == "left" else "left"
+        i, j = 4 * capture_step.SIDE_INDEX[swing], 4 * capture_step.SIDE_INDEX[stance]
+        step_state.p_land[:2] = u["sole_poses"][i:i + 2]
+        step_state.p_stance = np.r_[u["sole_poses"][j:j + 2], inputs.p_WS[stance][2]]
+        step_state.yaw_land = np.array([u["sole_poses"][i + 3], u["sole_poses"][j + 3]])
+        self._landed_soles(step_state, inputs)
+        R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
+        step_state.p_waist_land = np.asarray(u["p_waist"], float).copy()
+        step_state.tilt_land = capture_step.rotation_vector(R_B @ R_meas.T)
+        xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_land[2])
+        step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS, self._gains.step_rest_margin)
+        step_state.waist_offset = u["p_waist"][:2] - u["com"][:2]
+
+    @staticmethod
+    def _landed_soles(step_state: CaptureStepState, inputs: StabilizerInputs) -> None:
+        swing = step_state.swing_side
+        stance = "right" if swing == "left" else "left"
+        inputs.p_WS[swing], inputs.p_WS[stance] = step_state.p_land, step_state.p_stance
+        inputs.R_WS[swing], inputs.R_WS[stance] = rot_z(step_state.yaw_land[0]), rot_z(step_state.yaw_land[1])
+
+    def _correction(self, step_state: CaptureStepState, p_WB_ref, inputs: StabilizerInputs):
+        g = self._gains
+        return capture_step.landed_correction(step_state, p_WB_ref, g.step_upright_time, g.step_rest_time,
+                                              g.step_settle_time, inputs.p_WS, inputs.R_WS)
+
+    def _stance_configuration(self, q, R_B, soles) -> np.ndarray:
+        """The reference model's q with the legs reaching ``soles`` from the reference waist
+        (the commanded world); left in the reference plant's context."""
+        q_static = q.copy()
+        for s in SIDES:
+            q_static[7:][LEG_SLICES[s]] = leg_ik(s, q[4:7], R_B, *soles[s])
+        self._plant.SetPositions(self._plant_context, q_static)
+        return q_static
+
+    def _anchor_configuration(self, q_static, correction, inputs):
+        """(q, CoM): the commanded stance as a configuration of the reference model in W,
+        the waist mapped into W, the legs reaching the landed soles (without the laws'
+        offsets, which go on acting on top of it)."""
+        R_c, _ = correction
+        p_W = capture_step.to_world(correction, q_static[4:7])
+        R_W = R_c.T @ RotationMatrix(Quaternion(q_static[:4] / np.linalg.norm(q_static[:4]))).matrix()
+        q_W = q_static.copy()
+        q_W[:4] = RotationMatrix(R_W).ToQuaternion().wxyz()
+        q_W[4:7] = p_W
+        for s in SIDES:
+            q_W[7:][LEG_SLICES[s]] = leg_ik(s, p_W, R_W, inputs.p_WS[s], inputs.R_WS[s])
+        self._plant.SetPositions(self._plant_context, q_W)
+        return q_W, self._plant.CalcCenterOfMassPositionInWorld(self._plant_context)

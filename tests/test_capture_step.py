@@ -151,7 +151,7 @@ def test_landed_correction_starts_continuous_then_stops_the_waist_and_settles_it
     def correction(t):
         state.t = t
         return landed_correction(state, p_cmd, times["upright_time"], times["rest_time"],
-                                 times["settle_time"], mid)
+                                 times["settle_time"], p_WS, R_WS)
 
     R, p = correction(0.0)
     # X_cmd X_meas^-1: a sole where it is in W is commanded where the legs already hold it
@@ -206,7 +206,29 @@ def test_state_vector_round_trip():
     s = CaptureStepState(phase=LANDED, side=1, t=0.25, p_start=np.arange(3.0), p_land=np.arange(3.0, 6.0),
                          p_waist_land=np.arange(6.0, 9.0), tilt_land=np.arange(9.0, 12.0),
                          com_rest=np.arange(12.0, 14.0), waist_offset=np.arange(14.0, 16.0),
-                         p_stance=np.arange(16.0, 19.0), yaw_land=np.arange(19.0, 21.0))
+                         p_stance=np.arange(16.0, 19.0), yaw_land=np.arange(19.0, 21.0), reanchor_ticks=1)
     v = s.to_vector()
     assert v.shape == (CaptureStepState.SIZE,)
     np.testing.assert_allclose(CaptureStepState.from_vector(v).to_vector(), v)
+
+
+def test_off_segment_is_the_offset_across_the_line_through_the_sole_centres():
+    p_WS, R_WS = soles(left=(0.35, 0.08))
+    c_l, c_r = centre("left", p_WS), centre("right", p_WS)
+    on_line = c_l + 0.3 * (c_r - c_l)
+    np.testing.assert_allclose(cs.off_segment(on_line, p_WS, R_WS), 0.0, atol=1e-12)
+    normal = np.array([-(c_r - c_l)[1], (c_r - c_l)[0]]) / np.hypot(*(c_r - c_l))
+    np.testing.assert_allclose(cs.off_segment(on_line + 0.02 * normal, p_WS, R_WS), -0.02 * normal, atol=1e-12)
+
+
+def test_landed_hands_over_after_reanchor_time_then_idles_two_ticks_later():
+    g = StabilizerGains()
+    inp = inputs({"left": True, "right": True})
+    state = CaptureStepState(phase=LANDED, side=0, t=g.step_reanchor_time - 0.004)
+    com, v = np.array([0.0, 0.0, 0.76]), np.zeros(3)
+    first = cs.update(g, state, inp, com, v, 0.005)
+    assert first.phase == cs.REANCHOR and first.reanchor_ticks == 0, "this tick publishes the stance"
+    second = cs.update(g, first, inp, com, v, 0.005)
+    assert second.phase == cs.REANCHOR and second.reanchor_ticks == 1, "the others adopt it"
+    assert cs.landed(first) and cs.landed(second)
+    assert cs.update(g, second, inp, com, v, 0.005).phase == IDLE

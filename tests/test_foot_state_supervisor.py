@@ -12,6 +12,7 @@ from systems.foot_state_machine import (
     SupervisorParams,
     SupervisorReason,
     SupportState,
+    sole_centre,
 )
 from systems.foot_state_supervisor import FootStateSupervisor
 
@@ -24,7 +25,7 @@ RIGHT_VX = 6 * 4 + 3
 LEFT_VX = 6 * 5 + 3
 
 INPUT_SIZES = {"operator_twists": 36, "return_to_cs": 1, "foot_normal_forces": 2,
-               "zmp": 2, "sole_poses": 8}
+               "zmp": 2, "sole_poses": 8, "reanchor": 41}
 OUTPUT_SIZES = {"support_state": 1, "r_ref": 3, "gated_twists": 36, "support_feet": 2,
                 "reason": 1}
 
@@ -255,3 +256,29 @@ def test_the_free_foot_stops_short_of_the_support_foot():
 def test_without_clearance_the_free_sole_is_driven_over_the_support_sole():
     result, gaps = _drive_right_foot_inward(0.0)
     assert np.min(gaps) < 0.0                                 # the soles overlap in plan view
+
+
+def test_a_reanchor_request_puts_both_feet_down_with_r_ref_at_its_com():
+    """After a capture step the stabilizer hands over the new stance: from LS the machine
+    goes to the xBS of the foot nearer the CoM, r_ref on the new sole segment at the CoM,
+    once per request count."""
+    system = FootStateSupervisor(PARAMS, R_REF_INITIAL, initial_state=SupportState.LS)
+    context = system.CreateDefaultContext()
+    stepped = np.array([0.0, 0.095, 0.0, 0.0, 0.35, 0.08, 0.0, 0.0])   # right foot ahead, in line
+    fix_inputs(system, context, np.zeros(36), 0.0, [300.0, 270.0], [0.2, 0.09], soles=stepped)
+    c_l, c_r = sole_centre(stepped[:4], "left"), sole_centre(stepped[4:], "right")
+    com = np.r_[c_l + 0.6 * (c_r - c_l), 0.76]
+    request = np.zeros(41)
+    request[0], request[-3:] = 1.0, com
+    system.get_reanchor_input_port().FixValue(context, request)
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    out = outputs_of(system, context)
+    assert out["support_state"][0] == float(SupportState.RBS), "the CoM is nearer the right sole"
+    np.testing.assert_allclose(out["r_ref"][:2], com[:2], atol=1e-9)
+    np.testing.assert_array_equal(out["support_feet"], [1.0, 1.0])
+    # the same count again changes nothing: the operator's commands are back in charge
+    twists = np.zeros(36)
+    twists[RIGHT_VZ] = 0.03
+    fix_inputs(system, context, twists, 0.0, [300.0, 270.0], [0.2, 0.09], soles=stepped)
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    assert np.linalg.norm(outputs_of(system, context)["r_ref"][:2] - com[:2]) > 1e-5

@@ -226,3 +226,23 @@ def test_a_capture_step_catches_a_single_support_push_toward_the_free_foot():
     p_l, p_r = log["p_l_sole"][-1], log["p_r_sole"][-1]
     assert p_l[1] - p_r[1] > 0.16, "the right foot landed beside the left one, not on it"
     assert abs(p_r[2]) < 0.005
+
+
+def test_after_a_capture_step_the_stance_is_handed_to_the_generator_and_the_supervisor():
+    """Three seconds after touchdown the reflex is idle again: the RMC generator's
+    reference model stands where the robot stands, the supervisor has both feet down
+    (xBS) with r_ref at the CoM, and the ZMP sits at the reference ZMP."""
+    ok, result = survives("experiment1", "forward", 50.0, stabilizer=True, settle=5.5)
+    assert ok, result.fall_reason
+    log = result.log
+    phases = log["capture_step_state"][:, 0]
+    assert LANDED in phases and phases[-1] == 0, "stepped, then idle"
+    assert log["support_state"][-1] in ("LBS", "RBS")
+    soles_ref = log["sole_poses_ref"][-1]
+    for i, key in ((0, "p_l_sole"), (4, "p_r_sole")):
+        np.testing.assert_allclose(soles_ref[i:i + 2], log[key][-1][:2], atol=0.01)
+    np.testing.assert_allclose(log["com_ref"][-1][:2], log["com"][-1][:2], atol=0.01)
+    np.testing.assert_allclose(log["r_ref"][-1][:2], log["com_ref"][-1][:2], atol=0.005)
+    late = log["t"] > log["t"][-1] - 0.5
+    err = np.linalg.norm(log["zmp"][late] - log["com_ref"][late][:, :2], axis=1)
+    assert np.max(err) < 0.010

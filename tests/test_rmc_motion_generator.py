@@ -48,7 +48,7 @@ def _simulate(gen, ctx, t):
     return sim
 
 
-PORT_SIZES_IN = {"target_twists": 36, "r_ref": 3, "support_feet": 2}
+PORT_SIZES_IN = {"target_twists": 36, "r_ref": 3, "support_feet": 2, "reanchor": 41}
 PORT_SIZES_OUT = {"q_ref": 30, "v_ref": 30, "desired_state": 60, "base_pose_ref": 7, "waist_rpy_ref": 3,
                   "com_ref": 3, "zmp_ref": 2, "momentum_ref": 6, "sole_poses_ref": 8}
 
@@ -195,3 +195,20 @@ def test_idle_hands_ride_avoid_the_yaw_that_fixed_hands_force(q0):
     ride = _waist_turn_after_com_shift(q0, idle_hands="ride")
     assert hold[2] > 0.05          # Lz = 0 with hands fixed in W yaws the waist
     assert ride[2] < hold[2] / 3
+
+
+def test_a_reanchor_request_replaces_the_reference_configuration_once(gen, q0):
+    ctx, com0 = _context(gen)
+    q_new = q0.copy()
+    q_new[4:7] += [0.2, -0.01, 0.0]          # the whole model 20 cm ahead
+    request = np.zeros(41)
+    request[0], request[1:38], request[38:] = 1.0, q_new, com0 + [0.2, -0.01, 0.0]
+    gen.get_reanchor_input_port().FixValue(ctx, request)
+    gen.get_r_ref_input_port().FixValue(ctx, com0 + [0.2, -0.01, 0.0])
+    ctx.SetDiscreteState(gen.EvalUniquePeriodicDiscreteUpdate(ctx))
+    np.testing.assert_allclose(gen.reference_positions(ctx), q_new, atol=1e-12)
+    np.testing.assert_array_equal(gen.get_v_ref_output_port().Eval(ctx), 0.0)
+    np.testing.assert_allclose(gen.get_com_ref_output_port().Eval(ctx), com0 + [0.2, -0.01, 0.0], atol=1e-9)
+    # the same count again: the generator integrates from there (r_ref is its CoM: it stays)
+    ctx.SetDiscreteState(gen.EvalUniquePeriodicDiscreteUpdate(ctx))
+    np.testing.assert_allclose(gen.reference_positions(ctx)[4:7], q_new[4:7], atol=1e-6)

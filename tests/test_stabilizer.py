@@ -106,7 +106,8 @@ def test_ports(stabilizer):
     assert stabilizer.num_input_ports() == len(INPUTS)
     for name, size in INPUTS.items():
         assert stabilizer.GetInputPort(name).size() == size
-    assert stabilizer.num_output_ports() == 4
+    assert stabilizer.num_output_ports() == 5
+    assert stabilizer.get_reanchor_output_port().size() == 41
     assert stabilizer.get_desired_state_output_port().get_name() == "desired_state"
     assert stabilizer.get_desired_state_output_port().size() == 2 * NUM_JOINTS
     assert stabilizer.get_stabilizer_state_output_port().get_name() == "stabilizer_state"

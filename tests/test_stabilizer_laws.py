@@ -580,7 +580,7 @@ _NUMERIC = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (fl
 
 
 def test_every_numeric_gain_is_checked():
-    assert len(_NUMERIC) == 33
+    assert len(_NUMERIC) == 34
 
 
 @pytest.mark.parametrize("name", _NUMERIC)
