@@ -142,9 +142,11 @@ def _push(args, scenario) -> int:
             back = f"back within 10 mm after {rec:.2f} s" if math.isfinite(rec) else "not back within 10 mm"
             line = f"stood; ZMP error up to {1e3 * np.nanmax(err):.0f} mm, {back}"
             step = result.log.get("capture_step_state")
-            if step is not None and step[-1][0] > 0:
-                side = "left" if step[-1][1] < 0.5 else "right"
-                moved = np.hypot(*(step[-1][6:8] - step[-1][3:5]))
+            landed = [] if step is None else np.flatnonzero(step[:, 0] == 2)   # capture_step.LANDED
+            if len(landed):
+                last = step[landed[-1]]
+                side = "left" if last[1] < 0.5 else "right"
+                moved = np.hypot(*(last[6:8] - last[3:5]))
                 line += f"; a capture step with the {side} foot ({100 * moved:.0f} cm)"
         print(f"  stabilizer {key:3s}: {line}")
     if args.plot:

@@ -37,7 +37,8 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    the waist above the CoM's rest point, the capture point at touchdown kept
    ``step_rest_margin`` inside the new polygon (``step_rest_time``, about 1 / omega:
    the linear inverted pendulum stops at its capture point with its ZMP held on it),
-   and from there above the middle of the two soles (``step_settle_time``). In the last
+   and from there above the middle of the two soles (a quintic blend that ends at rest
+   ``step_settle_time`` s after touchdown, before the hand-over). In the last
    second before the hand-over, the waist's offset from the CoM is steered so that the
    commanded stance's CoM lies on the line through the sole centres, where the
    supervisor's CS reference will be (no jump of r_ref against the CoM). The ZMP control's reference is then the CoM of the commanded stance mapped
@@ -320,17 +321,19 @@ def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_tim
     * to above the CoM's rest point ``state.com_rest`` with ``rest_time`` (about 1 /
       omega: the path of a linear inverted pendulum to its capture point with the ZMP
       held there), and from there
-    * to above the middle of the two soles (``p_WS``, ``R_WS``) with the slower
-      ``settle_time`` s, which loads the other foot too
+    * to above the middle of the two soles (``p_WS``, ``R_WS``) on a quintic blend that
+      ends, at rest, ``settle_time`` s after touchdown (before the stance is handed
+      over); this loads the other foot too
 
     ("above": plus ``state.waist_offset``, the waist's offset from the CoM).
     """
-    fast, slow = math.exp(-state.t / rest_time), math.exp(-state.t / settle_time)
+    fast = math.exp(-state.t / rest_time)
+    settle = 1.0 - _quintic(min(state.t / settle_time, 1.0))
     R = rotation_matrix(state.tilt_land * math.exp(-state.t / upright_time))
     rest = np.asarray(state.com_rest, float) + state.waist_offset
     mid = soles_midpoint(p_WS, R_WS) + state.waist_offset
     anchor = state.p_waist_land.copy()
-    anchor[:2] = mid + slow * (rest - mid) + fast * (state.p_waist_land[:2] - rest)
+    anchor[:2] = mid + settle * (rest - mid) + fast * (state.p_waist_land[:2] - rest)
     return R, np.asarray(p_WB_cmd) - R @ anchor
 
 

@@ -13,6 +13,10 @@ from systems.leg_ik import leg_ik, rot_x, rot_y
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
 
 
+#: A sole carrying more than this (N) after a capture step stands where it is measured.
+LOADED_SOLE = 100.0
+
+
 class Stabilizer(LeafSystem):
     """Body inclination, ZMP and foot adjustment control (``systems/stabilizer_laws.py``
     has every law, with units and clamps).
@@ -131,6 +135,8 @@ class Stabilizer(LeafSystem):
         if capture_step.landed(step_state):
             if previous.phase == capture_step.SWING:
                 self._touchdown(step_state, u, inputs, rot_x(state.phi[0]) @ rot_y(state.phi[1]) @ R_WB)
+            else:
+                self._follow_loaded_soles(step_state, u)
             self._landed_soles(step_state, inputs)
             correction = self._correction(step_state, q[4:7], inputs)
             # the laws regulate the measured ZMP (W) toward the static ZMP of the commanded
@@ -193,6 +199,18 @@ class Stabilizer(LeafSystem):
         xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_land[2])
         step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS, self._gains.step_rest_margin)
         step_state.waist_offset = u["p_waist"][:2] - u["com"][:2]
+
+    def _follow_loaded_soles(self, step_state: CaptureStepState, u: dict) -> None:
+        """A loaded sole's recorded pose follows the measured one (time constant
+        ``step_rest_time``): the legs do not push against where a foot really stands, and
+        at the hand-over the stance is the one the supervisor measures."""
+        a = self._period / self._gains.step_rest_time
+        for side, p, k in ((step_state.swing_side, step_state.p_land, 0),
+                           ("right" if step_state.swing_side == "left" else "left", step_state.p_stance, 1)):
+            if float(u[f"wrench_{side[0]}"][5]) > LOADED_SOLE:
+                i = 4 * capture_step.SIDE_INDEX[side]
+                p[:2] += a * (u["sole_poses"][i:i + 2] - p[:2])
+                step_state.yaw_land[k] += a * (u["sole_poses"][i + 3] - step_state.yaw_land[k])
 
     @staticmethod
     def _landed_soles(step_state: CaptureStepState, inputs: StabilizerInputs) -> None:

@@ -119,8 +119,9 @@ class StabilizerGains:
     step_upright_time: float = 0.3 # [s] after touchdown the body's tilt is righted with this time constant
     step_rest_time: float = 0.28   # [s] ... and the waist carried to its rest point (about 1 / omega)
     step_rest_margin: float = 0.03 # [m] the CoM's rest point after a step: the capture point this far inside
-    step_settle_time: float = 1.5  # [s] ... from there to the middle of the two soles, this time constant
-    step_reanchor_time: float = 3.0  # [s] after touchdown the stance is handed to the generator and supervisor
+    step_settle_time: float = 1.0  # [s] ... from there to the middle of the two soles, at rest after this
+    step_reanchor_time: float = 2.0  # [s] after touchdown the stance is handed to the generator and
+                                     # supervisor, the CoM at rest between the feet
 
     def validate(self) -> None:
         for name, value in vars(self).items():

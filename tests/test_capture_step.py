@@ -146,26 +146,26 @@ def test_landed_correction_starts_continuous_then_stops_the_waist_and_settles_it
                              com_rest=np.array([0.3, 0.02]), waist_offset=offset)
     mid = cs.soles_midpoint(p_WS, R_WS)
     np.testing.assert_allclose(mid, 0.5 * (centre("left", p_WS) + centre("right", p_WS)))
-    times = dict(upright_time=0.3, rest_time=0.28, settle_time=1.5)
+    upright, rest, settle = 0.3, 0.05, 1.0
 
     def correction(t):
         state.t = t
-        return landed_correction(state, p_cmd, times["upright_time"], times["rest_time"],
-                                 times["settle_time"], p_WS, R_WS)
+        return landed_correction(state, p_cmd, upright, rest, settle, p_WS, R_WS)
 
     R, p = correction(0.0)
     # X_cmd X_meas^-1: a sole where it is in W is commanded where the legs already hold it
     np.testing.assert_allclose(R, R_cmd @ R_meas.T, atol=1e-12)
     np.testing.assert_allclose(p, p_cmd - R @ p_meas, atol=1e-12)
-    # after the fast time constants the waist stands above the CoM's rest point ...
-    waist = cs.to_world(correction(2.0), p_cmd)
-    slow = math.exp(-2.0 / 1.5)
-    np.testing.assert_allclose(waist[:2], mid + offset + slow * (state.com_rest - mid), atol=1e-3)
-    np.testing.assert_allclose(correction(2.0)[0], np.eye(3), atol=1e-3)
-    # ... and in the end above the middle of the two soles, upright, at its landing height
-    R, p = correction(30.0)
-    np.testing.assert_allclose(R, np.eye(3), atol=1e-9)
-    np.testing.assert_allclose(cs.to_world((R, p), p_cmd), [*(mid + offset), p_meas[2]], atol=1e-9)
+    # the fast phase over, the waist stands above the CoM's rest point ...
+    np.testing.assert_allclose(cs.to_world(correction(0.5), p_cmd)[:2],
+                               state.com_rest + offset + (1.0 - cs._quintic(0.5)) * 0.0
+                               + cs._quintic(0.5) * (mid - state.com_rest), atol=1e-3)
+    # ... and from the end of the settling on above the middle of the soles, upright, at
+    # its landing height, not moving
+    for t in (settle, 2.0):
+        R, p = correction(t + 20 * upright)
+        np.testing.assert_allclose(R, np.eye(3), atol=1e-9)
+        np.testing.assert_allclose(cs.to_world((R, p), p_cmd), [*(mid + offset), p_meas[2]], atol=1e-6)
 
 
 def test_rest_point_is_the_capture_point_kept_inside_both_soles():

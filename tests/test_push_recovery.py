@@ -184,6 +184,13 @@ def test_ankle_strategy_bound_on_a_slope_counts_both_soles():
     assert ankle_strategy_bound(sloped("standing", 3.0), "lateral") == pytest.approx(flat, rel=0.02)
 
 
+def stepped_side(log) -> int:
+    """The side (0 left, 1 right) of the run's capture step; fails if there was none."""
+    landed = log["capture_step_state"][:, 0] == LANDED
+    assert np.any(landed), "no capture step"
+    return int(log["capture_step_state"][landed][-1][1])
+
+
 @pytest.mark.parametrize("case", ["standing", "experiment1"])
 def test_a_capture_step_survives_a_forward_push_beyond_the_ankle_strategy(case):
     """1.7 times the ankle-strategy bound is more than 1.5 times the largest forward push
@@ -198,8 +205,7 @@ def test_a_capture_step_survives_a_forward_push_beyond_the_ankle_strategy(case):
     ok, result = survives(case, "forward", impulse, stabilizer=True, push_start=0.5, settle=2.5)
     assert ok, result.fall_reason
     log = result.log
-    phase, side = log["capture_step_state"][-1][:2]
-    assert phase == LANDED
+    side = stepped_side(log)
     swing = "lr"[int(side)]
     stance = "rl"[int(side)]
     p_swing, p_stance = log[f"p_{swing}_sole"][-1], log[f"p_{stance}_sole"][-1]
@@ -222,7 +228,7 @@ def test_a_capture_step_catches_a_single_support_push_toward_the_free_foot():
     ok, result = survives("experiment1", "lateral_right", 30.0, stabilizer=True)
     assert ok, result.fall_reason
     log = result.log
-    assert log["capture_step_state"][-1][0] == LANDED and log["capture_step_state"][-1][1] == 1
+    assert stepped_side(log) == 1
     p_l, p_r = log["p_l_sole"][-1], log["p_r_sole"][-1]
     assert p_l[1] - p_r[1] > 0.16, "the right foot landed beside the left one, not on it"
     assert abs(p_r[2]) < 0.005
