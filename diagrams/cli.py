@@ -125,6 +125,7 @@ def _push(args, scenario) -> int:
     """One push without and with the stabilizer: a line each; exit 1 if the stabilized robot fell."""
     import math
     from diagrams import push_recovery as pr
+    from systems.capture_step import LANDED
     push = dict(push_duration=args.push_duration)
     end = 1.5 + args.push_duration
     bound = pr.ankle_strategy_bound(scenario, args.direction, push_duration=args.push_duration)
@@ -142,7 +143,7 @@ def _push(args, scenario) -> int:
             back = f"back within 10 mm after {rec:.2f} s" if math.isfinite(rec) else "not back within 10 mm"
             line = f"stood; ZMP error up to {1e3 * np.nanmax(err):.0f} mm, {back}"
             step = result.log.get("capture_step_state")
-            landed = [] if step is None else np.flatnonzero(step[:, 0] == 2)   # capture_step.LANDED
+            landed = [] if step is None else np.flatnonzero(step[:, 0] == LANDED)
             if len(landed):
                 last = step[landed[-1]]
                 side = "left" if last[1] < 0.5 else "right"
