@@ -270,3 +270,94 @@ def plot_log(log: dict, path: str, *, title: str = "", scenario_name: str = "") 
         finally:
             plt.close(fig)
     return written
+
+
+# ---------------------------------------------------------------- the capture step
+
+def capture_step_figure(log: dict, title: str = ""):
+    """A run with a capture step: the plan view (soles before and after, the swing sole's
+    path, the CoM, its capture point and the measured ZMP from the push on) and, over
+    time, the ZMP error against the stabilizer's reference with the reflex's phases and
+    the foot forces. Raises ValueError if the run has no capture step."""
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon
+
+    from systems.capture_step import LANDED, PHASE_NAMES, SWING
+    from systems.zmp import sole_polygon_in_world
+
+    step = log.get("capture_step_state")
+    if step is None or not np.any(step[:, 0] == SWING):
+        raise ValueError("capture_step_figure: the log has no capture step (capture_step_state never swings)")
+    t = np.asarray(log["t"], float)
+    phase = step[:, 0]
+    first = int(np.flatnonzero(phase == SWING)[0])
+    start = max(first - int(0.2 / max(t[1] - t[0], 1e-9)), 0)
+    swing_side = "left" if step[first, 1] < 0.5 else "right"
+    com = np.asarray(log["com"], float)
+    omega = np.sqrt(9.81 / com[:, 2])
+    v = np.gradient(com[:, :2], t, axis=0)
+    xi = com[:, :2] + v / omega[:, None]
+
+    fig = plt.figure(figsize=(12, 6))
+    plan = fig.add_subplot(1, 2, 1)
+    for k, (when, style) in enumerate(((start, dict(fill=False, ls="--", ec="0.5")),
+                                       (len(t) - 1, dict(fill=True, fc="tab:green", alpha=0.25, ec="tab:green")))):
+        for side in ("left", "right"):
+            key = f"p_{side[0]}_sole"
+            corners = sole_polygon_in_world(side, log[key][when], log[f"rpy_{side[0]}_sole"][when][2])
+            plan.add_patch(Polygon(corners, closed=True, **style,
+                                   label=(("soles before the push" if k == 0 else "soles at the end")
+                                          if side == "left" else None)))
+    key = f"p_{swing_side[0]}_sole"
+    plan.plot(log[key][start:, 0], log[key][start:, 1], color="tab:purple", lw=1.5,
+              label=f"{swing_side} sole origin (swing foot)")
+    plan.plot(com[start:, 0], com[start:, 1], color="k", lw=1.2, label="CoM")
+    plan.plot(xi[start:, 0], xi[start:, 1], color="tab:red", lw=0.8, ls=":", label="capture point")
+    zmp = np.asarray(log["zmp"], float)[start:]
+    plan.plot(zmp[:, 0], zmp[:, 1], ".", ms=2, color="tab:blue", alpha=0.5, label="measured ZMP")
+    landed = np.flatnonzero(phase == LANDED)
+    if len(landed):
+        p_land = step[landed[0], 6:8]
+        plan.plot(*p_land, "x", color="tab:purple", ms=9, mew=2, label="landing point (sole origin)")
+    plan.set_aspect("equal")
+    plan.set_xlabel("x [m]")
+    plan.set_ylabel("y [m]")
+    plan.grid(True, alpha=0.3)
+    plan.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=7)
+    plan.set_title("plan view", fontsize=10)
+
+    err_ax = fig.add_subplot(2, 2, 2)
+    ref = np.asarray(log.get("stabilizer_zmp_ref", log["com_ref"]), float)[:, :2]
+    err = np.linalg.norm(np.asarray(log["zmp"], float) - ref, axis=1)
+    err_ax.plot(t, 1e3 * err, color="tab:blue", lw=1, label="|ZMP - reference|")
+    err_ax.axhline(10.0, color="k", ls="--", lw=0.8, label="10 mm")
+    colours = {SWING: "tab:orange", LANDED: "tab:green", 3: "tab:red"}
+    for code, colour in colours.items():
+        on = phase == code
+        if np.any(on):
+            err_ax.fill_between(t, 0, 1, where=on, color=colour, alpha=0.15,
+                                transform=err_ax.get_xaxis_transform(), label=PHASE_NAMES[code])
+    err_ax.set_ylim(0, min(400.0, 1.1e3 * np.nanmax(err[start:])))
+    _finish(err_ax, "ZMP error [mm]")
+    force_ax = fig.add_subplot(2, 2, 4, sharex=err_ax)
+    _force_panel(force_ax, log)
+    force_ax.set_xlabel("t [s]")
+    err_ax.set_xlim(t[start], t[-1])
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def plot_capture_step(log: dict, path: str, *, title: str = "") -> str:
+    """Saves :func:`capture_step_figure` to ``path``; returns it."""
+    import matplotlib
+    if "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig = capture_step_figure(log, title=title)
+    try:
+        fig.savefig(str(path), dpi=110)
+    finally:
+        plt.close(fig)
+    return str(path)

@@ -140,3 +140,21 @@ def test_plot_log_writes_pngs(tmp_path, scenario, extra):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert sorted(tmp_path.iterdir()) == sorted(expected)
     assert plt.get_fignums() == []   # plot_log closes what it made
+
+
+def test_capture_step_figure(tmp_path):
+    from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
+    from diagrams.push_recovery import push_scenario
+    result = simulate(MakeHumanoidDiagram(push_scenario("experiment1", "forward", 50.0, stabilizer=True,
+                                                        push_start=0.5, settle=1.5)))
+    fig = plotting.capture_step_figure(result.log, title="t")
+    assert isinstance(fig, Figure) and len(fig.axes) == 3
+    labels = fig.axes[0].get_legend_handles_labels()[1]
+    assert "right sole origin (swing foot)" in labels and "landing point (sole origin)" in labels
+    plt.close(fig)
+    out = plotting.plot_capture_step(result.log, tmp_path / "step.png")
+    assert (tmp_path / "step.png").stat().st_size > 20_000 and out.endswith("step.png")
+    no_step = dict(result.log)
+    no_step["capture_step_state"] = np.zeros_like(result.log["capture_step_state"])
+    with pytest.raises(ValueError, match="no capture step"):
+        plotting.capture_step_figure(no_step)
