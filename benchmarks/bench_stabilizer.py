@@ -6,7 +6,8 @@ system, its inputs fixed (one periodic discrete update per AdvanceTo: port evalu
 forward kinematics of the reference soles, the laws, both legs' IK, state write); the
 discrete update alone (``EvalUniquePeriodicDiscreteUpdate``; the system declares no forced
 update, so ``CalcForcedDiscreteVariableUpdate`` would not run it); the laws' ``step``
-alone; and one leg's ``leg_ik``. The inputs are the standing stance with every law
+alone; the capture step's idle check (``capture_step.update``: capture point against the
+support polygon); and one leg's ``leg_ik``. The inputs are the standing stance with every law
 active in double support: the IMU pitched and rolled, the ZMP off its reference, the
 soles pressed off their centres, the reference ZMP toward the left sole.
 """
@@ -20,6 +21,8 @@ from pydrake.systems.analysis import Simulator
 from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import load_scenario
 from systems.humanoid_model import ANKLE_HEIGHT, NUM_JOINTS, SOLE_FRAMES, make_reference_plant, sole_center
+from systems import capture_step
+from systems.capture_step import CaptureStepState
 from systems.leg_ik import leg_ik
 from systems.stabilizer import Stabilizer
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
@@ -41,8 +44,11 @@ def _inputs(plant, q0):
     wrench = {s: np.r_[np.cross(cop[s] - X_WS[s].translation(), [0.0, 0.0, f[s]]), 0.0, 0.0, f[s]]
               for s in SIDES}
     zmp = (f["left"] * cop["left"][:2] + f["right"] * cop["right"][:2]) / weight
-    rpy_ref = RollPitchYaw(plant.GetBodyByName("waist").EvalPoseInWorld(context).rotation()).vector()
-    return {"q_ref": q0[7:], "v_ref": np.zeros(NUM_JOINTS), "base_pose_ref": q0[:7], "waist_rpy_ref": rpy_ref,
+    X_WB = plant.GetBodyByName("waist").EvalPoseInWorld(context)
+    rpy_ref = RollPitchYaw(X_WB.rotation()).vector()
+    sole_poses = np.concatenate([np.r_[X_WS[s].translation(), 0.0] for s in SIDES])
+    return {"p_waist": X_WB.translation(), "com": plant.CalcCenterOfMassPositionInWorld(context),
+            "com_velocity": np.zeros(3), "sole_poses": sole_poses,"q_ref": q0[7:], "v_ref": np.zeros(NUM_JOINTS), "base_pose_ref": q0[:7], "waist_rpy_ref": rpy_ref,
             "zmp_ref": 0.7 * centre["left"][:2] + 0.3 * centre["right"][:2], "support_feet": np.array([1.0, 1.0]),
             "wrench_l": wrench["left"], "wrench_r": wrench["right"], "zmp": zmp,
             "waist_rpy": rpy_ref + [0.01, 0.02, 0.0], "waist_angular_velocity": np.array([0.05, -0.05, 0.0])}, X_WS
@@ -85,6 +91,8 @@ def main():
         waist_rpy=values["waist_rpy"], waist_rate=values["waist_angular_velocity"],
         R_WS={s: X_WS[s].rotation().matrix() for s in SIDES}, p_WS={s: X_WS[s].translation() for s in SIDES})
     laws = _time(lambda: step(gains, state, inp, PERIOD), n)
+    idle = CaptureStepState()
+    capture = _time(lambda: capture_step.update(gains, idle, inp, values["com"], values["com_velocity"], PERIOD), n)
 
     # One leg's IK, on the modified poses of that state.
     R_WB = np.eye(3)
@@ -93,7 +101,8 @@ def main():
 
     med = print_table("Stabilizer", [
         ("full tick (Simulator, LeafSystem)", tick), ("discrete update (Eval...Update)", update),
-        ("laws: step (all four laws)", laws), ("leg_ik (one leg)", ik)], PERIOD)
+        ("laws: step (all four laws)", laws), ("capture step: idle check", capture),
+        ("leg_ik (one leg)", ik)], PERIOD)
     # No target is set for the stabilizer; the RMC generator's 250 us is shown for scale.
     print(f"full tick median: {med:.0f} us = {100 * med / (PERIOD * 1e6):.1f} % of the 5 ms period "
           f"(the RMC generator's target, 250 us, for scale: {'below' if med < 250 else 'above'})")

@@ -63,6 +63,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from systems.humanoid_model import SOLE_X, sole_center
+from systems.stabilizer_laws import support_margin
 from systems.zmp import convex_hull, distance_inside_polygon
 
 GRAVITY = 9.81  # m/s^2
@@ -220,26 +221,27 @@ def _landing_origin(gains, xi, omega, side, inp, time_left) -> np.ndarray:
 def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: np.ndarray,
            dt: float) -> CaptureStepState:
     """One tick of the reflex (``gains``: the StabilizerGains; ``inp``: StabilizerInputs
-    with the reference sole poses). Returns the new state; the input is not modified.
+    with the reference sole poses). Returns the new state (``state`` itself when idle and
+    nothing triggers); the input is not modified.
     The landing point is re-aimed every tick during the first ``retarget_fraction`` of
     the swing (the push may still be acting when the step starts)."""
     if not gains.step:
         return CaptureStepState()
-    new = CaptureStepState.from_vector(state.to_vector())
     if state.phase == IDLE:
         support = inp.support
         if not any(support.values()):
-            return new
+            return state
         stance_sides = [s for s in SIDE_NAMES if support[s]]
-        corners = np.vstack([sole_polygon(s, inp.p_WS[s], inp.R_WS[s]) for s in stance_sides])
         xi, omega = capture_point(com, com_velocity, z_ground=min(inp.p_WS[s][2] for s in stance_sides))
-        if distance_inside_polygon(xi, convex_hull(corners)) > -gains.step_trigger:
-            return new
+        # the hull of the support soles is cached (they stand still for many ticks)
+        if support_margin(xi, inp) > -gains.step_trigger:
+            return state
         fz = {s: float(inp.wrench[s][5]) for s in SIDE_NAMES}
         side = choose_swing_side(xi, support, inp.p_WS, inp.R_WS, fz)
         return CaptureStepState(phase=SWING, side=SIDE_INDEX[side], t=0.0,
                                 p_start=np.asarray(inp.p_WS[side], float).copy(),
                                 p_land=_landing_origin(gains, xi, omega, side, inp, gains.step_time))
+    new = CaptureStepState.from_vector(state.to_vector())
     new.t = state.t + dt
     if state.phase == LANDED and new.t >= gains.step_reanchor_time:
         new.phase, new.reanchor_ticks = REANCHOR, 0       # this tick publishes the request
