@@ -15,6 +15,8 @@ from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, St
 
 #: A sole carrying more than this (N) after a capture step stands where it is measured.
 LOADED_SOLE = 100.0
+#: In this last part (s) before the hand-over the stance's CoM is steered onto the sole line.
+STEER_WINDOW = 1.0
 
 
 class Stabilizer(LeafSystem):
@@ -161,7 +163,7 @@ class Stabilizer(LeafSystem):
             q_static = self._stance_configuration(q, R_B, soles)
             inputs.zmp_ref = capture_step.to_world(
                 correction, self._plant.CalcCenterOfMassPositionInWorld(self._plant_context))[:2]
-            if step_state.t > self._gains.step_reanchor_time - 1.0:
+            if step_state.t > self._gains.step_reanchor_time - STEER_WINDOW:
                 # bring the handed-over stance's CoM onto the line through the sole centres,
                 # where the supervisor's reference will be: no r_ref against CoM error for the
                 # generator to correct at once
