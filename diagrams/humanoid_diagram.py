@@ -183,6 +183,7 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
         supervisor = station.systems["supervisor"]
         builder.Connect(sensors.GetOutputPort("zmp"), overlay.get_zmp_input_port())
         builder.Connect(sensors.GetOutputPort("com"), overlay.get_com_input_port())
+        builder.Connect(sensors.GetOutputPort("com_velocity"), overlay.get_com_velocity_input_port())
         builder.Connect(sensors.GetOutputPort("sole_poses"), overlay.get_sole_poses_input_port())
         builder.Connect(supervisor.get_r_ref_output_port(), overlay.get_r_ref_input_port())
         builder.Connect(supervisor.get_support_feet_output_port(), overlay.get_support_feet_input_port())

@@ -8,10 +8,13 @@ from systems.balance_overlay import (MARK_HEIGHT, POLYGON_EDGE_RGBA, POLYGON_OK_
 SOLES = np.array([0.0, 0.095, 0.0, 0.0, 0.0, -0.095, 0.0, 0.0])   # left, right [x, y, z, yaw]
 COM = np.array([0.0125, 0.0, 0.76])
 R_REF = np.array([0.0125, 0.02, 0.76])
+COM_VELOCITY = np.array([0.3, 0.0, 0.0])
+OMEGA = np.sqrt(9.81 / COM[2])
 
 
 def test_double_support_polygon_is_the_hull_of_both_soles():
     g = overlay_geometry([0.0125, 0.0], COM, R_REF, SOLES, [1.0, 1.0])
+    np.testing.assert_allclose(g.capture_point, [0.0125, 0.0, MARK_HEIGHT])   # at rest: below the CoM
     xy = g.polygon[:-1, :2]
     assert len(xy) == 4                                         # the two soles' outer corners
     assert xy[:, 0].min() == pytest.approx(-0.11) and xy[:, 0].max() == pytest.approx(0.135)
@@ -65,6 +68,7 @@ def drawn():
     overlay = BalanceOverlay(meshcat, edge_margin=0.01)
     context = overlay.CreateDefaultContext()
     overlay.get_com_input_port().FixValue(context, COM)
+    overlay.get_com_velocity_input_port().FixValue(context, COM_VELOCITY)
     overlay.get_r_ref_input_port().FixValue(context, R_REF)
     overlay.get_sole_poses_input_port().FixValue(context, SOLES)
     overlay.get_support_feet_input_port().FixValue(context, [1.0, 0.0])
@@ -73,12 +77,15 @@ def drawn():
 
 def test_publish_places_the_marks(drawn):
     meshcat, overlay, context = drawn
-    assert set(meshcat.objects) == {overlay.path("zmp"), overlay.path("com"), overlay.path("r_ref")}
+    assert set(meshcat.objects) == {overlay.path(n) for n in ("zmp", "com", "r_ref", "capture_point")}
     overlay.get_zmp_input_port().FixValue(context, [0.0125, 0.085])      # the left sole's centre
     overlay.ForcedPublish(context)
     np.testing.assert_allclose(meshcat.transforms[overlay.path("zmp")], [0.0125, 0.085, MARK_HEIGHT])
     np.testing.assert_allclose(meshcat.transforms[overlay.path("com")], COM)
     np.testing.assert_allclose(meshcat.transforms[overlay.path("r_ref")], [0.0125, 0.02, MARK_HEIGHT])
+    # the capture point, c + v / omega on the ground plane: 0.3 m/s forward puts it 8.5 cm ahead
+    np.testing.assert_allclose(meshcat.transforms[overlay.path("capture_point")],
+                               [0.0125 + 0.3 / OMEGA, 0.0, MARK_HEIGHT])
     assert meshcat.properties[(overlay.path("zmp"), "visible")] is True
     vertices, faces, rgba = meshcat.meshes[overlay.path("support_polygon")]
     assert vertices.shape == (3, 4) and rgba == POLYGON_OK_RGBA    # the left sole, filled
@@ -119,6 +126,6 @@ def test_the_diagram_draws_it_in_meshcat():
     overlay = station.systems["balance_overlay"]
     result = simulate(station)
     assert not result.fell
-    for name in ("zmp", "com", "com_line", "r_ref", "support_polygon"):
+    for name in ("zmp", "com", "com_line", "r_ref", "capture_point", "support_polygon"):
         assert meshcat.HasPath(overlay.path(name)), name
     assert "balance_overlay" not in {s.get_name() for s in MakeHumanoidDiagram(scenario).diagram.GetSystems()}
