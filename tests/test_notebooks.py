@@ -112,3 +112,6 @@ def test_push_recovery_notebook(tmp_path, monkeypatch):
     assert "CS forward 20.0 N s, stabilizer off: survived" in out, out
     assert "CS forward 20.0 N s, stabilizer on: survived" in out, out
     assert "this push is 0.66 x the ankle bound" in out, out
+    # and its capture step section: 1.5 x the unstabilized limit, caught by a step
+    assert "50.7 N s forward in CS, stabilizer on: stood" in out, out
+    assert "no capture step" not in out, out
