@@ -31,7 +31,8 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
 4. Landed (at the end of the swing, or earlier once the swing sole carries more than
    ``contact_force``): both soles are taken where the sensors say they are (the stance
    sole may have slid while the body tipped about its edge) and both are support soles
-   for every law of the stabilizer until the robot is reset. The map from W to the
+   for every law of the stabilizer until the hand-over (5); a loaded sole's recorded
+   pose follows the measured one. The map from W to the
    commanded waist's world (:func:`landed_correction`) starts at the measured body pose,
    so that no joint command jumps, then rights the body (``step_upright_time``), carries
    the waist above the CoM's rest point, the capture point at touchdown kept
@@ -41,12 +42,14 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    ``step_settle_time`` s after touchdown, before the hand-over). In the last
    second before the hand-over, the waist's offset from the CoM is steered so that the
    commanded stance's CoM lies on the line through the sole centres, where the
-   supervisor's CS reference will be (no jump of r_ref against the CoM). The ZMP control's reference is then the CoM of the commanded stance mapped
-   into W.
+   supervisor's reference will be (no jump of r_ref against the CoM). The ZMP control's
+   reference is the ZMP of that planned path: the commanded stance's CoM mapped into W,
+   minus its planned acceleration over omega^2 (:func:`landed_acceleration`).
 5. Re-anchor (``step_reanchor_time`` s after touchdown): the stabilizer publishes the
    commanded stance as a configuration of the reference model in W (``reanchor``: a
    count, q, its CoM); the RMC generator adopts it as its reference configuration and
-   the supervisor returns to CS with r_ref at that CoM, at the next tick; one tick later
+   the supervisor goes to LBS or RBS (both feet down, the nearer one designated) with
+   r_ref at that CoM, at the next tick; one tick later
    the reflex is idle again and the references are the new stance: the operator can go
    on, and another push can be caught.
 
@@ -337,6 +340,22 @@ def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_tim
     anchor = state.p_waist_land.copy()
     anchor[:2] = mid + settle * (rest - mid) + fast * (state.p_waist_land[:2] - rest)
     return R, np.asarray(p_WB_cmd) - R @ anchor
+
+
+def landed_acceleration(state: CaptureStepState, rest_time: float, settle_time: float,
+                        p_WS: dict, R_WS: dict) -> np.ndarray:
+    """The horizontal acceleration (2, m/s^2) of the waist's path of
+    :func:`landed_correction` at ``state.t``: the CoM's planned acceleration, whose ZMP
+    (c - c'' / omega^2) is the ZMP control's reference after touchdown. During the stop
+    the path is the linear inverted pendulum's with its ZMP on the rest point, so that
+    reference is the rest point itself."""
+    t = state.t
+    rest = np.asarray(state.com_rest, float) + state.waist_offset
+    mid = soles_midpoint(p_WS, R_WS) + state.waist_offset
+    s = min(t / settle_time, 1.0)
+    q2 = (60.0 * s - 180.0 * s * s + 120.0 * s ** 3) / settle_time ** 2 if s < 1.0 else 0.0
+    fast2 = math.exp(-t / rest_time) / rest_time ** 2
+    return -q2 * (rest - mid) + fast2 * (state.p_waist_land[:2] - rest)
 
 
 def off_segment(p: np.ndarray, p_WS: dict, R_WS: dict) -> np.ndarray:

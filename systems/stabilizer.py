@@ -161,8 +161,13 @@ class Stabilizer(LeafSystem):
             # the split stance's legs move the CoM against the reference model's: the static
             # ZMP reference is the CoM of the commanded stance without the ZMP control's dp
             q_static = self._stance_configuration(q, R_B, soles)
-            inputs.zmp_ref = capture_step.to_world(
-                correction, self._plant.CalcCenterOfMassPositionInWorld(self._plant_context))[:2]
+            com = capture_step.to_world(correction, self._plant.CalcCenterOfMassPositionInWorld(self._plant_context))
+            # ... moved by the planned CoM acceleration: the ZMP of the planned path
+            g = self._gains
+            accel = capture_step.landed_acceleration(step_state, g.step_rest_time, g.step_settle_time,
+                                                     inputs.p_WS, inputs.R_WS)
+            omega2 = capture_step.GRAVITY / max(com[2] - step_state.p_stance[2], 0.1)
+            inputs.zmp_ref = com[:2] - accel / omega2
             if step_state.t > self._gains.step_reanchor_time - STEER_WINDOW:
                 # bring the handed-over stance's CoM onto the line through the sole centres,
                 # where the supervisor's reference will be: no r_ref against CoM error for the

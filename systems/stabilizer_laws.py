@@ -61,8 +61,8 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    capture point of the measured CoM leaves the support polygon by ``step_trigger``, a
    foot is put down where the linear inverted pendulum predicts it at the end of a
    ``step_time`` swing. Laws 1-4 cannot survive such a push: the ZMP cannot leave the
-   polygon. The Stabilizer applies it (it owns the sole poses); the supervisor and the
-   RMC generator do not know of it.
+   polygon. The Stabilizer applies it (it owns the sole poses) and hands the new stance
+   to the RMC generator and the supervisor ``step_reanchor_time`` s after touchdown.
 """
 import functools
 from dataclasses import dataclass, field

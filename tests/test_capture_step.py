@@ -232,3 +232,26 @@ def test_landed_hands_over_after_reanchor_time_then_idles_two_ticks_later():
     assert second.phase == cs.REANCHOR and second.reanchor_ticks == 1, "the others adopt it"
     assert cs.landed(first) and cs.landed(second)
     assert cs.update(g, second, inp, com, v, 0.005).phase == IDLE
+
+
+def test_landed_acceleration_is_the_second_derivative_of_the_waist_path():
+    p_WS, R_WS = soles(left=(0.35, 0.08))
+    state = CaptureStepState(phase=LANDED, p_waist_land=np.array([0.2, 0.01, 0.75]), tilt_land=np.zeros(3),
+                             com_rest=np.array([0.3, 0.02]), waist_offset=np.array([0.004, -0.003]))
+    rest, settle, h = 0.28, 1.0, 1e-4
+
+    def waist(t):
+        state.t = t
+        return cs.to_world(landed_correction(state, np.zeros(3), 0.3, rest, settle, p_WS, R_WS), np.zeros(3))[:2]
+
+    for t in (0.05, 0.3, 0.7, 1.5):
+        numeric = (waist(t + h) - 2.0 * waist(t) + waist(t - h)) / h ** 2
+        state.t = t
+        np.testing.assert_allclose(cs.landed_acceleration(state, rest, settle, p_WS, R_WS), numeric,
+                                   rtol=1e-3, atol=1e-3)
+    # right after touchdown the path is the pendulum's stop: its ZMP is the rest point
+    state.t = 0.0
+    omega2 = 1.0 / rest ** 2
+    c0 = state.p_waist_land[:2] - state.waist_offset
+    np.testing.assert_allclose(c0 - cs.landed_acceleration(state, rest, settle, p_WS, R_WS) / omega2,
+                               state.com_rest, atol=1e-9)
