@@ -10,7 +10,7 @@ from diagrams.push_recovery import (ankle_strategy_bound, lip_push_bound, max_su
                                     plot_zmp_error, push_scenario, push_table, sloped, survives,
                                     zmp_recovery_time)
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
-from diagrams.scenario import load_scenario, validate_scenario
+from diagrams.scenario import Disturbance, load_scenario, validate_scenario
 from systems.capture_step import LANDED
 from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_world
 
@@ -252,3 +252,16 @@ def test_after_a_capture_step_the_stance_is_handed_to_the_generator_and_the_supe
     late = log["t"] > log["t"][-1] - 0.5
     err = np.linalg.norm(log["zmp"][late] - log["com_ref"][late][:, :2], axis=1)
     assert np.max(err) < 0.010
+
+
+def test_after_the_hand_over_a_second_push_is_caught_by_a_second_step():
+    """The reflex is idle again after the hand-over: a 75 N s push 3 s after the first
+    (50 N s) is caught by a second capture step from the new stance."""
+    scenario = push_scenario("standing", "forward", 50.0, stabilizer=True, settle=4.0)
+    scenario.disturbances.append(Disturbance(start=5.0, end=5.1, body="waist", force=[750.0, 0.0, 0.0]))
+    result = simulate(MakeHumanoidDiagram(scenario))
+    assert not result.fell, result.fall_reason
+    t, phase = result.log["t"], result.log["capture_step_state"][:, 0]
+    swings = t[1:][np.diff((phase == 1).astype(int)) == 1]
+    assert len(swings) == 2 and swings[0] < 1.7 and 5.0 < swings[1] < 6.0, swings
+    assert phase[(t > 3.9) & (t < 5.0)].max() == 0, "idle between the two pushes"
