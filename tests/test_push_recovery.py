@@ -12,6 +12,7 @@ from diagrams.push_recovery import (ankle_strategy_bound, lip_push_bound, max_su
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import Disturbance, load_scenario, validate_scenario
 from systems.capture_step import LANDED
+from systems.joystick import OperatorEntry
 from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_world
 
 
@@ -265,3 +266,23 @@ def test_after_the_hand_over_a_second_push_is_caught_by_a_second_step():
     swings = t[1:][np.diff((phase == 1).astype(int)) == 1]
     assert len(swings) == 2 and swings[0] < 1.7 and 5.0 < swings[1] < 6.0, swings
     assert phase[(t > 3.9) & (t < 5.0)].max() == 0, "idle between the two pushes"
+
+
+def test_after_the_hand_over_the_operator_drives_the_robot_from_its_new_stance():
+    """A capture step in CS puts the left foot 34 cm ahead; after the hand-over (RBS, the
+    rear foot designated) the operator lifts the front foot: r_ref moves onto the rear
+    foot (the lift waits meanwhile), RBS -> RS, and the foot rises while the rear foot
+    stands still."""
+    scenario = push_scenario("standing", "forward", 50.0, stabilizer=True, settle=11.0)
+    scenario.operator = [OperatorEntry(start=4.5, end=12.0, target="left_foot", mode="translate",
+                                       lever=[0.0, 0.0, 1.0])]
+    result = simulate(MakeHumanoidDiagram(scenario))
+    assert not result.fell, result.fall_reason
+    log = result.log
+    states = [s for i, s in enumerate(log["support_state"]) if i == 0 or s != log["support_state"][i - 1]]
+    assert states == ["CS", "RBS", "RS"], states
+    after = log["t"] > 4.0
+    p_r = log["p_r_sole"][after]
+    assert np.max(np.abs(p_r - p_r[0])) < 0.003, "the support foot did not move"
+    assert log["p_l_sole"][-1][2] > 0.10, "the front foot is up"
+    np.testing.assert_allclose(log["r_ref"][-1][:2], log["com_ref"][-1][:2], atol=0.01)
