@@ -21,13 +21,17 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
 
        xi_T = p + (xi - p) * exp(omega * step_time)
 
-   plus ``step_overshoot`` m along xi - p (so that xi ends inside the new sole). The
-   swing sole's centre is put there, with its distance from the stance sole's centre
-   limited to ``max_step_length`` m and its lateral distance kept at least
-   ``min_step_width`` m on its own side (no crossing).
+   plus ``step_overshoot`` m along xi - p (so that xi ends inside the new sole), re-aimed
+   every tick during the first ``RETARGET_FRACTION`` of the swing. The swing sole's
+   centre is put there, its distance from the stance sole's centre limited to
+   ``max_step_length`` m; beside the stance sole its lateral distance is kept at least
+   ``min_step_width`` m on its own side, ahead of or behind it the sole lands clear of
+   it and at most in line with it (a tandem step; never crossing over).
 3. Swing (``step_time`` s): the sole origin moves on a quintic blend from where it was
-   to the landing point, raised by ``step_height`` * sin(pi s) and ending
-   ``step_press`` m below the stance sole's height; its orientation is kept.
+   to the landing point (horizontally done at ``HORIZONTAL_FRACTION`` of the swing, so
+   that the foot comes down vertically), raised by ``step_height`` * sin(pi s) and
+   ending ``step_press`` m below the stance sole's height; its orientation is kept. A
+   swing sole loaded past ``contact_force`` after mid-swing lands where it is.
 4. Landed (at the end of the swing, or earlier once the swing sole carries more than
    ``contact_force``): both soles are taken where the sensors say they are (the stance
    sole may have slid while the body tipped about its edge) and both are support soles
