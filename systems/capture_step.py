@@ -69,8 +69,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from systems.humanoid_model import SOLE_X, sole_center
-from systems.stabilizer_laws import support_margin
+from systems.humanoid_model import SOLE_X, sole_center, sole_corners
+from systems.stabilizer_laws import SIDES, support_margin
 from systems.zmp import convex_hull, distance_inside_polygon
 
 GRAVITY = 9.81  # m/s^2
@@ -80,7 +80,6 @@ PHASE_NAMES = {IDLE: "idle", SWING: "swing", LANDED: "landed", REANCHOR: "re-anc
 #: The re-anchor request: [count, q (37: the reference model's positions in W), CoM (3, m)].
 REANCHOR_SIZE = 41
 SIDE_INDEX = {"left": 0, "right": 1}
-SIDE_NAMES = ("left", "right")
 
 
 @dataclass
@@ -117,7 +116,7 @@ class CaptureStepState:
 
     @property
     def swing_side(self) -> str:
-        return SIDE_NAMES[self.side]
+        return SIDES[self.side]
 
 
 def capture_point(com: np.ndarray, com_velocity: np.ndarray, z_ground: float = 0.0) -> tuple[np.ndarray, float]:
@@ -144,16 +143,20 @@ def nearest_point_in_polygon(p: np.ndarray, corners: np.ndarray) -> np.ndarray:
 
 def sole_polygon(side: str, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
     """``side``'s sole polygon (4x2, m, W) from its origin and orientation."""
-    from systems.humanoid_model import sole_corners
     return np.asarray(p_WS[:2]) + sole_corners(side) @ R_WS[:2, :2].T
+
+
+def sole_centre(side: str, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
+    """``side``'s sole centre (2, m, W) from its origin and orientation."""
+    return np.asarray(p_WS[:2]) + R_WS[:2, :2] @ sole_center(side)
 
 
 def choose_swing_side(xi: np.ndarray, support: dict, p_WS: dict, R_WS: dict, fz: dict) -> str:
     """The foot to step with (see the module docstring, rule 1)."""
-    free = [s for s in SIDE_NAMES if not support[s]]
+    free = [s for s in SIDES if not support[s]]
     if len(free) == 1:
         return free[0]
-    centres = {s: p_WS[s][:2] + R_WS[s][:2, :2] @ sole_center(s) for s in SIDE_NAMES}
+    centres = {s: sole_centre(s, p_WS[s], R_WS[s]) for s in SIDES}
     mid = 0.5 * (centres["left"] + centres["right"])
     across = centres["left"] - centres["right"]
     lateral = float((xi - mid) @ across) / float(across @ across)
@@ -174,7 +177,7 @@ def landing_point(xi: np.ndarray, omega: float, side: str, stance: str, p_WS: di
     if norm > 1e-9:
         xi_T = xi_T + overshoot * out / norm
     R = R_WS[stance][:2, :2]
-    c_stance = p_WS[stance][:2] + R @ sole_center(stance)
+    c_stance = sole_centre(stance, p_WS[stance], R_WS[stance])
     local = R.T @ (xi_T - c_stance)              # in the stance sole's axes
     length = float(np.hypot(*local))
     if length > max_length:
@@ -238,12 +241,12 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         support = inp.support
         if not any(support.values()):
             return state
-        stance_sides = [s for s in SIDE_NAMES if support[s]]
+        stance_sides = [s for s in SIDES if support[s]]
         xi, omega = capture_point(com, com_velocity, z_ground=min(inp.p_WS[s][2] for s in stance_sides))
         # the hull of the support soles is cached (they stand still for many ticks)
         if support_margin(xi, inp) > -gains.step_trigger:
             return state
-        fz = {s: float(inp.wrench[s][5]) for s in SIDE_NAMES}
+        fz = {s: float(inp.wrench[s][5]) for s in SIDES}
         side = choose_swing_side(xi, support, inp.p_WS, inp.R_WS, fz)
         return CaptureStepState(phase=SWING, side=SIDE_INDEX[side], t=0.0,
                                 p_start=np.asarray(inp.p_WS[side], float).copy(),
@@ -298,7 +301,7 @@ def rest_point(xi: np.ndarray, p_WS: dict, R_WS: dict, margin: float) -> np.ndar
     """Where the CoM comes to rest after touchdown (2, m, W): the capture point, kept
     ``margin`` m inside the hull of both soles (the linear inverted pendulum stops at
     its capture point when the ZMP stays there)."""
-    hull = convex_hull(np.vstack([sole_polygon(s, p_WS[s], R_WS[s]) for s in SIDE_NAMES]))
+    hull = convex_hull(np.vstack([sole_polygon(s, p_WS[s], R_WS[s]) for s in SIDES]))
     p = np.asarray(xi, float)
     if distance_inside_polygon(p, hull) >= margin:
         return p.copy()
@@ -364,7 +367,7 @@ def landed_acceleration(state: CaptureStepState, rest_time: float, settle_time: 
 
 def off_segment(p: np.ndarray, p_WS: dict, R_WS: dict) -> np.ndarray:
     """The offset (2, m) from ``p`` to the line through the two sole centres, across it."""
-    c_l, c_r = (p_WS[s][:2] + R_WS[s][:2, :2] @ sole_center(s) for s in SIDE_NAMES)
+    c_l, c_r = (sole_centre(s, p_WS[s], R_WS[s]) for s in SIDES)
     u = (c_r - c_l) / max(float(np.hypot(*(c_r - c_l))), 1e-9)
     d = c_l - np.asarray(p, float)
     return d - float(d @ u) * u
@@ -372,7 +375,7 @@ def off_segment(p: np.ndarray, p_WS: dict, R_WS: dict) -> np.ndarray:
 
 def soles_midpoint(p_WS: dict, R_WS: dict) -> np.ndarray:
     """The midpoint (2, m, W) of the two sole centres."""
-    return 0.5 * sum(p_WS[s][:2] + R_WS[s][:2, :2] @ sole_center(s) for s in SIDE_NAMES)
+    return 0.5 * (sole_centre("left", p_WS["left"], R_WS["left"]) + sole_centre("right", p_WS["right"], R_WS["right"]))
 
 
 def to_world(correction, p_cmd: np.ndarray) -> np.ndarray:
