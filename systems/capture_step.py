@@ -97,13 +97,14 @@ class CaptureStepState:
     p_stance: np.ndarray = field(default_factory=lambda: np.zeros(3))   # stance sole origin at touchdown (m, W)
     yaw_land: np.ndarray = field(default_factory=lambda: np.zeros(2))   # [swing, stance] sole yaw at touchdown (rad)
     reanchor_ticks: int = 0     # ticks spent re-anchoring
+    crouch: float = 0.0         # how far the waist is lowered after touchdown (m)
 
-    SIZE = 25
+    SIZE = 26
 
     def to_vector(self) -> np.ndarray:
         return np.concatenate(((self.phase, self.side, self.t), self.p_start, self.p_land,
                                self.p_waist_land, self.tilt_land, self.com_rest, self.waist_offset,
-                               self.p_stance, self.yaw_land, (self.reanchor_ticks,)))
+                               self.p_stance, self.yaw_land, (self.reanchor_ticks, self.crouch)))
 
     @staticmethod
     def from_vector(x: np.ndarray) -> "CaptureStepState":  # noqa: D102
@@ -112,7 +113,7 @@ class CaptureStepState:
                                 p_waist_land=np.array(x[9:12], float), tilt_land=np.array(x[12:15], float),
                                 com_rest=np.array(x[15:17], float), waist_offset=np.array(x[17:19], float),
                                 p_stance=np.array(x[19:22], float), yaw_land=np.array(x[22:24], float),
-                                reanchor_ticks=int(round(x[24])))
+                                reanchor_ticks=int(round(x[24])), crouch=float(x[25]))
 
     @property
     def swing_side(self) -> str:
@@ -337,7 +338,8 @@ def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_tim
       ends, at rest, ``settle_time`` s after touchdown (before the stance is handed
       over); this loads the other foot too
 
-    ("above": plus ``state.waist_offset``, the waist's offset from the CoM).
+    ("above": plus ``state.waist_offset``, the waist's offset from the CoM). On the same
+    quintic the waist comes down by ``state.crouch`` (:func:`crouch_for_reach`).
     """
     fast = math.exp(-state.t / rest_time)
     settle = 1.0 - _quintic(min(state.t / settle_time, 1.0))
@@ -346,7 +348,28 @@ def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_tim
     mid = soles_midpoint(p_WS, R_WS) + state.waist_offset
     anchor = state.p_waist_land.copy()
     anchor[:2] = mid + settle * (rest - mid) + fast * (state.p_waist_land[:2] - rest)
+    anchor[2] -= (1.0 - settle) * state.crouch
     return R, np.asarray(p_WB_cmd) - R @ anchor
+
+
+def crouch_for_reach(p_WS: dict, R_WS: dict, waist_height: float, *, reach: float = 0.95,
+                     max_crouch: float = 0.12) -> float:
+    """How far (m) to lower the waist, ``waist_height`` m above the soles, so that either
+    leg reaches its sole with the waist above the *other* sole's centre, its hip-to-ankle
+    distance at most ``reach`` of thigh plus shank: after a long step the operator may
+    move the CoM onto either foot and lift the other (at most ``max_crouch``)."""
+    from models.make_humanoid import ANKLE_HEIGHT, HIP_Y, HIP_Z, SHANK, THIGH
+    longest = reach * (THIGH + SHANK)
+    h = waist_height + HIP_Z - ANKLE_HEIGHT
+    need = 0.0
+    for side, other in (("left", "right"), ("right", "left")):
+        sign = 1.0 if side == "left" else -1.0
+        hip = sole_centre(other, p_WS[other], R_WS[other]) + R_WS[other][:2, :2] @ np.array([0.0, sign * HIP_Y])
+        d = float(np.hypot(*(np.asarray(p_WS[side][:2]) - hip)))
+        if d >= longest:
+            return max_crouch
+        need = max(need, h - math.sqrt(longest ** 2 - d ** 2))
+    return min(max(need, 0.0), max_crouch)
 
 
 def landed_acceleration(state: CaptureStepState, rest_time: float, settle_time: float,

@@ -206,6 +206,8 @@ class Stabilizer(LeafSystem):
         xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_land[2])
         step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS, self._gains.step_rest_margin)
         step_state.waist_offset = u["p_waist"][:2] - u["com"][:2]
+        step_state.crouch = capture_step.crouch_for_reach(
+            inputs.p_WS, inputs.R_WS, float(u["p_waist"][2]) - min(p[2] for p in inputs.p_WS.values()))
 
     def _follow_loaded_soles(self, step_state: CaptureStepState, u: dict) -> None:
         """A loaded sole's recorded pose follows the measured one (time constant
