@@ -255,3 +255,21 @@ def test_landed_acceleration_is_the_second_derivative_of_the_waist_path():
     c0 = state.p_waist_land[:2] - state.waist_offset
     np.testing.assert_allclose(c0 - cs.landed_acceleration(state, rest, settle, p_WS, R_WS) / omega2,
                                state.com_rest, atol=1e-9)
+
+
+def test_crouch_gives_either_leg_its_reach_with_the_waist_over_the_other_sole():
+    from models.make_humanoid import ANKLE_HEIGHT, HIP_Y, HIP_Z, SHANK, THIGH
+    waist = 0.7275
+    p_WS, R_WS = soles()
+    assert cs.crouch_for_reach(p_WS, R_WS, waist) == 0.0, "side by side: every leg reaches"
+    p_WS, R_WS = soles(left=(0.34, 0.055))
+    crouch = cs.crouch_for_reach(p_WS, R_WS, waist)
+    assert 0.03 < crouch < 0.12
+    # with the waist over one sole, the other leg's hip-to-ankle distance; the longer of
+    # the two is then just 0.95 of the leg
+    h = waist - crouch + HIP_Z - ANKLE_HEIGHT
+    d_left = np.hypot(*(p_WS["left"][:2] - (centre("right", p_WS) + [0.0, HIP_Y])))
+    d_right = np.hypot(*(p_WS["right"][:2] - (centre("left", p_WS) - [0.0, HIP_Y])))
+    assert max(np.hypot(d_left, h), np.hypot(d_right, h)) == pytest.approx(0.95 * (THIGH + SHANK), abs=1e-9)
+    p_WS, _ = soles(left=(1.0, 0.1))
+    assert cs.crouch_for_reach(p_WS, R_WS, waist) == 0.12, "out of reach: the most it lowers"
