@@ -261,6 +261,8 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
         # after a capture step the stabilizer hands the new stance to the generator and the supervisor
         builder.Connect(stabilizer.get_reanchor_output_port(), rmc.get_reanchor_input_port())
         builder.Connect(stabilizer.get_reanchor_output_port(), supervisor.get_reanchor_input_port())
+        builder.Connect(stabilizer.get_capture_step_state_output_port(),
+                        supervisor.get_capture_step_state_input_port())
         station.systems["stabilizer"] = stabilizer
         extra_logs["stabilizer_state"] = stabilizer.get_stabilizer_state_output_port()
         extra_logs["capture_step_state"] = stabilizer.get_capture_step_state_output_port()

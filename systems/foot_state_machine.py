@@ -124,6 +124,7 @@ class SupervisorReason(enum.IntEnum):
     FOOT_Z_COMMANDS_CANCEL = 16
     FREE_FOOT_LANDING = 17
     FREE_FOOT_CLEARANCE = 18
+    CAPTURE_STEP = 19
 
 
 _R = SupervisorReason
@@ -157,6 +158,7 @@ REASON_TEXT = {
     _R.FOOT_Z_COMMANDS_CANCEL: "foot z commands cancel: no support side chosen",
     _R.FREE_FOOT_LANDING: "touchdown: free foot slowed to the landing speed near the ground",
     _R.FREE_FOOT_CLEARANCE: "free foot held off the support foot: closer motion refused",
+    _R.CAPTURE_STEP: "capture step: foot commands and r_ref held until the stabilizer hands over the new stance",
 }
 """Human-readable text of each reason, as stored in logs ("" for NONE)."""
 
@@ -236,6 +238,9 @@ class SupervisorInputs:
         zmp: (2,) measured ZMP x, y (m) in W.
         left_sole: (4,) left sole pose [x, y, z, yaw] (m, rad) in W.
         right_sole: (4,) right sole pose [x, y, z, yaw] (m, rad) in W.
+        capture_step: True while the stabilizer's capture step moves the feet
+            (from its trigger to its hand-over): the machine holds its state and
+            r_ref and passes no foot command.
     """
 
     twists: np.ndarray
@@ -245,6 +250,7 @@ class SupervisorInputs:
     zmp: np.ndarray
     left_sole: np.ndarray
     right_sole: np.ndarray
+    capture_step: bool = False
 
 
 @dataclasses.dataclass
@@ -408,6 +414,16 @@ def step_machine(params: SupervisorParams, machine: MachineState,
     Returns the new state and this tick's outputs; ``machine`` is not modified.
     """
     twists = np.asarray(inputs.twists, dtype=float).reshape(NUM_TWISTS)
+    if inputs.capture_step and machine.initialised:
+        gated = twists.copy()
+        for foot in ("left", "right"):
+            gated[_FOOT_SLICE[foot]] = 0.0
+        left_support, right_support = support_feet(machine.state)
+        reason = SupervisorReason.CAPTURE_STEP
+        return machine, SupervisorOutputs(state=machine.state, r_ref=np.array(machine.r_ref, float),
+                                          gated_twists=gated, left_is_support=left_support,
+                                          right_is_support=right_support, reason=reason,
+                                          detail=REASON_TEXT[reason])
     c_l = sole_centre(inputs.left_sole, "left")
     c_r = sole_centre(inputs.right_sole, "right")
     segment = c_r - c_l

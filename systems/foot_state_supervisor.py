@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from systems.capture_step import REANCHOR_SIZE
+from systems.capture_step import REANCHOR_SIZE, CaptureStepState
 from systems.foot_state_machine import (
     NUM_TWISTS,
     MachineState,
@@ -47,6 +47,9 @@ class FootStateSupervisor(LeafSystem):
         zmp (2): measured ZMP [x, y] (m) in W.
         sole_poses (8): [x, y, z, yaw] of the left then the right sole frame
             in W (m, rad).
+        capture_step_state (26, optional): the stabilizer's capture step
+            (``CaptureStepState.to_vector``); while its phase is not idle the
+            machine holds (reason CAPTURE_STEP).
         reanchor (41, optional): [count, q (37), CoM (3, m)], the stabilizer's
             capture step stance; when the count goes up the machine goes to
             LBS or RBS (the foot nearer that CoM) with r_ref at that CoM,
@@ -94,6 +97,8 @@ class FootStateSupervisor(LeafSystem):
         self._zmp_port = self.DeclareVectorInputPort(name="zmp", size=2)
         self._sole_poses_port = self.DeclareVectorInputPort(name="sole_poses", size=8)
         self._reanchor_port = self.DeclareVectorInputPort(name="reanchor", size=REANCHOR_SIZE)
+        self._capture_step_port = self.DeclareVectorInputPort(name="capture_step_state",
+                                                              size=CaptureStepState.SIZE)
 
         left_support, right_support = support_feet(initial_state)
         self._support_state_index = self.DeclareDiscreteState(
@@ -147,7 +152,9 @@ class FootStateSupervisor(LeafSystem):
             return_to_cs=bool(self._return_to_cs_port.Eval(context)[0] > 0.5),
             fz_l=forces[0], fz_r=forces[1],
             zmp=self._zmp_port.Eval(context),
-            left_sole=sole_poses[:4], right_sole=sole_poses[4:])
+            left_sole=sole_poses[:4], right_sole=sole_poses[4:],
+            capture_step=bool(self._capture_step_port.HasValue(context)
+                              and self._capture_step_port.Eval(context)[0] > 0.5))
         machine, outputs = step_machine(self._params, machine, inputs, self._period_sec)
 
         discrete_state.set_value(self._support_state_index, [float(outputs.state)])
@@ -185,6 +192,10 @@ class FootStateSupervisor(LeafSystem):
     def get_sole_poses_input_port(self):
         """Input port sole_poses (8: left then right [x, y, z, yaw], m, rad, W)."""
         return self._sole_poses_port
+
+    def get_capture_step_state_input_port(self):
+        """Input port capture_step_state (26, optional: the stabilizer's capture step)."""
+        return self._capture_step_port
 
     def get_reanchor_input_port(self):
         """Input port reanchor (41, optional: [count, q (37), CoM (3)])."""

@@ -55,7 +55,7 @@ class Stabilizer(LeafSystem):
     Output ports:
       - ``desired_state`` (60): [q_cmd; v_cmd] for the plant's PD actuators.
       - ``stabilizer_state`` (13): the laws' integrators (see StabilizerState.to_vector).
-      - ``capture_step_state`` (25): the capture step (``CaptureStepState.to_vector``):
+      - ``capture_step_state`` (26): the capture step (``CaptureStepState.to_vector``):
         phase (0 idle, 1 swing, 2 landed, 3 re-anchor), side (0 left, 1 right), time in
         phase (s), swing start and landing sole origins (m), and the touchdown's records.
       - ``zmp_reference`` (2, m): the ZMP reference the ZMP control regulates to, in W:

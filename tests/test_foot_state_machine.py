@@ -1,6 +1,7 @@
 """Transitions 1-10, refusals and invariants of the section III-B state machine."""
 
 import collections
+import dataclasses
 import math
 
 import numpy as np
@@ -622,3 +623,21 @@ def test_foot_clearance_zero_passes_a_closing_command():
     toward = twist(right_foot_vy=FULL)
     out = m.step(inputs(toward, fz_r=UNLOADED, zmp=C_L, right_sole=RIGHT_SOLE + [0, 0.025, 0.03, 0]), DT)
     assert foot(out, "right")[4] == FULL                  # 5 mm gap, no clearance asked
+
+
+def test_a_capture_step_holds_the_machine():
+    """While the stabilizer's capture step moves the feet, the machine keeps its state and
+    r_ref, passes no foot command (other targets pass) and says why; afterwards it goes on."""
+    m = machine_at(SupportState.LS, C_L)
+    r_ref = m.machine.r_ref.copy()
+    cmd = twist(right_foot_vx=FULL, right_foot_vz=-FULL, torso_vx=0.02)
+    held = dataclasses.replace(inputs(cmd, fz_r=400.0), capture_step=True)
+    for _ in range(10):
+        out = m.step(held, DT)
+        assert out.state == SupportState.LS, "no touchdown transition while the reflex steps"
+        assert out.reason == SupervisorReason.CAPTURE_STEP and "capture step" in out.detail
+        assert_feet_zero(out)
+        assert out.gated_twists[6 * TARGETS.index("torso") + 3] == 0.02
+    np.testing.assert_array_equal(m.machine.r_ref, r_ref)
+    out = m.step(inputs(cmd, fz_r=400.0), DT)
+    assert out.state == SupportState.LBS, "the operator's down command lands the loaded foot (T5)"

@@ -14,6 +14,7 @@ from systems.foot_state_machine import (
     SupportState,
     sole_centre,
 )
+from systems.capture_step import CaptureStepState
 from systems.foot_state_supervisor import FootStateSupervisor
 
 DT = 0.005
@@ -25,7 +26,7 @@ RIGHT_VX = 6 * 4 + 3
 LEFT_VX = 6 * 5 + 3
 
 INPUT_SIZES = {"operator_twists": 36, "return_to_cs": 1, "foot_normal_forces": 2,
-               "zmp": 2, "sole_poses": 8, "reanchor": 41}
+               "zmp": 2, "sole_poses": 8, "reanchor": 41, "capture_step_state": CaptureStepState.SIZE}
 OUTPUT_SIZES = {"support_state": 1, "r_ref": 3, "gated_twists": 36, "support_feet": 2,
                 "reason": 1}
 

@@ -244,6 +244,8 @@ def test_after_a_capture_step_the_stance_is_handed_to_the_generator_and_the_supe
     log = result.log
     phases = log["capture_step_state"][:, 0]
     assert LANDED in phases and phases[-1] == 0, "stepped, then idle"
+    # meanwhile the supervisor held the operator's foot commands, and said why
+    assert all(r.startswith("capture step") for r in log["supervisor_reason"][phases == LANDED][1:])
     assert log["support_state"][-1] in ("LBS", "RBS")
     soles_ref = log["sole_poses_ref"][-1]
     for i, key in ((0, "p_l_sole"), (4, "p_r_sole")):
