@@ -69,9 +69,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from systems.humanoid_model import SOLE_X, sole_center, sole_corners
+from systems.humanoid_model import SOLE_X, sole_center
 from systems.stabilizer_laws import SIDES, support_margin
-from systems.zmp import convex_hull, distance_inside_polygon
+from systems.zmp import convex_hull, distance_inside_polygon, sole_centre, sole_polygon
 
 GRAVITY = 9.81  # m/s^2
 
@@ -140,16 +140,6 @@ def nearest_point_in_polygon(p: np.ndarray, corners: np.ndarray) -> np.ndarray:
         if d < best_d:
             best, best_d = q, d
     return best
-
-
-def sole_polygon(side: str, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
-    """``side``'s sole polygon (4x2, m, W) from its origin and orientation."""
-    return np.asarray(p_WS[:2]) + sole_corners(side) @ R_WS[:2, :2].T
-
-
-def sole_centre(side: str, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
-    """``side``'s sole centre (2, m, W) from its origin and orientation."""
-    return np.asarray(p_WS[:2]) + R_WS[:2, :2] @ sole_center(side)
 
 
 def choose_swing_side(xi: np.ndarray, support: dict, p_WS: dict, R_WS: dict, fz: dict) -> str:

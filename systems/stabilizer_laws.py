@@ -69,10 +69,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center, sole_corners
+from systems.humanoid_model import SOLE_X, SOLE_Y
 from systems.leg_ik import rot_x, rot_y
 from systems.scalar import clamp
-from systems.zmp import convex_hull, distance_inside_polygon
+from systems.zmp import convex_hull, distance_inside_polygon, sole_centre, sole_polygon
 
 SIDES = ("left", "right")
 
@@ -191,7 +191,7 @@ def _support_hull(soles: tuple) -> np.ndarray:
     stand still for many ticks while the hull costs tens of microseconds in Python."""
     if not soles:
         return np.zeros((0, 2))
-    corners = np.vstack([np.array(sole[1:3]) + sole_corners(sole[0]) @ np.array(sole[3:]).reshape(2, 2).T
+    corners = np.vstack([sole_polygon(sole[0], np.array(sole[1:3]), np.array(sole[3:]).reshape(2, 2))
                          for sole in soles])
     return convex_hull(corners)
 
@@ -215,7 +215,7 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains"):
     kept ``edge_margin`` inside the sole's edges (the ankle yields only when the sole
     is about to roll over an edge).
     """
-    centres = {s: inp.p_WS[s][:2] + inp.R_WS[s][:2, :2] @ sole_center(s) for s in SIDES}
+    centres = {s: sole_centre(s, inp.p_WS[s], inp.R_WS[s]) for s in SIDES}
     fz = {s: max(float(inp.wrench[s][5]), 0.0) for s in SIDES}
     f_total = fz["left"] + fz["right"]
     cop_local, force = {}, {s: 0.0 for s in SIDES}

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from systems.humanoid_model import sole_corners
+from systems.humanoid_model import sole_center, sole_corners
 
 
 def shift_wrench(wrench_about_A: np.ndarray, p_WA: np.ndarray, p_WB: np.ndarray) -> np.ndarray:
@@ -40,6 +40,17 @@ def sole_polygon_in_world(side: str, p_WS: np.ndarray, yaw: float) -> np.ndarray
     c, s = np.cos(yaw), np.sin(yaw)
     R = np.array([[c, -s], [s, c]])
     return sole_corners(side) @ R.T + np.asarray(p_WS)[:2]
+
+
+def sole_polygon(side: str, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
+    """Corners (4x2, m, W) of ``side``'s sole polygon for a sole at ``p_WS`` with orientation
+    ``R_WS`` (its 2x2 top-left block: the sole's plan-view rotation)."""
+    return np.asarray(p_WS[:2]) + sole_corners(side) @ np.asarray(R_WS)[:2, :2].T
+
+
+def sole_centre(side: str, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
+    """Centre (2, m, W) of ``side``'s sole polygon for a sole at ``p_WS`` with orientation ``R_WS``."""
+    return np.asarray(p_WS[:2]) + np.asarray(R_WS)[:2, :2] @ sole_center(side)
 
 
 def distance_inside_polygon(p: np.ndarray, corners: np.ndarray) -> float:

@@ -11,7 +11,7 @@ from systems.capture_step import (IDLE, LANDED, SWING, CaptureStepState, capture
 from systems.humanoid_model import SOLE_X, sole_center
 from systems.leg_ik import rot_x, rot_y
 from systems.stabilizer_laws import StabilizerGains, StabilizerInputs
-from systems.zmp import convex_hull, distance_inside_polygon
+from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon
 
 G = 9.81
 SOLE_LENGTH = SOLE_X[1] - SOLE_X[0]
@@ -174,7 +174,7 @@ def test_rest_point_is_the_capture_point_kept_inside_both_soles():
     np.testing.assert_allclose(cs.rest_point(inside, p_WS, R_WS, 0.03), inside)
     beyond = centre("left", p_WS) + [0.3, 0.0]
     rest = cs.rest_point(beyond, p_WS, R_WS, 0.03)
-    hull = convex_hull(np.vstack([cs.sole_polygon(s, p_WS[s], R_WS[s]) for s in ("left", "right")]))
+    hull = convex_hull(np.vstack([sole_polygon(s, p_WS[s], R_WS[s]) for s in ("left", "right")]))
     assert distance_inside_polygon(rest, hull) == pytest.approx(0.03, abs=1e-4)
     assert rest[0] < beyond[0]
 

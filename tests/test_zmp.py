@@ -66,3 +66,16 @@ def test_distance_to_edge_along_a_ray():
     assert distance_to_edge_along([2.0, 0.5], [1.0, 0.0], square) == pytest.approx(0.0)
     with pytest.raises(ValueError, match="outside"):
         distance_to_edge_along([3.0, 0.5], [1.0, 0.0], square)
+
+
+def test_sole_polygon_and_centre_from_a_rotation():
+    from systems.humanoid_model import sole_center
+    from systems.zmp import sole_centre, sole_polygon, sole_polygon_in_world
+    yaw = 0.3
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    p = np.array([0.2, -0.1, 0.0])
+    for side in ("left", "right"):
+        np.testing.assert_allclose(sole_polygon(side, p, R), sole_polygon_in_world(side, p, yaw), atol=1e-12)
+        np.testing.assert_allclose(sole_centre(side, p, R), sole_polygon(side, p, R).mean(axis=0), atol=1e-12)
+        np.testing.assert_allclose(sole_centre(side, p, np.eye(3)), p[:2] + sole_center(side))
