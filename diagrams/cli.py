@@ -125,7 +125,7 @@ def _push(args, scenario) -> int:
     """One push without and with the stabilizer: a line each; exit 1 if the stabilized robot fell."""
     import math
     from diagrams import push_recovery as pr
-    from systems.capture_step import LANDED
+    from systems.capture_step import LANDED, CaptureStepState
     push = dict(push_duration=args.push_duration)
     end = 1.5 + args.push_duration
     bound = pr.ankle_strategy_bound(scenario, args.direction, push_duration=args.push_duration)
@@ -145,10 +145,9 @@ def _push(args, scenario) -> int:
             step = result.log.get("capture_step_state")
             landed = [] if step is None else np.flatnonzero(step[:, 0] == LANDED)
             if len(landed):
-                last = step[landed[-1]]
-                side = "left" if last[1] < 0.5 else "right"
-                moved = np.hypot(*(last[6:8] - last[3:5]))
-                line += f"; a capture step with the {side} foot ({100 * moved:.0f} cm)"
+                last = CaptureStepState.from_vector(step[landed[-1]])
+                moved = np.hypot(*(last.p_land[:2] - last.p_start[:2]))
+                line += f"; a capture step with the {last.swing_side} foot ({100 * moved:.0f} cm)"
         print(f"  stabilizer {key:3s}: {line}")
     if args.plot:
         pr.plot_zmp_error(scenario, args.direction, args.impulse, args.plot, **push)

@@ -282,7 +282,7 @@ def capture_step_figure(log: dict, title: str = ""):
     import matplotlib.pyplot as plt
     from matplotlib.patches import Polygon
 
-    from systems.capture_step import LANDED, PHASE_NAMES, SWING
+    from systems.capture_step import GRAVITY, LANDED, PHASE_NAMES, SWING, CaptureStepState
     from systems.zmp import sole_polygon_in_world
 
     step = log.get("capture_step_state")
@@ -292,9 +292,9 @@ def capture_step_figure(log: dict, title: str = ""):
     phase = step[:, 0]
     first = int(np.flatnonzero(phase == SWING)[0])
     start = max(first - int(0.2 / max(t[1] - t[0], 1e-9)), 0)
-    swing_side = "left" if step[first, 1] < 0.5 else "right"
+    swing_side = CaptureStepState.from_vector(step[first]).swing_side
     com = np.asarray(log["com"], float)
-    omega = np.sqrt(9.81 / com[:, 2])
+    omega = np.sqrt(GRAVITY / com[:, 2])
     v = np.gradient(com[:, :2], t, axis=0)
     xi = com[:, :2] + v / omega[:, None]
 
@@ -317,7 +317,7 @@ def capture_step_figure(log: dict, title: str = ""):
     plan.plot(zmp[:, 0], zmp[:, 1], ".", ms=2, color="tab:blue", alpha=0.5, label="measured ZMP")
     landed = np.flatnonzero(phase == LANDED)
     if len(landed):
-        p_land = step[landed[0], 6:8]
+        p_land = CaptureStepState.from_vector(step[landed[0]]).p_land[:2]
         plan.plot(*p_land, "x", color="tab:purple", ms=9, mew=2, label="landing point (sole origin)")
     plan.set_aspect("equal")
     plan.set_xlabel("x [m]")
