@@ -119,6 +119,15 @@ class CaptureStepState:
     def swing_side(self) -> str:
         return SIDES[self.side]
 
+    @property
+    def stance_side(self) -> str:
+        return other_side(self.swing_side)
+
+
+def other_side(side: str) -> str:
+    """The other foot: ``right`` for ``left`` and the reverse."""
+    return "right" if side == "left" else "left"
+
 
 def capture_point(com: np.ndarray, com_velocity: np.ndarray, z_ground: float = 0.0) -> tuple[np.ndarray, float]:
     """(xi (2, m), omega (1/s)) of the linear inverted pendulum at the measured CoM."""
@@ -211,7 +220,7 @@ def through_measured_waist(p_WB_cmd, R_WB_cmd, p_WB_meas, R_WB_meas, p_WS_target
 
 
 def _landing_origin(gains, xi, omega, side, inp, time_left) -> np.ndarray:
-    stance = "right" if side == "left" else "left"
+    stance = other_side(side)
     centre = landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
                            overshoot=gains.step_overshoot, max_length=gains.max_step_length,
                            min_width=gains.min_step_width)
@@ -252,8 +261,7 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         new.reanchor_ticks = state.reanchor_ticks + 1      # the others adopt it this tick
     if state.phase == SWING:
         if new.t < RETARGET_FRACTION * gains.step_time:
-            stance = "right" if state.swing_side == "left" else "left"
-            xi, omega = capture_point(com, com_velocity, z_ground=inp.p_WS[stance][2])
+            xi, omega = capture_point(com, com_velocity, z_ground=inp.p_WS[state.stance_side][2])
             new.p_land = _landing_origin(gains, xi, omega, state.swing_side, inp, gains.step_time - new.t)
         touched = (new.t > 0.5 * gains.step_time
                    and float(inp.wrench[state.swing_side][5]) > gains.contact_force)
@@ -334,12 +342,18 @@ def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_tim
     fast = math.exp(-state.t / rest_time)
     settle = 1.0 - _quintic(min(state.t / settle_time, 1.0))
     R = rotation_matrix(state.tilt_land * math.exp(-state.t / upright_time))
-    rest = np.asarray(state.com_rest, float) + state.waist_offset
-    mid = soles_midpoint(p_WS, R_WS) + state.waist_offset
+    rest, mid = _waist_path_ends(state, p_WS, R_WS)
     anchor = state.p_waist_land.copy()
     anchor[:2] = mid + settle * (rest - mid) + fast * (state.p_waist_land[:2] - rest)
     anchor[2] -= (1.0 - settle) * state.crouch
     return R, np.asarray(p_WB_cmd) - R @ anchor
+
+
+def _waist_path_ends(state: CaptureStepState, p_WS: dict, R_WS: dict):
+    """(rest, mid) (2, m, W): the waist above the CoM's rest point and above the middle of
+    the two soles, the two ends of its path after touchdown."""
+    return (np.asarray(state.com_rest, float) + state.waist_offset,
+            soles_midpoint(p_WS, R_WS) + state.waist_offset)
 
 
 def crouch_for_reach(p_WS: dict, R_WS: dict, waist_height: float, *, reach: float = 0.95,
@@ -370,8 +384,7 @@ def landed_acceleration(state: CaptureStepState, rest_time: float, settle_time: 
     the path is the linear inverted pendulum's with its ZMP on the rest point, so that
     reference is the rest point itself."""
     t = state.t
-    rest = np.asarray(state.com_rest, float) + state.waist_offset
-    mid = soles_midpoint(p_WS, R_WS) + state.waist_offset
+    rest, mid = _waist_path_ends(state, p_WS, R_WS)
     s = min(t / settle_time, 1.0)
     q2 = (60.0 * s - 180.0 * s * s + 120.0 * s ** 3) / settle_time ** 2 if s < 1.0 else 0.0
     fast2 = math.exp(-t / rest_time) / rest_time ** 2

@@ -135,11 +135,11 @@ class Stabilizer(LeafSystem):
         if swing is not None:
             inputs.support[swing] = capture_step.landed(step_state)
         if capture_step.landed(step_state):
-            if previous.phase == capture_step.SWING:
+            if previous.phase == capture_step.SWING:    # records the soles into inputs too
                 self._touchdown(step_state, u, inputs, rot_x(state.phi[0]) @ rot_y(state.phi[1]) @ R_WB)
             else:
                 self._follow_loaded_soles(step_state, u)
-            self._landed_soles(step_state, inputs)
+                self._landed_soles(step_state, inputs)
             correction = self._correction(step_state, q[4:7], inputs)
             # the laws regulate the measured ZMP (W) toward the static ZMP of the commanded
             # stance (computed last tick, below), at touchdown toward the reference mapped into W
@@ -193,8 +193,7 @@ class Stabilizer(LeafSystem):
         """Records the touchdown: both soles where they really are (the stance sole may have
         slid while the body tipped about its edge), the commanded waist against the measured
         one, and the CoM's rest point."""
-        swing = step_state.swing_side
-        stance = "right" if swing == "left" else "left"
+        swing, stance = step_state.swing_side, step_state.stance_side
         i, j = 4 * capture_step.SIDE_INDEX[swing], 4 * capture_step.SIDE_INDEX[stance]
         step_state.p_land[:2] = u["sole_poses"][i:i + 2]
         step_state.p_stance = np.r_[u["sole_poses"][j:j + 2], inputs.p_WS[stance][2]]
@@ -215,7 +214,7 @@ class Stabilizer(LeafSystem):
         at the hand-over the stance is the one the supervisor measures."""
         a = self._period / self._gains.step_rest_time
         for side, p, k in ((step_state.swing_side, step_state.p_land, 0),
-                           ("right" if step_state.swing_side == "left" else "left", step_state.p_stance, 1)):
+                           (step_state.stance_side, step_state.p_stance, 1)):
             if float(u[f"wrench_{side[0]}"][5]) > LOADED_SOLE:
                 i = 4 * capture_step.SIDE_INDEX[side]
                 p[:2] += a * (u["sole_poses"][i:i + 2] - p[:2])
@@ -223,8 +222,7 @@ class Stabilizer(LeafSystem):
 
     @staticmethod
     def _landed_soles(step_state: CaptureStepState, inputs: StabilizerInputs) -> None:
-        swing = step_state.swing_side
-        stance = "right" if swing == "left" else "left"
+        swing, stance = step_state.swing_side, step_state.stance_side
         inputs.p_WS[swing], inputs.p_WS[stance] = step_state.p_land, step_state.p_stance
         inputs.R_WS[swing], inputs.R_WS[stance] = rot_z(step_state.yaw_land[0]), rot_z(step_state.yaw_land[1])
 
