@@ -70,10 +70,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from systems.humanoid_model import SOLE_X, sole_center
+from systems.rmc import GRAVITY
 from systems.stabilizer_laws import SIDES, support_margin
 from systems.zmp import convex_hull, distance_inside_polygon, sole_centre, sole_polygon
-
-GRAVITY = 9.81  # m/s^2
 
 IDLE, SWING, LANDED, REANCHOR = 0, 1, 2, 3
 PHASE_NAMES = {IDLE: "idle", SWING: "swing", LANDED: "landed", REANCHOR: "re-anchor"}
