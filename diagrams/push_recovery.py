@@ -38,9 +38,9 @@ import numpy as np
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, SimulationResult, simulate
 from diagrams.scenario import Disturbance, Scenario, load_scenario
 from systems.humanoid_model import SOLE_FRAMES
+from systems.rmc import GRAVITY
 from systems.zmp import convex_hull, distance_to_edge_along, sole_polygon_in_world
 
-GRAVITY = 9.81             # m/s^2
 #: A sole the stance lifts by more than this is not a support (m).
 SUPPORT_HEIGHT = 0.005
 
