@@ -407,9 +407,3 @@ def to_world(correction, p_cmd: np.ndarray) -> np.ndarray:
     """A point of the commanded waist's world (m) in W, through ``correction`` = (R, p)."""
     R, p = correction
     return R.T @ (np.asarray(p_cmd, float) - p)
-
-
-def rot_z(yaw: float) -> np.ndarray:
-    """Rotation matrix about z by ``yaw`` rad."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

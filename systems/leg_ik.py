@@ -24,6 +24,12 @@ def rot_y(a: float) -> np.ndarray:
     return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
 
 
+def rot_z(a: float) -> np.ndarray:
+    """Rotation matrix about z by ``a`` rad."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 def leg_ik(side: str, p_WB: np.ndarray, R_WB: np.ndarray, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
     """Joint angles (6, rad: hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll).
 

@@ -7,9 +7,9 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
 from systems import capture_step
-from systems.capture_step import REANCHOR_SIZE, CaptureStepState, rot_z
+from systems.capture_step import REANCHOR_SIZE, CaptureStepState
 from systems.humanoid_model import ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, make_reference_plant
-from systems.leg_ik import leg_ik, rot_x, rot_y
+from systems.leg_ik import leg_ik, rot_x, rot_y, rot_z
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
 
 

@@ -127,10 +127,6 @@ def test_through_the_measured_waist_puts_the_sole_on_its_world_target():
     np.testing.assert_allclose(same[0], p_target)
 
 
-def test_rot_z():
-    np.testing.assert_allclose(cs.rot_z(0.3)[:2, :2], [[math.cos(0.3), -math.sin(0.3)], [math.sin(0.3), math.cos(0.3)]])
-
-
 def test_rotation_vector_round_trip():
     for v in (np.zeros(3), np.array([0.0, 0.2, 0.0]), np.array([0.1, -0.3, 0.05])):
         np.testing.assert_allclose(rotation_vector(rotation_matrix(v)), v, atol=1e-12)

@@ -27,3 +27,9 @@ def test_ik_inverts_forward_kinematics(plant, seed):
 def test_out_of_reach_stretches_the_knee():
     sol = leg_ik("left", np.array([0, 0.095, 1.0]), np.eye(3), np.array([0, 0.095, 0]), np.eye(3))
     assert sol[3] == 0.0 and np.all(np.isfinite(sol))
+
+
+def test_rot_z():
+    from systems.leg_ik import rot_z
+    np.testing.assert_allclose(rot_z(0.3)[:2, :2], [[np.cos(0.3), -np.sin(0.3)], [np.sin(0.3), np.cos(0.3)]])
+    np.testing.assert_allclose(rot_z(0.3)[2], [0.0, 0.0, 1.0])
