@@ -44,11 +44,13 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    the linear inverted pendulum stops at its capture point with its ZMP held on it),
    and from there above the middle of the two soles (a quintic blend that ends at rest
    ``step_settle_time`` s after touchdown, before the hand-over). In the last
-   second before the hand-over, the waist's offset from the CoM is steered so that the
-   commanded stance's CoM lies on the line through the sole centres, where the
-   supervisor's reference will be (no jump of r_ref against the CoM). The ZMP control's
-   reference is the ZMP of that planned path: the commanded stance's CoM mapped into W,
-   minus its planned acceleration over omega^2 (:func:`landed_acceleration`).
+   ``step_steer_window`` s before the hand-over, the waist's offset from the CoM is
+   steered (time constant ``step_steer_time``) so that the commanded stance's CoM lies
+   on the line through the sole centres, where the supervisor's reference will be (no
+   jump of r_ref against the CoM). The ZMP control's reference is the ZMP of that
+   planned path: the commanded stance's CoM mapped into W, minus its planned
+   acceleration over omega^2 (:func:`landed_acceleration`); the ZMP control itself holds
+   its waist offset from touchdown to the hand-over.
 5. Re-anchor (``step_reanchor_time`` s after touchdown): the stabilizer publishes the
    commanded stance as a configuration of the reference model in W (``reanchor``: a
    count, q, its CoM); the RMC generator adopts it as its reference configuration and

@@ -15,8 +15,6 @@ from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, St
 
 #: A sole carrying more than this (N) after a capture step stands where it is measured.
 LOADED_SOLE = 100.0
-#: In this last part (s) before the hand-over the stance's CoM is steered onto the sole line.
-STEER_WINDOW = 1.0
 
 
 class Stabilizer(LeafSystem):
@@ -134,6 +132,7 @@ class Stabilizer(LeafSystem):
         correction = None
         if swing is not None:
             inputs.support[swing] = capture_step.landed(step_state)
+        inputs.hold_zmp = capture_step.landed(step_state)
         if capture_step.landed(step_state):
             if previous.phase == capture_step.SWING:    # records the soles into inputs too
                 self._touchdown(step_state, u, inputs, rot_x(state.phi[0]) @ rot_y(state.phi[1]) @ R_WB)
@@ -154,8 +153,8 @@ class Stabilizer(LeafSystem):
             soles[swing] = capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas,
                                                                p_target, soles[swing][1])
         elif correction is not None:
-            # through the reference waist (not p_B): the ZMP control's dp still moves the
-            # waist against the feet
+            # through the reference waist (not p_B): the ZMP control's (held) dp still
+            # moves the waist against the feet
             R_c, p_c = correction
             soles = {s: (p_c + R_c @ p, R_c @ R) for s, (p, R) in soles.items()}
             # the split stance's legs move the CoM against the reference model's: the static
@@ -168,13 +167,13 @@ class Stabilizer(LeafSystem):
                                                      inputs.p_WS, inputs.R_WS)
             omega2 = capture_step.GRAVITY / max(com[2] - step_state.p_stance[2], 0.1)
             inputs.zmp_ref = com[:2] - accel / omega2
-            if step_state.t > self._gains.step_reanchor_time - STEER_WINDOW:
+            if step_state.t > self._gains.step_reanchor_time - self._gains.step_steer_window:
                 # bring the handed-over stance's CoM onto the line through the sole centres,
                 # where the supervisor's reference will be: no r_ref against CoM error for the
                 # generator to correct at once
                 _, com = self._anchor_configuration(q_static, correction, inputs)
                 error = capture_step.off_segment(com[:2], inputs.p_WS, inputs.R_WS)
-                step_state.waist_offset = step_state.waist_offset + (self._period / self._gains.step_rest_time) * error
+                step_state.waist_offset = step_state.waist_offset + (self._period / self._gains.step_steer_time) * error
             if step_state.phase == capture_step.REANCHOR and step_state.reanchor_ticks == 0:
                 q_W, com = self._anchor_configuration(q_static, correction, inputs)
                 count = context.get_discrete_state(self._reanchor_state).get_value()[0] + 1.0

@@ -24,7 +24,10 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
        d(dp)/dt = k_zmp * (p_ref - p_f) - dp / T_zmp,   |dp| <= max_waist_offset
 
    dp (x, y) moves the waist, hence the CoM, relative to the feet: moving the CoM toward
-   p_ref moves the static ZMP there. (The ZMP's immediate response to a CoM
+   p_ref moves the static ZMP there. After a capture step's touchdown dp is held (neither
+   integrated nor leaked) until the hand-over: the step's planned CoM path brings the ZMP
+   back, and integrating its transient (the ZMP at a toe while the CoM stops) winds dp up
+   to its clamp, which then takes seconds to leak out. (The ZMP's immediate response to a CoM
    acceleration has the opposite sign; the filter and a small k_zmp keep the loop well
    below the pendulum's frequency.)
 3. Foot adjustment (``foot``), per foot in contact, ankle damping control of the roll
@@ -122,6 +125,10 @@ class StabilizerGains:
     step_settle_time: float = 1.0  # [s] ... from there to the middle of the two soles, at rest after this
     step_reanchor_time: float = 2.0  # [s] after touchdown the stance is handed to the generator and
                                      # supervisor, the CoM at rest between the feet
+    step_steer_window: float = 1.5 # [s] in this last part before the hand-over the stance's CoM is
+                                   # steered onto the line through the sole centres (< step_reanchor_time)
+    step_steer_time: float = 0.4   # [s] ... with this time constant (at 0.28 s over the last 1 s the
+                                   # steering's start rocks the ZMP by 2 cm across the feet)
 
     def validate(self) -> None:
         for name, value in vars(self).items():
@@ -129,6 +136,9 @@ class StabilizerGains:
                 continue
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"stabilizer.{name}: {value!r} is not allowed; must be a positive number")
+        if self.step_steer_window >= self.step_reanchor_time:
+            raise ValueError(f"stabilizer.step_steer_window: {self.step_steer_window!r} is not allowed; "
+                             f"must be less than stabilizer.step_reanchor_time ({self.step_reanchor_time!r} s)")
 
 
 @dataclass
@@ -169,6 +179,8 @@ class StabilizerInputs:
     waist_rate: np.ndarray         # (3) rad/s, W
     R_WS: dict                     # side -> (3x3) reference sole orientation
     p_WS: dict                     # side -> (3) reference sole origin
+    hold_zmp: bool = False         # law 2 holds dp (after a capture step's touchdown, whose
+                                   # planned CoM path does the ZMP's work)
 
 
 def _clip(x, limit):
@@ -282,7 +294,9 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
         else:
             a = 1.0 - np.exp(-(g.zmp_filter_double if double else g.zmp_filter) * dt)
             new.zmp_f = state.zmp_f + a * (np.asarray(inp.zmp) - state.zmp_f)
-    if g.zmp and zmp_valid:
+    if g.zmp and inp.hold_zmp:
+        new.dp = state.dp.copy()
+    elif g.zmp and zmp_valid:
         error = (np.asarray(inp.zmp_ref) - new.zmp_f) if settled else np.zeros(2)
         new.dp = _clip(state.dp + dt * (g.k_zmp * error - state.dp / g.T_zmp), g.max_waist_offset)
     else:

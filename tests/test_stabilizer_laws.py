@@ -189,6 +189,22 @@ def test_anti_windup_uses_the_single_support_polygon():
     assert step(G, zero_state(), inp, DT).dp[0] > 0
 
 
+def test_held_zmp_control_neither_integrates_nor_leaks():
+    """After a capture step's touchdown (hold_zmp) dp stays where it was, although the
+    ZMP is 4 cm behind its reference and well inside the polygon; the filter still runs."""
+    state = zero_state()
+    state.dp, state.zmp_f = np.array([0.012, -0.007]), MID + [-0.04, 0.0]
+    zmp = MID + [-0.04, 0.0]
+    assert support_margin(zmp, inputs()) > G.zmp_edge_margin
+    inp = inputs(zmp=zmp)
+    inp.hold_zmp = True
+    held = step(G, state, inp, DT)
+    np.testing.assert_array_equal(held.dp, state.dp)
+    np.testing.assert_allclose(held.zmp_f, zmp, atol=1e-15)
+    free = step(G, state, inputs(zmp=zmp), DT)    # the same tick not held: dp moves forward
+    assert free.dp[0] > state.dp[0]
+
+
 def test_unloaded_zmp_holds_the_filter_and_leaks_dp():
     state = zero_state()
     state.dp = np.array([0.01, 0.02])
@@ -580,7 +596,13 @@ _NUMERIC = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (fl
 
 
 def test_every_numeric_gain_is_checked():
-    assert len(_NUMERIC) == 34
+    assert len(_NUMERIC) == 36
+
+
+def test_gains_validate_rejects_a_steering_window_longer_than_the_hand_over_delay():
+    with pytest.raises(ValueError, match=r"stabilizer\.step_steer_window: 2\.0 .*step_reanchor_time"):
+        gains(step_steer_window=2.0, step_reanchor_time=2.0).validate()
+    gains(step_steer_window=1.9, step_reanchor_time=2.0).validate()
 
 
 @pytest.mark.parametrize("name", _NUMERIC)
