@@ -6,7 +6,7 @@ import pytest
 
 from diagrams import push_recovery
 from diagrams.humanoid_diagram import SimulationResult
-from diagrams.push_recovery import (ankle_strategy_bound, lip_push_bound, max_survived_impulse,
+from diagrams.push_recovery import (RECOVERY_TARGET, ankle_strategy_bound, lip_push_bound, max_survived_impulse,
                                     plot_zmp_error, push_scenario, push_table, sloped, survives,
                                     zmp_recovery_time)
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
@@ -218,6 +218,22 @@ def test_a_capture_step_survives_a_forward_push_beyond_the_ankle_strategy(case):
     for zmp in log["zmp"][late]:
         assert distance_inside_polygon(zmp, hull) > 0.01
     assert np.all(np.abs(log["rpy_waist"][late][:, :2]) < np.radians(5.0)), "upright"
+
+
+def test_after_a_capture_step_the_zmp_is_back_within_10_mm_in_1_5_s():
+    """Issue 4's recovery target after a stepped push (50 N s forward in CS, 1.5 times
+    the unstabilized limit): the ZMP is within 10 mm of its reference 1.5 s after the push
+    for good (1.36 s measured; 1.71 s while the ZMP control integrated the post-touchdown
+    transient). From touchdown to the hand-over the ZMP control's waist offset is held."""
+    ok, result = survives("standing", "forward", 50.0, stabilizer=True)
+    assert ok, result.fall_reason
+    log = result.log
+    push_end = 1.6
+    assert zmp_recovery_time(result, push_end) < RECOVERY_TARGET
+    landed = log["capture_step_state"][:, 0] == LANDED
+    assert np.any(landed), "no capture step"
+    dp = log["stabilizer_state"][landed][1:, 2:4]
+    np.testing.assert_array_equal(dp, np.broadcast_to(dp[0], dp.shape))
 
 
 def test_a_capture_step_catches_a_single_support_push_toward_the_free_foot():
