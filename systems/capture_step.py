@@ -50,7 +50,7 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    jump of r_ref against the CoM). The ZMP control's reference is the ZMP of that
    planned path: the commanded stance's CoM mapped into W, minus its planned
    acceleration over omega^2 (:func:`landed_acceleration`); the ZMP control itself holds
-   its waist offset from touchdown to the hand-over.
+   its waist offset from touchdown until that path is at rest.
 5. Re-anchor (``step_reanchor_time`` s after touchdown): the stabilizer publishes the
    commanded stance as a configuration of the reference model in W (``reanchor``: a
    count, q, its CoM); the RMC generator adopts it as its reference configuration and

@@ -132,7 +132,9 @@ class Stabilizer(LeafSystem):
         correction = None
         if swing is not None:
             inputs.support[swing] = capture_step.landed(step_state)
-        inputs.hold_zmp = capture_step.landed(step_state)
+        # from touchdown until its planned CoM path is at rest, the capture step does the
+        # ZMP control's work (see stabilizer_laws, law 2)
+        inputs.hold_zmp = capture_step.landed(step_state) and step_state.t < self._gains.step_settle_time
         if capture_step.landed(step_state):
             if previous.phase == capture_step.SWING:    # records the soles into inputs too
                 self._touchdown(step_state, u, inputs, rot_x(state.phi[0]) @ rot_y(state.phi[1]) @ R_WB)

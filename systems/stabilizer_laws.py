@@ -25,9 +25,11 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
 
    dp (x, y) moves the waist, hence the CoM, relative to the feet: moving the CoM toward
    p_ref moves the static ZMP there. After a capture step's touchdown dp is held (neither
-   integrated nor leaked) until the hand-over: the step's planned CoM path brings the ZMP
-   back, and integrating its transient (the ZMP at a toe while the CoM stops) winds dp up
-   to its clamp, which then takes seconds to leak out. (The ZMP's immediate response to a CoM
+   integrated nor leaked) until the step's planned CoM path is at rest
+   (``step_settle_time``): that path brings the ZMP back, and integrating its transient
+   (the ZMP at a toe while the CoM stops) winds dp up to its clamp, which then takes
+   seconds to leak out. From then on law 2 removes what is left, e.g. on a slope the
+   static offset of the new stance. (The ZMP's immediate response to a CoM
    acceleration has the opposite sign; the filter and a small k_zmp keep the loop well
    below the pendulum's frequency.)
 3. Foot adjustment (``foot``), per foot in contact, ankle damping control of the roll
@@ -179,8 +181,8 @@ class StabilizerInputs:
     waist_rate: np.ndarray         # (3) rad/s, W
     R_WS: dict                     # side -> (3x3) reference sole orientation
     p_WS: dict                     # side -> (3) reference sole origin
-    hold_zmp: bool = False         # law 2 holds dp (after a capture step's touchdown, whose
-                                   # planned CoM path does the ZMP's work)
+    hold_zmp: bool = False         # law 2 holds dp (after a capture step's touchdown, while
+                                   # its planned CoM path does the ZMP control's work)
 
 
 def _clip(x, limit):

@@ -13,6 +13,7 @@ from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import Disturbance, load_scenario, validate_scenario
 from systems.capture_step import LANDED
 from systems.joystick import OperatorEntry
+from systems.stabilizer_laws import StabilizerGains
 from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_world
 
 
@@ -224,16 +225,20 @@ def test_after_a_capture_step_the_zmp_is_back_within_10_mm_in_1_5_s():
     """Issue 4's recovery target after a stepped push (50 N s forward in CS, 1.5 times
     the unstabilized limit): the ZMP is within 10 mm of its reference 1.5 s after the push
     for good (1.36 s measured; 1.71 s while the ZMP control integrated the post-touchdown
-    transient). From touchdown to the hand-over the ZMP control's waist offset is held."""
+    transient). From touchdown until the planned CoM path is at rest, the ZMP control's
+    waist offset is held."""
     ok, result = survives("standing", "forward", 50.0, stabilizer=True)
     assert ok, result.fall_reason
     log = result.log
     push_end = 1.6
     assert zmp_recovery_time(result, push_end) < RECOVERY_TARGET
-    landed = log["capture_step_state"][:, 0] == LANDED
+    step_state = log["capture_step_state"]
+    landed = step_state[:, 0] == LANDED
     assert np.any(landed), "no capture step"
-    dp = log["stabilizer_state"][landed][1:, 2:4]
+    held = landed & (step_state[:, 2] < StabilizerGains().step_settle_time)
+    dp = log["stabilizer_state"][held][:, 2:4]
     np.testing.assert_array_equal(dp, np.broadcast_to(dp[0], dp.shape))
+    assert np.any(log["stabilizer_state"][landed & ~held][:, 2:4] != dp[0]), "released at rest"
 
 
 def test_a_capture_step_catches_a_single_support_push_toward_the_free_foot():
