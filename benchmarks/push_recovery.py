@@ -1,6 +1,6 @@
 """Push recovery benchmark: the largest waist push survived with and without the stabilizer.
 
-Run: ``python benchmarks/push_recovery.py [--iterations N] [--hi 80] [--plot FILE.png] [--slope DEG]``.
+Run: ``python benchmarks/push_recovery.py [--iterations N] [--hi 80] [--plot FILE.png] [--slope DEG] [--no-profile]``.
 
 For double support (CS, ``standing``) and single support (LS, ``experiment1`` standing
 still), forward (+x) and lateral (+y) 0.1 s pushes on the waist at t = 1.5 s, 3 s of
@@ -13,6 +13,8 @@ stderr, the table to stdout. With ``--plot``, also plots the ZMP error of a forw
 push at 80 % of the stabilizer-off maximum, with and without the stabilizer. With
 ``--slope DEG``, also CS on ground rolled by DEG degrees, where the soles must be laid on
 the slope by the stabilizer's foot adjustment (pushed at t = 4 s, once they lie on it).
+Then, unless ``--no-profile``, a second table: the recovery after pushes at 30-100 % of
+each stabilized maximum (the issue asks it "after a push that it survives").
 """
 import argparse
 import math
@@ -21,8 +23,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from diagrams.push_recovery import (CASES, RATIO_TARGET, RECOVERY_TARGET, plot_zmp_error, push_table,  # noqa: E402
-                                    sloped)
+from diagrams.push_recovery import (CASES, PROFILE_FRACTIONS, RATIO_TARGET, RECOVERY_TARGET,  # noqa: E402
+                                    plot_zmp_error, push_table, recovery_profile, sloped, summarize_profile)
 
 
 SLOPE_PUSH_START = 4.0  # s
@@ -53,6 +55,30 @@ def format_table(rows, resolution) -> str:
     return "\n".join(out)
 
 
+def format_profile(rows, fractions=PROFILE_FRACTIONS) -> str:
+    """The recovery after every push of each row's ``profile`` (at ``fractions`` of its
+    maximum), one row per case."""
+    header = ["case", "direction"] + [f"{f:.0%}" for f in fractions] + \
+             [f"survived pushes back within {RECOVERY_TARGET} s", "worst (s)", "all met up to (N s)"]
+    lines = []
+    for r in rows:
+        cells = []
+        for p in r["profile"]:
+            cell = "fell" if p["fell"] else ("inf" if not math.isfinite(p["recovery"]) else f"{p['recovery']:.2f}")
+            cells.append(f"{p['impulse']:.0f}: {cell}{'*' if p['stepped'] else ''}")
+        summary = summarize_profile(r["profile"])
+        lines.append([r["case"], r["direction"]] + cells +
+                     [f"{summary['met']} of {summary['survived']}",
+                      "inf" if not math.isfinite(summary["worst"]) else f"{summary['worst']:.2f}",
+                      f"{summary['met_up_to']:.1f}"])
+    widths = [max(len(h), *(len(l[i]) for l in lines)) for i, h in enumerate(header)]
+    fmt = lambda cells: "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths)) + " |"  # noqa: E731
+    out = [fmt(header), "|" + "|".join("-" * (w + 2) for w in widths) + "|"] + [fmt(l) for l in lines]
+    out.append("\nZMP recovery (s after the push's end, within 10 mm for good) with the stabilizer at each "
+               "fraction of its maximum ('impulse N s: seconds'; * a capture step was taken).")
+    return "\n".join(out)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--iterations", type=int, default=7, help="bisection steps (default 7)")
@@ -60,14 +86,25 @@ def main():
     parser.add_argument("--plot", type=Path, default=None, help="PNG of the ZMP error for a forward CS push")
     parser.add_argument("--slope", type=float, default=None, metavar="DEG",
                         help="also CS on ground rolled by DEG degrees (a lateral slope)")
+    parser.add_argument("--no-profile", action="store_true",
+                        help="skip the recovery after pushes at 30-100 %% of each maximum")
     args = parser.parse_args()
 
+    bases = {case: (base, {}) for case, base in CASES.items()}
     rows = push_table(iterations=args.iterations, progress=True, hi=args.hi, cases=CASES)
     if args.slope is not None:
         # the level-started soles take about 3 s to be laid on the slope: push at 4 s
-        rows += push_table(iterations=args.iterations, progress=True, hi=args.hi, push_start=SLOPE_PUSH_START,
-                           cases={f"CS {args.slope:g} deg slope": sloped("standing", args.slope)})
+        name = f"CS {args.slope:g} deg slope"
+        bases[name] = (sloped("standing", args.slope), {"push_start": SLOPE_PUSH_START})
+        rows += push_table(iterations=args.iterations, progress=True, hi=args.hi, cases={name: bases[name][0]},
+                           **bases[name][1])
     print(format_table(rows, args.hi / 2 ** args.iterations), flush=True)
+    if not args.no_profile:
+        for r in rows:
+            base, push = bases[r["case"]]
+            print(f"{r['case']} {r['direction']}: recovery profile", file=sys.stderr, flush=True)
+            r["profile"] = recovery_profile(base, r["direction"], r["on"], progress=True, **push)
+        print("\n" + format_profile(rows), flush=True)
 
     if args.plot is not None:
         off = next(r["off"] for r in rows if r["case"] == "CS" and r["direction"] == "forward")

@@ -264,6 +264,48 @@ def push_table(iterations: int = 7, progress: bool = True, *, hi: float = 80.0, 
     return rows
 
 
+#: The fractions of the stabilized maximum at which :func:`recovery_profile` pushes.
+PROFILE_FRACTIONS = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+
+
+def recovery_profile(base: str | Scenario, direction: str, on_max: float, *,
+                     fractions=PROFILE_FRACTIONS, progress: bool = False, **push) -> list[dict]:
+    """The issue's recovery target taken literally, "after a push that it survives": the
+    stabilized robot pushed at each of ``fractions`` of ``on_max`` (N s, its largest
+    survived impulse). One dict per push: ``impulse`` (N s), ``fell``, ``stepped``
+    (a capture step was taken), ``recovery`` (s, :func:`zmp_recovery_time`; inf if it
+    fell or never came back)."""
+    push_end = push.get("push_start", 1.5) + push.get("push_duration", 0.1)
+    rows = []
+    for fraction in fractions:
+        impulse = fraction * on_max
+        ok, result = survives(base, direction, impulse, stabilizer=True, **push)
+        step_state = result.log.get("capture_step_state")
+        stepped = step_state is not None and bool(np.any(np.asarray(step_state)[:, 0] != 0))
+        rows.append({"impulse": impulse, "fell": not ok, "stepped": stepped,
+                     "recovery": zmp_recovery_time(result, push_end)})
+        if progress:
+            r = rows[-1]
+            print(f"  profile {direction} {impulse:.1f} N s: " + ("fell" if r["fell"] else f"{r['recovery']:.2f} s")
+                  + (" (stepped)" if stepped else ""), file=sys.stderr, flush=True)
+    return rows
+
+
+def summarize_profile(profile: list[dict], target: float = RECOVERY_TARGET) -> dict:
+    """Of the survived pushes of a :func:`recovery_profile`: ``survived`` (how many),
+    ``met`` (how many recovered within ``target`` s), ``worst`` (the longest recovery, s)
+    and ``met_up_to`` (the largest impulse, N s, up to which every survived push met it;
+    0 if the first did not)."""
+    survived = [r for r in profile if not r["fell"]]
+    met_up_to = 0.0
+    for r in sorted(survived, key=lambda r: r["impulse"]):
+        if r["recovery"] > target:
+            break
+        met_up_to = r["impulse"]
+    return {"survived": len(survived), "met": sum(r["recovery"] <= target for r in survived),
+            "worst": max((r["recovery"] for r in survived), default=math.nan), "met_up_to": met_up_to}
+
+
 def plot_zmp_error(base: str | Scenario, direction: str, impulse: float, path: str | Path, *,
                    tol: float = ZMP_TOLERANCE, **push):
     """Plots |ZMP - static reference| (mm) vs time for the same push without and with the

@@ -19,3 +19,22 @@ def test_benchmark_runs(script, args):
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "median" in r.stdout or "real time" in r.stdout, r.stdout
+
+
+def test_push_recovery_profile_table():
+    """The push benchmark's second table (its bisections take minutes: only the table is
+    run here) marks falls and capture steps and counts the survived pushes that met 1.5 s."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("bench_push", ROOT / "benchmarks" / "push_recovery.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    profile = [{"impulse": 20.0, "fell": False, "stepped": False, "recovery": 0.5},
+               {"impulse": 40.0, "fell": False, "stepped": True, "recovery": 1.7},
+               {"impulse": 60.0, "fell": False, "stepped": True, "recovery": float("inf")},
+               {"impulse": 80.0, "fell": True, "stepped": True, "recovery": float("inf")}]
+    table = bench.format_profile([{"case": "CS", "direction": "forward", "profile": profile}],
+                                 fractions=(0.25, 0.5, 0.75, 1.0))
+    row = next(line for line in table.splitlines() if line.startswith("| CS"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[2:6] == ["20: 0.50", "40: 1.70*", "60: inf*", "80: fell*"]
+    assert cells[-3:] == ["1 of 3", "inf", "20.0"]

@@ -7,8 +7,8 @@ import pytest
 from diagrams import push_recovery
 from diagrams.humanoid_diagram import SimulationResult
 from diagrams.push_recovery import (RECOVERY_TARGET, ankle_strategy_bound, lip_push_bound, max_survived_impulse,
-                                    plot_zmp_error, push_scenario, push_table, sloped, survives,
-                                    zmp_recovery_time)
+                                    plot_zmp_error, push_scenario, push_table, recovery_profile, sloped,
+                                    summarize_profile, survives, zmp_recovery_time)
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import Disturbance, load_scenario, validate_scenario
 from systems.capture_step import LANDED
@@ -96,6 +96,33 @@ def test_zmp_recovery_time_logic():
     nan = np.where((t > 1.0) & (t < 2.0), np.nan, 0.0)     # unloaded: outside the band
     assert zmp_recovery_time(_result(t, nan), push_end=1.1) == pytest.approx(0.9, abs=0.006)
     assert zmp_recovery_time(_result(t, err, fell=True), push_end=1.1) == math.inf
+
+
+def test_recovery_profile_pushes_at_each_fraction_and_summarizes_the_survived(monkeypatch):
+    """A fake robot: the ZMP comes back 0.2 s after the push per 10 N s, falls beyond
+    70 N s and steps beyond 40 N s."""
+    t = np.arange(0.0, 6.0, 0.005)
+    calls = []
+
+    def fake_survives(base, direction, impulse, *, stabilizer, **push):
+        calls.append((impulse, stabilizer, push))
+        back = 1.6 + 0.02 * impulse
+        result = _result(t, np.where((t > 1.5) & (t < back), 0.05, 0.0), fell=impulse > 70.0)
+        result.log["capture_step_state"] = np.zeros((len(t), 27))
+        result.log["capture_step_state"][t > 1.7, 0] = 1.0 if impulse > 40.0 else 0.0
+        return not result.fell, result
+
+    monkeypatch.setattr(push_recovery, "survives", fake_survives)
+    profile = recovery_profile("standing", "forward", 80.0, fractions=(0.25, 0.5, 0.75, 1.0), settle=2.0)
+    assert [c[0] for c in calls] == [20.0, 40.0, 60.0, 80.0]
+    assert all(c[1] is True and c[2] == {"settle": 2.0} for c in calls)
+    assert [p["fell"] for p in profile] == [False, False, False, True]
+    assert [p["stepped"] for p in profile] == [False, False, True, True]
+    for p, expected in zip(profile[:3], (0.4, 0.8, 1.2)):
+        assert p["recovery"] == pytest.approx(expected, abs=0.006)
+    summary = summarize_profile(profile, target=1.0)
+    assert summary == {"survived": 3, "met": 2, "worst": pytest.approx(1.2, abs=0.006), "met_up_to": 40.0}
+    assert summarize_profile(profile[:1], target=0.1)["met_up_to"] == 0.0
 
 
 def test_plot_zmp_error_writes_a_png(tmp_path):
