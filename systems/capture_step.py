@@ -12,7 +12,10 @@ Capture point (instantaneous, linear inverted pendulum)::
 
 with c, v the measured CoM position and velocity (m, m/s) in W.
 
-1. Trigger (idle): xi more than ``step_trigger`` m outside the support polygon. The
+1. Trigger (idle): xi more than ``step_trigger`` m outside the support polygon, or
+   outside it at all for ``step_dwell`` s (while idle, the state's ``t`` counts that
+   time: on its toes just past the ankle's limit the robot creeps forward for a second
+   with xi a few mm outside, and a late step recovers slower than an early one). The
    swing foot is the free foot in single support; in double support the foot on the
    side the capture point leaves toward (the foot ahead along the lateral component of
    xi - centre of the polygon; a forward push swings the less loaded one).
@@ -88,7 +91,7 @@ class CaptureStepState:
     """The reflex's state: phase, swing side, time in phase, swing start and landing point."""
     phase: int = IDLE
     side: int = 0
-    t: float = 0.0
+    t: float = 0.0              # time in the phase (s); idle: how long xi has been outside the polygon
     p_start: np.ndarray = field(default_factory=lambda: np.zeros(3))  # swing sole origin at trigger (m, W)
     p_land: np.ndarray = field(default_factory=lambda: np.zeros(3))   # landing sole origin (m, W)
     p_waist_land: np.ndarray = field(default_factory=lambda: np.zeros(3))  # measured waist at touchdown (m)
@@ -245,8 +248,13 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         stance_sides = [s for s in SIDES if support[s]]
         xi, omega = capture_point(com, com_velocity, z_ground=min(inp.p_WS[s][2] for s in stance_sides))
         # the hull of the support soles is cached (they stand still for many ticks)
-        if support_margin(xi, inp) > -gains.step_trigger:
-            return state
+        margin = support_margin(xi, inp)
+        if margin > -gains.step_trigger:
+            # idle, t counts how long the capture point has been outside the polygon
+            if margin >= 0.0:
+                return state if state.t == 0.0 else CaptureStepState()
+            if state.t + dt < gains.step_dwell - 1e-9:
+                return CaptureStepState(t=state.t + dt)
         fz = {s: float(inp.wrench[s][5]) for s in SIDES}
         side = choose_swing_side(xi, support, inp.p_WS, inp.R_WS, fz)
         return CaptureStepState(phase=SWING, side=SIDE_INDEX[side], t=0.0,

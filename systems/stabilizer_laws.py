@@ -115,6 +115,8 @@ class StabilizerGains:
     edge_margin: float = 0.02      # [m] single support: how far inside its edges a sole's CoP is kept
     min_support_force: float = 30.0  # [N] double support: least normal force targeted on each sole
     step_trigger: float = 0.02     # [m] capture point this far outside the support polygon: step
+    step_dwell: float = 0.05       # [s] ... or outside it at all for this long (CS forward 34 N s:
+                                   # recovered 1.96 s after the push, not 2.73 s, stepping 0.6 s earlier)
     step_time: float = 0.3         # [s] swing duration
     step_height: float = 0.04      # [m] swing apex above the straight line
     step_overshoot: float = 0.02   # [m] landing centre beyond the predicted capture point

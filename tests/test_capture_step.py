@@ -198,6 +198,28 @@ def test_update_triggers_retargets_and_lands():
     assert cs.update(g, landed, inp, com, np.zeros(3), 0.005).phase == IDLE
 
 
+def test_a_capture_point_just_outside_the_sole_steps_after_the_dwell():
+    """5 mm outside the toe edge (less than the 2 cm trigger): the idle reflex counts the
+    time and steps after ``step_dwell``; back inside, the count starts again."""
+    g = StabilizerGains()
+    inp = inputs({"left": True, "right": False}, fz=(560.0, 0.0))
+    com = np.array([0.05, 0.085, 0.765])
+    omega = math.sqrt(G / com[2])
+    v_out = np.array([(SOLE_X[1] + 0.005 - com[0]) * omega, 0.0, 0.0])   # xi 5 mm past the toe
+    v_in = np.array([(SOLE_X[1] - 0.005 - com[0]) * omega, 0.0, 0.0])
+    dt = 0.005
+    ticks = round(g.step_dwell / dt)
+    state = CaptureStepState()
+    for k in range(1, ticks):
+        state = cs.update(g, state, inp, com, v_out, dt)
+        assert state.phase == IDLE and state.t == pytest.approx(k * dt)
+    reset = cs.update(g, state, inp, com, v_in, dt)
+    assert reset.phase == IDLE and reset.t == 0.0, "back inside: the count starts again"
+    assert cs.update(g, reset, inp, com, v_out, dt).phase == IDLE
+    state = cs.update(g, state, inp, com, v_out, dt)
+    assert state.phase == SWING and state.swing_side == "right" and state.t == 0.0
+
+
 def test_state_vector_round_trip():
     s = CaptureStepState(phase=LANDED, side=1, t=0.25, p_start=np.arange(3.0), p_land=np.arange(3.0, 6.0),
                          p_waist_land=np.arange(6.0, 9.0), tilt_land=np.arange(9.0, 12.0),

@@ -268,6 +268,25 @@ def test_after_a_capture_step_the_zmp_is_back_within_10_mm_in_1_5_s():
     assert np.any(log["stabilizer_state"][landed & ~held][:, 2:4] != dp[0]), "released at rest"
 
 
+def test_just_past_the_ankle_limit_the_step_comes_after_the_dwell_not_the_creep():
+    """34 N s forward in CS (the unstabilized robot survives 33.8): on its toes the robot
+    creeps forward with the capture point a few mm past them. Waiting for the 2 cm trigger
+    steps 1.2 s after the push and takes 2.7 s to recover; the dwell steps 0.5 s after it."""
+    first_swing, recovery = {}, {}
+    for dwell in (StabilizerGains().step_dwell, 10.0):
+        scenario = push_scenario("standing", "forward", 34.0, stabilizer=True)
+        scenario.stabilizer.step_dwell = dwell
+        result = simulate(MakeHumanoidDiagram(scenario))
+        assert not result.fell, result.fall_reason
+        swinging = result.log["capture_step_state"][:, 0] == 1
+        assert np.any(swinging)
+        first_swing[dwell] = result.log["t"][np.argmax(swinging)]
+        recovery[dwell] = zmp_recovery_time(result, 1.6)
+    with_dwell, without = first_swing[StabilizerGains().step_dwell], first_swing[10.0]
+    assert with_dwell < 2.2 and without > 2.6, first_swing
+    assert recovery[StabilizerGains().step_dwell] < recovery[10.0] - 0.5, recovery
+
+
 def test_a_capture_step_catches_a_single_support_push_toward_the_free_foot():
     """In LS a lateral push toward the free (right) foot: the unstabilized robot falls at
     30 N s (by the sweep in issue 4's note; its limit is below 1.5 x 20 N s), the
