@@ -12,10 +12,15 @@ Capture point (instantaneous, linear inverted pendulum)::
 
 with c, v the measured CoM position and velocity (m, m/s) in W.
 
-1. Trigger (idle): xi more than ``step_trigger`` m outside the support polygon, or
-   outside it at all for ``step_dwell`` s (while idle, the state's ``t`` counts that
-   time: on its toes just past the ankle's limit the robot creeps forward for a second
-   with xi a few mm outside, and a late step recovers slower than an early one). The
+1. Trigger (idle): xi more than ``step_trigger`` m outside the support polygon, or one
+   of two weak triggers (while idle, the state's ``t`` counts their time): xi outside
+   the polygon at all for ``step_dwell`` s, or within ``step_teeter_margin`` m of its
+   edge for ``step_teeter_time`` s with the measured ZMP on the edge (the soles are
+   tipping). Just past the ankle's limit the robot otherwise teeters on its toes for a
+   second with xi a few mm in or out, and a late step recovers slower than an early one.
+   A weak trigger steps only if the step can help (:func:`_step_helps`): the swing foot
+   carries at most half the weight, and the landed sole reaches beyond the polygon's
+   edge that xi is at. The
    swing foot is the free foot in single support; in double support the foot on the
    side the capture point leaves toward (the foot ahead along the lateral component of
    xi - centre of the polygon; a forward push swings the less loaded one).
@@ -232,6 +237,54 @@ def _landing_origin(gains, xi, omega, side, inp, time_left) -> np.ndarray:
     return np.r_[centre - R[:2, :2] @ sole_center(side), inp.p_WS[stance][2] - gains.step_press]
 
 
+def _step_plan(gains, xi, omega, inp) -> tuple[str, np.ndarray]:
+    """(swing side, landing sole origin) of a step triggered now (rules 1 and 2)."""
+    fz = {s: float(inp.wrench[s][5]) for s in SIDES}
+    side = choose_swing_side(xi, inp.support, inp.p_WS, inp.R_WS, fz)
+    return side, _landing_origin(gains, xi, omega, side, inp, gains.step_time)
+
+
+#: The ZMP this close (m) to the support polygon's edge: the soles are tipping.
+TEETER_ZMP_MARGIN = 0.005
+
+
+def _teetering(inp) -> bool:
+    zmp = np.asarray(inp.zmp, float)
+    return bool(np.all(np.isfinite(zmp))) and support_margin(zmp, inp) < TEETER_ZMP_MARGIN
+
+
+#: A step on a weak trigger must put the landed sole this far (m) beyond the edge xi is at.
+MIN_STEP_REACH = 0.05
+
+
+def _step_helps(xi, side: str, p_land, inp) -> bool:
+    """Whether a step on a weak trigger can catch the robot: the swing foot carries at
+    most half the weight (a loaded foot cannot be lifted in time), and the landed sole
+    reaches ``MIN_STEP_REACH`` beyond the support polygon's edge nearest to xi (with no
+    crossover, no step reaches beyond the support foot's outer edge)."""
+    fz = {s: max(float(inp.wrench[s][5]), 0.0) for s in SIDES}
+    if fz[side] > 0.5 * (fz["left"] + fz["right"]):
+        return False
+    hull = convex_hull(np.vstack([sole_polygon(s, inp.p_WS[s], inp.R_WS[s]) for s in SIDES if inp.support[s]]))
+    a, n = _nearest_edge(xi, hull)
+    reach = max(float((c - a) @ n) for c in sole_polygon(side, p_land, inp.R_WS[side]))
+    return reach > MIN_STEP_REACH
+
+
+def _nearest_edge(p, corners) -> tuple[np.ndarray, np.ndarray]:
+    """(a point of, outward unit normal of) the edge of the convex counter-clockwise
+    polygon ``corners`` whose line is nearest inside ``p`` (the one that sets
+    :func:`distance_inside_polygon`)."""
+    best, best_d = None, np.inf
+    for a, b in zip(corners, np.roll(corners, -1, axis=0)):
+        e = b - a
+        n = np.array([e[1], -e[0]]) / max(float(np.hypot(*e)), 1e-12)
+        d = float((a - p) @ n)
+        if d < best_d:
+            best, best_d = (a, n), d
+    return best
+
+
 def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: np.ndarray,
            dt: float) -> CaptureStepState:
     """One tick of the reflex (``gains``: the StabilizerGains; ``inp``: StabilizerInputs
@@ -250,16 +303,20 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         # the hull of the support soles is cached (they stand still for many ticks)
         margin = support_margin(xi, inp)
         if margin > -gains.step_trigger:
-            # idle, t counts how long the capture point has been outside the polygon
-            if margin >= 0.0:
+            # the weak triggers: idle, t counts how long xi has been outside the polygon
+            # (or near its edge with the ZMP on it: teetering)
+            outside = margin < 0.0
+            if not outside and not (margin < gains.step_teeter_margin and _teetering(inp)):
                 return state if state.t == 0.0 else CaptureStepState()
-            if state.t + dt < gains.step_dwell - 1e-9:
+            if state.t + dt < (gains.step_dwell if outside else gains.step_teeter_time) - 1e-9:
                 return CaptureStepState(t=state.t + dt)
-        fz = {s: float(inp.wrench[s][5]) for s in SIDES}
-        side = choose_swing_side(xi, support, inp.p_WS, inp.R_WS, fz)
+            side, p_land = _step_plan(gains, xi, omega, inp)
+            if not _step_helps(xi, side, p_land, inp):
+                return CaptureStepState(t=state.t + dt)
+        else:
+            side, p_land = _step_plan(gains, xi, omega, inp)
         return CaptureStepState(phase=SWING, side=SIDE_INDEX[side], t=0.0,
-                                p_start=np.asarray(inp.p_WS[side], float).copy(),
-                                p_land=_landing_origin(gains, xi, omega, side, inp, gains.step_time))
+                                p_start=np.asarray(inp.p_WS[side], float).copy(), p_land=p_land)
     new = CaptureStepState.from_vector(state.to_vector())
     new.t = state.t + dt
     if state.phase == LANDED and new.t >= gains.step_reanchor_time:

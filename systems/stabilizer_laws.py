@@ -117,6 +117,8 @@ class StabilizerGains:
     step_trigger: float = 0.02     # [m] capture point this far outside the support polygon: step
     step_dwell: float = 0.05       # [s] ... or outside it at all for this long (CS forward 34 N s:
                                    # recovered 1.96 s after the push, not 2.73 s, stepping 0.6 s earlier)
+    step_teeter_margin: float = 0.01  # [m] ... or this close to its edge, the ZMP on the edge,
+    step_teeter_time: float = 0.1     # [s] ... for this long (the soles teeter on an edge)
     step_time: float = 0.3         # [s] swing duration
     step_height: float = 0.04      # [m] swing apex above the straight line
     step_overshoot: float = 0.02   # [m] landing centre beyond the predicted capture point

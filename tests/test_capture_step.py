@@ -8,7 +8,7 @@ from systems import capture_step as cs
 from systems.capture_step import (IDLE, LANDED, SWING, CaptureStepState, capture_point, choose_swing_side,
                                   landed_correction, landing_point, nearest_point_in_polygon,
                                   rotation_matrix, rotation_vector, swing_position, through_measured_waist)
-from systems.humanoid_model import SOLE_X, sole_center
+from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
 from systems.leg_ik import rot_x, rot_y
 from systems.stabilizer_laws import StabilizerGains, StabilizerInputs
 from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon
@@ -203,6 +203,7 @@ def test_a_capture_point_just_outside_the_sole_steps_after_the_dwell():
     time and steps after ``step_dwell``; back inside, the count starts again."""
     g = StabilizerGains()
     inp = inputs({"left": True, "right": False}, fz=(560.0, 0.0))
+    inp.zmp = np.array([0.0, 0.085])        # inside the left sole: not teetering
     com = np.array([0.05, 0.085, 0.765])
     omega = math.sqrt(G / com[2])
     v_out = np.array([(SOLE_X[1] + 0.005 - com[0]) * omega, 0.0, 0.0])   # xi 5 mm past the toe
@@ -218,6 +219,40 @@ def test_a_capture_point_just_outside_the_sole_steps_after_the_dwell():
     assert cs.update(g, reset, inp, com, v_out, dt).phase == IDLE
     state = cs.update(g, state, inp, com, v_out, dt)
     assert state.phase == SWING and state.swing_side == "right" and state.t == 0.0
+
+
+def test_teetering_on_the_toes_steps_only_where_a_step_helps():
+    """The capture point 5 mm inside the toe edge with the ZMP on the edge: a step after
+    ``step_teeter_time``. Teetering on the outer edge of the support foot (single support,
+    xi toward it) or with the swing foot carrying the weight: no step."""
+    g = StabilizerGains()
+    dt = 0.005
+    ticks = round(g.step_teeter_time / dt)
+    com = np.array([0.05, 0.085, 0.765])
+    omega = math.sqrt(G / com[2])
+
+    def run(inp, xi, n):
+        state = CaptureStepState()
+        for _ in range(n):
+            state = cs.update(g, state, inp, com, np.r_[(xi - com[:2]) * omega, 0.0], dt)
+        return state
+
+    single = inputs({"left": True, "right": False}, fz=(560.0, 0.0))
+    toe = np.array([SOLE_X[1] - 0.005, 0.085])
+    single.zmp = np.array([SOLE_X[1] - 0.001, 0.085])
+    assert run(single, toe, ticks - 1).phase == IDLE
+    state = run(single, toe, ticks)
+    assert state.phase == SWING and state.swing_side == "right"
+    single.zmp = np.array([0.0, 0.085])                  # the ZMP inside: not teetering
+    assert run(single, toe, 3 * ticks).phase == IDLE
+    # on the support foot's outer edge: the free foot cannot land beyond it
+    outer = np.array([0.0, 0.095 + SOLE_Y["left"][1] - 0.005])
+    single.zmp = outer + [0.0, 0.004]
+    assert run(single, outer, 3 * ticks).phase == IDLE
+    # double support, teetering sideways onto the loaded left foot: it cannot be lifted
+    double = inputs({"left": True, "right": True}, fz=(560.0, 5.0))
+    double.zmp = outer + [0.0, 0.004]
+    assert run(double, outer, 3 * ticks).phase == IDLE
 
 
 def test_state_vector_round_trip():

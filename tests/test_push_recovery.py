@@ -276,6 +276,7 @@ def test_just_past_the_ankle_limit_the_step_comes_after_the_dwell_not_the_creep(
     for dwell in (StabilizerGains().step_dwell, 10.0):
         scenario = push_scenario("standing", "forward", 34.0, stabilizer=True)
         scenario.stabilizer.step_dwell = dwell
+        scenario.stabilizer.step_teeter_time = 10.0     # the dwell alone
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
         swinging = result.log["capture_step_state"][:, 0] == 1
@@ -285,6 +286,22 @@ def test_just_past_the_ankle_limit_the_step_comes_after_the_dwell_not_the_creep(
     with_dwell, without = first_swing[StabilizerGains().step_dwell], first_swing[10.0]
     assert with_dwell < 2.2 and without > 2.6, first_swing
     assert recovery[StabilizerGains().step_dwell] < recovery[10.0] - 0.5, recovery
+
+
+def test_a_robot_teetering_on_its_toes_steps():
+    """33.75 N s forward in CS: the capture point stays just inside the toes, the ZMP on
+    them. Without the teeter trigger the robot rides it out on its toes without a step and
+    its ZMP is back 2.6 s after the push; with it, it steps and is back within 1.5 s."""
+    runs = {}
+    for teeter in (StabilizerGains().step_teeter_time, 10.0):
+        scenario = push_scenario("standing", "forward", 33.75, stabilizer=True)
+        scenario.stabilizer.step_teeter_time = teeter
+        result = simulate(MakeHumanoidDiagram(scenario))
+        assert not result.fell, result.fall_reason
+        runs[teeter] = (bool(np.any(result.log["capture_step_state"][:, 0] == 1)), zmp_recovery_time(result, 1.6))
+    (stepped, recovery), (stepped_without, recovery_without) = runs[StabilizerGains().step_teeter_time], runs[10.0]
+    assert stepped and recovery < RECOVERY_TARGET, runs
+    assert not stepped_without and recovery_without > 2.0, runs
 
 
 def test_a_capture_step_catches_a_single_support_push_toward_the_free_foot():
