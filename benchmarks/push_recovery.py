@@ -1,6 +1,6 @@
 """Push recovery benchmark: the largest waist push survived with and without the stabilizer.
 
-Run: ``python benchmarks/push_recovery.py [--iterations N] [--hi 80] [--plot FILE.png] [--slope DEG] [--no-profile]``.
+Run: ``python benchmarks/push_recovery.py [--iterations N] [--hi 80] [--plot FILE.png] [--slope DEG] [--no-profile] [--profile-plot FILE.png]``.
 
 For double support (CS, ``standing``) and single support (LS, ``experiment1`` standing
 still), forward (+x) and lateral (+y) 0.1 s pushes on the waist at t = 1.5 s, 3 s of
@@ -88,6 +88,8 @@ def main():
                         help="also CS on ground rolled by DEG degrees (a lateral slope)")
     parser.add_argument("--no-profile", action="store_true",
                         help="skip the recovery after pushes at 30-100 %% of each maximum")
+    parser.add_argument("--profile-plot", type=Path, default=None,
+                        help="PNG of that recovery profile (recovery time against the push)")
     args = parser.parse_args()
 
     bases = {case: (base, {}) for case, base in CASES.items()}
@@ -105,6 +107,9 @@ def main():
             print(f"{r['case']} {r['direction']}: recovery profile", file=sys.stderr, flush=True)
             r["profile"] = recovery_profile(base, r["direction"], r["on"], progress=True, **push)
         print("\n" + format_profile(rows), flush=True)
+        if args.profile_plot is not None:
+            from diagrams.plotting import plot_recovery_profile
+            print(f"profile plot: {plot_recovery_profile(rows, args.profile_plot, target=RECOVERY_TARGET)}", flush=True)
 
     if args.plot is not None:
         off = next(r["off"] for r in rows if r["case"] == "CS" and r["direction"] == "forward")

@@ -361,3 +361,51 @@ def plot_capture_step(log: dict, path: str, *, title: str = "") -> str:
     finally:
         plt.close(fig)
     return str(path)
+
+
+def recovery_profile_figure(rows: list[dict], target: float = 1.5, title: str = ""):
+    """The ZMP recovery (s after the push) against the push (% of each case's stabilized
+    maximum), one line per row of the push benchmark (``case``, ``direction`` and a
+    ``profile`` from :func:`diagrams.push_recovery.recovery_profile`, whose impulses are
+    fractions of ``on``): filled markers where a capture step was taken, crosses for a
+    fall, a triangle at the top for a push survived but not back, the target dashed."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8.5, 4.8))
+    ceiling = 3.2
+    for r in rows:
+        frac = np.array([100.0 * p["impulse"] / r["on"] for p in r["profile"]])
+        rec = np.array([p["recovery"] for p in r["profile"]], float)
+        fell = np.array([p["fell"] for p in r["profile"]])
+        stepped = np.array([p["stepped"] for p in r["profile"]])
+        shown = np.where(np.isfinite(rec), np.minimum(rec, ceiling), ceiling)
+        line, = ax.plot(frac[~fell], shown[~fell], "-", label=f"{r['case']} {r['direction']} (max {r['on']:.0f} N s)")
+        color = line.get_color()
+        ok = ~fell & np.isfinite(rec)
+        ax.plot(frac[ok & stepped], shown[ok & stepped], "o", color=color)
+        ax.plot(frac[ok & ~stepped], shown[ok & ~stepped], "o", color=color, markerfacecolor="white")
+        ax.plot(frac[~fell & ~np.isfinite(rec)], shown[~fell & ~np.isfinite(rec)], "^", color=color)
+        ax.plot(frac[fell], np.full(int(fell.sum()), ceiling), "x", color=color)
+    ax.axhline(target, color="k", ls="--", lw=1, label=f"target {target} s")
+    ax.set_xlabel("push [% of the stabilized maximum]")
+    ax.set_ylabel("ZMP back within 10 mm after [s]")
+    ax.set_ylim(0.0, ceiling + 0.1)
+    ax.set_title(title or "recovery after a survived push (filled: a capture step; ▲ not back; × fell)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    return fig
+
+
+def plot_recovery_profile(rows: list[dict], path: str, *, target: float = 1.5) -> str:
+    """Saves :func:`recovery_profile_figure` to ``path``; returns it."""
+    import matplotlib
+    if "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig = recovery_profile_figure(rows, target=target)
+    try:
+        fig.savefig(str(path), dpi=110)
+    finally:
+        plt.close(fig)
+    return str(path)

@@ -158,3 +158,28 @@ def test_capture_step_figure(tmp_path):
     no_step["capture_step_state"] = np.zeros_like(result.log["capture_step_state"])
     with pytest.raises(ValueError, match="no capture step"):
         plotting.capture_step_figure(no_step)
+
+
+def test_recovery_profile_figure(tmp_path):
+    """One line per case at its pushes' fractions of the maximum: steps filled, a push
+    not back and a fall at the top of the axis."""
+    inf = float("inf")
+    rows = [{"case": "CS", "direction": "forward", "on": 60.0, "profile": [
+        {"impulse": 30.0, "fell": False, "stepped": False, "recovery": 0.8},
+        {"impulse": 45.0, "fell": False, "stepped": True, "recovery": 1.4},
+        {"impulse": 54.0, "fell": False, "stepped": True, "recovery": inf},
+        {"impulse": 60.0, "fell": True, "stepped": True, "recovery": inf}]}]
+    fig = plotting.recovery_profile_figure(rows)
+    ax = fig.axes[0]
+    line = ax.get_lines()[0]
+    np.testing.assert_allclose(line.get_xdata(), [50.0, 75.0, 90.0])        # the survived pushes
+    np.testing.assert_allclose(line.get_ydata(), [0.8, 1.4, 3.2])
+    stepped, plain, not_back, fell = ax.get_lines()[1:5]
+    np.testing.assert_allclose(stepped.get_xdata(), [75.0])
+    np.testing.assert_allclose(plain.get_xdata(), [50.0])
+    np.testing.assert_allclose(not_back.get_xdata(), [90.0])
+    np.testing.assert_allclose(fell.get_xdata(), [100.0])
+    assert "CS forward (max 60 N s)" in ax.get_legend_handles_labels()[1]
+    plt.close(fig)
+    out = plotting.plot_recovery_profile(rows, tmp_path / "profile.png")
+    assert (tmp_path / "profile.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.endswith("profile.png")
