@@ -349,18 +349,24 @@ def capture_step_figure(log: dict, title: str = ""):
     return fig
 
 
-def plot_capture_step(log: dict, path: str, *, title: str = "") -> str:
-    """Saves :func:`capture_step_figure` to ``path``; returns it."""
+def _save_figure(make, path) -> str:
+    """Saves the figure ``make()`` returns to ``path`` (PNG, closed afterwards; the Agg
+    backend unless pyplot is already in use, e.g. in a notebook); returns the path."""
     import matplotlib
     if "matplotlib.pyplot" not in sys.modules:
         matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig = capture_step_figure(log, title=title)
+    fig = make()
     try:
         fig.savefig(str(path), dpi=110)
     finally:
         plt.close(fig)
     return str(path)
+
+
+def plot_capture_step(log: dict, path: str, *, title: str = "") -> str:
+    """Saves :func:`capture_step_figure` to ``path``; returns it."""
+    return _save_figure(lambda: capture_step_figure(log, title=title), path)
 
 
 def recovery_profile_figure(rows: list[dict], target: float = 1.5, title: str = ""):
@@ -399,13 +405,4 @@ def recovery_profile_figure(rows: list[dict], target: float = 1.5, title: str = 
 
 def plot_recovery_profile(rows: list[dict], path: str, *, target: float = 1.5) -> str:
     """Saves :func:`recovery_profile_figure` to ``path``; returns it."""
-    import matplotlib
-    if "matplotlib.pyplot" not in sys.modules:
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig = recovery_profile_figure(rows, target=target)
-    try:
-        fig.savefig(str(path), dpi=110)
-    finally:
-        plt.close(fig)
-    return str(path)
+    return _save_figure(lambda: recovery_profile_figure(rows, target=target), path)
