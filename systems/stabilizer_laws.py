@@ -95,7 +95,10 @@ class StabilizerGains:
     T_incl: float = 2.0            # [s] leak of the correction
     max_incl: float = 0.15         # [rad]
     k_zmp: float = 1.0             # [1/s]
-    zmp_filter: float = 2.0        # [rad/s] low-pass of the measured ZMP (k_zmp * zmp_filter << g / z_c)
+    zmp_filter: float = 2.5        # [rad/s] low-pass of the measured ZMP (k_zmp * zmp_filter << g / z_c);
+                                   # single support: Experiment 1's ZMP deviation 7.7 / 9.2 / 10.9 mm
+                                   # at 2 / 2.5 / 3 (12.9 mm at 2.5 with masses 10 % off, band 15), the
+                                   # ZMP back after LS forward 27-30 N s in 1.25-1.40 s, not 1.69-1.89 s
     zmp_filter_double: float = 4.0 # [rad/s] the same in double support (a wide polygon: a faster return)
     T_zmp: float = 10.0            # [s]
     max_waist_offset: float = 0.04 # [m]
