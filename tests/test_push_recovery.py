@@ -304,6 +304,16 @@ def test_a_robot_teetering_on_its_toes_steps():
     assert not stepped_without and recovery_without > 2.0, runs
 
 
+def test_single_support_ridden_out_on_the_toes_the_zmp_is_back_within_1_5_s():
+    """27.2 N s forward in LS (0.9 x the ankle bound, no step): the robot rides it out on
+    the support foot's toes. With the single-support ZMP filter at 2.5 rad/s its ZMP is
+    back in 1.25 s; at 2 rad/s it took 1.69 s."""
+    ok, result = survives("experiment1", "forward", 27.2, stabilizer=True)
+    assert ok, result.fall_reason
+    assert np.all(result.log["capture_step_state"][:, 0] == 0), "no step"
+    assert zmp_recovery_time(result, 1.6) < RECOVERY_TARGET
+
+
 def test_a_capture_step_catches_a_single_support_push_toward_the_free_foot():
     """In LS a lateral push toward the free (right) foot: the unstabilized robot falls at
     30 N s (by the sweep in issue 4's note; its limit is below 1.5 x 20 N s), the
