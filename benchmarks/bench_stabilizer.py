@@ -48,7 +48,8 @@ def _inputs(plant, q0):
     rpy_ref = RollPitchYaw(X_WB.rotation()).vector()
     sole_poses = np.concatenate([np.r_[X_WS[s].translation(), 0.0] for s in SIDES])
     return {"p_waist": X_WB.translation(), "com": plant.CalcCenterOfMassPositionInWorld(context),
-            "com_velocity": np.zeros(3), "sole_poses": sole_poses,"q_ref": q0[7:], "v_ref": np.zeros(NUM_JOINTS), "base_pose_ref": q0[:7], "waist_rpy_ref": rpy_ref,
+            "com_velocity": np.zeros(3), "sole_poses": sole_poses,
+            "q_ref": q0[7:], "v_ref": np.zeros(NUM_JOINTS), "base_pose_ref": q0[:7], "waist_rpy_ref": rpy_ref,
             "zmp_ref": 0.7 * centre["left"][:2] + 0.3 * centre["right"][:2], "support_feet": np.array([1.0, 1.0]),
             "wrench_l": wrench["left"], "wrench_r": wrench["right"], "zmp": zmp,
             "waist_rpy": rpy_ref + [0.01, 0.02, 0.0], "waist_angular_velocity": np.array([0.05, -0.05, 0.0])}, X_WS

@@ -81,8 +81,8 @@ import numpy as np
 
 from systems.humanoid_model import SOLE_X, sole_center
 from systems.rmc import GRAVITY
-from systems.stabilizer_laws import SIDES, support_margin
-from systems.zmp import convex_hull, distance_inside_polygon, sole_centre, sole_polygon
+from systems.stabilizer_laws import SIDES, support_hull, support_margin
+from systems.zmp import convex_hull, distance_inside_polygon, nearest_edge, sole_centre, sole_polygon
 
 IDLE, SWING, LANDED, REANCHOR = 0, 1, 2, 3
 PHASE_NAMES = {IDLE: "idle", SWING: "swing", LANDED: "landed", REANCHOR: "re-anchor"}
@@ -265,24 +265,9 @@ def _step_helps(xi, side: str, p_land, inp) -> bool:
     fz = {s: max(float(inp.wrench[s][5]), 0.0) for s in SIDES}
     if fz[side] > 0.5 * (fz["left"] + fz["right"]):
         return False
-    hull = convex_hull(np.vstack([sole_polygon(s, inp.p_WS[s], inp.R_WS[s]) for s in SIDES if inp.support[s]]))
-    a, n = _nearest_edge(xi, hull)
-    reach = max(float((c - a) @ n) for c in sole_polygon(side, p_land, inp.R_WS[side]))
+    a, normal_in, _ = nearest_edge(xi, support_hull(inp))
+    reach = max(float((a - c) @ normal_in) for c in sole_polygon(side, p_land, inp.R_WS[side]))
     return reach > MIN_STEP_REACH
-
-
-def _nearest_edge(p, corners) -> tuple[np.ndarray, np.ndarray]:
-    """(a point of, outward unit normal of) the edge of the convex counter-clockwise
-    polygon ``corners`` whose line is nearest inside ``p`` (the one that sets
-    :func:`distance_inside_polygon`)."""
-    best, best_d = None, np.inf
-    for a, b in zip(corners, np.roll(corners, -1, axis=0)):
-        e = b - a
-        n = np.array([e[1], -e[0]]) / max(float(np.hypot(*e)), 1e-12)
-        d = float((a - p) @ n)
-        if d < best_d:
-            best, best_d = (a, n), d
-    return best
 
 
 def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: np.ndarray,

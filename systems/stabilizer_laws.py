@@ -196,11 +196,16 @@ def _clip(x, limit):
     return np.clip(x, -limit, limit)
 
 
-def support_margin(p_xy: np.ndarray, inp: StabilizerInputs) -> float:
-    """Signed distance (m) of ``p_xy`` inside the support polygon (hull of the support soles)."""
-    hull = _support_hull(tuple(
+def support_hull(inp: StabilizerInputs) -> np.ndarray:
+    """The support polygon (counter-clockwise corners, m, W): hull of the support soles."""
+    return _support_hull(tuple(
         (s, *np.round(inp.p_WS[s][:2], 7), *np.round(inp.R_WS[s][:2, :2].ravel(), 9))
         for s in SIDES if inp.support[s]))
+
+
+def support_margin(p_xy: np.ndarray, inp: StabilizerInputs) -> float:
+    """Signed distance (m) of ``p_xy`` inside the support polygon (hull of the support soles)."""
+    hull = support_hull(inp)
     if len(hull) < 3:
         return -np.inf
     return distance_inside_polygon(p_xy, hull)

@@ -56,14 +56,24 @@ def sole_centre(side: str, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
 def distance_inside_polygon(p: np.ndarray, corners: np.ndarray) -> float:
     """Signed distance (m) from ``p`` to the edges of a convex counter-clockwise polygon:
     positive inside, negative outside (the smallest edge distance)."""
-    d = np.inf
+    return nearest_edge(p, corners)[2]
+
+
+def nearest_edge(p: np.ndarray, corners: np.ndarray) -> tuple:
+    """(a corner of, inward unit normal of, signed distance to) the edge of a convex
+    counter-clockwise polygon whose line is nearest inside ``p``: the edge that sets
+    :func:`distance_inside_polygon`."""
+    best = (None, None, np.inf)
+    p = np.asarray(p)
     n = len(corners)
     for i in range(n):
         a, b = corners[i], corners[(i + 1) % n]
         edge = b - a
         normal_in = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)
-        d = min(d, float(normal_in @ (np.asarray(p) - a)))
-    return d
+        d = float(normal_in @ (p - a))
+        if d < best[2]:
+            best = (a, normal_in, d)
+    return best
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:

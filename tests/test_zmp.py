@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from systems.zmp import (convex_hull, distance_inside_polygon, distance_to_edge_along, shift_wrench,
+from systems.zmp import (convex_hull, distance_inside_polygon, distance_to_edge_along, nearest_edge, shift_wrench,
                          zmp_from_wrenches)
 
 
@@ -79,3 +79,14 @@ def test_sole_polygon_and_centre_from_a_rotation():
         np.testing.assert_allclose(sole_polygon(side, p, R), sole_polygon_in_world(side, p, yaw), atol=1e-12)
         np.testing.assert_allclose(sole_centre(side, p, R), sole_polygon(side, p, R).mean(axis=0), atol=1e-12)
         np.testing.assert_allclose(sole_centre(side, p, np.eye(3)), p[:2] + sole_center(side))
+
+
+def test_nearest_edge_is_the_edge_that_sets_the_distance():
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])   # counter-clockwise
+    a, normal_in, d = nearest_edge(np.array([0.9, 0.5]), square)         # inside, near x = 1
+    np.testing.assert_allclose(a, [1.0, 0.0])
+    np.testing.assert_allclose(normal_in, [-1.0, 0.0])
+    assert d == pytest.approx(0.1) == distance_inside_polygon(np.array([0.9, 0.5]), square)
+    a, normal_in, d = nearest_edge(np.array([0.5, -0.2]), square)        # outside, below y = 0
+    np.testing.assert_allclose(normal_in, [0.0, 1.0])
+    assert d == pytest.approx(-0.2)
