@@ -169,17 +169,19 @@ class Stabilizer(LeafSystem):
                                                      inputs.p_WS, inputs.R_WS)
             omega2 = capture_step.GRAVITY / max(com[2] - step_state.p_stance[2], 0.1)
             inputs.zmp_ref = com[:2] - accel / omega2
-            if step_state.t > self._gains.step_reanchor_time - self._gains.step_steer_window:
+            steering = step_state.t > g.step_reanchor_time - g.step_steer_window
+            publishing = step_state.phase == capture_step.REANCHOR and step_state.reanchor_ticks == 0
+            if steering or publishing:
+                q_W, com_W = self._anchor_configuration(q_static, correction, inputs)
+            if steering:
                 # bring the handed-over stance's CoM onto the line through the sole centres,
                 # where the supervisor's reference will be: no r_ref against CoM error for the
                 # generator to correct at once
-                _, com = self._anchor_configuration(q_static, correction, inputs)
-                error = capture_step.off_segment(com[:2], inputs.p_WS, inputs.R_WS)
-                step_state.waist_offset = step_state.waist_offset + (self._period / self._gains.step_steer_time) * error
-            if step_state.phase == capture_step.REANCHOR and step_state.reanchor_ticks == 0:
-                q_W, com = self._anchor_configuration(q_static, correction, inputs)
+                error = capture_step.off_segment(com_W[:2], inputs.p_WS, inputs.R_WS)
+                step_state.waist_offset = step_state.waist_offset + (self._period / g.step_steer_time) * error
+            if publishing:
                 count = context.get_discrete_state(self._reanchor_state).get_value()[0] + 1.0
-                discrete_state.get_mutable_value(self._reanchor_state)[:] = np.concatenate(([count], q_W, com))
+                discrete_state.get_mutable_value(self._reanchor_state)[:] = np.concatenate(([count], q_W, com_W))
         discrete_state.get_mutable_value(self._zmp_reference_state)[:] = inputs.zmp_ref
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
