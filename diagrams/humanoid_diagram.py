@@ -33,7 +33,7 @@ from systems.meshcat_joystick import MeshcatJoystickSource
 from systems.rmc_motion_generator import RmcMotionGenerator
 from systems.stabilizer import Stabilizer
 from systems.foot_sensors import FootSensors
-from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, add_humanoid
+from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, NUM_JOINTS, add_humanoid
 from systems.stance import com_target, sole_pose, solve_stance
 from systems.zmp import sole_polygon_in_world
 
@@ -167,6 +167,8 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
     log_ports = {name: sensors.GetOutputPort(name) for name in (
         "zmp", "com", "wrench_l", "wrench_r", "p_l_sole", "p_r_sole", "p_waist",
         "rpy_l_sole", "rpy_r_sole", "rpy_waist", "waist_angular_velocity")}
+    log_ports["v_joints"] = _select(builder, plant.get_state_output_port(instance),
+                                    plant.num_positions(instance) + 6, NUM_JOINTS, "joint_velocities")
     log_ports.update(_add_controllers(builder, station, live=live, operator_source=operator_source))
     for name, port in log_ports.items():
         logger = LogVectorOutput(port, builder, publish_period=CONTROL_PERIOD)
@@ -258,6 +260,7 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
             builder.Connect(sensors.GetOutputPort(sensor_port), stabilizer.GetInputPort(stabilizer_port))
         builder.Connect(stabilizer.get_desired_state_output_port(),
                         plant.get_desired_state_input_port(station.instance))
+        extra_logs["q_cmd"] = _select(builder, stabilizer.get_desired_state_output_port(), 0, NUM_JOINTS, "q_cmd")
         # after a capture step the stabilizer hands the new stance to the generator and the supervisor
         builder.Connect(stabilizer.get_reanchor_output_port(), rmc.get_reanchor_input_port())
         builder.Connect(stabilizer.get_reanchor_output_port(), supervisor.get_reanchor_input_port())
@@ -269,6 +272,7 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
         extra_logs["stabilizer_zmp_ref"] = stabilizer.get_zmp_reference_output_port()
     else:
         builder.Connect(rmc.GetOutputPort("desired_state"), plant.get_desired_state_input_port(station.instance))
+        extra_logs["q_cmd"] = _select(builder, rmc.GetOutputPort("desired_state"), 0, NUM_JOINTS, "q_cmd")
 
     station.systems.update(input_device=device, supervisor=supervisor, rmc=rmc)
     return extra_logs | {
@@ -285,6 +289,14 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
         "lever_raw": device.get_lever_raw_output_port(),
         "bad_input_count": device.get_bad_input_count_output_port(),
     }
+
+
+def _select(builder, port, start: int, size: int, name: str):
+    """An output port carrying ``port``'s entries [start, start + size) (for a logger)."""
+    selector = builder.AddSystem(MatrixGain(np.eye(port.size())[start:start + size]))
+    selector.set_name(f"select_{name}")
+    builder.Connect(port, selector.get_input_port())
+    return selector.get_output_port()
 
 
 def _com_of(plant: MultibodyPlant, q: np.ndarray) -> np.ndarray:

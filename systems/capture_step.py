@@ -39,7 +39,11 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    to the landing point (horizontally done at ``HORIZONTAL_FRACTION`` of the swing, so
    that the foot comes down vertically), raised by ``step_height`` * sin(pi s) and
    ending ``step_press`` m below the stance sole's height; its orientation is kept. A
-   swing sole loaded past ``contact_force`` after mid-swing lands where it is.
+   swing sole loaded past ``contact_force`` after mid-swing lands where it is. Its
+   ankle is kept within ``step_reach`` of the leg's length from the measured hip
+   (:func:`within_reach`), and the waist comes down by ``step_crouch`` m over the swing
+   (:func:`swing_crouch`) so that the leg reaches the landing point; every joint
+   command is rate limited (the stabilizer's law 6).
 4. Landed (at the end of the swing, or earlier once the swing sole carries more than
    ``contact_force``): both soles are taken where the sensors say they are (the stance
    sole may have slid while the body tipped about its edge) and both are support soles
@@ -218,6 +222,24 @@ HORIZONTAL_FRACTION = 0.75
 
 def _quintic(s: float) -> float:
     return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+def within_reach(p_hip: np.ndarray, p_ankle: np.ndarray, reach: float) -> np.ndarray:
+    """``p_ankle`` (3, m) moved toward ``p_hip`` along the line between them until it is
+    at most ``reach`` m from it; unchanged if it already is. Near full stretch the knee's
+    angle is arccos of a quantity near 1, and its rate diverges: a swing aimed beyond the
+    leg's reach commanded the knee at up to 40 rad/s."""
+    d = np.asarray(p_ankle, float) - np.asarray(p_hip, float)
+    norm = float(np.linalg.norm(d))
+    if norm <= reach:
+        return np.asarray(p_ankle, float).copy()
+    return np.asarray(p_hip, float) + d * (reach / norm)
+
+
+def swing_crouch(state: CaptureStepState, step_time: float, crouch: float) -> float:
+    """How far (m) the commanded waist is lowered at ``state.t`` of the swing: ``crouch``
+    on a quintic over the swing, so that the swing leg reaches farther forward."""
+    return crouch * _quintic(min(max(state.t / step_time, 0.0), 1.0))
 
 
 def through_measured_waist(p_WB_cmd, R_WB_cmd, p_WB_meas, R_WB_meas, p_WS_target, R_WS_target):

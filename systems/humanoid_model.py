@@ -166,3 +166,14 @@ def standing_positions(plant: MultibodyPlant, context, joints: np.ndarray,
     q[6] = ground_height - min(p_l[2], p_r[2])
     plant.SetPositions(context, q)
     return q
+
+
+def joint_velocity_limits(plant) -> np.ndarray:
+    """(30, rad/s) each joint's declared velocity limit, in the order of the joint commands
+    (the plant's positions after the floating base)."""
+    limits = np.full(NUM_JOINTS, np.inf)
+    for index in plant.GetJointIndices():
+        joint = plant.get_joint(index)
+        if joint.num_positions() == 1:
+            limits[joint.position_start() - 7] = joint.velocity_upper_limits()[0]
+    return limits

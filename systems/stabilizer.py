@@ -6,11 +6,14 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
+from models.make_humanoid import HIP_Y, HIP_Z, SHANK, THIGH
 from systems import capture_step
 from systems.capture_step import REANCHOR_SIZE, CaptureStepState
-from systems.humanoid_model import ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, make_reference_plant
+from systems.humanoid_model import (ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, joint_velocity_limits,
+                                    make_reference_plant)
 from systems.leg_ik import leg_ik, rot_x, rot_y, rot_z
-from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
+from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, limit_rate,
+                                     modified_poses, step)
 
 
 #: A sole carrying more than this (N) after a capture step stands where it is measured.
@@ -34,7 +37,12 @@ class Stabilizer(LeafSystem):
     mapped into W the same way. ``step_reanchor_time`` s after touchdown the commanded
     stance is published on ``reanchor`` for the RMC generator and the supervisor to
     adopt (a departure from design.md, where only the operator moves feet and the
-    generator integrates its reference alone).
+    generator integrates its reference alone). During the swing the commanded waist comes
+    down by ``step_crouch`` and the swing ankle is kept within ``step_reach`` of the leg's
+    length from the measured hip.
+
+    Every joint command, arms included, moves at most ``joint_speed_fraction`` of its
+    joint's declared velocity limit per second (law 6, read from the reference model).
 
     Input ports:
       - ``q_ref`` (30, rad), ``v_ref`` (30, rad/s): the motion generator's joints.
@@ -71,6 +79,7 @@ class Stabilizer(LeafSystem):
         self._plant = make_reference_plant()
         self._plant_context = self._plant.CreateDefaultContext()
         self._soles = {s: self._plant.GetFrameByName(SOLE_FRAMES[s]) for s in SIDES}
+        self._max_joint_rate = gains.joint_speed_fraction * joint_velocity_limits(self._plant)
 
         n = NUM_JOINTS
         self._ports = {}
@@ -150,10 +159,16 @@ class Stabilizer(LeafSystem):
         new = step(self._gains, state, inputs, self._period)
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
         if step_state.phase == capture_step.SWING:
+            g = self._gains
+            p_B = p_B - np.array([0.0, 0.0, capture_step.swing_crouch(step_state, g.step_time, g.step_crouch)])
             R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
-            p_target = capture_step.swing_position(step_state, self._gains.step_time, self._gains.step_height)
-            soles[swing] = capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas,
-                                                               p_target, soles[swing][1])
+            R_target = soles[swing][1]
+            p_target = capture_step.swing_position(step_state, g.step_time, g.step_height)
+            sign = 1.0 if swing == "left" else -1.0
+            p_hip = u["p_waist"] + R_meas @ np.array([0.0, sign * HIP_Y, HIP_Z])
+            to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
+            p_target = capture_step.within_reach(p_hip, p_target + to_ankle, g.step_reach * (THIGH + SHANK)) - to_ankle
+            soles[swing] = capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas, p_target, R_target)
         elif correction is not None:
             # through the reference waist (not p_B): the ZMP control's (held) dp still
             # moves the waist against the feet
@@ -186,6 +201,8 @@ class Stabilizer(LeafSystem):
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
             q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
+        q_previous = context.get_discrete_state(self._command_state).get_value()[:NUM_JOINTS]
+        q_cmd = limit_rate(q_previous, q_cmd, self._max_joint_rate, self._period)
         discrete_state.get_mutable_value(self._laws_state)[:] = new.to_vector()
         discrete_state.get_mutable_value(self._step_state)[:] = step_state.to_vector()
         discrete_state.get_mutable_value(self._command_state)[:] = np.concatenate((q_cmd, u["v_ref"]))

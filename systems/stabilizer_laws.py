@@ -68,6 +68,15 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    ``step_time`` swing. Laws 1-4 cannot survive such a push: the ZMP cannot leave the
    polygon. The Stabilizer applies it (it owns the sole poses) and hands the new stance
    to the RMC generator and the supervisor ``step_reanchor_time`` s after touchdown.
+6. Joint speed limit (a safety clamp after hrpsys-base's SoftErrorLimiter): no joint
+   command moves faster than ``joint_speed_fraction`` of that joint's declared velocity
+   limit (the model's ``<velocity>``, 6 rad/s), per tick::
+
+       q_cmd = q_prev + clip(q_ik - q_prev, -f v_max dt, +f v_max dt)
+
+   (:func:`limit_rate`). Teleoperation never reaches it; without it a capture step
+   commanded its swing knee at up to 40 rad/s near full stretch and both legs jumped by
+   up to 0.4 rad in one tick at touchdown.
 """
 import functools
 from dataclasses import dataclass, field
@@ -138,6 +147,12 @@ class StabilizerGains:
                                    # steered onto the line through the sole centres (< step_reanchor_time)
     step_steer_time: float = 0.4   # [s] ... with this time constant (at 0.28 s over the last 1 s the
                                    # steering's start rocks the ZMP by 2 cm across the feet)
+    step_reach: float = 0.97       # [-] the swing ankle is kept within this fraction of thigh + shank
+                                   # from the measured hip (a stretched knee's speed diverges)
+    step_crouch: float = 0.05      # [m] the waist comes down this far during the swing (quintic), so
+                                   # that the swing leg reaches the landing point
+    joint_speed_fraction: float = 1.0  # [-] joint commands move at most this fraction of each joint's
+                                       # declared velocity limit (law 6)
 
     def validate(self) -> None:
         for name, value in vars(self).items():
@@ -194,6 +209,14 @@ class StabilizerInputs:
 
 def _clip(x, limit):
     return np.clip(x, -limit, limit)
+
+
+def limit_rate(q_prev: np.ndarray, q: np.ndarray, max_rate: np.ndarray, dt: float) -> np.ndarray:
+    """Law 6: ``q`` (rad) moved from ``q_prev`` by at most ``max_rate`` (rad/s, per joint
+    or one for all) times ``dt`` (s) in each joint."""
+    q_prev = np.asarray(q_prev, float)
+    limit = np.asarray(max_rate, float) * dt
+    return q_prev + np.clip(np.asarray(q, float) - q_prev, -limit, limit)
 
 
 def support_hull(inp: StabilizerInputs) -> np.ndarray:

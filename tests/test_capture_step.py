@@ -113,6 +113,25 @@ def test_swing_starts_and_ends_where_it_should_and_comes_down_vertically():
     assert swing_position(state, T, h)[2] == pytest.approx(0.5 * (0.03 - 0.005) + h)
 
 
+def test_within_reach_pulls_the_ankle_onto_the_sphere_around_the_hip():
+    hip = np.array([0.1, -0.1, 0.6])
+    near = np.array([0.2, -0.1, 0.2])
+    np.testing.assert_array_equal(cs.within_reach(hip, near, 0.582), near)
+    far = np.array([0.5, -0.1, 0.1])
+    out = cs.within_reach(hip, far, 0.582)
+    assert np.linalg.norm(out - hip) == pytest.approx(0.582)
+    # along the line from the hip: the same direction, so the foot is raised, not dragged
+    np.testing.assert_allclose((out - hip) / np.linalg.norm(out - hip), (far - hip) / np.linalg.norm(far - hip))
+
+
+def test_the_waist_comes_down_over_the_swing_and_is_down_at_its_end():
+    T, crouch = 0.3, 0.05
+    depth = [cs.swing_crouch(CaptureStepState(phase=SWING, t=t), T, crouch) for t in np.linspace(0.0, 0.4, 41)]
+    assert depth[0] == 0.0 and depth[15] == pytest.approx(0.5 * crouch) and depth[30] == pytest.approx(crouch)
+    assert depth[-1] == pytest.approx(crouch), "held at the end"
+    assert np.all(np.diff(depth) >= 0.0)
+
+
 def test_through_the_measured_waist_puts_the_sole_on_its_world_target():
     p_cmd, R_cmd = np.array([0.0, 0.0, 0.73]), np.eye(3)
     p_meas, R_meas = np.array([0.1, 0.01, 0.72]), rot_y(0.2) @ rot_x(-0.05)

@@ -60,3 +60,11 @@ def test_zmp_held_within_15_mm_of_its_initial_position(run):
 def test_left_support_foot_did_not_move(run):
     log = run.log
     assert np.max(np.abs(log["p_l_sole"] - log["p_l_sole"][0])) < 1e-3
+
+
+def test_the_joint_speed_limit_never_binds_while_the_operator_drives_the_foot(run):
+    """The stabilizer's law 6 (joint commands at most 6 rad/s, the model's declared limit)
+    is a safety clamp: Experiment 1's teleoperation stays far below it."""
+    rates = np.abs(np.diff(run.log["q_cmd"], axis=0)) / 0.005
+    assert rates.max() < 0.25 * 6.0
+    assert np.abs(run.log["v_joints"]).max() < 0.25 * 6.0

@@ -16,7 +16,7 @@ from pydrake.systems.analysis import Simulator
 
 from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import load_scenario
-from systems.humanoid_model import NUM_JOINTS, SOLE_FRAMES, sole_center
+from systems.humanoid_model import JOINT_NAMES, NUM_JOINTS, SOLE_FRAMES, sole_center
 from systems.stabilizer import Stabilizer
 from systems.capture_step import IDLE, SWING, CaptureStepState
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerState
@@ -256,12 +256,36 @@ def test_a_capture_point_outside_the_feet_starts_a_step_with_the_lighter_foot(st
     assert step_state.phase == SWING and step_state.swing_side == "left"
     assert step_state.p_land[0] > 0.3
     q_cmd = desired(stabilizer, context)[:NUM_JOINTS]
-    p_WS = {s: held_waist(plant, q0, q_cmd, reference, "right").multiply(
-        plant_sole_in_waist(plant, q0, q_cmd, s)) for s in SIDES}
-    # with the right sole held where it is, the left one is up and on its way forward
-    assert p_WS["left"][2] > 0.02
+    X_WB = held_waist(plant, q0, q_cmd, reference, "right")
+    p_WS = {s: X_WB.multiply(plant_sole_in_waist(plant, q0, q_cmd, s)) for s in SIDES}
+    # with the right sole held where it is, the waist has come down by the swing's crouch
+    # (half of it at mid-swing) and the left sole is up and on its way forward; the swing
+    # sole goes through the measured waist, which these fixed inputs hold at the reference
+    # height, so it is commanded that much lower than its target in W
+    crouch = 0.5 * StabilizerGains().step_crouch
+    assert X_WB.translation()[2] == pytest.approx(reference["X_WB"].translation()[2] - crouch, abs=3e-3)
+    assert p_WS["left"][2] + crouch > 0.03
     assert p_WS["left"][0] > reference["X_WS"]["left"].translation()[0] + 0.05
     np.testing.assert_allclose(p_WS["right"], reference["X_WS"]["right"].translation(), atol=1e-6)
+
+
+def test_a_jump_of_the_reference_reaches_the_joints_at_their_velocity_limit(stabilizer, q0, reference):
+    """Law 6: an arm's reference jumping by 0.3 rad is commanded at 6 rad/s, the model's
+    declared limit (0.03 rad per 5 ms tick), and arrives after 10 ticks."""
+    values = consistent_inputs(q0, reference)
+    context = fixed_context(stabilizer, values)
+    tick(stabilizer, context)
+    arm = JOINT_NAMES.index("r_shoulder_pitch")     # passed through from the reference
+    start = desired(stabilizer, context)[arm]
+    q_ref = np.array(values["q_ref"], float)
+    q_ref[arm] += 0.3
+    stabilizer.GetInputPort("q_ref").FixValue(context, q_ref)
+    commanded = []
+    for _ in range(12):
+        tick(stabilizer, context)
+        commanded.append(desired(stabilizer, context)[arm] - start)
+    np.testing.assert_allclose(commanded[:10], 0.03 * np.arange(1, 11), atol=1e-12)
+    assert commanded[10] == commanded[11] == pytest.approx(0.3, abs=1e-12)
 
 
 def plant_sole_in_waist(plant, q0, q_cmd, side):

@@ -11,7 +11,7 @@ import pytest
 
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
 from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, clamp_into_sole,
-                                     cop_targets, modified_poses, step, support_margin)
+                                     cop_targets, limit_rate, modified_poses, step, support_margin)
 
 DT = 0.005
 G = StabilizerGains()
@@ -596,7 +596,7 @@ _NUMERIC = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (fl
 
 
 def test_every_numeric_gain_is_checked():
-    assert len(_NUMERIC) == 39
+    assert len(_NUMERIC) == 42
 
 
 def test_gains_validate_rejects_a_steering_window_longer_than_the_hand_over_delay():
@@ -664,3 +664,16 @@ def test_the_zmp_filter_is_slower_in_single_support():
         new = step(G, start, inp, DT)
         np.testing.assert_allclose(new.zmp_f, MID + (1 - np.exp(-rate * DT)) * (zmp - MID), rtol=1e-12)
     assert G.zmp_filter < G.zmp_filter_double
+
+
+def test_limit_rate_moves_each_joint_at_most_its_rate_times_the_tick():
+    q_prev = np.array([0.0, 1.0, -0.5, 0.2])
+    q = np.array([0.5, 0.99, -1.0, 0.2])
+    rate = np.array([6.0, 6.0, 3.0, 6.0])         # rad/s
+    out = limit_rate(q_prev, q, rate, 0.005)
+    np.testing.assert_allclose(out, [0.03, 0.99, -0.515, 0.2])
+    np.testing.assert_array_equal(q_prev, [0.0, 1.0, -0.5, 0.2])     # the input is not modified
+    # repeated, the command reaches its target at the rate, then stays there
+    for _ in range(40):
+        out = limit_rate(out, q, rate, 0.005)
+    np.testing.assert_allclose(out, q)
