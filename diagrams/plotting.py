@@ -326,7 +326,9 @@ def capture_step_figure(log: dict, title: str = ""):
     plan.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=7)
     plan.set_title("plan view", fontsize=10)
 
-    err_ax = fig.add_subplot(2, 2, 2)
+    speed = "v_joints" in log
+    rows = 3 if speed else 2
+    err_ax = fig.add_subplot(rows, 2, 2)
     ref = np.asarray(log.get("stabilizer_zmp_ref", log["com_ref"]), float)[:, :2]
     err = np.linalg.norm(np.asarray(log["zmp"], float) - ref, axis=1)
     err_ax.plot(t, 1e3 * err, color="tab:blue", lw=1, label="|ZMP - reference|")
@@ -339,14 +341,34 @@ def capture_step_figure(log: dict, title: str = ""):
                                 transform=err_ax.get_xaxis_transform(), label=PHASE_NAMES[code])
     err_ax.set_ylim(0, min(400.0, 1.1e3 * np.nanmax(err[start:])))
     _finish(err_ax, "ZMP error [mm]")
-    force_ax = fig.add_subplot(2, 2, 4, sharex=err_ax)
+    force_ax = fig.add_subplot(rows, 2, 4, sharex=err_ax)
     _force_panel(force_ax, log)
-    force_ax.set_xlabel("t [s]")
+    if speed:
+        speed_ax = fig.add_subplot(rows, 2, 6, sharex=err_ax)
+        _joint_speed_panel(speed_ax, log)
+        speed_ax.set_xlabel("t [s]")
+    else:
+        force_ax.set_xlabel("t [s]")
     err_ax.set_xlim(t[start], t[-1])
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def _joint_speed_panel(ax, log: dict) -> None:
+    """The fastest joint's measured speed and commanded rate (rad/s) against the model's
+    declared velocity limit (the stabilizer's law 6)."""
+    from systems.humanoid_model import joint_velocity_limits, make_reference_plant
+    limit = float(np.max(joint_velocity_limits(make_reference_plant())))
+    t = np.asarray(log["t"], float)
+    ax.plot(t, np.abs(np.asarray(log["v_joints"], float)).max(axis=1), color="tab:blue", lw=1,
+            label="fastest joint, measured")
+    if "q_cmd" in log and len(t) > 1:
+        rate = np.abs(np.diff(np.asarray(log["q_cmd"], float), axis=0)).max(axis=1) / np.diff(t)
+        ax.plot(t[1:], rate, color="tab:orange", lw=0.8, alpha=0.8, label="fastest joint, commanded")
+    ax.axhline(limit, color="k", ls="--", lw=0.8, label=f"declared limit {limit:g} rad/s")
+    _finish(ax, "joint speed [rad/s]")
 
 
 def _save_figure(make, path) -> str:

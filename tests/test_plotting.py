@@ -148,9 +148,17 @@ def test_capture_step_figure(tmp_path):
     result = simulate(MakeHumanoidDiagram(push_scenario("experiment1", "forward", 50.0, stabilizer=True,
                                                         push_start=0.5, settle=1.5)))
     fig = plotting.capture_step_figure(result.log, title="t")
-    assert isinstance(fig, Figure) and len(fig.axes) == 3
+    assert isinstance(fig, Figure) and len(fig.axes) == 4
     labels = fig.axes[0].get_legend_handles_labels()[1]
     assert "right sole origin (swing foot)" in labels and "landing point (sole origin)" in labels
+    # the joint speed panel: the fastest joint, measured and commanded, under the 6 rad/s limit
+    measured, commanded, limit = fig.axes[3].get_lines()
+    assert limit.get_ydata()[0] == 6.0
+    assert 3.0 < np.max(measured.get_ydata()) < 6.0 and np.max(commanded.get_ydata()) <= 6.0 + 1e-9
+    plt.close(fig)
+    old_log = {k: v for k, v in result.log.items() if k != "v_joints"}
+    fig = plotting.capture_step_figure(old_log)
+    assert len(fig.axes) == 3, "a log without joint velocities has no speed panel"
     plt.close(fig)
     out = plotting.plot_capture_step(result.log, tmp_path / "step.png")
     assert (tmp_path / "step.png").stat().st_size > 20_000 and out.endswith("step.png")
