@@ -323,7 +323,7 @@ def capture_step_figure(log: dict, title: str = ""):
     plan.set_xlabel("x [m]")
     plan.set_ylabel("y [m]")
     plan.grid(True, alpha=0.3)
-    plan.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=7)
+    plan.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=7)
     plan.set_title("plan view", fontsize=10)
 
     speed = "v_joints" in log
