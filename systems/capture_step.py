@@ -12,18 +12,18 @@ Capture point (instantaneous, linear inverted pendulum)::
 
 with c, v the measured CoM position and velocity (m, m/s) in W.
 
-1. Trigger (idle): xi more than ``step_trigger`` m outside the support polygon, or one
-   of two weak triggers (while idle, the state's ``t`` counts their time): xi outside
-   the polygon at all for ``step_dwell`` s, or within ``step_teeter_margin`` m of its
-   edge for ``step_teeter_time`` s with the measured ZMP on the edge (the soles are
-   tipping). Just past the ankle's limit the robot otherwise teeters on its toes for a
-   second with xi a few mm in or out, and a late step recovers slower than an early one.
-   A weak trigger steps only if the step can help (:func:`_step_helps`): the swing foot
-   carries at most half the weight, and the landed sole reaches beyond the polygon's
-   edge that xi is at. The
-   swing foot is the free foot in single support; in double support the foot on the
-   side the capture point leaves toward (the foot ahead along the lateral component of
-   xi - centre of the polygon; a forward push swings the less loaded one).
+1. Trigger (idle): xi more than ``step_trigger`` m outside the support polygon, or
+   (the early trigger) less than ``step_early_margin`` m inside its edge if the step can
+   catch the robot there (:func:`_step_reaches`: the landed sole reaches
+   ``MIN_STEP_REACH`` beyond the polygon's edge that xi is at; with no crossover, no
+   step reaches beyond the support foot's outer edge). Just past the ankle's limit the
+   robot otherwise teeters on its toes for a second or more with xi a few mm in or out,
+   and a lateral push toward the loaded foot is caught only by that foot stepping out
+   while the push still acts: 2 cm outside came 0.04-0.7 s too late between 42 and 48
+   N s in CS, and the robot fell. The swing foot is the free foot in single support; in
+   double support the foot on the side the capture point leaves toward (the foot ahead
+   along the lateral component of xi - centre of the polygon; a forward push swings the
+   less loaded one), even if it carries the weight: the robot falls toward it.
 2. Landing point: xi predicted at the end of the swing with the ZMP pinned at the
    stance polygon's point p nearest to xi::
 
@@ -100,7 +100,7 @@ class CaptureStepState:
     """The reflex's state: phase, swing side, time in phase, swing start and landing point."""
     phase: int = IDLE
     side: int = 0
-    t: float = 0.0              # time in the phase (s); idle: how long xi has been outside the polygon
+    t: float = 0.0              # time in the phase (s)
     p_start: np.ndarray = field(default_factory=lambda: np.zeros(3))  # swing sole origin at trigger (m, W)
     p_land: np.ndarray = field(default_factory=lambda: np.zeros(3))   # landing sole origin (m, W)
     p_waist_land: np.ndarray = field(default_factory=lambda: np.zeros(3))  # measured waist at touchdown (m)
@@ -266,27 +266,15 @@ def _step_plan(gains, xi, omega, inp) -> tuple[str, np.ndarray]:
     return side, _landing_origin(gains, xi, omega, side, inp, gains.step_time)
 
 
-#: The ZMP this close (m) to the support polygon's edge: the soles are tipping.
-TEETER_ZMP_MARGIN = 0.005
-
-
-def _teetering(inp) -> bool:
-    zmp = np.asarray(inp.zmp, float)
-    return bool(np.all(np.isfinite(zmp))) and support_margin(zmp, inp) < TEETER_ZMP_MARGIN
-
-
-#: A step on a weak trigger must put the landed sole this far (m) beyond the edge xi is at.
+#: A step on the early trigger must put the landed sole this far (m) beyond the edge xi is at.
 MIN_STEP_REACH = 0.05
 
 
-def _step_helps(xi, side: str, p_land, inp) -> bool:
-    """Whether a step on a weak trigger can catch the robot: the swing foot carries at
-    most half the weight (a loaded foot cannot be lifted in time), and the landed sole
-    reaches ``MIN_STEP_REACH`` beyond the support polygon's edge nearest to xi (with no
-    crossover, no step reaches beyond the support foot's outer edge)."""
-    fz = {s: max(float(inp.wrench[s][5]), 0.0) for s in SIDES}
-    if fz[side] > 0.5 * (fz["left"] + fz["right"]):
-        return False
+def _step_reaches(xi, side: str, p_land, inp) -> bool:
+    """Whether a step landing at ``p_land`` can catch a capture point ``xi`` near the
+    support polygon's edge: the landed sole reaches ``MIN_STEP_REACH`` beyond the edge
+    nearest to xi (a lateral push toward the support foot in single support, which only a
+    crossover could catch, is left to the ankles)."""
     a, normal_in, _ = nearest_edge(xi, support_hull(inp))
     reach = max(float((a - c) @ normal_in) for c in sole_polygon(side, p_land, inp.R_WS[side]))
     return reach > MIN_STEP_REACH
@@ -309,19 +297,11 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         xi, omega = capture_point(com, com_velocity, z_ground=min(inp.p_WS[s][2] for s in stance_sides))
         # the hull of the support soles is cached (they stand still for many ticks)
         margin = support_margin(xi, inp)
-        if margin > -gains.step_trigger:
-            # the weak triggers: idle, t counts how long xi has been outside the polygon
-            # (or near its edge with the ZMP on it: teetering)
-            outside = margin < 0.0
-            if not outside and not (margin < gains.step_teeter_margin and _teetering(inp)):
-                return state if state.t == 0.0 else CaptureStepState()
-            if state.t + dt < (gains.step_dwell if outside else gains.step_teeter_time) - 1e-9:
-                return CaptureStepState(t=state.t + dt)
-            side, p_land = _step_plan(gains, xi, omega, inp)
-            if not _step_helps(xi, side, p_land, inp):
-                return CaptureStepState(t=state.t + dt)
-        else:
-            side, p_land = _step_plan(gains, xi, omega, inp)
+        if margin >= gains.step_early_margin:
+            return state
+        side, p_land = _step_plan(gains, xi, omega, inp)
+        if margin > -gains.step_trigger and not _step_reaches(xi, side, p_land, inp):
+            return state
         return CaptureStepState(phase=SWING, side=SIDE_INDEX[side], t=0.0,
                                 p_start=np.asarray(inp.p_WS[side], float).copy(), p_land=p_land)
     new = CaptureStepState.from_vector(state.to_vector())

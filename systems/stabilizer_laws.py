@@ -63,7 +63,8 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    In single support the support sole's target CoP is its measured CoP kept
    edge_margin inside its edges: the ankle yields only when the sole would roll over.
 5. Capture step (``step``, ``systems/capture_step.py``; not in the paper): when the
-   capture point of the measured CoM leaves the support polygon by ``step_trigger``, a
+   capture point of the measured CoM leaves the support polygon by ``step_trigger``, or
+   comes within ``step_early_margin`` of an edge that a step can reach beyond, a
    foot is put down where the linear inverted pendulum predicts it at the end of a
    ``step_time`` swing. Laws 1-4 cannot survive such a push: the ZMP cannot leave the
    polygon. The Stabilizer applies it (it owns the sole poses) and hands the new stance
@@ -127,14 +128,13 @@ class StabilizerGains:
     edge_margin: float = 0.02      # [m] single support: how far inside its edges a sole's CoP is kept
     min_support_force: float = 30.0  # [N] double support: least normal force targeted on each sole
     step_trigger: float = 0.02     # [m] capture point this far outside the support polygon: step
-    step_dwell: float = 0.05       # [s] ... or outside it at all for this long (CS forward 34 N s:
-                                   # recovered 1.96 s after the push, not 2.73 s, stepping 0.6 s earlier)
-    step_teeter_margin: float = 0.01  # [m] ... or this close to its edge, the ZMP on the edge,
-    step_teeter_time: float = 0.1     # [s] ... for this long (the soles teeter on an edge)
+    step_early_margin: float = 0.02  # [m] ... or less than this inside its edge, if the step reaches
+                                     # beyond that edge (CS lateral 42-48 N s: stands, not falls)
     step_time: float = 0.3         # [s] swing duration
     step_height: float = 0.04      # [m] swing apex above the straight line
     step_overshoot: float = 0.02   # [m] landing centre beyond the predicted capture point
-    max_step_length: float = 0.4   # [m] landing sole centre from the stance sole centre
+    max_step_length: float = 0.45  # [m] landing sole centre from the stance sole centre (with the
+                                   # swing's crouch; 0.4 m before it, 0.5 m: CS 63 N s falls)
     min_step_width: float = 0.16   # [m] least lateral distance of the landing sole centre (no crossing)
     step_press: float = 0.005      # [m] the swing ends this far below the stance sole
     step_upright_time: float = 0.3 # [s] after touchdown the body's tilt is righted with this time constant
@@ -149,8 +149,9 @@ class StabilizerGains:
                                    # steering's start rocks the ZMP by 2 cm across the feet)
     step_reach: float = 0.97       # [-] the swing ankle is kept within this fraction of thigh + shank
                                    # from the measured hip (a stretched knee's speed diverges)
-    step_crouch: float = 0.05      # [m] the waist comes down this far during the swing (quintic), so
-                                   # that the swing leg reaches the landing point
+    step_crouch: float = 0.06      # [m] the waist comes down this far during the swing (quintic), so
+                                   # that the swing leg reaches the landing point (at 0.09 m the
+                                   # recoveries are slower, LS forward 65 N s falls)
     joint_speed_fraction: float = 1.0  # [-] joint commands move at most this fraction of each joint's
                                        # declared velocity limit (law 6)
 

@@ -217,61 +217,40 @@ def test_update_triggers_retargets_and_lands():
     assert cs.update(g, landed, inp, com, np.zeros(3), 0.005).phase == IDLE
 
 
-def test_a_capture_point_just_outside_the_sole_steps_after_the_dwell():
-    """5 mm outside the toe edge (less than the 2 cm trigger): the idle reflex counts the
-    time and steps after ``step_dwell``; back inside, the count starts again."""
+def test_a_capture_point_near_the_toe_edge_steps_at_once():
+    """1.5 cm inside the toe edge, within the early trigger's 2 cm: the free foot steps on
+    the first tick, ahead of the support foot. 2.5 cm inside: no step."""
     g = StabilizerGains()
     inp = inputs({"left": True, "right": False}, fz=(560.0, 0.0))
-    inp.zmp = np.array([0.0, 0.085])        # inside the left sole: not teetering
     com = np.array([0.05, 0.085, 0.765])
     omega = math.sqrt(G / com[2])
-    v_out = np.array([(SOLE_X[1] + 0.005 - com[0]) * omega, 0.0, 0.0])   # xi 5 mm past the toe
-    v_in = np.array([(SOLE_X[1] - 0.005 - com[0]) * omega, 0.0, 0.0])
-    dt = 0.005
-    ticks = round(g.step_dwell / dt)
-    state = CaptureStepState()
-    for k in range(1, ticks):
-        state = cs.update(g, state, inp, com, v_out, dt)
-        assert state.phase == IDLE and state.t == pytest.approx(k * dt)
-    reset = cs.update(g, state, inp, com, v_in, dt)
-    assert reset.phase == IDLE and reset.t == 0.0, "back inside: the count starts again"
-    assert cs.update(g, reset, inp, com, v_out, dt).phase == IDLE
-    state = cs.update(g, state, inp, com, v_out, dt)
+    v = lambda inside: np.array([(SOLE_X[1] - inside - com[0]) * omega, 0.0, 0.0])  # noqa: E731
+    idle = CaptureStepState()
+    assert cs.update(g, idle, inp, com, v(0.025), 0.005) is idle
+    state = cs.update(g, idle, inp, com, v(0.015), 0.005)
     assert state.phase == SWING and state.swing_side == "right" and state.t == 0.0
+    assert sole_polygon("right", state.p_land, np.eye(3))[:, 0].max() > SOLE_X[1] + cs.MIN_STEP_REACH
 
 
-def test_teetering_on_the_toes_steps_only_where_a_step_helps():
-    """The capture point 5 mm inside the toe edge with the ZMP on the edge: a step after
-    ``step_teeter_time``. Teetering on the outer edge of the support foot (single support,
-    xi toward it) or with the swing foot carrying the weight: no step."""
+def test_the_early_trigger_steps_only_where_the_step_reaches_beyond_the_edge():
+    """Single support, the capture point 1 cm inside the support foot's outer edge: the
+    free foot cannot land beyond it without crossing over, so no step (3 cm outside, the
+    2 cm trigger steps anyway). Double support, 1 cm inside the loaded left foot's outer
+    edge: the left foot steps out, though it carries the weight (the robot falls toward
+    it), and lands beyond that edge."""
     g = StabilizerGains()
-    dt = 0.005
-    ticks = round(g.step_teeter_time / dt)
-    com = np.array([0.05, 0.085, 0.765])
+    com = np.array([0.0, 0.085, 0.765])
     omega = math.sqrt(G / com[2])
-
-    def run(inp, xi, n):
-        state = CaptureStepState()
-        for _ in range(n):
-            state = cs.update(g, state, inp, com, np.r_[(xi - com[:2]) * omega, 0.0], dt)
-        return state
-
+    edge = 0.095 + SOLE_Y["left"][1]
+    v = lambda y: np.array([0.0, (y - com[1]) * omega, 0.0])  # noqa: E731
     single = inputs({"left": True, "right": False}, fz=(560.0, 0.0))
-    toe = np.array([SOLE_X[1] - 0.005, 0.085])
-    single.zmp = np.array([SOLE_X[1] - 0.001, 0.085])
-    assert run(single, toe, ticks - 1).phase == IDLE
-    state = run(single, toe, ticks)
-    assert state.phase == SWING and state.swing_side == "right"
-    single.zmp = np.array([0.0, 0.085])                  # the ZMP inside: not teetering
-    assert run(single, toe, 3 * ticks).phase == IDLE
-    # on the support foot's outer edge: the free foot cannot land beyond it
-    outer = np.array([0.0, 0.095 + SOLE_Y["left"][1] - 0.005])
-    single.zmp = outer + [0.0, 0.004]
-    assert run(single, outer, 3 * ticks).phase == IDLE
-    # double support, teetering sideways onto the loaded left foot: it cannot be lifted
+    assert cs.update(g, CaptureStepState(), single, com, v(edge - 0.01), 0.005).phase == IDLE
+    assert cs.update(g, CaptureStepState(), single, com, v(edge + 0.03), 0.005).phase == SWING
     double = inputs({"left": True, "right": True}, fz=(560.0, 5.0))
-    double.zmp = outer + [0.0, 0.004]
-    assert run(double, outer, 3 * ticks).phase == IDLE
+    state = cs.update(g, CaptureStepState(), double, com, v(edge - 0.01), 0.005)
+    assert state.phase == SWING and state.swing_side == "left"
+    landed_sole = sole_polygon("left", state.p_land, np.eye(3))
+    assert landed_sole[:, 1].max() > edge + cs.MIN_STEP_REACH
 
 
 def test_state_vector_round_trip():

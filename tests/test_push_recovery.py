@@ -268,42 +268,43 @@ def test_after_a_capture_step_the_zmp_is_back_within_10_mm_in_1_5_s():
     assert np.any(log["stabilizer_state"][landed & ~held][:, 2:4] != dp[0]), "released at rest"
 
 
-def test_just_past_the_ankle_limit_the_step_comes_after_the_dwell_not_the_creep():
-    """34 N s forward in CS (the unstabilized robot survives 33.8): on its toes the robot
-    creeps forward with the capture point a few mm past them. Waiting for the 2 cm trigger
-    steps 1.2 s after the push and takes 2.7 s to recover; the dwell steps 0.5 s after it."""
-    first_swing, recovery = {}, {}
-    for dwell in (StabilizerGains().step_dwell, 10.0):
-        scenario = push_scenario("standing", "forward", 34.0, stabilizer=True)
-        scenario.stabilizer.step_dwell = dwell
-        scenario.stabilizer.step_teeter_time = 10.0     # the dwell alone
-        result = simulate(MakeHumanoidDiagram(scenario))
-        assert not result.fell, result.fall_reason
-        swinging = result.log["capture_step_state"][:, 0] == 1
-        assert np.any(swinging)
-        first_swing[dwell] = result.log["t"][np.argmax(swinging)]
-        recovery[dwell] = zmp_recovery_time(result, 1.6)
-    with_dwell, without = first_swing[StabilizerGains().step_dwell], first_swing[10.0]
-    assert with_dwell < 2.2 and without > 2.6, first_swing
-    assert recovery[StabilizerGains().step_dwell] < recovery[10.0] - 0.5, recovery
+def first_swing_and_recovery(base, direction, impulse, **gains):
+    """(time of the first swing tick or None, ZMP recovery time, fell) of one stabilized push."""
+    scenario = push_scenario(base, direction, impulse, stabilizer=True)
+    for name, value in gains.items():
+        setattr(scenario.stabilizer, name, value)
+    result = simulate(MakeHumanoidDiagram(scenario))
+    swinging = result.log["capture_step_state"][:, 0] == 1
+    first = float(result.log["t"][np.argmax(swinging)]) if np.any(swinging) else None
+    return first, zmp_recovery_time(result, 1.6), result.fell
 
 
-def test_a_robot_teetering_on_its_toes_steps():
-    """33.75 N s forward in CS: the capture point stays just inside the toes, the ZMP on
-    them. Without the teeter trigger the robot rides it out on its toes without a step and
-    its ZMP is back 2.6 s after the push; with it, it steps and is back a second sooner
-    (1.64 s; 1.44 s before the swing's crouch, after which the ZMP hovers about 10 mm from
-    its reference sideways for a while, at the band's edge)."""
-    runs = {}
-    for teeter in (StabilizerGains().step_teeter_time, 10.0):
-        scenario = push_scenario("standing", "forward", 33.75, stabilizer=True)
-        scenario.stabilizer.step_teeter_time = teeter
-        result = simulate(MakeHumanoidDiagram(scenario))
-        assert not result.fell, result.fall_reason
-        runs[teeter] = (bool(np.any(result.log["capture_step_state"][:, 0] == 1)), zmp_recovery_time(result, 1.6))
-    (stepped, recovery), (stepped_without, recovery_without) = runs[StabilizerGains().step_teeter_time], runs[10.0]
-    assert stepped and recovery < recovery_without - 0.75, runs
-    assert not stepped_without and recovery_without > 2.0, runs
+def test_just_past_the_ankle_limit_the_robot_steps_at_once():
+    """33.75 N s forward in CS (the unstabilized robot survives 33.8): the capture point
+    stays a few mm inside the toes. With the early trigger (2 cm inside the edge) the robot
+    steps while the push acts and its ZMP is back within 1.5 s; with the 2 cm outside
+    trigger alone it rides the push out on its toes, back only after 2 s or more."""
+    first, recovery, fell = first_swing_and_recovery("standing", "forward", 33.75)
+    assert not fell and first is not None and first <= 1.6 and recovery < RECOVERY_TARGET, (first, recovery)
+    first, recovery, fell = first_swing_and_recovery("standing", "forward", 33.75, step_early_margin=1e-9)
+    assert not fell and first is None and recovery > 2.0, (first, recovery)
+
+
+def test_a_lateral_push_toward_the_loaded_foot_is_caught_by_an_early_step():
+    """42 N s along +y in CS (the unstabilized robot survives 41.2, and so did the
+    stabilized one before it stepped sideways): the left foot, about to carry all the
+    weight, steps out while the push acts, and the robot stands on both feet with its ZMP
+    back within 1.5 s. Stepping only once the capture point has left the polygon, the
+    step comes 0.25 s later, with the weight on that foot, and the robot falls."""
+    ok, result = survives("standing", "lateral", 42.0, stabilizer=True)
+    assert ok, result.fall_reason
+    log = result.log
+    assert stepped_side(log) == 0
+    assert log["p_l_sole"][-1][1] - log["p_l_sole"][0][1] > 0.2, "the left foot stepped out"
+    assert abs(log["p_l_sole"][-1][2]) < 0.005
+    assert zmp_recovery_time(result, 1.6) < RECOVERY_TARGET
+    first, _, fell = first_swing_and_recovery("standing", "lateral", 42.0, step_early_margin=1e-9)
+    assert fell and first is not None and first > 1.7
 
 
 def test_a_capture_step_keeps_every_joint_within_its_velocity_limit():
