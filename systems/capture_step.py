@@ -19,11 +19,12 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    step reaches beyond the support foot's outer edge). Just past the ankle's limit the
    robot otherwise teeters on its toes for a second or more with xi a few mm in or out,
    and a lateral push toward the loaded foot is caught only by that foot stepping out
-   while the push still acts: 2 cm outside came 0.04-0.7 s too late between 42 and 48
-   N s in CS, and the robot fell. The swing foot is the free foot in single support; in
-   double support the foot on the side the capture point leaves toward (the foot ahead
-   along the lateral component of xi - centre of the polygon; a forward push swings the
-   less loaded one), even if it carries the weight: the robot falls toward it.
+   while the push still acts: stepping only once xi had left the polygon, the step came
+   0.25 s later at 42 N s in CS, onto the loaded foot, and the robot fell. The swing
+   foot is the free foot in single support; in double support the foot on the side the
+   capture point leaves toward (the foot ahead along the lateral component of xi -
+   centre of the polygon; a forward push swings the less loaded one), even if it
+   carries the weight: the robot falls toward it.
 2. Landing point: xi predicted at the end of the swing with the ZMP pinned at the
    stance polygon's point p nearest to xi::
 

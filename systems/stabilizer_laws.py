@@ -128,8 +128,9 @@ class StabilizerGains:
     edge_margin: float = 0.02      # [m] single support: how far inside its edges a sole's CoP is kept
     min_support_force: float = 30.0  # [N] double support: least normal force targeted on each sole
     step_trigger: float = 0.02     # [m] capture point this far outside the support polygon: step
-    step_early_margin: float = 0.02  # [m] ... or less than this inside its edge, if the step reaches
-                                     # beyond that edge (CS lateral 42-48 N s: stands, not falls)
+    step_early_margin: float = 0.03  # [m] ... or less than this inside its edge, if the step reaches
+                                     # beyond that edge (CS lateral 42-48 N s: stands, not falls;
+                                     # at 0.02 CS lateral 38 N s rides out for 1.8 s, at 0.04 54 N s falls)
     step_time: float = 0.3         # [s] swing duration
     step_height: float = 0.04      # [m] swing apex above the straight line
     step_overshoot: float = 0.02   # [m] landing centre beyond the predicted capture point

@@ -218,16 +218,16 @@ def test_update_triggers_retargets_and_lands():
 
 
 def test_a_capture_point_near_the_toe_edge_steps_at_once():
-    """1.5 cm inside the toe edge, within the early trigger's 2 cm: the free foot steps on
-    the first tick, ahead of the support foot. 2.5 cm inside: no step."""
+    """5 mm less than the early trigger's margin (3 cm) inside the toe edge: the free foot
+    steps on the first tick, ahead of the support foot. 5 mm more: no step."""
     g = StabilizerGains()
     inp = inputs({"left": True, "right": False}, fz=(560.0, 0.0))
     com = np.array([0.05, 0.085, 0.765])
     omega = math.sqrt(G / com[2])
     v = lambda inside: np.array([(SOLE_X[1] - inside - com[0]) * omega, 0.0, 0.0])  # noqa: E731
     idle = CaptureStepState()
-    assert cs.update(g, idle, inp, com, v(0.025), 0.005) is idle
-    state = cs.update(g, idle, inp, com, v(0.015), 0.005)
+    assert cs.update(g, idle, inp, com, v(g.step_early_margin + 0.005), 0.005) is idle
+    state = cs.update(g, idle, inp, com, v(g.step_early_margin - 0.005), 0.005)
     assert state.phase == SWING and state.swing_side == "right" and state.t == 0.0
     assert sole_polygon("right", state.p_land, np.eye(3))[:, 0].max() > SOLE_X[1] + cs.MIN_STEP_REACH
 

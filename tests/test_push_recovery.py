@@ -390,13 +390,13 @@ def test_after_the_hand_over_the_reflex_is_armed_again():
 
 
 def test_after_the_hand_over_the_operator_drives_the_robot_from_its_new_stance():
-    """A capture step in CS puts the left foot 34 cm ahead; after the hand-over (RBS, the
+    """A capture step in CS puts the left foot 31 cm ahead; after the hand-over (RBS, the
     rear foot designated) the operator lifts the front foot: r_ref moves onto the rear
     foot (the lift waits meanwhile), RBS -> RS, and the foot rises while the rear foot
     stands still. The waist came down after the step (the crouch), so the front leg still
     reaches its sole with the CoM over the rear foot: the front foot neither slides nor
     lifts before RS."""
-    scenario = push_scenario("standing", "forward", 50.0, stabilizer=True, settle=12.0)
+    scenario = push_scenario("standing", "forward", 45.0, stabilizer=True, settle=12.0)
     scenario.operator = [OperatorEntry(start=4.5, end=13.5, target="left_foot", mode="translate",
                                        lever=[0.0, 0.0, 1.0])]
     result = simulate(MakeHumanoidDiagram(scenario))
