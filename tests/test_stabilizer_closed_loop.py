@@ -79,6 +79,7 @@ def test_model_error_standing_meets_its_numbers(bodies):
     assert np.all(np.abs(fz - plant_mass * G) < 0.02 * plant_mass * G)
     assert np.ptp(log["p_waist"][t >= 1.0, 2]) < 0.005
     assert np.max(np.linalg.norm(log["zmp"][t >= 2.0] - log["com"][t >= 2.0, :2], axis=1)) < 0.01
+    assert np.all(log["capture_step_state"][:, 0] == 0), "the model error is no reason to step"
 
 
 @pytest.mark.parametrize("bodies", [[], ["chest", "head"]], ids=["all_links", "upper_body"])
@@ -93,6 +94,7 @@ def test_model_error_experiment1_meets_its_numbers(bodies):
     dx = log["p_r_sole"][:, 0] - log["p_r_sole"][i0, 0]
     assert dx.max() >= 0.10 and dx.min() <= -0.10
     assert np.max(np.linalg.norm(log["zmp"][motion] - log["zmp"][i0], axis=1)) < 0.015
+    assert np.all(log["capture_step_state"][:, 0] == 0), "the model error is no reason to step"
 
 
 @pytest.fixture(scope="module")
