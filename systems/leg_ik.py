@@ -30,6 +30,12 @@ def rot_z(a: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def hip_point(side: str, p_WB: np.ndarray, R_WB: np.ndarray) -> np.ndarray:
+    """``side``'s hip point (3, m, W: where the three hip axes meet) for the waist pose."""
+    sign = 1.0 if side == "left" else -1.0
+    return np.asarray(p_WB) + np.asarray(R_WB) @ np.array([0.0, sign * HIP_Y, HIP_Z])
+
+
 def leg_ik(side: str, p_WB: np.ndarray, R_WB: np.ndarray, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
     """Joint angles (6, rad: hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll).
 
@@ -37,8 +43,7 @@ def leg_ik(side: str, p_WB: np.ndarray, R_WB: np.ndarray, p_WS: np.ndarray, R_WS
     (on the sole surface below the ankle). A target beyond reach stretches the
     knee (angle 0) instead of failing.
     """
-    sign = 1.0 if side == "left" else -1.0
-    p_hip = p_WB + R_WB @ np.array([0.0, sign * HIP_Y, HIP_Z])
+    p_hip = hip_point(side, p_WB, R_WB)
     p_ankle = p_WS + R_WS @ np.array([0.0, 0.0, ANKLE_HEIGHT])
     r = R_WS.T @ (p_hip - p_ankle)
     c = float(np.linalg.norm(r))

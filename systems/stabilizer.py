@@ -6,12 +6,12 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
-from models.make_humanoid import HIP_Y, HIP_Z, SHANK, THIGH
+from models.make_humanoid import SHANK, THIGH
 from systems import capture_step
 from systems.capture_step import REANCHOR_SIZE, CaptureStepState
 from systems.humanoid_model import (ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, joint_velocity_limits,
                                     make_reference_plant)
-from systems.leg_ik import leg_ik, rot_x, rot_y, rot_z
+from systems.leg_ik import hip_point, leg_ik, rot_x, rot_y, rot_z
 from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, limit_rate,
                                      modified_poses, step)
 
@@ -164,8 +164,7 @@ class Stabilizer(LeafSystem):
             R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
             R_target = soles[swing][1]
             p_target = capture_step.swing_position(step_state, g.step_time, g.step_height)
-            sign = 1.0 if swing == "left" else -1.0
-            p_hip = u["p_waist"] + R_meas @ np.array([0.0, sign * HIP_Y, HIP_Z])
+            p_hip = hip_point(swing, u["p_waist"], R_meas)
             to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
             p_target = capture_step.within_reach(p_hip, p_target + to_ankle, g.step_reach * (THIGH + SHANK)) - to_ankle
             soles[swing] = capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas, p_target, R_target)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from pydrake.math import RollPitchYaw
 
-from systems.leg_ik import leg_ik
+from systems.leg_ik import hip_point, leg_ik
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -33,3 +33,20 @@ def test_rot_z():
     from systems.leg_ik import rot_z
     np.testing.assert_allclose(rot_z(0.3)[:2, :2], [[np.cos(0.3), -np.sin(0.3)], [np.sin(0.3), np.cos(0.3)]])
     np.testing.assert_allclose(rot_z(0.3)[2], [0.0, 0.0, 1.0])
+
+
+def test_hip_point_is_where_the_hip_axes_meet(plant):
+    """hip_point of a tilted waist is the origin of the model's hip yaw link and of its
+    thigh (the hip's three axes intersect there)."""
+    context = plant.CreateDefaultContext()
+    q = np.zeros(plant.num_positions())
+    q[:4] = RollPitchYaw(0.1, -0.15, 0.3).ToQuaternion().wxyz()
+    q[4:7] = [0.02, -0.03, 0.7]
+    q[7:19] = np.linspace(-0.3, 0.3, 12)
+    plant.SetPositions(context, q)
+    X_WB = plant.GetBodyByName("waist").EvalPoseInWorld(context)
+    for side, p in (("left", "l"), ("right", "r")):
+        hip = hip_point(side, X_WB.translation(), X_WB.rotation().matrix())
+        for link in (f"{p}_hip_yaw_link", f"{p}_thigh"):
+            p_WL = plant.GetBodyByName(link).EvalPoseInWorld(context).translation()
+            np.testing.assert_allclose(hip, p_WL, atol=1e-12)
