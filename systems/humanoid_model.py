@@ -168,6 +168,18 @@ def standing_positions(plant: MultibodyPlant, context, joints: np.ndarray,
     return q
 
 
+def joint_position_limits(plant) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) (30 each, rad): each joint's declared position limits, in the order of
+    the joint commands (the plant's positions after the floating base)."""
+    lower, upper = np.full(NUM_JOINTS, -np.inf), np.full(NUM_JOINTS, np.inf)
+    for index in plant.GetJointIndices():
+        joint = plant.get_joint(index)
+        if joint.num_positions() == 1:
+            lower[joint.position_start() - 7] = joint.position_lower_limits()[0]
+            upper[joint.position_start() - 7] = joint.position_upper_limits()[0]
+    return lower, upper
+
+
 def joint_velocity_limits(plant) -> np.ndarray:
     """(30, rad/s) each joint's declared velocity limit, in the order of the joint commands
     (the plant's positions after the floating base)."""

@@ -9,11 +9,12 @@ from pydrake.systems.framework import LeafSystem
 from models.make_humanoid import SHANK, THIGH
 from systems import capture_step
 from systems.capture_step import REANCHOR_SIZE, CaptureStepState
-from systems.humanoid_model import (ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, joint_velocity_limits,
+from systems.humanoid_model import (ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, joint_position_limits,
+                                    joint_velocity_limits,
                                     make_reference_plant)
 from systems.leg_ik import hip_point, leg_ik, rot_x, rot_y, rot_z
-from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, limit_rate,
-                                     modified_poses, step)
+from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState,
+                                     limit_joints, modified_poses, step)
 
 
 #: A sole carrying more than this (N) after a capture step stands where it is measured.
@@ -41,8 +42,21 @@ class Stabilizer(LeafSystem):
     down by ``step_crouch`` and the swing ankle is kept within ``step_reach`` of the leg's
     length from the measured hip.
 
-    Every joint command, arms included, moves at most ``joint_speed_fraction`` of its
-    joint's declared velocity limit per second (law 6, read from the reference model).
+    Every joint command, arms included, stays within its joint's declared position limits
+    and moves at most ``joint_speed_fraction`` of its declared velocity limit per second
+    (law 6, read from the reference model).
+
+    The velocity half of ``desired_state`` is the generator's ``v_ref``. During a capture
+    step that is about zero while the swing leg's command moves at up to 6 rad/s, so the
+    plant's PD, kp (q_cmd - q) + kd (v_cmd - v), pulls the leg toward rest and it lags
+    its command by kd / kp (50 ms with the default leg gains): a CS lateral step at 58 N s
+    rose 1 cm instead of 4 and touched down 0.19 s into its swing, 8 cm short. With
+    ``swing_feedforward`` the swing leg gets its command's own velocity, (q_cmd - q_prev)
+    / dt, instead, and the foot follows its path. It is off by default: the other gains
+    were tuned with the lag. On level ground with a 0.2 s, 2 cm swing the robot survives
+    CS lateral pushes of 60, 62 and 64 N s (1.5 x the 41.2 N s survived without the
+    stabilizer is 61.8; 53.8 N s as shipped); on the 3 deg slope a forward step of the downhill foot then ends 5 mm above
+    the ground (the landing height is the stance sole's) and the robot rolls over it.
 
     Input ports:
       - ``q_ref`` (30, rad), ``v_ref`` (30, rad/s): the motion generator's joints.
@@ -80,6 +94,7 @@ class Stabilizer(LeafSystem):
         self._plant_context = self._plant.CreateDefaultContext()
         self._soles = {s: self._plant.GetFrameByName(SOLE_FRAMES[s]) for s in SIDES}
         self._max_joint_rate = gains.joint_speed_fraction * joint_velocity_limits(self._plant)
+        self._q_lower, self._q_upper = joint_position_limits(self._plant)
 
         n = NUM_JOINTS
         self._ports = {}
@@ -201,10 +216,14 @@ class Stabilizer(LeafSystem):
         for s in SIDES:
             q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
         q_previous = context.get_discrete_state(self._command_state).get_value()[:NUM_JOINTS]
-        q_cmd = limit_rate(q_previous, q_cmd, self._max_joint_rate, self._period)
+        q_cmd = limit_joints(q_previous, q_cmd, self._q_lower, self._q_upper, self._max_joint_rate, self._period)
         discrete_state.get_mutable_value(self._laws_state)[:] = new.to_vector()
         discrete_state.get_mutable_value(self._step_state)[:] = step_state.to_vector()
-        discrete_state.get_mutable_value(self._command_state)[:] = np.concatenate((q_cmd, u["v_ref"]))
+        v_cmd = u["v_ref"].copy()
+        if self._gains.swing_feedforward and step_state.phase == capture_step.SWING:
+            leg = LEG_SLICES[step_state.swing_side]
+            v_cmd[leg] = (q_cmd[leg] - q_previous[leg]) / self._period
+        discrete_state.get_mutable_value(self._command_state)[:] = np.concatenate((q_cmd, v_cmd))
 
     # -- the capture step's touchdown and re-anchoring ---------------------------------------
 
@@ -271,5 +290,6 @@ class Stabilizer(LeafSystem):
         q_W[4:7] = p_W
         for s in SIDES:
             q_W[7:][LEG_SLICES[s]] = leg_ik(s, p_W, R_W, inputs.p_WS[s], inputs.R_WS[s])
+        q_W[7:] = np.clip(q_W[7:], self._q_lower, self._q_upper)  # as the generator would, at once
         self._plant.SetPositions(self._plant_context, q_W)
         return q_W, self._plant.CalcCenterOfMassPositionInWorld(self._plant_context)

@@ -69,15 +69,20 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    ``step_time`` swing. Laws 1-4 cannot survive such a push: the ZMP cannot leave the
    polygon. The Stabilizer applies it (it owns the sole poses) and hands the new stance
    to the RMC generator and the supervisor ``step_reanchor_time`` s after touchdown.
-6. Joint speed limit (a safety clamp after hrpsys-base's SoftErrorLimiter): no joint
-   command moves faster than ``joint_speed_fraction`` of that joint's declared velocity
-   limit (the model's ``<velocity>``, 6 rad/s), per tick::
+6. Joint limits (safety clamps after hrpsys-base's SoftErrorLimiter): every joint
+   command stays within that joint's declared position limits and moves no faster than
+   ``joint_speed_fraction`` of its declared velocity limit (the model's ``<velocity>``,
+   6 rad/s), per tick::
 
-       q_cmd = q_prev + clip(q_ik - q_prev, -f v_max dt, +f v_max dt)
+       q_cmd = q_prev + clip(clip(q_ik, q_min, q_max) - q_prev, -f v_max dt, +f v_max dt)
 
-   (:func:`limit_rate`). Teleoperation never reaches it; without it a capture step
-   commanded its swing knee at up to 40 rad/s near full stretch and both legs jumped by
-   up to 0.4 rad in one tick at touchdown.
+   (:func:`limit_joints`). Teleoperation reaches neither. Without the speed limit a
+   capture step commanded its swing knee at up to 40 rad/s near full stretch and both
+   legs jumped by up to 0.4 rad in one tick at touchdown. Without the position limit a
+   step toward the free foot in LS (56 N s) commanded the swing hip's roll 0.1 rad beyond
+   its limit, and (with both legs' velocity fed forward) a forward step's split stance the
+   rear ankle's pitch 3.4 mrad beyond it: the generator, handed that stance, clamped it in
+   one tick, and the ankle's torque jump threw the ZMP 24 mm off, 2 s after the push.
 """
 import functools
 from dataclasses import dataclass, field
@@ -155,6 +160,9 @@ class StabilizerGains:
                                    # recoveries are slower, LS forward 65 N s falls)
     joint_speed_fraction: float = 1.0  # [-] joint commands move at most this fraction of each joint's
                                        # declared velocity limit (law 6)
+    swing_feedforward: bool = False  # the swing leg's PD gets its command's velocity (off: the
+                                     # generator's v_ref, about 0 during a step: the leg lags its
+                                     # command by kd / kp, 50 ms; see the Stabilizer's docstring)
 
     def validate(self) -> None:
         for name, value in vars(self).items():
@@ -211,6 +219,13 @@ class StabilizerInputs:
 
 def _clip(x, limit):
     return np.clip(x, -limit, limit)
+
+
+def limit_joints(q_prev: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                 max_rate: np.ndarray, dt: float) -> np.ndarray:
+    """Law 6: ``q`` (rad) clipped to [``lower``, ``upper``] (rad), then rate limited
+    (:func:`limit_rate`)."""
+    return limit_rate(q_prev, np.clip(np.asarray(q, float), lower, upper), max_rate, dt)
 
 
 def limit_rate(q_prev: np.ndarray, q: np.ndarray, max_rate: np.ndarray, dt: float) -> np.ndarray:

@@ -12,6 +12,7 @@ from diagrams.push_recovery import (RECOVERY_TARGET, ankle_strategy_bound, lip_p
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import Disturbance, load_scenario, validate_scenario
 from systems.capture_step import LANDED
+from systems.humanoid_model import joint_position_limits
 from systems.joystick import OperatorEntry
 from systems.stabilizer_laws import StabilizerGains
 from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_world
@@ -412,3 +413,44 @@ def test_after_the_hand_over_the_operator_drives_the_robot_from_its_new_stance()
     assert np.max(np.abs(p_l - p_l[0])) < 0.005, "the front foot waited on the ground for RS"
     assert log["p_l_sole"][-1][2] > 0.08, "the front foot is up"
     np.testing.assert_allclose(log["r_ref"][-1][:2], log["com_ref"][-1][:2], atol=0.01)
+
+
+#: The swing that tracks its path: the leg's PD gets the command's velocity, 0.2 s, 2 cm up.
+TRACKED_SWING = dict(swing_feedforward=True, step_time=0.2, step_height=0.02)
+
+
+def test_with_swing_feedforward_a_fast_step_catches_a_cs_lateral_push_of_1_5_times_the_unstabilized_limit():
+    """60 N s along +y in CS (1.46 x the 41.2 N s the unstabilized robot survives): as
+    shipped the left foot, lagging its command by 50 ms, touches down short and the robot
+    falls over it; with the swing leg's velocity feed-forward and a 0.2 s, 2 cm swing it
+    lands where it was sent, 28 cm out, and the robot stands."""
+    ok, result = survives("standing", "lateral", 60.0, stabilizer=True)
+    assert not ok
+    scenario = push_scenario("standing", "lateral", 60.0, stabilizer=True)
+    for name, value in TRACKED_SWING.items():
+        setattr(scenario.stabilizer, name, value)
+    result = simulate(MakeHumanoidDiagram(scenario))
+    assert not result.fell, result.fall_reason
+    log = result.log
+    assert stepped_side(log) == 0
+    landed = np.argmax(log["capture_step_state"][:, 0] == LANDED)
+    target = log["capture_step_state"][landed, 6:8]
+    np.testing.assert_allclose(log["p_l_sole"][landed][:2], target, atol=0.01)
+    assert log["p_l_sole"][-1][1] - log["p_l_sole"][0][1] > 0.26
+    assert abs(log["p_l_sole"][-1][2]) < 0.005
+
+
+def test_a_capture_step_never_commands_a_joint_beyond_its_position_limits():
+    """56 N s toward the free foot in LS: the swing hip's roll, commanded up to 0.096 rad
+    beyond its limit without law 6's position limit, stays within it, and so does every
+    other joint command."""
+    scenario = push_scenario("experiment1", "lateral_right", 56.0, stabilizer=True)
+    station = MakeHumanoidDiagram(scenario)
+    result = simulate(station)
+    assert not result.fell, result.fall_reason
+    stepped_side(result.log)
+    lower, upper = joint_position_limits(station.plant)
+    q_cmd = result.log["q_cmd"]
+    assert np.all(q_cmd >= lower - 1e-12) and np.all(q_cmd <= upper + 1e-12)
+    at_limit = np.isclose(q_cmd, lower, rtol=0, atol=1e-9) | np.isclose(q_cmd, upper, rtol=0, atol=1e-9)
+    assert at_limit.any(), "the swing did reach a limit"

@@ -16,7 +16,7 @@ from pydrake.systems.analysis import Simulator
 
 from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import load_scenario
-from systems.humanoid_model import JOINT_NAMES, NUM_JOINTS, SOLE_FRAMES, sole_center
+from systems.humanoid_model import JOINT_NAMES, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, sole_center
 from systems.stabilizer import Stabilizer
 from systems.capture_step import IDLE, SWING, CaptureStepState
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerState
@@ -294,3 +294,53 @@ def plant_sole_in_waist(plant, q0, q_cmd, side):
     plant.SetPositions(context, np.r_[q0[:7], q_cmd])
     X_WB = plant.GetBodyByName("waist").EvalPoseInWorld(context)
     return X_WB.inverse().multiply(plant.GetFrameByName(SOLE_FRAMES[side]).CalcPoseInWorld(context).translation())
+
+
+def test_a_reference_beyond_a_joint_limit_is_commanded_at_the_limit(stabilizer, q0, reference, plant):
+    """Law 6: an arm joint referenced 0.1 rad below its lower limit is commanded down to
+    the limit at the joint's speed limit, and never beyond it."""
+    values = consistent_inputs(q0, reference)
+    context = fixed_context(stabilizer, values)
+    arm = JOINT_NAMES.index("r_shoulder_pitch")      # passed through from the reference
+    lower = plant.GetJointByName("r_shoulder_pitch").position_lower_limits()[0]
+    q_ref = np.array(values["q_ref"], float)
+    q_ref[arm] = lower - 0.1
+    stabilizer.GetInputPort("q_ref").FixValue(context, q_ref)
+    commanded = []
+    for _ in range(200):
+        tick(stabilizer, context)
+        commanded.append(desired(stabilizer, context)[arm])
+    assert min(commanded) == pytest.approx(lower, abs=1e-12)
+    assert commanded[-1] == pytest.approx(lower, abs=1e-12)
+
+
+def swing_context(stabilizer, q0, reference, ticks):
+    """The inputs of the lighter-foot forward step above, ``ticks`` ticks in."""
+    values = consistent_inputs(q0, reference)
+    values["com_velocity"] = np.array([0.8, 0.0, 0.0])
+    values["wrench_l"] = sole_wrench(reference["X_WS"]["left"], reference["centres"]["left"], 100.0)
+    context = fixed_context(stabilizer, values)
+    tick(stabilizer, context, ticks)
+    return context
+
+
+@pytest.mark.parametrize("feedforward", [False, True])
+def test_the_swing_leg_gets_its_command_velocity_only_with_swing_feedforward(q0, reference, feedforward):
+    """With ``swing_feedforward`` the swing leg's desired velocity is its command's rate over
+    the tick (the stance leg and the rest keep v_ref, here zero); without it every joint
+    gets v_ref and the plant's PD pulls the swing leg toward rest."""
+    stabilizer = Stabilizer(StabilizerGains(swing_feedforward=feedforward), q0, PERIOD)
+    context = swing_context(stabilizer, q0, reference, 20)
+    previous = desired(stabilizer, context)[:NUM_JOINTS].copy()
+    tick(stabilizer, context)
+    step_state = CaptureStepState.from_vector(stabilizer.get_capture_step_state_output_port().Eval(context))
+    assert step_state.phase == SWING and step_state.swing_side == "left"
+    q_cmd, v_cmd = desired(stabilizer, context)[:NUM_JOINTS], desired(stabilizer, context)[NUM_JOINTS:]
+    left = LEG_SLICES["left"]
+    rate = (q_cmd[left] - previous[left]) / PERIOD
+    assert np.abs(rate).max() > 0.5             # rad/s: the swing leg moves
+    if feedforward:
+        np.testing.assert_allclose(v_cmd[left], rate, atol=1e-9)
+    else:
+        np.testing.assert_array_equal(v_cmd[left], 0.0)
+    np.testing.assert_array_equal(np.delete(v_cmd, np.arange(NUM_JOINTS)[left]), 0.0)

@@ -11,7 +11,8 @@ import pytest
 
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
 from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, clamp_into_sole,
-                                     cop_targets, limit_rate, modified_poses, step, support_margin)
+                                     cop_targets, limit_joints, limit_rate, modified_poses, step,
+                                     support_margin)
 
 DT = 0.005
 G = StabilizerGains()
@@ -677,3 +678,14 @@ def test_limit_rate_moves_each_joint_at_most_its_rate_times_the_tick():
     for _ in range(40):
         out = limit_rate(out, q, rate, 0.005)
     np.testing.assert_allclose(out, q)
+
+
+def test_limit_joints_keeps_each_command_within_its_position_limits_then_limits_its_rate():
+    lower, upper = np.array([-1.2, -0.6, 0.0]), np.array([0.7, 0.35, 2.4])
+    rate = np.full(3, 6.0)
+    q_prev = np.array([-1.19, 0.0, 0.1])
+    out = limit_joints(q_prev, np.array([-1.2034, 0.2, -0.1]), lower, upper, rate, 0.005)
+    np.testing.assert_allclose(out, [-1.2, 0.03, 0.07])    # clipped; moving, at most 0.03 rad a tick
+    for _ in range(100):
+        out = limit_joints(out, np.array([-5.0, 5.0, 5.0]), lower, upper, rate, 0.005)
+    np.testing.assert_allclose(out, [-1.2, 0.35, 2.4])
