@@ -35,8 +35,13 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    centre is put there, its distance from the stance sole's centre limited to
    ``max_step_length`` m; beside the stance sole its lateral distance is kept at least
    ``min_step_width`` m on its own side, ahead of or behind it the sole lands clear of
-   it and at most in line with it (a tandem step; never crossing over).
-3. Swing (``step_time`` s): the sole origin moves on a quintic blend from where it was
+   it and at most in line with it (a tandem step; never crossing over), and, in a step
+   from double support, at least ``min_step_width_ahead`` m to its own side: the foot
+   steps forward in its own track instead of toward the capture point between the feet
+   (on a 3 deg lateral slope those narrow forward steps rolled the robot over downhill
+   at 45 and 74 N s; in single support the capture point is in line with the stance
+   foot, and a wide step would miss it).
+3. Swing (``step_time`` s, 0.2): the sole origin moves on a quintic blend from where it was
    to the landing point (horizontally done at ``HORIZONTAL_FRACTION`` of the swing, so
    that the foot comes down vertically), raised by ``step_height`` * sin(pi s) and
    ending ``step_press`` m below the stance sole's height; its orientation is kept. A
@@ -44,7 +49,10 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    ankle is kept within ``step_reach`` of the leg's length from the measured hip
    (:func:`within_reach`), and the waist comes down by ``step_crouch`` m over the swing
    (:func:`swing_crouch`) so that the leg reaches the landing point; every joint
-   command is rate limited (the stabilizer's law 6).
+   command is rate limited (the stabilizer's law 6), and the swing leg's PD gets the
+   command's velocity (``swing_feedforward``; without it the leg lags its command by
+   50 ms and a 0.3 s swing was needed, which came down too late for CS lateral pushes
+   from 58 N s on).
 4. Landed (at the end of the swing, or earlier once the swing sole carries more than
    ``contact_force``): both soles are taken where the sensors say they are (the stance
    sole may have slid while the body tipped about its edge) and both are support soles
@@ -112,13 +120,14 @@ class CaptureStepState:
     yaw_land: np.ndarray = field(default_factory=lambda: np.zeros(2))   # [swing, stance] sole yaw at touchdown (rad)
     reanchor_ticks: int = 0     # ticks spent re-anchoring
     crouch: float = 0.0         # how far the waist is lowered after touchdown (m)
+    double: int = 0             # 1: the step started from double support
 
-    SIZE = 26
+    SIZE = 27
 
     def to_vector(self) -> np.ndarray:
         return np.concatenate(((self.phase, self.side, self.t), self.p_start, self.p_land,
                                self.p_waist_land, self.tilt_land, self.com_rest, self.waist_offset,
-                               self.p_stance, self.yaw_land, (self.reanchor_ticks, self.crouch)))
+                               self.p_stance, self.yaw_land, (self.reanchor_ticks, self.crouch, self.double)))
 
     @staticmethod
     def from_vector(x: np.ndarray) -> "CaptureStepState":  # noqa: D102
@@ -127,7 +136,7 @@ class CaptureStepState:
                                 p_waist_land=np.array(x[9:12], float), tilt_land=np.array(x[12:15], float),
                                 com_rest=np.array(x[15:17], float), waist_offset=np.array(x[17:19], float),
                                 p_stance=np.array(x[19:22], float), yaw_land=np.array(x[22:24], float),
-                                reanchor_ticks=int(round(x[24])), crouch=float(x[25]))
+                                reanchor_ticks=int(round(x[24])), crouch=float(x[25]), double=int(round(x[26])))
 
     @property
     def swing_side(self) -> str:
@@ -181,7 +190,7 @@ def choose_swing_side(xi: np.ndarray, support: dict, p_WS: dict, R_WS: dict, fz:
 
 def landing_point(xi: np.ndarray, omega: float, side: str, stance: str, p_WS: dict, R_WS: dict,
                   *, step_time: float, overshoot: float, max_length: float, min_width: float,
-                  min_gap: float = 0.02) -> np.ndarray:
+                  min_gap: float = 0.02, width_ahead: float = 0.0) -> np.ndarray:
     """The swing sole's *centre* (2, m, W) at landing (rule 2)."""
     stance_poly = sole_polygon(stance, p_WS[stance], R_WS[stance])
     p = nearest_point_in_polygon(xi, stance_poly)
@@ -201,7 +210,7 @@ def landing_point(xi: np.ndarray, omega: float, side: str, stance: str, p_WS: di
     if abs(local[0]) > 0.5 * sole_length:
         # ahead of or behind the stance sole: clear of it, in line with it at most (no crossing)
         local[0] = math.copysign(max(abs(local[0]), sole_length + min_gap), local[0])
-        local[1] = sign * max(sign * local[1], 0.0)
+        local[1] = sign * max(sign * local[1], width_ahead)
     else:
         # beside the stance sole: keep the width (the soles would collide)
         local[1] = sign * max(sign * local[1], min_width)
@@ -251,11 +260,12 @@ def through_measured_waist(p_WB_cmd, R_WB_cmd, p_WB_meas, R_WB_meas, p_WS_target
     return np.asarray(p_WB_cmd) + R_WB_cmd @ p_rel, R_WB_cmd @ R_rel
 
 
-def _landing_origin(gains, xi, omega, side, inp, time_left) -> np.ndarray:
+def _landing_origin(gains, xi, omega, side, inp, time_left, double: bool) -> np.ndarray:
     stance = other_side(side)
     centre = landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
                            overshoot=gains.step_overshoot, max_length=gains.max_step_length,
-                           min_width=gains.min_step_width)
+                           min_width=gains.min_step_width,
+                           width_ahead=gains.min_step_width_ahead if double else 0.0)
     R = inp.R_WS[side]
     return np.r_[centre - R[:2, :2] @ sole_center(side), inp.p_WS[stance][2] - gains.step_press]
 
@@ -264,7 +274,7 @@ def _step_plan(gains, xi, omega, inp) -> tuple[str, np.ndarray]:
     """(swing side, landing sole origin) of a step triggered now (rules 1 and 2)."""
     fz = {s: float(inp.wrench[s][5]) for s in SIDES}
     side = choose_swing_side(xi, inp.support, inp.p_WS, inp.R_WS, fz)
-    return side, _landing_origin(gains, xi, omega, side, inp, gains.step_time)
+    return side, _landing_origin(gains, xi, omega, side, inp, gains.step_time, all(inp.support.values()))
 
 
 #: A step on the early trigger must put the landed sole this far (m) beyond the edge xi is at.
@@ -304,7 +314,8 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         if margin > -gains.step_trigger and not _step_reaches(xi, side, p_land, inp):
             return state
         return CaptureStepState(phase=SWING, side=SIDE_INDEX[side], t=0.0,
-                                p_start=np.asarray(inp.p_WS[side], float).copy(), p_land=p_land)
+                                p_start=np.asarray(inp.p_WS[side], float).copy(), p_land=p_land,
+                                double=int(all(support.values())))
     new = CaptureStepState.from_vector(state.to_vector())
     new.t = state.t + dt
     if state.phase == LANDED and new.t >= gains.step_reanchor_time:
@@ -316,7 +327,8 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
     if state.phase == SWING:
         if new.t < RETARGET_FRACTION * gains.step_time:
             xi, omega = capture_point(com, com_velocity, z_ground=inp.p_WS[state.stance_side][2])
-            new.p_land = _landing_origin(gains, xi, omega, state.swing_side, inp, gains.step_time - new.t)
+            new.p_land = _landing_origin(gains, xi, omega, state.swing_side, inp, gains.step_time - new.t,
+                                         bool(state.double))
         touched = (new.t > 0.5 * gains.step_time
                    and float(inp.wrench[state.swing_side][5]) > gains.contact_force)
         if touched:     # early touchdown (the body leant toward the foot): land where it is

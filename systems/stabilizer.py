@@ -46,17 +46,15 @@ class Stabilizer(LeafSystem):
     and moves at most ``joint_speed_fraction`` of its declared velocity limit per second
     (law 6, read from the reference model).
 
-    The velocity half of ``desired_state`` is the generator's ``v_ref``. During a capture
-    step that is about zero while the swing leg's command moves at up to 6 rad/s, so the
-    plant's PD, kp (q_cmd - q) + kd (v_cmd - v), pulls the leg toward rest and it lags
-    its command by kd / kp (50 ms with the default leg gains): a CS lateral step at 58 N s
-    rose 1 cm instead of 4 and touched down 0.19 s into its swing, 8 cm short. With
-    ``swing_feedforward`` the swing leg gets its command's own velocity, (q_cmd - q_prev)
-    / dt, instead, and the foot follows its path. It is off by default: the other gains
-    were tuned with the lag. On level ground with a 0.2 s, 2 cm swing the robot survives
-    CS lateral pushes of 60, 62 and 64 N s (1.5 x the 41.2 N s survived without the
-    stabilizer is 61.8; 53.8 N s as shipped); on the 3 deg slope a forward step of the downhill foot then ends 5 mm above
-    the ground (the landing height is the stance sole's) and the robot rolls over it.
+    The velocity half of ``desired_state`` is the generator's ``v_ref``, except for the
+    swing leg of a capture step with ``swing_feedforward`` (on by default), which gets
+    its command's own velocity, (q_cmd - q_prev) / dt. During a step ``v_ref`` is about
+    zero while the swing leg's command moves at up to 6 rad/s, so without it the plant's
+    PD, kp (q_cmd - q) + kd (v_cmd - v), pulls the leg toward rest and it lags its
+    command by kd / kp (50 ms with the default leg gains): a CS lateral step at 58 N s
+    rose 1 cm instead of 4 and touched down 0.19 s into its 0.3 s swing, 8 cm short, and
+    the robot fell. With it the foot follows its path, and a 0.2 s, 2 cm swing lands it
+    within 1 cm of its target.
 
     Input ports:
       - ``q_ref`` (30, rad), ``v_ref`` (30, rad/s): the motion generator's joints.

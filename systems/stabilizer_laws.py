@@ -136,12 +136,16 @@ class StabilizerGains:
     step_early_margin: float = 0.03  # [m] ... or less than this inside its edge, if the step reaches
                                      # beyond that edge (CS lateral 42-48 N s: stands, not falls;
                                      # at 0.02 CS lateral 38 N s rides out for 1.8 s, at 0.04 54 N s falls)
-    step_time: float = 0.3         # [s] swing duration
-    step_height: float = 0.04      # [m] swing apex above the straight line
+    step_time: float = 0.2         # [s] swing duration (0.3 before the swing feed-forward: CS lateral
+                                   # pushes from 58 N s then fell, the foot down too late)
+    step_height: float = 0.02      # [m] swing apex above the straight line
     step_overshoot: float = 0.02   # [m] landing centre beyond the predicted capture point
     max_step_length: float = 0.45  # [m] landing sole centre from the stance sole centre (with the
                                    # swing's crouch; 0.4 m before it, 0.5 m: CS 63 N s falls)
     min_step_width: float = 0.16   # [m] least lateral distance of the landing sole centre (no crossing)
+    min_step_width_ahead: float = 0.16  # [m] ... ahead of or behind the stance sole, in a step from double
+                                        # support (in line with the LIP target: the slope's
+                                        # narrow forward steps rolled the robot over downhill)
     step_press: float = 0.005      # [m] the swing ends this far below the stance sole
     step_upright_time: float = 0.3 # [s] after touchdown the body's tilt is righted with this time constant
     step_rest_time: float = 0.28   # [s] ... and the waist carried to its rest point (about 1 / omega)
@@ -160,7 +164,7 @@ class StabilizerGains:
                                    # recoveries are slower, LS forward 65 N s falls)
     joint_speed_fraction: float = 1.0  # [-] joint commands move at most this fraction of each joint's
                                        # declared velocity limit (law 6)
-    swing_feedforward: bool = False  # the swing leg's PD gets its command's velocity (off: the
+    swing_feedforward: bool = True   # the swing leg's PD gets its command's velocity (off: the
                                      # generator's v_ref, about 0 during a step: the leg lags its
                                      # command by kd / kp, 50 ms; see the Stabilizer's docstring)
 

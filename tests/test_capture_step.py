@@ -97,6 +97,43 @@ def test_landing_point_keeps_clear_of_the_stance_sole_and_never_crosses():
     assert np.hypot(*(got - c_left)) == pytest.approx(0.4)
 
 
+def test_a_step_ahead_from_double_support_keeps_its_own_track():
+    """Ahead of the stance sole, ``width_ahead`` keeps the landing sole that far to its
+    own side (a step from double support goes forward in the foot's track, not onto the
+    capture point between the feet); a wider target is kept, and without it the step is
+    a tandem one."""
+    p_WS, R_WS = soles()
+    kw = dict(step_time=0.3, overshoot=0.0, max_length=0.45, min_width=0.16)
+    c_left = centre("left", p_WS)
+    xi = c_left + [0.16, -0.05]                   # ahead of the toes, toward the right foot
+    tandem = landing_point(xi, 3.6, "right", "left", p_WS, R_WS, **kw)
+    tracked = landing_point(xi, 3.6, "right", "left", p_WS, R_WS, width_ahead=0.16, **kw)
+    assert tracked[0] == pytest.approx(tandem[0]) and tracked[0] - c_left[0] >= SOLE_LENGTH + 0.02 - 1e-9
+    assert c_left[1] - tandem[1] < 0.16
+    assert c_left[1] - tracked[1] == pytest.approx(0.16)
+    wide = landing_point(c_left + [0.1, -0.3], 3.6, "right", "left", p_WS, R_WS, width_ahead=0.16, **kw)
+    assert c_left[1] - wide[1] > 0.16
+
+
+def test_update_widens_only_a_step_from_double_support():
+    """The same forward capture point: stepping from double support the right foot lands
+    in its own track (``min_step_width_ahead``), from single support (the left foot alone)
+    in line with the LIP's target."""
+    g = StabilizerGains()
+    com, v = np.array([0.02, 0.0, 0.76]), np.array([1.0, 0.0, 0.0])
+    double = cs.update(g, CaptureStepState(), inputs({"left": True, "right": True}, fz=(400.0, 200.0)),
+                       com, v, 0.005)
+    single = cs.update(g, CaptureStepState(), inputs({"left": True, "right": False}, fz=(600.0, 0.0)),
+                       com, v, 0.005)
+    assert double.phase == single.phase == SWING and double.swing_side == single.swing_side == "right"
+    assert double.double == 1 and single.double == 0
+    p_WS, _ = soles()
+    c_left = centre("left", p_WS)
+    width = {k: c_left[1] - (st.p_land[1] + sole_center("right")[1]) for k, st in (("d", double), ("s", single))}
+    assert width["d"] == pytest.approx(g.min_step_width_ahead)
+    assert width["s"] < 0.1
+
+
 def test_swing_starts_and_ends_where_it_should_and_comes_down_vertically():
     state = CaptureStepState(phase=SWING, p_start=np.array([0.0, -0.095, 0.03]),
                              p_land=np.array([0.35, 0.08, -0.005]))

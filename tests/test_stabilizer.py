@@ -251,10 +251,10 @@ def test_a_capture_point_outside_the_feet_starts_a_step_with_the_lighter_foot(st
     values["com_velocity"] = np.array([0.8, 0.0, 0.0])
     values["wrench_l"] = sole_wrench(reference["X_WS"]["left"], reference["centres"]["left"], 100.0)
     context = fixed_context(stabilizer, values)
-    tick(stabilizer, context, 30)      # 0.15 s: the middle of the swing
+    tick(stabilizer, context, 20)      # 0.1 s: the middle of the swing
     step_state = CaptureStepState.from_vector(stabilizer.get_capture_step_state_output_port().Eval(context))
     assert step_state.phase == SWING and step_state.swing_side == "left"
-    assert step_state.p_land[0] > 0.3
+    assert step_state.p_land[0] > 0.25
     q_cmd = desired(stabilizer, context)[:NUM_JOINTS]
     X_WB = held_waist(plant, q0, q_cmd, reference, "right")
     p_WS = {s: X_WB.multiply(plant_sole_in_waist(plant, q0, q_cmd, s)) for s in SIDES}
@@ -264,7 +264,7 @@ def test_a_capture_point_outside_the_feet_starts_a_step_with_the_lighter_foot(st
     # height, so it is commanded that much lower than its target in W
     crouch = 0.5 * StabilizerGains().step_crouch
     assert X_WB.translation()[2] == pytest.approx(reference["X_WB"].translation()[2] - crouch, abs=3e-3)
-    assert p_WS["left"][2] + crouch > 0.03
+    assert p_WS["left"][2] + crouch > 0.015
     assert p_WS["left"][0] > reference["X_WS"]["left"].translation()[0] + 0.05
     np.testing.assert_allclose(p_WS["right"], reference["X_WS"]["right"].translation(), atol=1e-6)
 
@@ -330,7 +330,7 @@ def test_the_swing_leg_gets_its_command_velocity_only_with_swing_feedforward(q0,
     the tick (the stance leg and the rest keep v_ref, here zero); without it every joint
     gets v_ref and the plant's PD pulls the swing leg toward rest."""
     stabilizer = Stabilizer(StabilizerGains(swing_feedforward=feedforward), q0, PERIOD)
-    context = swing_context(stabilizer, q0, reference, 20)
+    context = swing_context(stabilizer, q0, reference, 15)
     previous = desired(stabilizer, context)[:NUM_JOINTS].copy()
     tick(stabilizer, context)
     step_state = CaptureStepState.from_vector(stabilizer.get_capture_step_state_output_port().Eval(context))
