@@ -1,6 +1,6 @@
 """Push recovery benchmark: the largest waist push survived with and without the stabilizer.
 
-Run: ``python benchmarks/push_recovery.py [--iterations N] [--hi 80] [--plot FILE.png] [--slope DEG] [--no-profile] [--profile-plot FILE.png]``.
+Run: ``python benchmarks/push_recovery.py [--iterations N] [--hi 120] [--plot FILE.png] [--slope DEG] [--no-profile] [--profile-plot FILE.png]``.
 
 For double support (CS, ``standing``) and single support (LS, ``experiment1`` standing
 still), forward (+x) and lateral (+y) 0.1 s pushes on the waist at t = 1.5 s, 3 s of
@@ -82,7 +82,8 @@ def format_profile(rows, fractions=PROFILE_FRACTIONS) -> str:
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--iterations", type=int, default=7, help="bisection steps (default 7)")
-    parser.add_argument("--hi", type=float, default=80.0, help="upper end of the bisection (N s)")
+    parser.add_argument("--hi", type=float, default=120.0,
+                        help="upper end of the bisection (N s; 80 N s was survived in four cases)")
     parser.add_argument("--plot", type=Path, default=None, help="PNG of the ZMP error for a forward CS push")
     parser.add_argument("--slope", type=float, default=None, metavar="DEG",
                         help="also CS on ground rolled by DEG degrees (a lateral slope)")
