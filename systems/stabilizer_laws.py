@@ -162,9 +162,8 @@ class StabilizerGains:
     step_crouch: float = 0.06      # [m] the waist comes down this far during the swing (quintic), so
                                    # that the swing leg reaches the landing point (at 0.09 m the
                                    # recoveries are slower, LS forward 65 N s falls)
-    joint_speed_fraction: float = 0.9  # [-] joint commands move at most this fraction of each joint's
-                                       # declared velocity limit (law 6; at 1.0 the swing leg's PD,
-                                       # fed its command's velocity, overshot to 6.3 of 6 rad/s)
+    joint_speed_fraction: float = 1.0  # [-] joint commands move at most this fraction of each joint's
+                                       # declared velocity limit (law 6)
     swing_feedforward: bool = True   # the swing leg's PD gets its command's velocity (off: the
                                      # generator's v_ref, about 0 during a step: the leg lags its
                                      # command by kd / kp, 50 ms; see the Stabilizer's docstring)

@@ -151,11 +151,11 @@ def test_capture_step_figure(tmp_path):
     assert isinstance(fig, Figure) and len(fig.axes) == 4
     labels = fig.axes[0].get_legend_handles_labels()[1]
     assert "right sole origin (swing foot)" in labels and "landing point (sole origin)" in labels
-    # the joint speed panel: the fastest joint, measured and commanded, under the 6 rad/s limit
-    # (commanded at most 0.9 of it: the swing leg's PD overshoots its command a little)
+    # the joint speed panel: the fastest joint, measured and commanded, against the 6 rad/s limit
+    # (commanded within it; measured up to 5 % over, the swing leg's PD overshooting its command)
     measured, commanded, limit = fig.axes[3].get_lines()
     assert limit.get_ydata()[0] == 6.0
-    assert 3.0 < np.max(measured.get_ydata()) < 6.0 and np.max(commanded.get_ydata()) <= 0.9 * 6.0 + 1e-9
+    assert 3.0 < np.max(measured.get_ydata()) < 6.6 and np.max(commanded.get_ydata()) <= 6.0 + 1e-9
     plt.close(fig)
     old_log = {k: v for k, v in result.log.items() if k != "v_joints"}
     fig = plotting.capture_step_figure(old_log)

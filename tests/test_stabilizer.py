@@ -270,9 +270,8 @@ def test_a_capture_point_outside_the_feet_starts_a_step_with_the_lighter_foot(st
 
 
 def test_a_jump_of_the_reference_reaches_the_joints_at_their_velocity_limit(stabilizer, q0, reference):
-    """Law 6: an arm's reference jumping by 0.3 rad is commanded at 0.9 x 6 rad/s, the
-    model's declared limit (0.027 rad per 5 ms tick), and arrives after 12 ticks."""
-    assert StabilizerGains().joint_speed_fraction == 0.9
+    """Law 6: an arm's reference jumping by 0.3 rad is commanded at 6 rad/s, the model's
+    declared limit (0.03 rad per 5 ms tick), and arrives after 10 ticks."""
     values = consistent_inputs(q0, reference)
     context = fixed_context(stabilizer, values)
     tick(stabilizer, context)
@@ -282,11 +281,11 @@ def test_a_jump_of_the_reference_reaches_the_joints_at_their_velocity_limit(stab
     q_ref[arm] += 0.3
     stabilizer.GetInputPort("q_ref").FixValue(context, q_ref)
     commanded = []
-    for _ in range(14):
+    for _ in range(12):
         tick(stabilizer, context)
         commanded.append(desired(stabilizer, context)[arm] - start)
-    np.testing.assert_allclose(commanded[:11], 0.027 * np.arange(1, 12), atol=1e-12)
-    assert commanded[11] == commanded[13] == pytest.approx(0.3, abs=1e-12)
+    np.testing.assert_allclose(commanded[:10], 0.03 * np.arange(1, 11), atol=1e-12)
+    assert commanded[10] == commanded[11] == pytest.approx(0.3, abs=1e-12)
 
 
 def plant_sole_in_waist(plant, q0, q_cmd, side):
