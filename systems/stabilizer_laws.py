@@ -163,7 +163,9 @@ class StabilizerGains:
                                    # that the swing leg reaches the landing point (at 0.09 m the
                                    # recoveries are slower, LS forward 65 N s falls)
     joint_speed_fraction: float = 1.0  # [-] joint commands move at most this fraction of each joint's
-                                       # declared velocity limit (law 6)
+                                       # declared velocity limit (law 6; the swing leg then peaks at
+                                       # 6.3 of 6 rad/s; at 0.9 under 6, but the slope's forward
+                                       # steps from 62 N s never settle and its lateral limit drops)
     swing_feedforward: bool = True   # the swing leg's PD gets its command's velocity (off: the
                                      # generator's v_ref, about 0 during a step: the leg lags its
                                      # command by kd / kp, 50 ms; see the Stabilizer's docstring)
