@@ -420,12 +420,13 @@ def test_after_the_hand_over_the_operator_drives_the_robot_from_its_new_stance()
 
 
 def test_the_swing_leg_fed_its_command_velocity_catches_a_cs_lateral_push_of_1_5_times_the_unstabilized_limit():
-    """60 N s along +y in CS (1.46 x the 41.2 N s the unstabilized robot survives): the
-    left foot, fed its command's velocity (``swing_feedforward``), lands within 1 cm of
-    its target 28 cm out and the robot stands. Without the feed-forward the leg lags its
-    command by 50 ms, touches down short and the robot falls over it, with the 0.2 s
-    swing as with the 0.3 s one it needed before."""
-    ok, result = survives("standing", "lateral", 60.0, stabilizer=True)
+    """62 N s along +y in CS, 1.5 x the 41.2 N s the unstabilized robot survives (it
+    falls at 42 N s): the left foot, fed its command's velocity (``swing_feedforward``),
+    lands within 1 cm of its target 28 cm out and the robot stands. Without the
+    feed-forward the leg lags its command by 50 ms, touches down short and the robot
+    falls over it, with the 0.2 s swing as with the 0.3 s one it needed before."""
+    assert not survives("standing", "lateral", 42.0, stabilizer=False)[0]
+    ok, result = survives("standing", "lateral", 62.0, stabilizer=True)
     assert ok, result.fall_reason
     log = result.log
     assert stepped_side(log) == 0
@@ -435,7 +436,7 @@ def test_the_swing_leg_fed_its_command_velocity_catches_a_cs_lateral_push_of_1_5
     assert log["p_l_sole"][-1][1] - log["p_l_sole"][0][1] > 0.26
     assert abs(log["p_l_sole"][-1][2]) < 0.005
     for swing in ({}, {"step_time": 0.3, "step_height": 0.04}):
-        _, _, fell = first_swing_and_recovery("standing", "lateral", 60.0, swing_feedforward=False, **swing)
+        _, _, fell = first_swing_and_recovery("standing", "lateral", 62.0, swing_feedforward=False, **swing)
         assert fell, swing
 
 
