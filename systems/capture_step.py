@@ -270,11 +270,12 @@ def _landing_origin(gains, xi, omega, side, inp, time_left, double: bool) -> np.
     return np.r_[centre - R[:2, :2] @ sole_center(side), inp.p_WS[stance][2] - gains.step_press]
 
 
-def _step_plan(gains, xi, omega, inp) -> tuple[str, np.ndarray]:
-    """(swing side, landing sole origin) of a step triggered now (rules 1 and 2)."""
+def _step_plan(gains, xi, omega, inp, double: bool) -> tuple[str, np.ndarray]:
+    """(swing side, landing sole origin) of a step triggered now (rules 1 and 2), from
+    double support if ``double``."""
     fz = {s: float(inp.wrench[s][5]) for s in SIDES}
     side = choose_swing_side(xi, inp.support, inp.p_WS, inp.R_WS, fz)
-    return side, _landing_origin(gains, xi, omega, side, inp, gains.step_time, all(inp.support.values()))
+    return side, _landing_origin(gains, xi, omega, side, inp, gains.step_time, double)
 
 
 #: A step on the early trigger must put the landed sole this far (m) beyond the edge xi is at.
@@ -310,12 +311,13 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         margin = support_margin(xi, inp)
         if margin >= gains.step_early_margin:
             return state
-        side, p_land = _step_plan(gains, xi, omega, inp)
+        double = all(support.values())
+        side, p_land = _step_plan(gains, xi, omega, inp, double)
         if margin > -gains.step_trigger and not _step_reaches(xi, side, p_land, inp):
             return state
         return CaptureStepState(phase=SWING, side=SIDE_INDEX[side], t=0.0,
                                 p_start=np.asarray(inp.p_WS[side], float).copy(), p_land=p_land,
-                                double=int(all(support.values())))
+                                double=int(double))
     new = CaptureStepState.from_vector(state.to_vector())
     new.t = state.t + dt
     if state.phase == LANDED and new.t >= gains.step_reanchor_time:

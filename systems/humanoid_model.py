@@ -168,24 +168,25 @@ def standing_positions(plant: MultibodyPlant, context, joints: np.ndarray,
     return q
 
 
-def joint_position_limits(plant) -> tuple[np.ndarray, np.ndarray]:
-    """(lower, upper) (30 each, rad): each joint's declared position limits, in the order of
-    the joint commands (the plant's positions after the floating base)."""
-    lower, upper = np.full(NUM_JOINTS, -np.inf), np.full(NUM_JOINTS, np.inf)
+def _per_joint(plant, value, default: float) -> np.ndarray:
+    """(30,) ``value(joint)`` of each one-position joint, in the order of the joint
+    commands (the plant's positions after the floating base); ``default`` elsewhere."""
+    out = np.full(NUM_JOINTS, default)
     for index in plant.GetJointIndices():
         joint = plant.get_joint(index)
         if joint.num_positions() == 1:
-            lower[joint.position_start() - 7] = joint.position_lower_limits()[0]
-            upper[joint.position_start() - 7] = joint.position_upper_limits()[0]
-    return lower, upper
+            out[joint.position_start() - 7] = value(joint)
+    return out
+
+
+def joint_position_limits(plant) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) (30 each, rad): each joint's declared position limits, in the order of
+    the joint commands (the plant's positions after the floating base)."""
+    return (_per_joint(plant, lambda j: j.position_lower_limits()[0], -np.inf),
+            _per_joint(plant, lambda j: j.position_upper_limits()[0], np.inf))
 
 
 def joint_velocity_limits(plant) -> np.ndarray:
     """(30, rad/s) each joint's declared velocity limit, in the order of the joint commands
     (the plant's positions after the floating base)."""
-    limits = np.full(NUM_JOINTS, np.inf)
-    for index in plant.GetJointIndices():
-        joint = plant.get_joint(index)
-        if joint.num_positions() == 1:
-            limits[joint.position_start() - 7] = joint.velocity_upper_limits()[0]
-    return limits
+    return _per_joint(plant, lambda j: j.velocity_upper_limits()[0], np.inf)

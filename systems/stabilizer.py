@@ -10,8 +10,7 @@ from models.make_humanoid import SHANK, THIGH
 from systems import capture_step
 from systems.capture_step import REANCHOR_SIZE, CaptureStepState
 from systems.humanoid_model import (ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, joint_position_limits,
-                                    joint_velocity_limits,
-                                    make_reference_plant)
+                                    joint_velocity_limits, make_reference_plant)
 from systems.leg_ik import hip_point, leg_ik, rot_x, rot_y, rot_z
 from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState,
                                      limit_joints, modified_poses, step)
