@@ -167,6 +167,7 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
     log_ports = {name: sensors.GetOutputPort(name) for name in (
         "zmp", "com", "wrench_l", "wrench_r", "p_l_sole", "p_r_sole", "p_waist",
         "rpy_l_sole", "rpy_r_sole", "rpy_waist", "waist_angular_velocity")}
+    log_ports["q_joints"] = _select(builder, plant.get_state_output_port(instance), 7, NUM_JOINTS, "joint_positions")
     log_ports["v_joints"] = _select(builder, plant.get_state_output_port(instance),
                                     plant.num_positions(instance) + 6, NUM_JOINTS, "joint_velocities")
     log_ports.update(_add_controllers(builder, station, live=live, operator_source=operator_source))

@@ -92,7 +92,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from systems.humanoid_model import SOLE_X, sole_center
+from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
 from systems.rmc import GRAVITY
 from systems.stabilizer_laws import SIDES, support_hull, support_margin
 from systems.zmp import convex_hull, distance_inside_polygon, nearest_edge, sole_centre, sole_polygon
@@ -121,13 +121,14 @@ class CaptureStepState:
     reanchor_ticks: int = 0     # ticks spent re-anchoring
     crouch: float = 0.0         # how far the waist is lowered after touchdown (m)
     double: int = 0             # 1: the step started from double support
+    crossover: int = 0          # 1: the swing foot crosses in front of the stance foot
 
-    SIZE = 27
+    SIZE = 28
 
     def to_vector(self) -> np.ndarray:
         return np.concatenate(((self.phase, self.side, self.t), self.p_start, self.p_land,
                                self.p_waist_land, self.tilt_land, self.com_rest, self.waist_offset,
-                               self.p_stance, self.yaw_land, (self.reanchor_ticks, self.crouch, self.double)))
+                               self.p_stance, self.yaw_land, (self.reanchor_ticks, self.crouch, self.double, self.crossover)))
 
     @staticmethod
     def from_vector(x: np.ndarray) -> "CaptureStepState":  # noqa: D102
@@ -136,7 +137,8 @@ class CaptureStepState:
                                 p_waist_land=np.array(x[9:12], float), tilt_land=np.array(x[12:15], float),
                                 com_rest=np.array(x[15:17], float), waist_offset=np.array(x[17:19], float),
                                 p_stance=np.array(x[19:22], float), yaw_land=np.array(x[22:24], float),
-                                reanchor_ticks=int(round(x[24])), crouch=float(x[25]), double=int(round(x[26])))
+                                reanchor_ticks=int(round(x[24])), crouch=float(x[25]), double=int(round(x[26])),
+                                crossover=int(round(x[27])))
 
     @property
     def swing_side(self) -> str:
@@ -217,17 +219,62 @@ def landing_point(xi: np.ndarray, omega: float, side: str, stance: str, p_WS: di
     return c_stance + R @ local
 
 
+def crosses_over(xi: np.ndarray, side: str, stance: str, p_WS: dict, R_WS: dict, margin: float) -> bool:
+    """Whether ``xi`` is less than ``margin`` m inside (or beyond) the stance sole's outer
+    side edge, the one away from the swing foot ``side``, and beside the sole: only a
+    crossover step can catch it (rule 2)."""
+    R = R_WS[stance][:2, :2]
+    local = R.T @ (np.asarray(xi, float) - sole_centre(stance, p_WS[stance], R_WS[stance]))
+    sign = 1.0 if side == "left" else -1.0
+    half_width = 0.5 * (SOLE_Y[stance][1] - SOLE_Y[stance][0])
+    half_length = 0.5 * (SOLE_X[1] - SOLE_X[0])
+    return -sign * local[1] > half_width - margin and abs(local[0]) < half_length + margin
+
+
+def crossover_landing_point(xi: np.ndarray, omega: float, side: str, stance: str, p_WS: dict, R_WS: dict,
+                            *, step_time: float, overshoot: float, max_length: float, gap: float) -> np.ndarray:
+    """The swing sole's *centre* (2, m, W) at landing in a crossover (rule 2): xi predicted
+    as for any step, plus ``overshoot``; the sole at least its length plus ``gap`` m ahead
+    of the stance sole's centre, so that it clears that foot."""
+    p = nearest_point_in_polygon(xi, sole_polygon(stance, p_WS[stance], R_WS[stance]))
+    out = np.asarray(xi, float) - p
+    xi_T = p + out * math.exp(omega * step_time)
+    norm = float(np.hypot(*out))
+    if norm > 1e-9:
+        xi_T = xi_T + overshoot * out / norm
+    R = R_WS[stance][:2, :2]
+    c_stance = sole_centre(stance, p_WS[stance], R_WS[stance])
+    local = R.T @ (xi_T - c_stance)
+    local[0] = max(local[0], SOLE_X[1] - SOLE_X[0] + gap)
+    if np.hypot(*local) > max_length:        # shorter across, never less far ahead
+        local[1] = math.copysign(math.sqrt(max(max_length ** 2 - local[0] ** 2, 0.0)), local[1])
+    return c_stance + R @ local
+
+
 def swing_position(state: CaptureStepState, step_time: float, step_height: float) -> np.ndarray:
     """The swing sole origin (3, m, W) at ``state.t`` (rule 3): the horizontal blend ends
-    at ``HORIZONTAL_FRACTION`` of the swing, so that the foot comes down vertically."""
+    at ``HORIZONTAL_FRACTION`` of the swing, so that the foot comes down vertically. In a
+    crossover the foot first moves ahead (done at ``CROSS_AHEAD_FRACTION`` of the
+    horizontal blend) and only then across (from ``CROSS_ACROSS_START``), so that it passes
+    in front of the stance foot."""
     s = min(max(state.t / step_time, 0.0), 1.0)
     h = min(s / HORIZONTAL_FRACTION, 1.0)
     p = state.p_start + _quintic(h) * (state.p_land - state.p_start)
+    if state.crossover:
+        ahead = _quintic(min(h / CROSS_AHEAD_FRACTION, 1.0))
+        across = _quintic(min(max((h - CROSS_ACROSS_START) / (1.0 - CROSS_ACROSS_START), 0.0), 1.0))
+        d = state.p_land[:2] - state.p_start[:2]
+        # "ahead" and "across" in the stance sole's axes: the landing sole's yaw is the start's
+        u = np.array([math.cos(state.yaw_land[1]), math.sin(state.yaw_land[1])])
+        along = float(d @ u) * u
+        p[:2] = state.p_start[:2] + ahead * along + across * (d - along)
     p[2] = state.p_start[2] + _quintic(s) * (state.p_land[2] - state.p_start[2]) + step_height * math.sin(math.pi * s)
     return p
 
 
 HORIZONTAL_FRACTION = 0.75
+CROSS_AHEAD_FRACTION = 0.6
+CROSS_ACROSS_START = 0.4
 
 
 def _quintic(s: float) -> float:
@@ -246,6 +293,29 @@ def within_reach(p_hip: np.ndarray, p_ankle: np.ndarray, reach: float) -> np.nda
     return np.asarray(p_hip, float) + d * (reach / norm)
 
 
+def within_hip_roll(p_hip: np.ndarray, R_WB: np.ndarray, p_ankle: np.ndarray, roll_range) -> np.ndarray:
+    """``p_ankle`` (3, m) moved sideways, in the waist's axes ``R_WB``, until the leg's roll
+    from ``p_hip`` is within ``roll_range`` = (lower, upper) (rad; the hip roll joint's
+    range, with the hip yaw at zero). Beyond it law 6 clamps the hip roll and the whole
+    leg, the sole with it, rolls: a crossover foot clamped so landed on its edge (0.2
+    rad) and bounced off."""
+    d = np.asarray(R_WB).T @ (np.asarray(p_ankle, float) - p_hip)
+    roll = math.atan2(d[1], -d[2])
+    clamped = min(max(roll, roll_range[0]), roll_range[1])
+    if clamped == roll:
+        return np.asarray(p_ankle, float).copy()
+    d[1] = -d[2] * math.tan(clamped)
+    return np.asarray(p_hip, float) + np.asarray(R_WB) @ d
+
+
+def crossover_lean(state: CaptureStepState, step_time: float, lean: float) -> np.ndarray:
+    """How far (3, m) the commanded waist is moved ahead, along the stance sole's x axis,
+    at ``state.t`` of a crossover's swing: ``lean`` on a quintic. The crossed foot lands
+    a sole length ahead; without the lean the capture point stays behind that sole."""
+    yaw = state.yaw_land[1]
+    return lean * _quintic(min(max(state.t / step_time, 0.0), 1.0)) * np.array([math.cos(yaw), math.sin(yaw), 0.0])
+
+
 def swing_crouch(state: CaptureStepState, step_time: float, crouch: float) -> float:
     """How far (m) the commanded waist is lowered at ``state.t`` of the swing: ``crouch``
     on a quintic over the swing, so that the swing leg reaches farther forward."""
@@ -260,22 +330,35 @@ def through_measured_waist(p_WB_cmd, R_WB_cmd, p_WB_meas, R_WB_meas, p_WS_target
     return np.asarray(p_WB_cmd) + R_WB_cmd @ p_rel, R_WB_cmd @ R_rel
 
 
-def _landing_origin(gains, xi, omega, side, inp, time_left, double: bool) -> np.ndarray:
+def _landing_origin(gains, xi, omega, side, inp, time_left, double: bool, crossover: bool = False) -> np.ndarray:
     stance = other_side(side)
-    centre = landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
-                           overshoot=gains.step_overshoot, max_length=gains.max_step_length,
-                           min_width=gains.min_step_width,
-                           width_ahead=gains.min_step_width_ahead if double else 0.0)
+    if crossover:
+        centre = crossover_landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
+                                         overshoot=gains.step_overshoot, max_length=gains.max_step_length,
+                                         gap=gains.crossover_gap)
+    else:
+        centre = landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
+                               overshoot=gains.step_overshoot, max_length=gains.max_step_length,
+                               min_width=gains.min_step_width,
+                               width_ahead=gains.min_step_width_ahead if double else 0.0)
     R = inp.R_WS[side]
     return np.r_[centre - R[:2, :2] @ sole_center(side), inp.p_WS[stance][2] - gains.step_press]
 
 
-def _step_plan(gains, xi, omega, inp, double: bool) -> tuple[str, np.ndarray]:
-    """(swing side, landing sole origin) of a step triggered now (rules 1 and 2), from
-    double support if ``double``."""
+def _step_plan(gains, xi, omega, inp, double: bool) -> tuple[str, bool, np.ndarray]:
+    """(swing side, crossover, landing sole origin) of a step triggered now (rules 1 and
+    2), from double support if ``double``."""
     fz = {s: float(inp.wrench[s][5]) for s in SIDES}
     side = choose_swing_side(xi, inp.support, inp.p_WS, inp.R_WS, fz)
-    return side, _landing_origin(gains, xi, omega, side, inp, gains.step_time, double)
+    crossover = (gains.crossover and not double
+                 and crosses_over(xi, side, other_side(side), inp.p_WS, inp.R_WS, gains.step_early_margin))
+    duration = gains.crossover_step_time if crossover else gains.step_time
+    return side, crossover, _landing_origin(gains, xi, omega, side, inp, duration, double, crossover)
+
+
+def swing_duration(gains, state: CaptureStepState) -> float:
+    """The swing's duration (s): ``crossover_step_time`` for a crossover, else ``step_time``."""
+    return gains.crossover_step_time if state.crossover else gains.step_time
 
 
 #: A step on the early trigger must put the landed sole this far (m) beyond the edge xi is at.
@@ -312,12 +395,16 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         if margin >= gains.step_early_margin:
             return state
         double = all(support.values())
-        side, p_land = _step_plan(gains, xi, omega, inp, double)
+        side, crossover, p_land = _step_plan(gains, xi, omega, inp, double)
         if margin > -gains.step_trigger and not _step_reaches(xi, side, p_land, inp):
             return state
+        if crossover and margin > gains.crossover_margin:
+            return state
+        stance = other_side(side)
+        yaw = [math.atan2(inp.R_WS[s][1, 0], inp.R_WS[s][0, 0]) for s in (side, stance)]
         return CaptureStepState(phase=SWING, side=SIDE_INDEX[side], t=0.0,
                                 p_start=np.asarray(inp.p_WS[side], float).copy(), p_land=p_land,
-                                double=int(double))
+                                yaw_land=np.array(yaw), double=int(double), crossover=int(crossover))
     new = CaptureStepState.from_vector(state.to_vector())
     new.t = state.t + dt
     if state.phase == LANDED and new.t >= gains.step_reanchor_time:
@@ -327,16 +414,17 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
             return CaptureStepState()  # the references are the new stance since this tick
         new.reanchor_ticks = state.reanchor_ticks + 1      # the others adopt it this tick
     if state.phase == SWING:
-        if new.t < RETARGET_FRACTION * gains.step_time:
+        duration = swing_duration(gains, state)
+        if new.t < RETARGET_FRACTION * duration:
             xi, omega = capture_point(com, com_velocity, z_ground=inp.p_WS[state.stance_side][2])
-            new.p_land = _landing_origin(gains, xi, omega, state.swing_side, inp, gains.step_time - new.t,
-                                         bool(state.double))
-        touched = (new.t > 0.5 * gains.step_time
+            new.p_land = _landing_origin(gains, xi, omega, state.swing_side, inp, duration - new.t,
+                                         bool(state.double), bool(state.crossover))
+        touched = (new.t > 0.5 * duration
                    and float(inp.wrench[state.swing_side][5]) > gains.contact_force)
         if touched:     # early touchdown (the body leant toward the foot): land where it is
-            new.p_land = swing_position(state, gains.step_time, 0.0)
+            new.p_land = swing_position(state, duration, 0.0)
             new.p_land[2] = state.p_land[2]
-        if touched or new.t >= gains.step_time:
+        if touched or new.t >= duration:
             new.phase, new.t = LANDED, 0.0
     return new
 

@@ -20,6 +20,10 @@ from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, S
 LOADED_SOLE = 100.0
 
 
+#: rad: a crossover's swing leg is kept this far inside its hip roll limits
+HIP_ROLL_MARGIN = 0.02
+
+
 class Stabilizer(LeafSystem):
     """Body inclination, ZMP and foot adjustment control (``systems/stabilizer_laws.py``
     has every law, with units and clamps).
@@ -92,6 +96,9 @@ class Stabilizer(LeafSystem):
         self._soles = {s: self._plant.GetFrameByName(SOLE_FRAMES[s]) for s in SIDES}
         self._max_joint_rate = gains.joint_speed_fraction * joint_velocity_limits(self._plant)
         self._q_lower, self._q_upper = joint_position_limits(self._plant)
+        #: each hip roll's range (rad), HIP_ROLL_MARGIN inside its limits
+        self._hip_roll_range = {s: (self._q_lower[LEG_SLICES[s]][1] + HIP_ROLL_MARGIN,
+                                    self._q_upper[LEG_SLICES[s]][1] - HIP_ROLL_MARGIN) for s in SIDES}
 
         n = NUM_JOINTS
         self._ports = {}
@@ -172,13 +179,19 @@ class Stabilizer(LeafSystem):
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
         if step_state.phase == capture_step.SWING:
             g = self._gains
-            p_B = p_B - np.array([0.0, 0.0, capture_step.swing_crouch(step_state, g.step_time, g.step_crouch)])
+            duration = capture_step.swing_duration(g, step_state)
+            p_B = p_B - np.array([0.0, 0.0, capture_step.swing_crouch(step_state, duration, g.step_crouch)])
+            if step_state.crossover:
+                p_B = p_B + capture_step.crossover_lean(step_state, duration, g.crossover_lean)
             R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
             R_target = soles[swing][1]
-            p_target = capture_step.swing_position(step_state, g.step_time, g.step_height)
+            p_target = capture_step.swing_position(step_state, duration, g.step_height)
             p_hip = hip_point(swing, u["p_waist"], R_meas)
             to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
-            p_target = capture_step.within_reach(p_hip, p_target + to_ankle, g.step_reach * (THIGH + SHANK)) - to_ankle
+            p_ankle = capture_step.within_reach(p_hip, p_target + to_ankle, g.step_reach * (THIGH + SHANK))
+            if step_state.crossover:
+                p_ankle = capture_step.within_hip_roll(p_hip, R_meas, p_ankle, self._hip_roll_range[swing])
+            p_target = p_ankle - to_ankle
             soles[swing] = capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas, p_target, R_target)
         elif correction is not None:
             # through the reference waist (not p_B): the ZMP control's (held) dp still

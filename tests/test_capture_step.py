@@ -271,11 +271,11 @@ def test_a_capture_point_near_the_toe_edge_steps_at_once():
 
 def test_the_early_trigger_steps_only_where_the_step_reaches_beyond_the_edge():
     """Single support, the capture point 1 cm inside the support foot's outer edge: the
-    free foot cannot land beyond it without crossing over, so no step (3 cm outside, the
-    2 cm trigger steps anyway). Double support, 1 cm inside the loaded left foot's outer
-    edge: the left foot steps out, though it carries the weight (the robot falls toward
-    it), and lands beyond that edge."""
-    g = StabilizerGains()
+    free foot cannot land beyond it without crossing over, so no step without the
+    crossover (3 cm outside, the 2 cm trigger steps anyway). Double support, 1 cm inside
+    the loaded left foot's outer edge: the left foot steps out, though it carries the
+    weight (the robot falls toward it), and lands beyond that edge."""
+    g = StabilizerGains(crossover=False)
     com = np.array([0.0, 0.085, 0.765])
     omega = math.sqrt(G / com[2])
     edge = 0.095 + SOLE_Y["left"][1]
@@ -294,7 +294,8 @@ def test_state_vector_round_trip():
     s = CaptureStepState(phase=LANDED, side=1, t=0.25, p_start=np.arange(3.0), p_land=np.arange(3.0, 6.0),
                          p_waist_land=np.arange(6.0, 9.0), tilt_land=np.arange(9.0, 12.0),
                          com_rest=np.arange(12.0, 14.0), waist_offset=np.arange(14.0, 16.0),
-                         p_stance=np.arange(16.0, 19.0), yaw_land=np.arange(19.0, 21.0), reanchor_ticks=1)
+                         p_stance=np.arange(16.0, 19.0), yaw_land=np.arange(19.0, 21.0), reanchor_ticks=1,
+                         crouch=0.03, double=1, crossover=1)
     v = s.to_vector()
     assert v.shape == (CaptureStepState.SIZE,)
     np.testing.assert_allclose(CaptureStepState.from_vector(v).to_vector(), v)
@@ -361,3 +362,115 @@ def test_crouch_gives_either_leg_its_reach_with_the_waist_over_the_other_sole():
     assert max(np.hypot(d_left, h), np.hypot(d_right, h)) == pytest.approx(0.95 * (THIGH + SHANK), abs=1e-9)
     p_WS, _ = soles(left=(1.0, 0.1))
     assert cs.crouch_for_reach(p_WS, R_WS, waist) == 0.12, "out of reach: the most it lowers"
+
+
+# -- the crossover (rule 2): single support, a push toward the stance foot's outer side ----
+
+def _single_left(com_y_speed_to, inside=None):
+    """Left support; (inputs, com, v) with the capture point at y = ``com_y_speed_to``."""
+    inp = inputs({"left": True, "right": False}, fz=(560.0, 0.0))
+    com = np.array([0.0, 0.085, 0.765])
+    omega = math.sqrt(G / com[2])
+    return inp, com, np.array([0.0, (com_y_speed_to - com[1]) * omega, 0.0])
+
+
+def test_crosses_over_only_beside_the_stance_sole_toward_its_outer_side():
+    p_WS, R_WS = soles()
+    c = centre("left", p_WS)
+    outer = c[1] + 0.5 * (SOLE_Y["left"][1] - SOLE_Y["left"][0])
+    margin = 0.03
+    assert cs.crosses_over(np.array([c[0], outer - 0.02]), "right", "left", p_WS, R_WS, margin)
+    assert cs.crosses_over(np.array([c[0], outer + 0.05]), "right", "left", p_WS, R_WS, margin)
+    assert not cs.crosses_over(np.array([c[0], outer - 0.04]), "right", "left", p_WS, R_WS, margin)
+    # toward the free foot, or far ahead of the sole: an ordinary step catches it
+    assert not cs.crosses_over(np.array([c[0], c[1] - 0.1]), "right", "left", p_WS, R_WS, margin)
+    assert not cs.crosses_over(np.array([c[0] + 0.3, outer]), "right", "left", p_WS, R_WS, margin)
+    # mirrored: right support, the left foot crosses toward -y
+    right_outer = centre("right", p_WS)[1] - 0.07
+    assert cs.crosses_over(np.array([0.0, right_outer - 0.01]), "left", "right", p_WS, R_WS, margin)
+
+
+def test_a_crossover_lands_ahead_of_the_stance_sole_and_beyond_its_outer_edge():
+    p_WS, R_WS = soles()
+    c = centre("left", p_WS)
+    outer = c[1] + 0.07
+    xi = np.array([c[0], outer + 0.02])
+    land = cs.crossover_landing_point(xi, 3.6, "right", "left", p_WS, R_WS, step_time=0.3, overshoot=0.02,
+                                      max_length=0.45, gap=0.03)
+    assert land[0] - c[0] == pytest.approx(SOLE_LENGTH + 0.03), "a sole length plus the gap ahead, no more"
+    xi_T = outer + 0.02 * math.exp(3.6 * 0.3) + 0.02
+    assert land[1] == pytest.approx(xi_T), "across: the predicted capture point"
+    # the two soles' plan views do not overlap
+    left = sole_polygon("left", p_WS["left"], R_WS["left"])
+    crossed = sole_polygon("right", np.r_[land - sole_center("right"), 0.0], np.eye(3))
+    assert crossed[:, 0].min() > left[:, 0].max()
+    # a farther capture point is limited to max_step_length, shortening the step across only
+    far = cs.crossover_landing_point(np.array([c[0], outer + 0.2]), 3.6, "right", "left", p_WS, R_WS,
+                                     step_time=0.3, overshoot=0.02, max_length=0.45, gap=0.03)
+    assert np.hypot(*(far - c)) == pytest.approx(0.45)
+    assert far[0] - c[0] == pytest.approx(SOLE_LENGTH + 0.03)
+
+
+def test_update_crosses_over_in_single_support_only_close_to_the_outer_edge():
+    """The capture point 5 mm inside the left sole's outer edge (left support): the right
+    foot crosses over, on the longer crossover swing; 2 cm inside the ankle rides it out.
+    Without the crossover, or in double support, no crossover."""
+    g = StabilizerGains()
+    edge = 0.095 + SOLE_Y["left"][1]
+    inp, com, v = _single_left(edge - 0.005)
+    state = cs.update(g, CaptureStepState(), inp, com, v, 0.005)
+    assert state.phase == SWING and state.swing_side == "right" and state.crossover == 1
+    assert cs.swing_duration(g, state) == g.crossover_step_time
+    crossed = sole_polygon("right", state.p_land, np.eye(3))
+    assert crossed[:, 1].max() > edge + cs.MIN_STEP_REACH, "the crossed sole reaches beyond the outer edge"
+    assert crossed[:, 0].min() > SOLE_X[1], "ahead of the stance toe"
+    inp, com, v = _single_left(edge - 0.02)
+    assert cs.update(g, CaptureStepState(), inp, com, v, 0.005).phase == IDLE
+    inp, com, v = _single_left(edge - 0.005)
+    assert cs.update(StabilizerGains(crossover=False), CaptureStepState(), inp, com, v, 0.005).phase == IDLE
+    double = inputs({"left": True, "right": True}, fz=(560.0, 5.0))
+    state = cs.update(g, CaptureStepState(), double, com, v, 0.005)
+    assert state.phase == SWING and state.crossover == 0 and state.swing_side == "left"
+    assert cs.swing_duration(g, state) == g.step_time
+
+
+def test_a_crossover_swing_passes_in_front_of_the_stance_foot():
+    """Sampled over the swing, the swing sole never overlaps the stance sole in plan view:
+    it is ahead of the stance toe before it reaches the stance sole's inner side."""
+    g = StabilizerGains()
+    edge = 0.095 + SOLE_Y["left"][1]
+    inp, com, v = _single_left(edge + 0.01)
+    state = cs.update(g, CaptureStepState(), inp, com, v, 0.005)
+    assert state.crossover == 1
+    T = cs.swing_duration(g, state)
+    left = sole_polygon("left", inp.p_WS["left"], np.eye(3))
+    for t in np.linspace(0.0, T, 61):
+        state.t = t
+        p = swing_position(state, T, g.step_height)
+        right = sole_polygon("right", p, np.eye(3))
+        clear_ahead = right[:, 0].min() > left[:, 0].max()
+        clear_beside = right[:, 1].max() < left[:, 1].min() or right[:, 1].min() > left[:, 1].max()
+        assert clear_ahead or clear_beside, t
+    state.t = T
+    np.testing.assert_allclose(swing_position(state, T, g.step_height), state.p_land, atol=1e-12)
+
+
+def test_within_hip_roll_keeps_the_leg_inside_the_roll_range_and_its_height():
+    hip = np.array([0.0, -0.05, 0.6])
+    inside = np.array([0.1, 0.0, 0.1])
+    np.testing.assert_array_equal(cs.within_hip_roll(hip, np.eye(3), inside, (-0.6, 0.35)), inside)
+    out = cs.within_hip_roll(hip, np.eye(3), np.array([0.2, 0.3, 0.1]), (-0.6, 0.35))
+    assert math.atan2(out[1] - hip[1], hip[2] - out[2]) == pytest.approx(0.35)
+    assert out[0] == pytest.approx(0.2) and out[2] == pytest.approx(0.1), "moved sideways only"
+    # in a rolled waist's axes: the same leg roll relative to the waist
+    R = rot_x(-0.1)
+    out = cs.within_hip_roll(hip, R, np.array([0.2, 0.3, 0.1]), (-0.6, 0.35))
+    d = R.T @ (out - hip)
+    assert math.atan2(d[1], -d[2]) == pytest.approx(0.35)
+
+
+def test_the_crossover_lean_moves_the_waist_ahead_along_the_stance_sole():
+    state = CaptureStepState(phase=SWING, yaw_land=np.array([0.0, 0.5]))
+    assert np.allclose(cs.crossover_lean(state, 0.3, 0.06), 0.0)
+    state.t = 0.3
+    np.testing.assert_allclose(cs.crossover_lean(state, 0.3, 0.06), 0.06 * np.array([math.cos(0.5), math.sin(0.5), 0.0]))

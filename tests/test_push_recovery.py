@@ -11,7 +11,7 @@ from diagrams.push_recovery import (RECOVERY_TARGET, ankle_strategy_bound, lip_p
                                     summarize_profile, survives, zmp_recovery_time)
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import Disturbance, load_scenario, validate_scenario
-from systems.capture_step import LANDED
+from systems.capture_step import LANDED, CaptureStepState
 from systems.humanoid_model import joint_position_limits
 from systems.joystick import OperatorEntry
 from systems.stabilizer_laws import StabilizerGains
@@ -109,7 +109,7 @@ def test_recovery_profile_pushes_at_each_fraction_and_summarizes_the_survived(mo
         calls.append((impulse, stabilizer, push))
         back = 1.6 + 0.02 * impulse
         result = _result(t, np.where((t > 1.5) & (t < back), 0.05, 0.0), fell=impulse > 70.0)
-        result.log["capture_step_state"] = np.zeros((len(t), 27))
+        result.log["capture_step_state"] = np.zeros((len(t), CaptureStepState.SIZE))
         result.log["capture_step_state"][t > 1.7, 0] = 1.0 if impulse > 40.0 else 0.0
         return not result.fell, result
 
