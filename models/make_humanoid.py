@@ -86,6 +86,27 @@ def _sole_spheres(side: int) -> list[str]:
     return out
 
 
+#: m, radii of the legs' collision capsules (thigh, shank): half their boxes' widths
+THIGH_RADIUS = 0.055
+SHANK_RADIUS = 0.045
+
+
+def _leg_capsule(name: str, length: float, radius: float) -> list[str]:
+    """A collision capsule from the link's origin down to ``length`` below it, so that the
+    two legs cannot pass through each other (a crossover step brings the knees close)."""
+    return [f"""
+      <collision name="{name}_collision">
+        <pose>{_fmt((0, 0, -length / 2, 0, 0, 0))}</pose>
+        <geometry><capsule><radius>{radius}</radius><length>{length - 2 * radius}</length></capsule></geometry>
+        <drake:proximity_properties>
+          <drake:point_contact_stiffness>1.0e5</drake:point_contact_stiffness>
+          <drake:hunt_crossley_dissipation>2.0</drake:hunt_crossley_dissipation>
+          <drake:mu_dynamic>0.3</drake:mu_dynamic>
+          <drake:mu_static>0.3</drake:mu_static>
+        </drake:proximity_properties>
+      </collision>"""]
+
+
 def build() -> tuple[list[Link], list[Joint], list[str]]:
     links: list[Link] = [Link("waist", 10.0, (0.20, 0.30, 0.15), color="0.3 0.3 0.35 1")]
     joints: list[Joint] = []
@@ -118,8 +139,10 @@ def _add_leg(links, joints, frames, p, s):
     links += [
         Link(f"{p}_hip_yaw_link", 0.5, (0.08, 0.08, 0.06), (0, 0, 0.03)),
         Link(f"{p}_hip_roll_link", 0.5, (0.08, 0.08, 0.08)),
-        Link(f"{p}_thigh", 4.5, (0.11, 0.11, THIGH), (0, 0, -THIGH / 2)),
-        Link(f"{p}_shank", 2.5, (0.09, 0.09, SHANK), (0, 0, -SHANK / 2)),
+        Link(f"{p}_thigh", 4.5, (0.11, 0.11, THIGH), (0, 0, -THIGH / 2),
+             extra=_leg_capsule(f"{p}_thigh", THIGH, THIGH_RADIUS)),
+        Link(f"{p}_shank", 2.5, (0.09, 0.09, SHANK), (0, 0, -SHANK / 2),
+             extra=_leg_capsule(f"{p}_shank", SHANK, SHANK_RADIUS)),
         Link(f"{p}_ankle_link", 0.3, (0.06, 0.06, 0.06)),
         Link(f"{p}_foot", 1.2, (sole_size[0], sole_size[1], foot_h),
              (sole_center[0], sole_center[1], -ANKLE_HEIGHT + foot_h / 2),
