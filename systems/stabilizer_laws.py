@@ -148,13 +148,14 @@ class StabilizerGains:
                                         # narrow forward steps rolled the robot over downhill)
     crossover: bool = True         # single support, a push toward the stance foot's outer side:
                                    # the free foot crosses in front of it (capture_step, rule 2)
-    crossover_step_time: float = 0.3  # [s] a crossover's swing (ahead, then across)
+    crossover_step_time: float = 0.35  # [s] a crossover's swing (ahead, then across; at 0.3 and 0.4 s
+                                       # the LS lateral limit is 22 N s, at 0.35 s 23 N s)
     crossover_margin: float = 0.01  # [m] ... once the capture point is less than this inside the sole's edge
                                     # (at step_early_margin, 0.03, a 16 N s push the ankle rides out
                                     # in 1.1 s was stepped over and back in 1.9 s)
-    crossover_lean: float = 0.06   # [m] ... over its swing the waist moves this far forward, so that
+    crossover_lean: float = 0.08   # [m] ... over its swing the waist moves this far forward, so that
                                    # the capture point follows the crossed foot ahead
-    crossover_gap: float = 0.03    # [m] the crossed sole's heel this far ahead of the stance sole's toe
+    crossover_gap: float = 0.04    # [m] the crossed sole's heel this far ahead of the stance sole's toe
     step_press: float = 0.005      # [m] the swing ends this far below the stance sole
     step_upright_time: float = 0.3 # [s] after touchdown the body's tilt is righted with this time constant
     step_rest_time: float = 0.28   # [s] ... and the waist carried to its rest point (about 1 / omega)

@@ -435,22 +435,23 @@ def test_update_crosses_over_in_single_support_only_close_to_the_outer_edge():
 
 
 def test_a_crossover_swing_passes_in_front_of_the_stance_foot():
-    """Sampled over the swing, the swing sole never overlaps the stance sole in plan view:
-    it is ahead of the stance toe before it reaches the stance sole's inner side."""
+    """Sampled over the swing, the swing sole keeps 1.5 cm from the stance sole in plan
+    view (the foot lags its path by a few mm): it is ahead of the stance toe before it
+    reaches the stance sole's inner side, for a short and for the longest crossover."""
     g = StabilizerGains()
     edge = 0.095 + SOLE_Y["left"][1]
-    inp, com, v = _single_left(edge + 0.01)
-    state = cs.update(g, CaptureStepState(), inp, com, v, 0.005)
-    assert state.crossover == 1
-    T = cs.swing_duration(g, state)
-    left = sole_polygon("left", inp.p_WS["left"], np.eye(3))
-    for t in np.linspace(0.0, T, 61):
-        state.t = t
-        p = swing_position(state, T, g.step_height)
-        right = sole_polygon("right", p, np.eye(3))
-        clear_ahead = right[:, 0].min() > left[:, 0].max()
-        clear_beside = right[:, 1].max() < left[:, 1].min() or right[:, 1].min() > left[:, 1].max()
-        assert clear_ahead or clear_beside, t
+    for out in (0.0, 0.2):
+        inp, com, v = _single_left(edge + out)
+        state = cs.update(g, CaptureStepState(), inp, com, v, 0.005)
+        assert state.crossover == 1
+        T = cs.swing_duration(g, state)
+        left = sole_polygon("left", inp.p_WS["left"], np.eye(3))
+        for t in np.linspace(0.0, T, 141):
+            state.t = t
+            right = sole_polygon("right", swing_position(state, T, g.step_height), np.eye(3))
+            ahead = right[:, 0].min() - left[:, 0].max()
+            beside = max(left[:, 1].min() - right[:, 1].max(), right[:, 1].min() - left[:, 1].max())
+            assert max(ahead, beside) > 0.015, (out, t)
     state.t = T
     np.testing.assert_allclose(swing_position(state, T, g.step_height), state.p_land, atol=1e-12)
 

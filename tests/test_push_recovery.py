@@ -12,7 +12,7 @@ from diagrams.push_recovery import (RECOVERY_TARGET, ankle_strategy_bound, lip_p
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import Disturbance, load_scenario, validate_scenario
 from systems.capture_step import LANDED, CaptureStepState
-from systems.humanoid_model import joint_position_limits
+from systems.humanoid_model import SOLE_X, joint_position_limits
 from systems.joystick import OperatorEntry
 from systems.stabilizer_laws import StabilizerGains
 from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_world
@@ -454,3 +454,74 @@ def test_a_capture_step_never_commands_a_joint_beyond_its_position_limits():
     assert np.all(q_cmd >= lower - 1e-12) and np.all(q_cmd <= upper + 1e-12)
     at_limit = np.isclose(q_cmd, lower, rtol=0, atol=1e-9) | np.isclose(q_cmd, upper, rtol=0, atol=1e-9)
     assert at_limit.any(), "the swing did reach a limit"
+
+
+def _leg_clearance(station, log) -> float:
+    """The least clearance (m) between the two legs' collision capsules (thigh, shank;
+    ``models/make_humanoid``) over the run, from the measured joint positions and waist
+    pose; negative where they press into each other."""
+    from pydrake.math import RollPitchYaw, RotationMatrix
+
+    from models.make_humanoid import SHANK_RADIUS, THIGH_RADIUS
+    plant = station.plant
+    context = plant.CreateDefaultContext()
+    s = np.linspace(0.0, 1.0, 25)
+    least = np.inf
+    for i in range(0, len(log["t"]), 2):
+        q = np.r_[RotationMatrix(RollPitchYaw(log["rpy_waist"][i])).ToQuaternion().wxyz(), log["p_waist"][i],
+                  log["q_joints"][i]]
+        plant.SetPositions(context, q)
+        axes = {}
+        for side in "lr":
+            p = [plant.EvalBodyPoseInWorld(context, plant.GetBodyByName(f"{side}_{n}")).translation()
+                 for n in ("thigh", "shank", "ankle_link")]
+            for a, b, r, name in ((p[0], p[1], THIGH_RADIUS, "thigh"), (p[1], p[2], SHANK_RADIUS, "shank")):
+                u = (b - a) / np.linalg.norm(b - a)
+                a, b = a + r * u, b - r * u
+                axes[side, name] = (a + s[:, None] * (b - a), r)
+        for (pl, rl) in (axes["l", "thigh"], axes["l", "shank"]):
+            for (pr, rr) in (axes["r", "thigh"], axes["r", "shank"]):
+                gap = np.min(np.linalg.norm(pl[:, None] - pr[None], axis=2)) - rl - rr
+                least = min(least, gap)
+    return least
+
+
+def _soles_overlap(log, i) -> bool:
+    polygons = [sole_polygon_in_world(side, log[f"p_{side[0]}_sole"][i], log[f"rpy_{side[0]}_sole"][i][2])
+                for side in ("left", "right")]
+    # separating axes: the edge normals of both rectangles
+    for poly in polygons:
+        for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+            n = np.array([b[1] - a[1], a[0] - b[0]])
+            p0, p1 = (poly_ @ n for poly_ in polygons)
+            if p0.max() < p1.min() or p1.max() < p0.min():
+                return False
+    return True
+
+
+def test_a_crossover_step_catches_a_single_support_push_toward_the_support_foot():
+    """20 N s along +y in LS, toward the support (left) foot: past the unstabilized limit
+    (17.8 N s; no ordinary step can land beyond the support foot's outer edge, so the
+    stabilizer without its crossover falls too). With it the right foot swings ahead of
+    the left and across it, lands beyond its outer edge, and the robot stands: the soles
+    never overlap, the legs' capsules press into each other by less than 5 mm (the
+    thighs touch above the knees), every joint command within its limits."""
+    assert not survives("experiment1", "lateral", 20.0, stabilizer=False)[0]
+    scenario = push_scenario("experiment1", "lateral", 20.0, stabilizer=True)
+    scenario.stabilizer.crossover = False
+    assert simulate(MakeHumanoidDiagram(scenario)).fell
+    scenario = push_scenario("experiment1", "lateral", 20.0, stabilizer=True)
+    station = MakeHumanoidDiagram(scenario)
+    result = simulate(station)
+    assert not result.fell, result.fall_reason
+    log = result.log
+    assert stepped_side(log) == 1
+    assert np.any(log["capture_step_state"][:, 27] == 1), "a crossover"
+    p_l, p_r = log["p_l_sole"][-1], log["p_r_sole"][-1]
+    assert p_r[1] > p_l[1] + 0.05, "the right foot stands to the left of the left foot"
+    assert p_r[0] - p_l[0] > SOLE_X[1] - SOLE_X[0], "ahead of it, clear of its toe"
+    assert abs(p_r[2]) < 0.005
+    assert not any(_soles_overlap(log, i) for i in range(len(log["t"])))
+    assert _leg_clearance(station, log) > -0.005
+    lower, upper = joint_position_limits(station.plant)
+    assert np.all(log["q_cmd"] >= lower - 1e-12) and np.all(log["q_cmd"] <= upper + 1e-12)
