@@ -1,6 +1,6 @@
 """Push recovery benchmark: the largest waist push survived with and without the stabilizer.
 
-Run: ``python benchmarks/push_recovery.py [--iterations N] [--hi 120] [--plot FILE.png] [--slope DEG] [--no-profile] [--profile-plot FILE.png]``.
+Run: ``python benchmarks/push_recovery.py [--cases CS LS] [--iterations N] [--hi 120] [--plot FILE.png] [--slope DEG] [--no-profile] [--profile-plot FILE.png]``.
 
 For double support (CS, ``standing``) and single support (LS, ``experiment1`` standing
 still), forward (+x) and lateral (+y) 0.1 s pushes on the waist at t = 1.5 s, 3 s of
@@ -91,10 +91,17 @@ def main():
                         help="skip the recovery after pushes at 30-100 %% of each maximum")
     parser.add_argument("--profile-plot", type=Path, default=None,
                         help="PNG of that recovery profile (recovery time against the push)")
+    parser.add_argument("--cases", nargs="*", choices=list(CASES), default=list(CASES),
+                        help="the level-ground cases to run (default: all; none with --slope: the slope alone)")
     args = parser.parse_args()
+    if args.plot is not None and "CS" not in args.cases:
+        parser.error("--plot draws a CS push: add CS to --cases")
+    if not args.cases and args.slope is None:
+        parser.error("nothing to run: give --cases CS and/or LS, or --slope DEG")
 
-    bases = {case: (base, {}) for case, base in CASES.items()}
-    rows = push_table(iterations=args.iterations, progress=True, hi=args.hi, cases=CASES)
+    cases = {case: CASES[case] for case in args.cases}
+    bases = {case: (base, {}) for case, base in cases.items()}
+    rows = push_table(iterations=args.iterations, progress=True, hi=args.hi, cases=cases) if cases else []
     if args.slope is not None:
         # the level-started soles take about 3 s to be laid on the slope: push at 4 s
         name = f"CS {args.slope:g} deg slope"
