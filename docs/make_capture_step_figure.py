@@ -1,5 +1,10 @@
-"""Renders docs/capture_step.png: a 50 N s forward push on the waist in single support
-(1.5 times what the robot survives without the stabilizer), caught by a capture step.
+"""Renders the capture step figures:
+
+- docs/capture_step.png: a 50 N s forward push on the waist in single support (1.5
+  times what the robot survives without the stabilizer), caught by a capture step;
+- docs/crossover_step.png: a 20 N s lateral push toward the support foot in single
+  support (the unstabilized robot survives 17.8 N s), caught by the free foot crossing
+  in front of it.
 
     python docs/make_capture_step_figure.py
 """
@@ -9,13 +14,20 @@ from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.plotting import plot_capture_step
 from diagrams.push_recovery import push_scenario
 
+FIGURES = {"capture_step.png": ("forward", 50.0), "crossover_step.png": ("lateral", 20.0)}
+
+
+def render(name: str, direction: str, impulse: float) -> Path:
+    scenario = push_scenario("experiment1", direction, impulse, stabilizer=True, settle=3.5)
+    result = simulate(MakeHumanoidDiagram(scenario))
+    out = Path(__file__).parent / name
+    plot_capture_step(result.log, out, title=scenario.description + (" - fell" if result.fell else ""))
+    return out
+
 
 def main():
-    scenario = push_scenario("experiment1", "forward", 50.0, stabilizer=True, settle=3.5)
-    result = simulate(MakeHumanoidDiagram(scenario))
-    out = Path(__file__).parent / "capture_step.png"
-    plot_capture_step(result.log, out, title=scenario.description + (" - fell" if result.fell else ""))
-    print(f"wrote {out}")
+    for name, (direction, impulse) in FIGURES.items():
+        print(f"wrote {render(name, direction, impulse)}")
 
 
 if __name__ == "__main__":

@@ -15,8 +15,9 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
 1. Trigger (idle): xi more than ``step_trigger`` m outside the support polygon, or
    (the early trigger) less than ``step_early_margin`` m inside its edge if the step can
    catch the robot there (:func:`_step_reaches`: the landed sole reaches
-   ``MIN_STEP_REACH`` beyond the polygon's edge that xi is at; with no crossover, no
-   step reaches beyond the support foot's outer edge). Just past the ankle's limit the
+   ``MIN_STEP_REACH`` beyond the polygon's edge that xi is at; in single support only a
+   crossover reaches beyond the support foot's outer edge, and it starts only once xi is
+   less than ``crossover_margin`` m inside that edge). Just past the ankle's limit the
    robot otherwise teeters on its toes for a second or more with xi a few mm in or out,
    and a lateral push toward the loaded foot is caught only by that foot stepping out
    while the push still acts: stepping only once xi had left the polygon, the step came
@@ -41,9 +42,28 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    (on a 3 deg lateral slope those narrow forward steps rolled the robot over downhill
    at 45 and 74 N s; in single support the capture point is in line with the stance
    foot, and a wide step would miss it).
-3. Swing (``step_time`` s, 0.2): the sole origin moves on a quintic blend from where it was
-   to the landing point (horizontally done at ``HORIZONTAL_FRACTION`` of the swing, so
-   that the foot comes down vertically), raised by ``step_height`` * sin(pi s) and
+
+   **Crossover** (``crossover``; single support, xi within ``step_early_margin`` of, or
+   beyond, the stance sole's outer side edge, beside it: :func:`crosses_over`). No step
+   on the free foot's own side can hold that capture point, so the free foot crosses in
+   front of the stance foot (:func:`crossover_landing_point`): its sole lands at least a
+   sole length plus ``crossover_gap`` m ahead of the stance sole's centre, across at the
+   predicted xi. The crossed stance's polygon reaches beyond the stance foot only ahead
+   of it, so over the swing the waist leans ``crossover_lean`` m ahead
+   (:func:`crossover_lean`) and the capture point follows the foot forward. The swing
+   lasts ``crossover_step_time`` s and goes ahead first, across only once the sole is
+   clear of the stance toe (rule 3). The hip roll's adduction limit (0.35 rad) bounds how
+   far across the foot reaches: the swing ankle is kept within the roll range
+   (:func:`within_hip_roll`; clamped by law 6 instead, the whole leg rolled and the foot
+   landed on its edge). That bound, the crossed sole's centre about 0.1 m beyond the
+   stance sole's with the body rolled toward the fall, caps what the crossover can catch
+   (tested: 20 N s in LS, where the unstabilized limit is 17.8 N s).
+3. Swing (``step_time`` s, 0.2; a crossover ``crossover_step_time``): the sole origin moves
+   on a quintic blend from where it was to the landing point (horizontally done at
+   ``HORIZONTAL_FRACTION`` of the swing, so that the foot comes down vertically; in a
+   crossover the part along the stance sole's axis is done at ``CROSS_AHEAD_FRACTION`` of
+   that blend and the part across it starts at ``CROSS_ACROSS_START``, so that the sole
+   keeps 2 cm from the stance sole), raised by ``step_height`` * sin(pi s) and
    ending ``step_press`` m below the stance sole's height; its orientation is kept. A
    swing sole loaded past ``contact_force`` after mid-swing lands where it is. Its
    ankle is kept within ``step_reach`` of the leg's length from the measured hip

@@ -43,7 +43,9 @@ class Stabilizer(LeafSystem):
     adopt (a departure from design.md, where only the operator moves feet and the
     generator integrates its reference alone). During the swing the commanded waist comes
     down by ``step_crouch`` and the swing ankle is kept within ``step_reach`` of the leg's
-    length from the measured hip.
+    length from the measured hip; in a crossover the waist also leans ahead
+    (``crossover_lean``) and the swing ankle is kept within its hip roll's range,
+    ``HIP_ROLL_MARGIN`` inside the limits (``capture_step.within_hip_roll``).
 
     Every joint command, arms included, stays within its joint's declared position limits
     and moves at most ``joint_speed_fraction`` of its declared velocity limit per second

@@ -66,8 +66,9 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    capture point of the measured CoM leaves the support polygon by ``step_trigger``, or
    comes within ``step_early_margin`` of an edge that a step can reach beyond, a
    foot is put down where the linear inverted pendulum predicts it at the end of a
-   ``step_time`` swing. Laws 1-4 cannot survive such a push: the ZMP cannot leave the
-   polygon. The Stabilizer applies it (it owns the sole poses) and hands the new stance
+   ``step_time`` swing; in single support, a capture point at the stance foot's outer
+   side edge is caught by the free foot crossing in front of it (``crossover``). Laws
+   1-4 cannot survive such a push: the ZMP cannot leave the polygon. The Stabilizer applies it (it owns the sole poses) and hands the new stance
    to the RMC generator and the supervisor ``step_reanchor_time`` s after touchdown.
 6. Joint limits (safety clamps after hrpsys-base's SoftErrorLimiter): every joint
    command stays within that joint's declared position limits and moves no faster than
