@@ -66,6 +66,18 @@ def _box_inertia(m, s):
     return (m * (y * y + z * z) / 12, m * (x * x + z * z) / 12, m * (x * x + y * y) / 12)
 
 
+def _proximity(stiffness: str, mu: float) -> str:
+    """Drake's point-contact properties: stiffness (N/m), Hunt-Crossley dissipation 2 s/m,
+    friction ``mu`` (static = dynamic)."""
+    return f"""
+        <drake:proximity_properties>
+          <drake:point_contact_stiffness>{stiffness}</drake:point_contact_stiffness>
+          <drake:hunt_crossley_dissipation>2.0</drake:hunt_crossley_dissipation>
+          <drake:mu_dynamic>{mu}</drake:mu_dynamic>
+          <drake:mu_static>{mu}</drake:mu_static>
+        </drake:proximity_properties>"""
+
+
 def _sole_spheres(side: int) -> list[str]:
     ys = SOLE_Y["left" if side > 0 else "right"]
     out = []
@@ -75,13 +87,7 @@ def _sole_spheres(side: int) -> list[str]:
             out.append(f"""
       <collision name="sole_contact_{i}{j}">
         <pose>{_fmt((x, y, -ANKLE_HEIGHT + r, 0, 0, 0))}</pose>
-        <geometry><sphere><radius>{r}</radius></sphere></geometry>
-        <drake:proximity_properties>
-          <drake:point_contact_stiffness>1.0e6</drake:point_contact_stiffness>
-          <drake:hunt_crossley_dissipation>2.0</drake:hunt_crossley_dissipation>
-          <drake:mu_dynamic>1.0</drake:mu_dynamic>
-          <drake:mu_static>1.0</drake:mu_static>
-        </drake:proximity_properties>
+        <geometry><sphere><radius>{r}</radius></sphere></geometry>{_proximity("1.0e6", 1.0)}
       </collision>""")
     return out
 
@@ -97,13 +103,8 @@ def _leg_capsule(name: str, length: float, radius: float) -> list[str]:
     return [f"""
       <collision name="{name}_collision">
         <pose>{_fmt((0, 0, -length / 2, 0, 0, 0))}</pose>
-        <geometry><capsule><radius>{radius}</radius><length>{length - 2 * radius}</length></capsule></geometry>
-        <drake:proximity_properties>
-          <drake:point_contact_stiffness>1.0e5</drake:point_contact_stiffness>
-          <drake:hunt_crossley_dissipation>2.0</drake:hunt_crossley_dissipation>
-          <drake:mu_dynamic>0.3</drake:mu_dynamic>
-          <drake:mu_static>0.3</drake:mu_static>
-        </drake:proximity_properties>
+        <geometry><capsule><radius>{radius}</radius><length>{length - 2 * radius}</length></capsule></geometry>{
+            _proximity("1.0e5", 0.3)}
       </collision>"""]
 
 

@@ -210,17 +210,24 @@ def choose_swing_side(xi: np.ndarray, support: dict, p_WS: dict, R_WS: dict, fz:
     return "left" if fz["left"] < fz["right"] else "right"
 
 
-def landing_point(xi: np.ndarray, omega: float, side: str, stance: str, p_WS: dict, R_WS: dict,
-                  *, step_time: float, overshoot: float, max_length: float, min_width: float,
-                  min_gap: float = 0.02, width_ahead: float = 0.0) -> np.ndarray:
-    """The swing sole's *centre* (2, m, W) at landing (rule 2)."""
-    stance_poly = sole_polygon(stance, p_WS[stance], R_WS[stance])
-    p = nearest_point_in_polygon(xi, stance_poly)
+def predicted_capture_point(xi: np.ndarray, omega: float, stance: str, p_WS: dict, R_WS: dict, *,
+                            step_time: float, overshoot: float) -> np.ndarray:
+    """xi (2, m, W) after ``step_time`` s with the ZMP pinned at the stance sole's point
+    nearest to it, plus ``overshoot`` m along the way it goes (rule 2)."""
+    p = nearest_point_in_polygon(xi, sole_polygon(stance, p_WS[stance], R_WS[stance]))
     out = np.asarray(xi, float) - p
     xi_T = p + out * math.exp(omega * step_time)
     norm = float(np.hypot(*out))
     if norm > 1e-9:
         xi_T = xi_T + overshoot * out / norm
+    return xi_T
+
+
+def landing_point(xi: np.ndarray, omega: float, side: str, stance: str, p_WS: dict, R_WS: dict,
+                  *, step_time: float, overshoot: float, max_length: float, min_width: float,
+                  min_gap: float = 0.02, width_ahead: float = 0.0) -> np.ndarray:
+    """The swing sole's *centre* (2, m, W) at landing (rule 2)."""
+    xi_T = predicted_capture_point(xi, omega, stance, p_WS, R_WS, step_time=step_time, overshoot=overshoot)
     R = R_WS[stance][:2, :2]
     c_stance = sole_centre(stance, p_WS[stance], R_WS[stance])
     local = R.T @ (xi_T - c_stance)              # in the stance sole's axes
@@ -256,12 +263,7 @@ def crossover_landing_point(xi: np.ndarray, omega: float, side: str, stance: str
     """The swing sole's *centre* (2, m, W) at landing in a crossover (rule 2): xi predicted
     as for any step, plus ``overshoot``; the sole at least its length plus ``gap`` m ahead
     of the stance sole's centre, so that it clears that foot."""
-    p = nearest_point_in_polygon(xi, sole_polygon(stance, p_WS[stance], R_WS[stance]))
-    out = np.asarray(xi, float) - p
-    xi_T = p + out * math.exp(omega * step_time)
-    norm = float(np.hypot(*out))
-    if norm > 1e-9:
-        xi_T = xi_T + overshoot * out / norm
+    xi_T = predicted_capture_point(xi, omega, stance, p_WS, R_WS, step_time=step_time, overshoot=overshoot)
     R = R_WS[stance][:2, :2]
     c_stance = sole_centre(stance, p_WS[stance], R_WS[stance])
     local = R.T @ (xi_T - c_stance)
