@@ -499,29 +499,43 @@ def _soles_overlap(log, i) -> bool:
     return True
 
 
-def test_a_crossover_step_catches_a_single_support_push_toward_the_support_foot():
-    """20 N s along +y in LS, toward the support (left) foot: past the unstabilized limit
-    (17.8 N s; no ordinary step can land beyond the support foot's outer edge, so the
-    stabilizer without its crossover falls too). With it the right foot swings ahead of
-    the left and across it, lands beyond its outer edge, and the robot stands: the soles
-    never overlap, the legs' capsules press into each other by less than 5 mm (the
-    thighs touch above the knees), every joint command within its limits."""
-    assert not survives("experiment1", "lateral", 20.0, stabilizer=False)[0]
-    scenario = push_scenario("experiment1", "lateral", 20.0, stabilizer=True)
-    scenario.stabilizer.crossover = False
-    assert simulate(MakeHumanoidDiagram(scenario)).fell
-    scenario = push_scenario("experiment1", "lateral", 20.0, stabilizer=True)
+def _right_support():
+    """``experiment1`` mirrored: right support, the left foot lifted 3 cm."""
+    base = load_scenario("experiment1")
+    base.stance.com_over, base.stance.right_foot_lift, base.stance.left_foot_lift = "right", 0.0, 0.03
+    base.supervisor.initial_state = "RS"
+    return base
+
+
+@pytest.mark.parametrize("support", ["left", "right"])
+def test_a_crossover_step_catches_a_single_support_push_toward_the_support_foot(support):
+    """20 N s toward the support foot in single support (+y on the left foot, -y on the
+    right): past the unstabilized limit (17.8 N s; no ordinary step can land beyond the
+    support foot's outer edge, so the stabilizer without its crossover falls too). With
+    it the free foot swings ahead of the support foot and across it, lands beyond its
+    outer edge, and the robot stands: the soles never overlap, the legs' capsules never
+    touch (8 mm apart at the closest, the thighs above the knees), every joint command
+    stays within its limits. Mirrored, the same to the millimetre."""
+    base, direction = ("experiment1", "lateral") if support == "left" else (_right_support(), "lateral_right")
+    if support == "left":
+        assert not survives(base, direction, 20.0, stabilizer=False)[0]
+        scenario = push_scenario(base, direction, 20.0, stabilizer=True)
+        scenario.stabilizer.crossover = False
+        assert simulate(MakeHumanoidDiagram(scenario)).fell
+    scenario = push_scenario(base, direction, 20.0, stabilizer=True)
     station = MakeHumanoidDiagram(scenario)
     result = simulate(station)
     assert not result.fell, result.fall_reason
     log = result.log
-    assert stepped_side(log) == 1
+    free = "right" if support == "left" else "left"
+    assert stepped_side(log) == (1 if free == "right" else 0)
     assert np.any(log["capture_step_state"][:, 27] == 1), "a crossover"
-    p_l, p_r = log["p_l_sole"][-1], log["p_r_sole"][-1]
-    assert p_r[1] > p_l[1] + 0.05, "the right foot stands to the left of the left foot"
-    assert p_r[0] - p_l[0] > SOLE_X[1] - SOLE_X[0], "ahead of it, clear of its toe"
-    assert abs(p_r[2]) < 0.005
+    p_support, p_free = log[f"p_{support[0]}_sole"][-1], log[f"p_{free[0]}_sole"][-1]
+    outward = 1.0 if support == "left" else -1.0
+    assert outward * (p_free[1] - p_support[1]) > 0.05, "the free foot stands beyond the support foot"
+    assert p_free[0] - p_support[0] > SOLE_X[1] - SOLE_X[0], "ahead of it, clear of its toe"
+    assert abs(p_free[2]) < 0.005
     assert not any(_soles_overlap(log, i) for i in range(len(log["t"])))
-    assert _leg_clearance(station, log) > -0.005
+    assert _leg_clearance(station, log) > 0.0
     lower, upper = joint_position_limits(station.plant)
     assert np.all(log["q_cmd"] >= lower - 1e-12) and np.all(log["q_cmd"] <= upper + 1e-12)
