@@ -45,7 +45,9 @@ class Stabilizer(LeafSystem):
     down by ``step_crouch`` and the swing ankle is kept within ``step_reach`` of the leg's
     length from the measured hip; in a crossover the waist also leans ahead
     (``crossover_lean``) and the swing ankle is kept within its hip roll's range,
-    ``HIP_ROLL_MARGIN`` inside the limits (``capture_step.within_hip_roll``).
+    ``HIP_ROLL_MARGIN`` inside the limits (``capture_step.within_hip_roll``). After
+    touchdown a sole lifted by the body's rocking is commanded ``step_reach_down`` of its
+    measured height above its ground lower (``capture_step.reach_down``).
 
     Every joint command, arms included, stays within its joint's declared position limits
     and moves at most ``joint_speed_fraction`` of its declared velocity limit per second
@@ -224,6 +226,15 @@ class Stabilizer(LeafSystem):
                 count = context.get_discrete_state(self._reanchor_state).get_value()[0] + 1.0
                 discrete_state.get_mutable_value(self._reanchor_state)[:] = np.concatenate(([count], q_W, com_W))
         discrete_state.get_mutable_value(self._zmp_reference_state)[:] = inputs.zmp_ref
+        step_state.ground = capture_step.lowest_soles(previous, step_state, u["sole_poses"][[2, 6]])
+        if correction is not None:
+            # a sole the rocking has lifted reaches down to its ground (capture_step, rule 4)
+            down = correction[0] @ np.array([0.0, 0.0, 1.0])
+            for s in SIDES:
+                k = 4 * capture_step.SIDE_INDEX[s]
+                h = capture_step.reach_down(step_state, s, float(u["sole_poses"][k + 2]), float(u[f"wrench_{s[0]}"][5]),
+                                            self._gains.contact_force, self._gains.step_reach_down)
+                soles[s] = (soles[s][0] - h * down, soles[s][1])
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
             q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])

@@ -162,6 +162,9 @@ class StabilizerGains:
     step_rest_time: float = 0.28   # [s] ... and the waist carried to its rest point (about 1 / omega)
     step_rest_margin: float = 0.03 # [m] the CoM's rest point after a step: the capture point this far inside
     step_settle_time: float = 1.0  # [s] ... from there to the middle of the two soles, at rest after this
+    step_reach_down: float = 0.7   # [-] after touchdown an unloaded sole is commanded this fraction of its
+                                   # height above its ground lower (0.5-0.85 alike; at 1.3 the largest
+                                   # pushes fall; capture_step rule 4)
     step_reanchor_time: float = 2.0  # [s] after touchdown the stance is handed to the generator and
                                      # supervisor, the CoM at rest between the feet
     step_steer_window: float = 1.5 # [s] in this last part before the hand-over the stance's CoM is

@@ -295,7 +295,7 @@ def test_state_vector_round_trip():
                          p_waist_land=np.arange(6.0, 9.0), tilt_land=np.arange(9.0, 12.0),
                          com_rest=np.arange(12.0, 14.0), waist_offset=np.arange(14.0, 16.0),
                          p_stance=np.arange(16.0, 19.0), yaw_land=np.arange(19.0, 21.0), reanchor_ticks=1,
-                         crouch=0.03, double=1, crossover=1)
+                         crouch=0.03, double=1, crossover=1, ground=np.array([0.001, -0.002]))
     v = s.to_vector()
     assert v.shape == (CaptureStepState.SIZE,)
     np.testing.assert_allclose(CaptureStepState.from_vector(v).to_vector(), v)
@@ -475,3 +475,22 @@ def test_the_crossover_lean_moves_the_waist_ahead_along_the_stance_sole():
     assert np.allclose(cs.crossover_lean(state, 0.3, 0.06), 0.0)
     state.t = 0.3
     np.testing.assert_allclose(cs.crossover_lean(state, 0.3, 0.06), 0.06 * np.array([math.cos(0.5), math.sin(0.5), 0.0]))
+
+
+def test_an_unloaded_sole_reaches_down_by_a_fraction_of_its_height_above_its_ground():
+    state = CaptureStepState(phase=LANDED, ground=np.array([0.0, -0.005]))
+    assert cs.reach_down(state, "right", 0.015, 5.0, 20.0, 0.7) == pytest.approx(0.7 * 0.02)
+    assert cs.reach_down(state, "left", 0.01, 5.0, 20.0, 0.7) == pytest.approx(0.007)
+    assert cs.reach_down(state, "left", 0.01, 300.0, 20.0, 0.7) == 0.0, "a loaded sole stays"
+    assert cs.reach_down(state, "left", -0.001, 0.0, 20.0, 0.7) == 0.0, "never below its ground"
+    swinging = CaptureStepState(phase=SWING, ground=np.zeros(2))
+    assert cs.reach_down(swinging, "left", 0.05, 0.0, 20.0, 0.7) == 0.0, "only after touchdown"
+
+
+def test_the_ground_is_the_lowest_each_sole_has_been_since_the_trigger():
+    idle, swing = CaptureStepState(), CaptureStepState(phase=SWING)
+    np.testing.assert_allclose(cs.lowest_soles(idle, swing, [0.03, 0.001]), [0.03, 0.001])
+    swing.ground = np.array([0.03, 0.001])
+    later = CaptureStepState(phase=LANDED, ground=swing.ground)
+    np.testing.assert_allclose(cs.lowest_soles(swing, later, [-0.004, 0.02]), [-0.004, 0.001])
+    np.testing.assert_allclose(cs.lowest_soles(later, CaptureStepState(), [0.1, 0.1]), [0.0, 0.0])

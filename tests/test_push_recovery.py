@@ -539,3 +539,33 @@ def test_a_crossover_step_catches_a_single_support_push_toward_the_support_foot(
     assert _leg_clearance(station, log) > 0.0
     lower, upper = joint_position_limits(station.plant)
     assert np.all(log["q_cmd"] >= lower - 1e-12) and np.all(log["q_cmd"] <= upper + 1e-12)
+
+
+def _rocking(result):
+    """(seconds off the ground, peak force (N) after the first 0.1 s) of the sole that did
+    not step, over the 2 s after touchdown."""
+    log = result.log
+    t, step = log["t"], log["capture_step_state"]
+    touchdown = int(np.argmax(step[:, 0] == LANDED))
+    stance = "lr"[1 - int(step[touchdown, 1])]
+    fz = log[f"fz_{stance}"]
+    after = (t > t[touchdown]) & (t < t[touchdown] + 2.0)
+    return float(np.sum(after & (fz < 20.0)) * (t[1] - t[0])), float(fz[after & (t > t[touchdown] + 0.1)].max())
+
+
+def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
+    """60 N s along +y in CS (90 % of the stabilized limit): the body lands rolled on the
+    stepping foot's outer edge and the other foot is lifted. Reaching down to its ground
+    (``step_reach_down``), that foot is off the ground 0.70 s and comes down with 1.0 kN;
+    without, 0.92 s and 1.75 kN, and the ZMP takes 0.4 s longer to come back."""
+    ok, result = survives("standing", "lateral", 60.0, stabilizer=True)
+    assert ok, result.fall_reason
+    off, peak = _rocking(result)
+    assert off < 0.8 and peak < 1300.0, (off, peak)
+    scenario = push_scenario("standing", "lateral", 60.0, stabilizer=True)
+    scenario.stabilizer.step_reach_down = 1e-9
+    without = simulate(MakeHumanoidDiagram(scenario))
+    assert not without.fell
+    off_without, peak_without = _rocking(without)
+    assert off_without > 0.85 and peak_without > 1500.0, (off_without, peak_without)
+    assert zmp_recovery_time(without, 1.6) > zmp_recovery_time(result, 1.6) + 0.3
