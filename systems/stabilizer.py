@@ -228,13 +228,7 @@ class Stabilizer(LeafSystem):
         discrete_state.get_mutable_value(self._zmp_reference_state)[:] = inputs.zmp_ref
         step_state.ground = capture_step.lowest_soles(previous, step_state, u["sole_poses"][[2, 6]])
         if correction is not None:
-            # a sole the rocking has lifted reaches down to its ground (capture_step, rule 4)
-            down = correction[0] @ np.array([0.0, 0.0, 1.0])
-            for s in SIDES:
-                k = 4 * capture_step.SIDE_INDEX[s]
-                h = capture_step.reach_down(step_state, s, float(u["sole_poses"][k + 2]), float(u[f"wrench_{s[0]}"][5]),
-                                            self._gains.contact_force, self._gains.step_reach_down)
-                soles[s] = (soles[s][0] - h * down, soles[s][1])
+            soles = self._reach_down(step_state, u, correction, soles)
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
             q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
@@ -280,6 +274,18 @@ class Stabilizer(LeafSystem):
                 i = 4 * capture_step.SIDE_INDEX[side]
                 p[:2] += a * (u["sole_poses"][i:i + 2] - p[:2])
                 step_state.yaw_land[k] += a * (u["sole_poses"][i + 3] - step_state.yaw_land[k])
+
+    def _reach_down(self, step_state: CaptureStepState, u: dict, correction, soles: dict) -> dict:
+        """``soles`` (commanded world) with each sole the body's rocking has lifted lowered
+        toward its ground along the commanded world's vertical (capture_step, rule 4)."""
+        down = correction[0] @ np.array([0.0, 0.0, 1.0])
+        lowered = {}
+        for s, (p, R) in soles.items():
+            z = float(u["sole_poses"][4 * capture_step.SIDE_INDEX[s] + 2])
+            h = capture_step.reach_down(step_state, s, z, float(u[f"wrench_{s[0]}"][5]),
+                                        self._gains.contact_force, self._gains.step_reach_down)
+            lowered[s] = (p - h * down, R)
+        return lowered
 
     @staticmethod
     def _landed_soles(step_state: CaptureStepState, inputs: StabilizerInputs) -> None:
