@@ -569,3 +569,20 @@ def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
     off_without, peak_without = _rocking(without)
     assert off_without > 0.85 and peak_without > 1500.0, (off_without, peak_without)
     assert zmp_recovery_time(without, 1.6) > zmp_recovery_time(result, 1.6) + 0.3
+
+
+def test_a_crossover_catches_a_push_while_the_operator_drives_the_free_foot():
+    """Experiment 1 as the operator runs it, pushed 20 N s along +y at t = 8 s while the
+    right foot is driven back behind the support foot: the crossover brings it ahead and
+    across, the robot stands, and the stance is handed over (LBS)."""
+    scenario = load_scenario("experiment1")
+    scenario.disturbances = [Disturbance(start=8.0, end=8.1, body="waist", force=[0.0, 200.0, 0.0])]
+    scenario.duration = 11.5
+    result = simulate(MakeHumanoidDiagram(scenario))
+    assert not result.fell, result.fall_reason
+    log = result.log
+    at_push = np.searchsorted(log["t"], 8.0)
+    assert log["p_r_sole"][at_push][0] < log["p_l_sole"][at_push][0], "the right foot was behind"
+    assert np.any(log["capture_step_state"][:, 27] == 1)
+    assert log["p_r_sole"][-1][1] > log["p_l_sole"][-1][1] + 0.05
+    assert log["support_state"][-1] == "LBS"
