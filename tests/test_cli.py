@@ -108,6 +108,14 @@ def test_push_reports_a_capture_step(capsys):
     assert "stood" in on and "a capture step with the right foot" in on, out
 
 
+def test_push_reports_a_crossover_step(capsys):
+    assert main(["push", "experiment1", "lateral", "20"]) == 0
+    out = capsys.readouterr().out
+    off, on = (line for line in out.splitlines() if "stabilizer o" in line)
+    assert "fell" in off, out
+    assert "stood" in on and "a crossover step with the right foot" in on, out
+
+
 def test_push_directions_are_the_push_recovery_ones():
     from diagrams.cli import PUSH_DIRECTIONS
     from diagrams.push_recovery import DIRECTIONS
