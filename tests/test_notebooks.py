@@ -115,3 +115,5 @@ def test_push_recovery_notebook(tmp_path, monkeypatch):
     # and its capture step section: 1.5 x the unstabilized limit, caught by a step
     assert "50.7 N s forward in CS, stabilizer on: stood" in out, out
     assert "no capture step" not in out, out
+    # and the crossover section
+    assert "20 N s lateral in LS, stabilizer on: stood; crossover: True" in out, out
