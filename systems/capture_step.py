@@ -380,13 +380,13 @@ def _step_plan(gains, xi, omega, inp, double: bool) -> tuple[str, bool, np.ndarr
     side = choose_swing_side(xi, inp.support, inp.p_WS, inp.R_WS, fz)
     crossover = (gains.crossover and not double
                  and crosses_over(xi, side, other_side(side), inp.p_WS, inp.R_WS, gains.step_early_margin))
-    duration = gains.crossover_step_time if crossover else gains.step_time
-    return side, crossover, _landing_origin(gains, xi, omega, side, inp, duration, double, crossover)
+    return side, crossover, _landing_origin(gains, xi, omega, side, inp, swing_duration(gains, crossover),
+                                            double, crossover)
 
 
-def swing_duration(gains, state: CaptureStepState) -> float:
+def swing_duration(gains, crossover: bool) -> float:
     """The swing's duration (s): ``crossover_step_time`` for a crossover, else ``step_time``."""
-    return gains.crossover_step_time if state.crossover else gains.step_time
+    return gains.crossover_step_time if crossover else gains.step_time
 
 
 #: A step on the early trigger must put the landed sole this far (m) beyond the edge xi is at.
@@ -442,7 +442,7 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
             return CaptureStepState()  # the references are the new stance since this tick
         new.reanchor_ticks = state.reanchor_ticks + 1      # the others adopt it this tick
     if state.phase == SWING:
-        duration = swing_duration(gains, state)
+        duration = swing_duration(gains, state.crossover)
         if new.t < RETARGET_FRACTION * duration:
             xi, omega = capture_point(com, com_velocity, z_ground=inp.p_WS[state.stance_side][2])
             new.p_land = _landing_origin(gains, xi, omega, state.swing_side, inp, duration - new.t,

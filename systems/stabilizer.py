@@ -183,7 +183,7 @@ class Stabilizer(LeafSystem):
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
         if step_state.phase == capture_step.SWING:
             g = self._gains
-            duration = capture_step.swing_duration(g, step_state)
+            duration = capture_step.swing_duration(g, step_state.crossover)
             p_B = p_B - np.array([0.0, 0.0, capture_step.swing_crouch(step_state, duration, g.step_crouch)])
             if step_state.crossover:
                 p_B = p_B + capture_step.crossover_lean(step_state, duration, g.crossover_lean)

@@ -420,7 +420,7 @@ def test_update_crosses_over_in_single_support_only_close_to_the_outer_edge():
     inp, com, v = _single_left(edge - 0.005)
     state = cs.update(g, CaptureStepState(), inp, com, v, 0.005)
     assert state.phase == SWING and state.swing_side == "right" and state.crossover == 1
-    assert cs.swing_duration(g, state) == g.crossover_step_time
+    assert cs.swing_duration(g, state.crossover) == g.crossover_step_time
     crossed = sole_polygon("right", state.p_land, np.eye(3))
     assert crossed[:, 1].max() > edge + cs.MIN_STEP_REACH, "the crossed sole reaches beyond the outer edge"
     assert crossed[:, 0].min() > SOLE_X[1], "ahead of the stance toe"
@@ -431,7 +431,7 @@ def test_update_crosses_over_in_single_support_only_close_to_the_outer_edge():
     double = inputs({"left": True, "right": True}, fz=(560.0, 5.0))
     state = cs.update(g, CaptureStepState(), double, com, v, 0.005)
     assert state.phase == SWING and state.crossover == 0 and state.swing_side == "left"
-    assert cs.swing_duration(g, state) == g.step_time
+    assert cs.swing_duration(g, state.crossover) == g.step_time
 
 
 def test_a_crossover_swing_passes_in_front_of_the_stance_foot():
@@ -444,7 +444,7 @@ def test_a_crossover_swing_passes_in_front_of_the_stance_foot():
         inp, com, v = _single_left(edge + out)
         state = cs.update(g, CaptureStepState(), inp, com, v, 0.005)
         assert state.crossover == 1
-        T = cs.swing_duration(g, state)
+        T = cs.swing_duration(g, state.crossover)
         left = sole_polygon("left", inp.p_WS["left"], np.eye(3))
         for t in np.linspace(0.0, T, 141):
             state.t = t
