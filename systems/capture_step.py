@@ -89,7 +89,11 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    ``step_rest_margin`` inside the new polygon (``step_rest_time``, about 1 / omega:
    the linear inverted pendulum stops at its capture point with its ZMP held on it),
    and from there above the middle of the two soles (a quintic blend that ends at rest
-   ``step_settle_time`` s after touchdown, before the hand-over). In the last
+   ``step_settle_time`` s after touchdown for a path of ``step_settle_distance`` m,
+   scaled by the square root of the path's length, :func:`settle_duration`: a
+   crossover's 7 cm took as long as a long step's 30 cm, and the ZMP, held off its
+   reference by the ZMP control's hold meanwhile, came back 1.56 s after a 17 N s push
+   instead of 1.30 s; before the hand-over). In the last
    ``step_steer_window`` s before the hand-over, the waist's offset from the CoM is
    steered (time constant ``step_steer_time``) so that the commanded stance's CoM lies
    on the line through the sole centres, where the supervisor's reference will be (no
@@ -148,13 +152,15 @@ class CaptureStepState:
     double: int = 0             # 1: the step started from double support
     crossover: int = 0          # 1: the swing foot crosses in front of the stance foot
     ground: np.ndarray = field(default_factory=lambda: np.zeros(2))  # [left, right] lowest measured sole z since the trigger (m)
+    settle_time: float = 0.0    # from touchdown until the waist's path is at rest (s, :func:`settle_duration`)
 
-    SIZE = 30
+    SIZE = 31
 
     def to_vector(self) -> np.ndarray:
         return np.concatenate(((self.phase, self.side, self.t), self.p_start, self.p_land,
                                self.p_waist_land, self.tilt_land, self.com_rest, self.waist_offset,
-                               self.p_stance, self.yaw_land, (self.reanchor_ticks, self.crouch, self.double, self.crossover), self.ground))
+                               self.p_stance, self.yaw_land, (self.reanchor_ticks, self.crouch, self.double, self.crossover), self.ground,
+                               (self.settle_time,)))
 
     @staticmethod
     def from_vector(x: np.ndarray) -> "CaptureStepState":  # noqa: D102
@@ -164,7 +170,8 @@ class CaptureStepState:
                                 com_rest=np.array(x[15:17], float), waist_offset=np.array(x[17:19], float),
                                 p_stance=np.array(x[19:22], float), yaw_land=np.array(x[22:24], float),
                                 reanchor_ticks=int(round(x[24])), crouch=float(x[25]), double=int(round(x[26])),
-                                crossover=int(round(x[27])), ground=np.array(x[28:30], float))
+                                crossover=int(round(x[27])), ground=np.array(x[28:30], float),
+                                settle_time=float(x[30]))
 
     @property
     def swing_side(self) -> str:
@@ -600,6 +607,21 @@ def off_segment(p: np.ndarray, p_WS: dict, R_WS: dict) -> np.ndarray:
     u = (c_r - c_l) / max(float(np.hypot(*(c_r - c_l))), 1e-9)
     d = c_l - np.asarray(p, float)
     return d - float(d @ u) * u
+
+
+def settle_duration(com_rest: np.ndarray, p_WS: dict, R_WS: dict, nominal: float, distance: float) -> float:
+    """How long (s) the waist's path from above the CoM's rest point ``com_rest`` to above
+    the middle of the soles takes (:func:`landed_correction`): ``nominal`` s for a path of
+    ``distance`` m, scaled by sqrt(D / distance) for a path of D m, the factor kept within
+    ``SETTLE_SCALE``. The quintic's peak acceleration, 5.77 D / T^2, is then the same for
+    every step: a short path (a crossover's narrow stance) is not dragged out, a long one
+    (a long step) does not rock the ZMP off its planned path."""
+    d = float(np.hypot(*(np.asarray(com_rest, float) - soles_midpoint(p_WS, R_WS))))
+    return nominal * min(max(math.sqrt(d / distance), SETTLE_SCALE[0]), SETTLE_SCALE[1])
+
+
+#: The range of :func:`settle_duration`'s factor on the nominal settle time.
+SETTLE_SCALE = (0.5, 1.5)
 
 
 def soles_midpoint(p_WS: dict, R_WS: dict) -> np.ndarray:

@@ -80,7 +80,7 @@ class Stabilizer(LeafSystem):
     Output ports:
       - ``desired_state`` (60): [q_cmd; v_cmd] for the plant's PD actuators.
       - ``stabilizer_state`` (13): the laws' integrators (see StabilizerState.to_vector).
-      - ``capture_step_state`` (26): the capture step (``CaptureStepState.to_vector``):
+      - ``capture_step_state`` (31): the capture step (``CaptureStepState.to_vector``):
         phase (0 idle, 1 swing, 2 landed, 3 re-anchor), side (0 left, 1 right), time in
         phase (s), swing start and landing sole origins (m), and the touchdown's records.
       - ``zmp_reference`` (2, m): the ZMP reference the ZMP control regulates to, in W:
@@ -164,9 +164,6 @@ class Stabilizer(LeafSystem):
         correction = None
         if swing is not None:
             inputs.support[swing] = capture_step.landed(step_state)
-        # from touchdown until its planned CoM path is at rest, the capture step does the
-        # ZMP control's work (see stabilizer_laws, law 2)
-        inputs.hold_zmp = capture_step.landed(step_state) and step_state.t < self._gains.step_settle_time
         if capture_step.landed(step_state):
             if previous.phase == capture_step.SWING:    # records the soles into inputs too
                 self._touchdown(step_state, u, inputs, rot_x(state.phi[0]) @ rot_y(state.phi[1]) @ R_WB)
@@ -179,6 +176,9 @@ class Stabilizer(LeafSystem):
             inputs.zmp_ref = (capture_step.to_world(correction, np.r_[u["zmp_ref"], 0.0])[:2]
                               if previous.phase == capture_step.SWING else
                               context.get_discrete_state(self._zmp_reference_state).get_value().copy())
+        # from touchdown until its planned CoM path is at rest, the capture step does the
+        # ZMP control's work (see stabilizer_laws, law 2)
+        inputs.hold_zmp = capture_step.landed(step_state) and step_state.t < step_state.settle_time
         new = step(self._gains, state, inputs, self._period)
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
         if step_state.phase == capture_step.SWING:
@@ -208,7 +208,7 @@ class Stabilizer(LeafSystem):
             com = capture_step.to_world(correction, self._plant.CalcCenterOfMassPositionInWorld(self._plant_context))
             # ... moved by the planned CoM acceleration: the ZMP of the planned path
             g = self._gains
-            accel = capture_step.landed_acceleration(step_state, g.step_rest_time, g.step_settle_time,
+            accel = capture_step.landed_acceleration(step_state, g.step_rest_time, step_state.settle_time,
                                                      inputs.p_WS, inputs.R_WS)
             omega2 = capture_step.GRAVITY / max(com[2] - step_state.p_stance[2], 0.1)
             inputs.zmp_ref = com[:2] - accel / omega2
@@ -259,6 +259,9 @@ class Stabilizer(LeafSystem):
         step_state.tilt_land = capture_step.rotation_vector(R_B @ R_meas.T)
         xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_land[2])
         step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS, self._gains.step_rest_margin)
+        step_state.settle_time = capture_step.settle_duration(step_state.com_rest, inputs.p_WS, inputs.R_WS,
+                                                              self._gains.step_settle_time,
+                                                              self._gains.step_settle_distance)
         step_state.waist_offset = u["p_waist"][:2] - u["com"][:2]
         step_state.crouch = capture_step.crouch_for_reach(
             inputs.p_WS, inputs.R_WS, float(u["p_waist"][2]) - min(p[2] for p in inputs.p_WS.values()))
@@ -296,7 +299,7 @@ class Stabilizer(LeafSystem):
     def _correction(self, step_state: CaptureStepState, p_WB_ref, inputs: StabilizerInputs):
         g = self._gains
         return capture_step.landed_correction(step_state, p_WB_ref, g.step_upright_time, g.step_rest_time,
-                                              g.step_settle_time, inputs.p_WS, inputs.R_WS)
+                                              step_state.settle_time, inputs.p_WS, inputs.R_WS)
 
     def _stance_configuration(self, q, R_B, soles) -> np.ndarray:
         """The reference model's q with the legs reaching ``soles`` from the reference waist

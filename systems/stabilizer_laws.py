@@ -26,7 +26,7 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    dp (x, y) moves the waist, hence the CoM, relative to the feet: moving the CoM toward
    p_ref moves the static ZMP there. After a capture step's touchdown dp is held (neither
    integrated nor leaked) until the step's planned CoM path is at rest
-   (``step_settle_time``): that path brings the ZMP back, and integrating its transient
+   (``step_settle_time``, scaled by the path's length): that path brings the ZMP back, and integrating its transient
    (the ZMP at a toe while the CoM stops) winds dp up to its clamp, which then takes
    seconds to leak out. From then on law 2 removes what is left, e.g. on a slope the
    static offset of the new stance. (The ZMP's immediate response to a CoM
@@ -162,6 +162,9 @@ class StabilizerGains:
     step_rest_time: float = 0.28   # [s] ... and the waist carried to its rest point (about 1 / omega)
     step_rest_margin: float = 0.03 # [m] the CoM's rest point after a step: the capture point this far inside
     step_settle_time: float = 1.0  # [s] ... from there to the middle of the two soles, at rest after this
+    step_settle_distance: float = 0.2  # [m] ... for a path this long; a path of D m takes
+                                       # step_settle_time sqrt(D / step_settle_distance) (x 0.5-1.5;
+                                       # capture_step.settle_duration; at 0.17 and 0.23 m slower recoveries)
     step_reach_down: float = 0.7   # [-] after touchdown an unloaded sole is commanded this fraction of its
                                    # height above its ground lower (0.5-0.85 alike; at 1.3 the largest
                                    # pushes fall; capture_step rule 4)

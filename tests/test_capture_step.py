@@ -346,6 +346,27 @@ def test_landed_acceleration_is_the_second_derivative_of_the_waist_path():
                                state.com_rest, atol=1e-9)
 
 
+def test_the_settle_takes_longer_for_a_longer_path_at_the_same_peak_acceleration():
+    """The waist's path from the rest point to the soles' midpoint: ``nominal`` s for
+    ``distance`` m, a path 4 times shorter in half the time, 2.25 times longer in 1.5
+    times; the quintic's peak acceleration 5.77 D / T^2 is then the same. The factor
+    stays within SETTLE_SCALE."""
+    p_WS, R_WS = soles()
+    mid = 0.5 * (centre("left", p_WS) + centre("right", p_WS))
+    nominal, distance = 1.0, 0.2
+    peaks = []
+    for d, expected in ((0.2, 1.0), (0.05, 0.5), (0.45, 1.5)):
+        rest = mid + np.array([d * 0.6, d * 0.8])
+        T = cs.settle_duration(rest, p_WS, R_WS, nominal, distance)
+        assert T == pytest.approx(expected)
+        peaks.append(5.77 * d / T ** 2)
+    np.testing.assert_allclose(peaks, peaks[0], rtol=1e-12)
+    assert cs.settle_duration(mid + np.array([0.01, 0.0]), p_WS, R_WS, nominal, distance) == pytest.approx(
+        nominal * cs.SETTLE_SCALE[0])
+    assert cs.settle_duration(mid + np.array([0.0, 0.9]), p_WS, R_WS, nominal, distance) == pytest.approx(
+        nominal * cs.SETTLE_SCALE[1])
+
+
 def test_crouch_gives_either_leg_its_reach_with_the_waist_over_the_other_sole():
     from models.make_humanoid import ANKLE_HEIGHT, HIP_Y, HIP_Z, SHANK, THIGH
     waist = 0.7275

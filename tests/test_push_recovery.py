@@ -11,7 +11,7 @@ from diagrams.push_recovery import (RECOVERY_TARGET, ankle_strategy_bound, lip_p
                                     summarize_profile, survives, zmp_recovery_time)
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import Disturbance, load_scenario, validate_scenario
-from systems.capture_step import LANDED, CaptureStepState
+from systems.capture_step import LANDED, SETTLE_SCALE, CaptureStepState
 from systems.humanoid_model import SOLE_X, joint_position_limits
 from systems.joystick import OperatorEntry
 from systems.stabilizer_laws import StabilizerGains
@@ -263,7 +263,10 @@ def test_after_a_capture_step_the_zmp_is_back_within_10_mm_in_1_5_s():
     step_state = log["capture_step_state"]
     landed = step_state[:, 0] == LANDED
     assert np.any(landed), "no capture step"
-    held = landed & (step_state[:, 2] < StabilizerGains().step_settle_time)
+    settle = step_state[landed][0, 30]
+    g = StabilizerGains()
+    assert g.step_settle_time * SETTLE_SCALE[0] <= settle <= g.step_settle_time * SETTLE_SCALE[1]
+    held = landed & (step_state[:, 2] < settle)
     dp = log["stabilizer_state"][held][:, 2:4]
     np.testing.assert_array_equal(dp, np.broadcast_to(dp[0], dp.shape))
     assert np.any(log["stabilizer_state"][landed & ~held][:, 2:4] != dp[0]), "released at rest"
@@ -539,6 +542,23 @@ def test_a_crossover_step_catches_a_single_support_push_toward_the_support_foot(
     assert _leg_clearance(station, log) > 0.0
     lower, upper = joint_position_limits(station.plant)
     assert np.all(log["q_cmd"] >= lower - 1e-12) and np.all(log["q_cmd"] <= upper + 1e-12)
+
+
+def test_a_small_crossover_settles_sooner_and_the_zmp_is_back_within_1_5_s():
+    """17.25 N s toward the support foot in LS (80 % of the stabilized limit): a
+    crossover step, whose stance is narrow, its rest point 7 cm from the soles' midpoint.
+    Its waist path settles in about 0.6 s, not the nominal 1 s of a 20 cm path
+    (``step_settle_distance``), and the ZMP is back within 10 mm 1.30 s after the push
+    (1.56 s when every settle took 1 s)."""
+    scenario = push_scenario("experiment1", "lateral", 17.25, stabilizer=True)
+    result = simulate(MakeHumanoidDiagram(scenario))
+    assert not result.fell, result.fall_reason
+    step_state = result.log["capture_step_state"]
+    landed = step_state[:, 0] == LANDED
+    assert np.any(step_state[:, 27] == 1) and np.any(landed), "a crossover"
+    settle = step_state[landed][0, 30]
+    assert settle < 0.75 * scenario.stabilizer.step_settle_time, settle
+    assert zmp_recovery_time(result, 1.6) < RECOVERY_TARGET
 
 
 def _rocking(result):
