@@ -82,7 +82,8 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    of its measured height above its ground (the lowest its sole has been since the
    trigger, ``ground``) lower, so that it meets the ground as the body rocks back
    instead of striking it: after a 60 N s CS lateral step the lifted foot was off the
-   ground 0.92 s and came down with 1.75 kN; with it, 0.70 s and 1.0 kN. The map from W to the
+   ground 0.92 s and came down with 1.75 kN; with it, 0.70 s and 1.0 kN (at 63 N s, with
+   the settle scaled to its path: 0.99 s and 1.54 kN; 0.80 s and 1.05 kN). The map from W to the
    commanded waist's world (:func:`landed_correction`) starts at the measured body pose,
    so that no joint command jumps, then rights the body (``step_upright_time``), carries
    the waist above the CoM's rest point, the capture point at touchdown kept
@@ -90,10 +91,10 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    the linear inverted pendulum stops at its capture point with its ZMP held on it),
    and from there above the middle of the two soles (a quintic blend that ends at rest
    ``step_settle_time`` s after touchdown for a path of ``step_settle_distance`` m,
-   scaled by the square root of the path's length, :func:`settle_duration`: a
-   crossover's 7 cm took as long as a long step's 30 cm, and the ZMP, held off its
-   reference by the ZMP control's hold meanwhile, came back 1.56 s after a 17 N s push
-   instead of 1.30 s; before the hand-over). In the last
+   scaled by the square root of the path's length, :func:`settle_duration`; with a
+   fixed 1 s a crossover's 7 cm path took as long as a long step's 30 cm, and the ZMP,
+   held off its reference by the ZMP control's hold meanwhile, came back 1.56 s after a
+   17 N s push, not 1.30 s; the blend ends before the hand-over). In the last
    ``step_steer_window`` s before the hand-over, the waist's offset from the CoM is
    steered (time constant ``step_steer_time``) so that the commanded stance's CoM lies
    on the line through the sole centres, where the supervisor's reference will be (no

@@ -151,9 +151,11 @@ class StabilizerGains:
                                    # the free foot crosses in front of it (capture_step, rule 2)
     crossover_step_time: float = 0.35  # [s] a crossover's swing (ahead, then across; at 0.3 and 0.4 s
                                        # the LS lateral limit is 22 N s, at 0.35 s 23 N s)
-    crossover_margin: float = 0.01  # [m] ... once the capture point is less than this inside the sole's edge
-                                    # (at step_early_margin, 0.03, a 16 N s push the ankle rides out
-                                    # in 1.1 s was stepped over and back in 1.9 s)
+    crossover_margin: float = 0.015  # [m] ... once the capture point is less than this inside the sole's edge
+                                     # (at 0.01 a 17 N s push was ridden out on the edge, back in 1.60 s,
+                                     # crossed over 1.30 s; at 0.02 a 15 N s push the ankles ride out in
+                                     # 0.8 s is stepped over, back in 1.27 s; at step_early_margin, 0.03,
+                                     # before the settle scaled with its path, 16 N s was back in 1.9 s)
     crossover_lean: float = 0.08   # [m] ... over its swing the waist moves this far forward, so that
                                    # the capture point follows the crossed foot ahead
     crossover_gap: float = 0.04    # [m] the crossed sole's heel this far ahead of the stance sole's toe

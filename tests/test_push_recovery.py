@@ -544,13 +544,16 @@ def test_a_crossover_step_catches_a_single_support_push_toward_the_support_foot(
     assert np.all(log["q_cmd"] >= lower - 1e-12) and np.all(log["q_cmd"] <= upper + 1e-12)
 
 
-def test_a_small_crossover_settles_sooner_and_the_zmp_is_back_within_1_5_s():
-    """17.25 N s toward the support foot in LS (80 % of the stabilized limit): a
+@pytest.mark.parametrize("impulse", [17.0, 17.25])
+def test_a_small_crossover_settles_sooner_and_the_zmp_is_back_within_1_5_s(impulse):
+    """17-17.25 N s toward the support foot in LS (80 % of the stabilized limit): a
     crossover step, whose stance is narrow, its rest point 7 cm from the soles' midpoint.
     Its waist path settles in about 0.6 s, not the nominal 1 s of a 20 cm path
     (``step_settle_distance``), and the ZMP is back within 10 mm 1.30 s after the push
-    (1.56 s when every settle took 1 s)."""
-    scenario = push_scenario("experiment1", "lateral", 17.25, stabilizer=True)
+    (1.56 s when every settle took 1 s). At 17 N s the capture point stops 1.2 cm inside
+    the support sole's outer edge: with the crossover starting 1 cm inside it, the push
+    was ridden out on the edge and the ZMP back in 1.60 s."""
+    scenario = push_scenario("experiment1", "lateral", impulse, stabilizer=True)
     result = simulate(MakeHumanoidDiagram(scenario))
     assert not result.fell, result.fall_reason
     step_state = result.log["capture_step_state"]
@@ -574,21 +577,21 @@ def _rocking(result):
 
 
 def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
-    """60 N s along +y in CS (90 % of the stabilized limit): the body lands rolled on the
+    """63 N s along +y in CS (90 % of the stabilized limit): the body lands rolled on the
     stepping foot's outer edge and the other foot is lifted. Reaching down to its ground
-    (``step_reach_down``), that foot is off the ground 0.70 s and comes down with 1.0 kN;
-    without, 0.92 s and 1.75 kN, and the ZMP takes 0.4 s longer to come back."""
-    ok, result = survives("standing", "lateral", 60.0, stabilizer=True)
+    (``step_reach_down``), that foot is off the ground 0.80 s and comes down with 1.05 kN;
+    without, 0.99 s and 1.54 kN, and the ZMP takes 0.37 s longer to come back."""
+    ok, result = survives("standing", "lateral", 63.0, stabilizer=True)
     assert ok, result.fall_reason
     off, peak = _rocking(result)
-    assert off < 0.8 and peak < 1300.0, (off, peak)
-    scenario = push_scenario("standing", "lateral", 60.0, stabilizer=True)
+    assert off < 0.88 and peak < 1250.0, (off, peak)
+    scenario = push_scenario("standing", "lateral", 63.0, stabilizer=True)
     scenario.stabilizer.step_reach_down = 1e-9
     without = simulate(MakeHumanoidDiagram(scenario))
     assert not without.fell
     off_without, peak_without = _rocking(without)
-    assert off_without > 0.85 and peak_without > 1500.0, (off_without, peak_without)
-    assert zmp_recovery_time(without, 1.6) > zmp_recovery_time(result, 1.6) + 0.3
+    assert off_without > 0.92 and peak_without > 1350.0, (off_without, peak_without)
+    assert zmp_recovery_time(without, 1.6) > zmp_recovery_time(result, 1.6) + 0.25
 
 
 def test_a_crossover_catches_a_push_while_the_operator_drives_the_free_foot():
