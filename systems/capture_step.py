@@ -13,7 +13,8 @@ Capture point (instantaneous, linear inverted pendulum)::
 with c, v the measured CoM position and velocity (m, m/s) in W.
 
 1. Trigger (idle): xi more than ``step_trigger`` m outside the support polygon, or
-   (the early trigger) less than ``step_early_margin`` m inside its edge if the step can
+   (the early trigger) less than ``step_early_margin`` m inside its edge
+   (``step_early_margin_side`` at a side edge in double support, :func:`early_margin`) if the step can
    catch the robot there (:func:`_step_reaches`: the landed sole reaches
    ``MIN_STEP_REACH`` beyond the polygon's edge that xi is at; in single support only a
    crossover reaches beyond the support foot's outer edge, and it starts only once xi is
@@ -411,6 +412,23 @@ def _step_reaches(xi, side: str, p_land, inp) -> bool:
     return reach > MIN_STEP_REACH
 
 
+def early_margin(gains, xi: np.ndarray, inp, double: bool) -> float:
+    """The early trigger's margin (m): ``step_early_margin``, or in double support with
+    xi nearest a side edge of the polygon (its inward normal within 45 deg of the soles'
+    y axis: a lateral push) ``step_early_margin_side``. A lateral push's moment tips the
+    body onto the outer edge of the foot it goes toward and lifts the other foot; once
+    that is off the ground the loaded foot cannot step, and the body rides the push out
+    on the edge and rocks back onto the other foot's edge (CS 35 N s: the ZMP back in
+    1.57 s; stepping out with a 4 cm margin, 1.01 s). A forward push lifts no foot."""
+    if not double:
+        return gains.step_early_margin
+    _, normal_in, _ = nearest_edge(xi, support_hull(inp))
+    y_axis = sum(inp.R_WS[s][:2, 1] for s in SIDES)
+    y_axis = y_axis / max(float(np.hypot(*y_axis)), 1e-9)
+    side = normal_in is not None and abs(float(normal_in @ y_axis)) > math.sqrt(0.5)
+    return gains.step_early_margin_side if side else gains.step_early_margin
+
+
 def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: np.ndarray,
            dt: float) -> CaptureStepState:
     """One tick of the reflex (``gains``: the StabilizerGains; ``inp``: StabilizerInputs
@@ -428,9 +446,9 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         xi, omega = capture_point(com, com_velocity, z_ground=min(inp.p_WS[s][2] for s in stance_sides))
         # the hull of the support soles is cached (they stand still for many ticks)
         margin = support_margin(xi, inp)
-        if margin >= gains.step_early_margin:
-            return state
         double = all(support.values())
+        if margin >= early_margin(gains, xi, inp, double):
+            return state
         side, crossover, p_land = _step_plan(gains, xi, omega, inp, double)
         if margin > -gains.step_trigger and not _step_reaches(xi, side, p_land, inp):
             return state

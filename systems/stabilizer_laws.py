@@ -117,7 +117,9 @@ class StabilizerGains:
                                    # ZMP back after LS forward 27-30 N s in 1.25-1.40 s, not 1.69-1.89 s
     zmp_filter_double: float = 4.0 # [rad/s] the same in double support (a wide polygon: a faster return)
     T_zmp: float = 10.0            # [s]
-    max_waist_offset: float = 0.04 # [m]
+    max_waist_offset: float = 0.05 # [m] (standing on the 3 deg lateral slope takes 34 mm; at 0.04 a step
+                                   # there needed more and the ZMP stalled 10.5 mm off until the
+                                   # hand-over: 36-45 N s lateral back in 2.1 s, at 0.05 in 1.1-1.2 s)
     zmp_edge_margin: float = 0.015 # [m] laws 1, 2 integrate only with the ZMP this far inside the support polygon
     D_foot: float = 120.0          # [N m s/rad] ankle damping, double support (at 150 soles landing
                                    # toe first on a 3 deg slope yield too slowly and the robot tips
@@ -135,8 +137,14 @@ class StabilizerGains:
     min_support_force: float = 30.0  # [N] double support: least normal force targeted on each sole
     step_trigger: float = 0.02     # [m] capture point this far outside the support polygon: step
     step_early_margin: float = 0.03  # [m] ... or less than this inside its edge, if the step reaches
-                                     # beyond that edge (CS lateral 42-48 N s: stands, not falls;
-                                     # at 0.02 CS lateral 38 N s rides out for 1.8 s, at 0.04 54 N s falls)
+                                     # beyond that edge (at 0.04 CS forward 78 and LS forward 74 N s come
+                                     # back 0.1 s later; before stop 11, at 0.02 CS lateral 38 N s rode out
+                                     # for 1.8 s and at 0.04 CS lateral 54 N s fell)
+    step_early_margin_side: float = 0.04  # [m] ... at a side edge in double support (a lateral push: its
+                                          # moment lifts the far foot; CS lateral 35 N s was ridden out on an
+                                          # edge, back in 1.57 s; stepped, 1.01 s). At 0.05 it fired in
+                                          # Experiment 2, whose capture point comes within 4.8 cm of the
+                                          # right sole's outer edge as r_ref moves onto it, and the robot fell
     step_time: float = 0.2         # [s] swing duration (0.3 before the swing feed-forward: CS lateral
                                    # pushes from 58 N s then fell, the foot down too late)
     step_height: float = 0.02      # [m] swing apex above the straight line

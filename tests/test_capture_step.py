@@ -9,7 +9,7 @@ from systems.capture_step import (IDLE, LANDED, SWING, CaptureStepState, capture
                                   landed_correction, landing_point, nearest_point_in_polygon,
                                   rotation_matrix, rotation_vector, swing_position, through_measured_waist)
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
-from systems.leg_ik import rot_x, rot_y
+from systems.leg_ik import rot_x, rot_y, rot_z
 from systems.stabilizer_laws import StabilizerGains, StabilizerInputs
 from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon
 
@@ -430,6 +430,29 @@ def test_a_crossover_lands_ahead_of_the_stance_sole_and_beyond_its_outer_edge():
                                      step_time=0.3, overshoot=0.02, max_length=0.45, gap=0.03)
     assert np.hypot(*(far - c)) == pytest.approx(0.45)
     assert far[0] - c[0] == pytest.approx(SOLE_LENGTH + 0.03)
+
+
+def test_the_early_margin_is_wider_at_a_side_edge_in_double_support():
+    """Double support: 4 cm (``step_early_margin_side``) with the capture point nearest
+    the polygon's left or right side, 3 cm nearest its front or back; single support: 3 cm
+    everywhere. The side is the soles' y axis, not W's: turned by 90 deg, the soles'
+    front edge is W's side."""
+    g = StabilizerGains()
+    double = inputs({"left": True, "right": True})
+    outer = 0.095 + SOLE_Y["left"][1]
+    assert cs.early_margin(g, np.array([0.0, outer - 0.01]), double, True) == g.step_early_margin_side
+    assert cs.early_margin(g, np.array([0.0, -outer + 0.01]), double, True) == g.step_early_margin_side
+    assert cs.early_margin(g, np.array([SOLE_X[1] - 0.01, 0.0]), double, True) == g.step_early_margin
+    assert cs.early_margin(g, np.array([SOLE_X[0] + 0.01, 0.0]), double, True) == g.step_early_margin
+    single = inputs({"left": True, "right": False})
+    assert cs.early_margin(g, np.array([0.0, outer - 0.01]), single, False) == g.step_early_margin
+    turned = inputs({"left": True, "right": True})
+    R = rot_z(math.pi / 2)
+    turned.R_WS = {"left": R, "right": R}
+    turned.p_WS = {"left": np.array([-0.095, 0.0, 0.0]), "right": np.array([0.095, 0.0, 0.0])}
+    front = np.array([0.0, SOLE_X[1] - 0.01])
+    assert cs.early_margin(g, front, turned, True) == g.step_early_margin
+    assert g.step_early_margin_side > g.step_early_margin
 
 
 def test_update_crosses_over_in_single_support_only_close_to_the_outer_edge():

@@ -272,6 +272,26 @@ def test_after_a_capture_step_the_zmp_is_back_within_10_mm_in_1_5_s():
     assert np.any(log["stabilizer_state"][landed & ~held][:, 2:4] != dp[0]), "released at rest"
 
 
+def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset_clamp():
+    """38 N s along +y on the 3 deg lateral slope, pushed at t = 4 s (stepped out early, at
+    a side edge): standing there takes 34 mm of the ZMP control's waist offset. The step's
+    new stance needs more: with the clamp at 4 cm the offset saturates and the ZMP stalls
+    just over 10 mm off its reference until the hand-over, back after 2.11 s; at 5 cm it is
+    back within 1.5 s (1.10 s)."""
+    def run(clamp):
+        scenario = push_scenario(sloped("standing", 3.0), "lateral", 38.0, stabilizer=True, push_start=4.0)
+        scenario.stabilizer.max_waist_offset = clamp
+        result = simulate(MakeHumanoidDiagram(scenario))
+        assert not result.fell, result.fall_reason
+        assert np.any(result.log["capture_step_state"][:, 0] == LANDED), "a capture step"
+        return result
+    result = run(StabilizerGains().max_waist_offset)
+    assert zmp_recovery_time(result, 4.1) < RECOVERY_TARGET
+    clamped = run(0.04)
+    assert zmp_recovery_time(clamped, 4.1) > 2.0
+    assert np.max(np.abs(clamped.log["stabilizer_state"][:, 3])) == pytest.approx(0.04)
+
+
 def first_swing_and_recovery(base, direction, impulse, **gains):
     """(time of the first swing tick or None, ZMP recovery time, fell) of one stabilized push."""
     scenario = push_scenario(base, direction, impulse, stabilizer=True)
@@ -309,9 +329,25 @@ def test_a_lateral_push_toward_the_loaded_foot_is_caught_by_an_early_step():
     early = zmp_recovery_time(result, 1.6)
     assert early < RECOVERY_TARGET
     first_early, _, _ = first_swing_and_recovery("standing", "lateral", 42.0)
-    first, late, fell = first_swing_and_recovery("standing", "lateral", 42.0, step_early_margin=1e-9)
+    first, late, fell = first_swing_and_recovery("standing", "lateral", 42.0, step_early_margin=1e-9,
+                                                 step_early_margin_side=1e-9)
     assert first is not None and first > first_early + 0.2
     assert fell or late > early + 0.2
+
+
+def test_a_mid_sized_lateral_push_is_stepped_out_before_it_lifts_the_far_foot():
+    """35 N s along +y in CS (half the stabilized limit; the unstabilized robot survives
+    it): the push's moment tips the body onto the left foot's outer edge. With the early
+    trigger 4 cm inside a side edge (``step_early_margin_side``) the left foot steps out
+    while the push acts and the ZMP is back within 10 mm 1.01 s after it; with the 3 cm of
+    a front or back edge the body rides the push out on the left edge with the right foot
+    lifted, rocks back onto the right foot's edge, and is back only after 1.57 s."""
+    first, recovery, fell = first_swing_and_recovery("standing", "lateral", 35.0)
+    assert not fell and first is not None and first <= 1.6, (first, fell)
+    assert recovery < 1.2, recovery
+    first, recovery, fell = first_swing_and_recovery("standing", "lateral", 35.0, step_early_margin_side=0.03)
+    assert not fell and first is None
+    assert recovery > RECOVERY_TARGET, recovery
 
 
 def test_a_capture_step_keeps_every_joint_within_its_velocity_limit():
