@@ -447,7 +447,9 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         # the hull of the support soles is cached (they stand still for many ticks)
         margin = support_margin(xi, inp)
         double = all(support.values())
-        if margin >= early_margin(gains, xi, inp, double):
+        # early_margin walks the hull again: only near an edge
+        if (margin >= max(gains.step_early_margin, gains.step_early_margin_side)
+                or margin >= early_margin(gains, xi, inp, double)):
             return state
         side, crossover, p_land = _step_plan(gains, xi, omega, inp, double)
         if margin > -gains.step_trigger and not _step_reaches(xi, side, p_land, inp):

@@ -118,8 +118,9 @@ class StabilizerGains:
     zmp_filter_double: float = 4.0 # [rad/s] the same in double support (a wide polygon: a faster return)
     T_zmp: float = 10.0            # [s]
     max_waist_offset: float = 0.05 # [m] (standing on the 3 deg lateral slope takes 34 mm; at 0.04 a step
-                                   # there needed more and the ZMP stalled 10.5 mm off until the
-                                   # hand-over: 36-45 N s lateral back in 2.1 s, at 0.05 in 1.1-1.2 s)
+                                   # there needed more and the ZMP stalled just over 10 mm off until the
+                                   # hand-over: 38 and 45 N s lateral back in 2.11 and 1.69 s, at 0.05
+                                   # in 1.10 and 1.19 s)
     zmp_edge_margin: float = 0.015 # [m] laws 1, 2 integrate only with the ZMP this far inside the support polygon
     D_foot: float = 120.0          # [N m s/rad] ankle damping, double support (at 150 soles landing
                                    # toe first on a 3 deg slope yield too slowly and the robot tips
