@@ -51,7 +51,14 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    sole length plus ``crossover_gap`` m ahead of the stance sole's centre, across at the
    predicted xi. The crossed stance's polygon reaches beyond the stance foot only ahead
    of it, so over the swing the waist leans ``crossover_lean`` m ahead
-   (:func:`crossover_lean`) and the capture point follows the foot forward. The swing
+   (:func:`crossover_lean`) and the capture point follows the foot forward; up to
+   ``crossover_lean_far`` m farther as the plan lies beyond what the foot can reach
+   (:func:`crossover_reach_scale`: from ``crossover_far`` m across the stance sole, in
+   full ``crossover_far_span`` m farther). The crossed foot lands about 9 cm across
+   whatever it is aimed at, the capture point of a larger push slides out behind its
+   sole, and only the lean brings it forward onto it (LS 20 N s: back in 1.35 s, not
+   1.85 s; 23 N s survived, with the fixed lean 22 N s; a fixed 12 or 16 cm lean was
+   slower at 20 N s, 2.0 s, and fell at 23 N s). The swing
    lasts ``crossover_step_time`` s and goes ahead first, across only once the sole is
    clear of the stance toe (rule 3). The hip roll's adduction limit (0.35 rad) bounds how
    far across the foot reaches: the swing ankle is kept within the roll range
@@ -351,6 +358,16 @@ def crossover_lean(state: CaptureStepState, step_time: float, lean: float) -> np
     a sole length ahead; without the lean the capture point stays behind that sole."""
     yaw = state.yaw_land[1]
     return lean * _quintic(min(max(state.t / step_time, 0.0), 1.0)) * np.array([math.cos(yaw), math.sin(yaw), 0.0])
+
+
+def crossover_reach_scale(state: CaptureStepState, p_WS_stance, R_WS_stance, start: float, span: float) -> float:
+    """How far (0-1) a crossover's plan lies beyond the crossing leg's plain reach: the
+    landing sole origin's distance across the stance sole (its y axis, m) from the stance
+    sole origin, ``start`` m -> 0, ``start + span`` m -> 1 (rule 2). The crossed foot
+    lands about 9 cm across whatever it is aimed at (the hip roll's limit); the plan goes
+    on growing with the push."""
+    d = np.asarray(R_WS_stance)[:2, :2].T @ (state.p_land[:2] - np.asarray(p_WS_stance, float)[:2])
+    return min(max((abs(float(d[1])) - start) / span, 0.0), 1.0)
 
 
 def swing_crouch(state: CaptureStepState, step_time: float, crouch: float) -> float:

@@ -44,7 +44,8 @@ class Stabilizer(LeafSystem):
     generator integrates its reference alone). During the swing the commanded waist comes
     down by ``step_crouch`` and the swing ankle is kept within ``step_reach`` of the leg's
     length from the measured hip; in a crossover the waist also leans ahead
-    (``crossover_lean``) and the swing ankle is kept within its hip roll's range,
+    (``crossover_lean``, more as the plan lies beyond the leg's reach:
+    ``crossover_lean_far``, ``capture_step.crossover_reach_scale``) and the swing ankle is kept within its hip roll's range,
     ``HIP_ROLL_MARGIN`` inside the limits (``capture_step.within_hip_roll``). After
     touchdown a sole lifted by the body's rocking is commanded ``step_reach_down`` of its
     measured height above its ground lower (``capture_step.reach_down``).
@@ -186,7 +187,11 @@ class Stabilizer(LeafSystem):
             duration = capture_step.swing_duration(g, step_state.crossover)
             p_B = p_B - np.array([0.0, 0.0, capture_step.swing_crouch(step_state, duration, g.step_crouch)])
             if step_state.crossover:
-                p_B = p_B + capture_step.crossover_lean(step_state, duration, g.crossover_lean)
+                stance = step_state.stance_side
+                far = capture_step.crossover_reach_scale(step_state, inputs.p_WS[stance], inputs.R_WS[stance],
+                                                         g.crossover_far, g.crossover_far_span)
+                lean = g.crossover_lean + far * g.crossover_lean_far
+                p_B = p_B + capture_step.crossover_lean(step_state, duration, lean)
             R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
             R_target = soles[swing][1]
             p_target = capture_step.swing_position(step_state, duration, g.step_height)

@@ -521,6 +521,24 @@ def test_the_crossover_lean_moves_the_waist_ahead_along_the_stance_sole():
     np.testing.assert_allclose(cs.crossover_lean(state, 0.3, 0.06), 0.06 * np.array([math.cos(0.5), math.sin(0.5), 0.0]))
 
 
+def test_the_crossover_reach_scale_grows_with_the_plan_across_the_stance_sole():
+    """0 up to ``start`` m across the stance sole (its own y axis, whatever its yaw), 1
+    from ``start + span`` on, linear between; the distance along the sole does not count."""
+    yaw = 0.4
+    R, p_stance = rot_z(yaw), np.array([0.3, -0.2, 0.0])
+    x_axis, y_axis = R[:2, 0], R[:2, 1]
+
+    def scale(across, ahead=0.25):
+        state = CaptureStepState(phase=SWING, p_land=np.r_[p_stance[:2] + ahead * x_axis + across * y_axis, 0.0])
+        return cs.crossover_reach_scale(state, p_stance, R, 0.12, 0.1)
+
+    assert scale(0.10) == 0.0 and scale(0.12) == 0.0
+    assert scale(0.17) == pytest.approx(0.5)
+    assert scale(-0.17) == pytest.approx(0.5)          # a left foot crossing to -y
+    assert scale(0.22) == pytest.approx(1.0) and scale(0.40) == 1.0
+    assert scale(0.17, ahead=0.0) == pytest.approx(scale(0.17, ahead=0.4))
+
+
 def test_an_unloaded_sole_reaches_down_by_a_fraction_of_its_height_above_its_ground():
     state = CaptureStepState(phase=LANDED, ground=np.array([0.0, -0.005]))
     assert cs.reach_down(state, "right", 0.015, 5.0, 20.0, 0.7) == pytest.approx(0.7 * 0.02)

@@ -600,6 +600,46 @@ def test_a_small_crossover_settles_sooner_and_the_zmp_is_back_within_1_5_s(impul
     assert zmp_recovery_time(result, 1.6) < RECOVERY_TARGET
 
 
+def _far_lean_off(scenario):
+    scenario.stabilizer.crossover_lean_far = 1e-9
+    return scenario
+
+
+def test_a_far_crossover_leans_farther_ahead_and_the_zmp_is_back_within_1_5_s():
+    """20 N s toward the support foot in LS: the crossover's plan lies 16-17 cm across the
+    support sole, where the crossed foot cannot go (it lands about 9 cm across), and the
+    waist leans up to ``crossover_lean_far`` farther ahead over the swing
+    (``crossover_far``, ``crossover_far_span``), so that the capture point follows the
+    crossed foot's sole forward instead of sliding out behind it. Back within 10 mm 1.35 s
+    after the push; with the waist leaning only the fixed ``crossover_lean``, 1.85 s. At
+    17 N s the plan passes ``crossover_far`` only while the push acts: the waist moves
+    2 mm farther, and the ZMP is back as soon (1.31 / 1.30 s)."""
+    scenario = push_scenario("experiment1", "lateral", 20.0, stabilizer=True)
+    leaning = simulate(MakeHumanoidDiagram(scenario))
+    plain = simulate(MakeHumanoidDiagram(_far_lean_off(push_scenario("experiment1", "lateral", 20.0,
+                                                                       stabilizer=True))))
+    for result in (leaning, plain):
+        assert not result.fell, result.fall_reason
+        assert np.any(result.log["capture_step_state"][:, 27] == 1), "a crossover"
+    assert zmp_recovery_time(leaning, 1.6) < RECOVERY_TARGET < zmp_recovery_time(plain, 1.6)
+    small = [simulate(MakeHumanoidDiagram(s))
+             for s in (push_scenario("experiment1", "lateral", 17.0, stabilizer=True),
+                       _far_lean_off(push_scenario("experiment1", "lateral", 17.0, stabilizer=True)))]
+    assert np.abs(small[0].log["p_waist"] - small[1].log["p_waist"]).max() < 0.005
+    assert abs(zmp_recovery_time(small[0], 1.6) - zmp_recovery_time(small[1], 1.6)) < 0.05
+
+
+def test_a_far_crossover_catches_23_n_s_toward_the_support_foot():
+    """23 N s toward the support foot in LS: beyond the limit of the crossover whose waist
+    leans only the fixed ``crossover_lean`` (22 N s); with the lean growing with the plan
+    the robot stands crossed."""
+    result = simulate(MakeHumanoidDiagram(push_scenario("experiment1", "lateral", 23.0, stabilizer=True)))
+    assert not result.fell, result.fall_reason
+    assert np.any(result.log["capture_step_state"][:, 27] == 1), "a crossover"
+    assert simulate(MakeHumanoidDiagram(_far_lean_off(push_scenario("experiment1", "lateral", 23.0,
+                                                                     stabilizer=True)))).fell
+
+
 def _rocking(result):
     """(seconds off the ground, peak force (N) after the first 0.1 s) of the sole that did
     not step, over the 2 s after touchdown."""
