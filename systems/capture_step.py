@@ -54,11 +54,14 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    (:func:`crossover_lean`) and the capture point follows the foot forward; up to
    ``crossover_lean_far`` m farther as the plan lies beyond what the foot can reach
    (:func:`crossover_reach_scale`: from ``crossover_far`` m across the stance sole, in
-   full ``crossover_far_span`` m farther). The crossed foot lands about 9 cm across
-   whatever it is aimed at, the capture point of a larger push slides out behind its
-   sole, and only the lean brings it forward onto it (LS 20 N s: back in 1.35 s, not
-   1.85 s; 23 N s survived, with the fixed lean 22 N s; a fixed 12 or 16 cm lean was
-   slower at 20 N s, 2.0 s, and fell at 23 N s). The swing
+   full ``crossover_far_span`` m farther), and its heel lands up to ``crossover_gap_far``
+   m farther ahead. The crossed foot lands about 9 cm across whatever it is aimed at,
+   the capture point of a larger push slides out behind its sole, and only the lean
+   brings it forward onto it (LS 19 N s: back in 1.31 s, not 1.63 s; without the
+   follow-up step, rule 4b, 22.5 N s survived, with the fixed lean 21 N s; a fixed 12 or
+   16 cm lean was slower and fell sooner). Aimed far across, the foot also lands short
+   of its plan while the stance sole yaws (by up to 0.14 rad), and with the nominal gap
+   the soles overlapped in plan by up to 10 mm from 22 N s on. The swing
    lasts ``crossover_step_time`` s and goes ahead first, across only once the sole is
    clear of the stance toe (rule 3). The hip roll's adduction limit (0.35 rad) bounds how
    far across the foot reaches: the swing ankle is kept within the roll range
@@ -110,6 +113,19 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    planned path: the commanded stance's CoM mapped into W, minus its planned
    acceleration over omega^2 (:func:`landed_acceleration`); the ZMP control itself holds
    its waist offset from touchdown until that path is at rest.
+4b. Follow-up step (``follow_step``; after a crossover): the crossed foot lands about
+   9 cm across whatever it is aimed at, and a push beyond that leaves the capture point
+   outside the crossed stance, beside the crossed foot; the body tips over that foot's
+   outer edge and the stance foot, behind it, comes off the ground. Once it carries less
+   than ``contact_force`` with the capture point more than ``step_trigger`` outside the
+   hull of both soles, it steps out toward the capture point as a step from the crossed
+   foot would (rule 2, ``step_time``; commanded through the measured waist within the
+   landed phase's map, :func:`follow_state`), which uncrosses the legs; at its touchdown
+   it is the step's swing foot, the crossed foot its stance, and the landed phase starts
+   anew (rule 4). The path goes back first (its toe ``FOLLOW_CLEARANCE`` behind the
+   crossed heel: the crossed foot, tipped onto its edge, slides and yaws meanwhile),
+   then across, then ahead. LS toward the support foot: without it the limit is
+   22.5 N s, with it 26.5 N s.
 5. Re-anchor (``step_reanchor_time`` s after touchdown): the stabilizer publishes the
    commanded stance as a configuration of the reference model in W (``reanchor``: a
    count, q, its CoM); the RMC generator adopts it as its reference configuration and
@@ -162,14 +178,20 @@ class CaptureStepState:
     crossover: int = 0          # 1: the swing foot crosses in front of the stance foot
     ground: np.ndarray = field(default_factory=lambda: np.zeros(2))  # [left, right] lowest measured sole z since the trigger (m)
     settle_time: float = 0.0    # from touchdown until the waist's path is at rest (s, :func:`settle_duration`)
+    follow: int = 0             # a crossover's follow-up step (rule 4b): 0 none, 1 swinging, 2 done
+    follow_t: float = 0.0       # time in the follow-up swing (s)
+    follow_start: np.ndarray = field(default_factory=lambda: np.zeros(3))  # its sole origin at its trigger (m, W)
+    follow_land: np.ndarray = field(default_factory=lambda: np.zeros(3))   # its landing sole origin (m, W)
+    follow_back: float = 0.0    # how far (m, <= 0) it first moves along the crossed sole's x axis
 
-    SIZE = 31
+    SIZE = 40
 
     def to_vector(self) -> np.ndarray:
         return np.concatenate(((self.phase, self.side, self.t), self.p_start, self.p_land,
                                self.p_waist_land, self.tilt_land, self.com_rest, self.waist_offset,
                                self.p_stance, self.yaw_land, (self.reanchor_ticks, self.crouch, self.double, self.crossover), self.ground,
-                               (self.settle_time,)))
+                               (self.settle_time, self.follow, self.follow_t), self.follow_start, self.follow_land,
+                               (self.follow_back,)))
 
     @staticmethod
     def from_vector(x: np.ndarray) -> "CaptureStepState":  # noqa: D102
@@ -180,7 +202,9 @@ class CaptureStepState:
                                 p_stance=np.array(x[19:22], float), yaw_land=np.array(x[22:24], float),
                                 reanchor_ticks=int(round(x[24])), crouch=float(x[25]), double=int(round(x[26])),
                                 crossover=int(round(x[27])), ground=np.array(x[28:30], float),
-                                settle_time=float(x[30]))
+                                settle_time=float(x[30]), follow=int(round(x[31])), follow_t=float(x[32]),
+                                follow_start=np.array(x[33:36], float), follow_land=np.array(x[36:39], float),
+                                follow_back=float(x[39]))
 
     @property
     def swing_side(self) -> str:
@@ -300,18 +324,25 @@ def swing_position(state: CaptureStepState, step_time: float, step_height: float
     at ``HORIZONTAL_FRACTION`` of the swing, so that the foot comes down vertically. In a
     crossover the foot first moves ahead (done at ``CROSS_AHEAD_FRACTION`` of the
     horizontal blend) and only then across (from ``CROSS_ACROSS_START``), so that it passes
-    in front of the stance foot."""
+    in front of the stance foot; in a follow-up swing (``state.follow``, rule 4b) across
+    first, then ahead, so that it passes behind the crossed foot's heel. "Ahead" and
+    "across" are along and across the stance sole (``state.yaw_land[1]``)."""
     s = min(max(state.t / step_time, 0.0), 1.0)
     h = min(s / HORIZONTAL_FRACTION, 1.0)
     p = state.p_start + _quintic(h) * (state.p_land - state.p_start)
-    if state.crossover:
-        ahead = _quintic(min(h / CROSS_AHEAD_FRACTION, 1.0))
-        across = _quintic(min(max((h - CROSS_ACROSS_START) / (1.0 - CROSS_ACROSS_START), 0.0), 1.0))
+    if state.crossover or state.follow:
         d = state.p_land[:2] - state.p_start[:2]
         # "ahead" and "across" in the stance sole's axes: the landing sole's yaw is the start's
         u = np.array([math.cos(state.yaw_land[1]), math.sin(state.yaw_land[1])])
-        along = float(d @ u) * u
-        p[:2] = state.p_start[:2] + ahead * along + across * (d - along)
+        along = float(d @ u)
+        if state.follow:
+            back = _blend(h, 0.0, FOLLOW_BACK_END)
+            across, ahead = _blend(h, FOLLOW_ACROSS[0], FOLLOW_ACROSS[1]), _blend(h, FOLLOW_AHEAD_START, 1.0)
+            p[:2] = (state.p_start[:2] + (back * state.follow_back + ahead * (along - state.follow_back)) * u
+                     + across * (d - along * u))
+        else:
+            ahead, across = _blend(h, 0.0, CROSS_AHEAD_FRACTION), _blend(h, CROSS_ACROSS_START, 1.0)
+            p[:2] = state.p_start[:2] + ahead * along * u + across * (d - along * u)
     p[2] = state.p_start[2] + _quintic(s) * (state.p_land[2] - state.p_start[2]) + step_height * math.sin(math.pi * s)
     return p
 
@@ -319,6 +350,18 @@ def swing_position(state: CaptureStepState, step_time: float, step_height: float
 HORIZONTAL_FRACTION = 0.75
 CROSS_AHEAD_FRACTION = 0.6
 CROSS_ACROSS_START = 0.4
+#: A follow-up swing's blends (fractions of the horizontal blend): back clear of the
+#: crossed heel, across, then ahead (rule 4b)
+FOLLOW_BACK_END = 0.3
+FOLLOW_ACROSS = (0.15, 0.7)
+FOLLOW_AHEAD_START = 0.6
+#: m: the follow-up sole's toe is first moved this far behind the crossed sole's heel
+FOLLOW_CLEARANCE = 0.05
+
+
+def _blend(h: float, start: float, end: float) -> float:
+    """The quintic from 0 at ``h = start`` to 1 at ``h = end``."""
+    return _quintic(min(max((h - start) / (end - start), 0.0), 1.0))
 
 
 def _quintic(s: float) -> float:
@@ -387,9 +430,17 @@ def through_measured_waist(p_WB_cmd, R_WB_cmd, p_WB_meas, R_WB_meas, p_WS_target
 def _landing_origin(gains, xi, omega, side, inp, time_left, double: bool, crossover: bool = False) -> np.ndarray:
     stance = other_side(side)
     if crossover:
-        centre = crossover_landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
-                                         overshoot=gains.step_overshoot, max_length=gains.max_step_length,
-                                         gap=gains.crossover_gap)
+        def centre_at(gap):
+            return crossover_landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
+                                           overshoot=gains.step_overshoot, max_length=gains.max_step_length, gap=gap)
+        centre = centre_at(gains.crossover_gap)
+        # aimed far across, the sole lands short of its plan and the stance sole yaws:
+        # it lands farther ahead, clear of the stance toe
+        origin = centre - inp.R_WS[side][:2, :2] @ sole_center(side)
+        far = crossover_reach_scale(CaptureStepState(p_land=np.r_[origin, 0.0]), inp.p_WS[stance], inp.R_WS[stance],
+                                    gains.crossover_far, gains.crossover_far_span)
+        if far > 0.0:
+            centre = centre_at(gains.crossover_gap + far * gains.crossover_gap_far)
     else:
         centre = landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
                                overshoot=gains.step_overshoot, max_length=gains.max_step_length,
@@ -480,6 +531,10 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
                                 yaw_land=np.array(yaw), double=int(double), crossover=int(crossover))
     new = CaptureStepState.from_vector(state.to_vector())
     new.t = state.t + dt
+    if state.phase == LANDED and state.crossover and gains.follow_step:
+        _follow_up(gains, state, new, inp, com, com_velocity, dt)
+        if new.follow == 1 or new.follow != state.follow:
+            return new
     if state.phase == LANDED and new.t >= gains.step_reanchor_time:
         new.phase, new.reanchor_ticks = REANCHOR, 0       # this tick publishes the request
     elif state.phase == REANCHOR:
@@ -503,6 +558,68 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
 
 
 RETARGET_FRACTION = 0.6
+
+
+def landed_soles(state: CaptureStepState) -> tuple[dict, dict]:
+    """(p_WS, R_WS) of both soles as recorded at touchdown (rule 4): the swing side's
+    ``p_land``, the stance side's ``p_stance``, each turned by its ``yaw_land``."""
+    p = {state.swing_side: state.p_land, state.stance_side: state.p_stance}
+    R = {state.swing_side: _rot_z(state.yaw_land[0]), state.stance_side: _rot_z(state.yaw_land[1])}
+    return p, R
+
+
+def _rot_z(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def follow_state(state: CaptureStepState) -> CaptureStepState:
+    """The follow-up swing as a swing of its own, for :func:`swing_position`."""
+    return CaptureStepState(phase=SWING, side=SIDE_INDEX[state.stance_side], t=state.follow_t,
+                            p_start=state.follow_start, p_land=state.follow_land, follow=1,
+                            follow_back=state.follow_back,
+                            yaw_land=np.array([state.yaw_land[1], state.yaw_land[0]]))
+
+
+class _Soles:
+    def __init__(self, p_WS, R_WS):
+        self.p_WS, self.R_WS = p_WS, R_WS
+
+
+def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, com_velocity, dt: float) -> None:
+    """Rule 4b, in place on ``new``: after a crossover's touchdown the capture point of a
+    push beyond the crossing leg's reach is still outside the crossed stance, beside the
+    crossed foot, and the body tips over that foot's outer edge; the stance foot, behind
+    the crossed one, has come off the ground. It steps out (``step_time``), toward the
+    capture point, as a step from the crossed foot would (rule 2), which uncrosses the
+    legs; at its touchdown it is the step's swing foot and the landed phase starts anew."""
+    side = state.stance_side
+    fz = float(inp.wrench[side][5])
+    if state.follow == 0:
+        p_WS, R_WS = landed_soles(state)
+        if fz >= gains.contact_force:
+            return
+        xi, omega = capture_point(com, com_velocity, z_ground=p_WS[state.swing_side][2])
+        hull = convex_hull(np.vstack([sole_polygon(s, p_WS[s], R_WS[s]) for s in SIDES]))
+        if distance_inside_polygon(xi, hull) > -gains.step_trigger:
+            return
+        new.follow_land = _landing_origin(gains, xi, omega, side, _Soles(p_WS, R_WS), gains.step_time, False)
+        new.follow_start, new.follow, new.follow_t = np.asarray(state.p_stance, float).copy(), 1, 0.0
+        crossed = state.swing_side
+        u = R_WS[crossed][:2, 0]
+        heel = min(float(c @ u) for c in sole_polygon(crossed, p_WS[crossed], R_WS[crossed]))
+        toe = max(float(c @ u) for c in sole_polygon(side, p_WS[side], R_WS[side]))
+        new.follow_back = min(0.0, heel - FOLLOW_CLEARANCE - toe)
+    elif state.follow == 1:
+        new.follow_t = state.follow_t + dt
+        touched = new.follow_t > 0.5 * gains.step_time and fz > gains.contact_force
+        if touched or new.follow_t >= gains.step_time:
+            crossed = state.p_land.copy()
+            new.p_land = swing_position(follow_state(new), gains.step_time, 0.0)
+            new.p_land[2] = state.follow_land[2]
+            new.side, new.p_start, new.p_stance = SIDE_INDEX[side], state.follow_start.copy(), crossed
+            new.yaw_land = state.yaw_land[::-1].copy()
+            new.crossover, new.follow, new.t = 0, 2, 0.0
 
 
 def rotation_vector(R: np.ndarray) -> np.ndarray:

@@ -46,7 +46,12 @@ class Stabilizer(LeafSystem):
     length from the measured hip; in a crossover the waist also leans ahead
     (``crossover_lean``, more as the plan lies beyond the leg's reach:
     ``crossover_lean_far``, ``capture_step.crossover_reach_scale``) and the swing ankle is kept within its hip roll's range,
-    ``HIP_ROLL_MARGIN`` inside the limits (``capture_step.within_hip_roll``). After
+    ``HIP_ROLL_MARGIN`` inside the limits (``capture_step.within_hip_roll``). A
+    crossover's follow-up step (``follow_step``, capture_step rule 4b) swings the stance
+    foot within the landed phase: that sole is commanded through the measured waist and
+    is no support foot until it lands, when the landed phase is recorded anew with the
+    crossed foot as the stance (which the supervisor, still in LS or RS, does not know
+    as a support foot: after touchdown both feet are support for every law). After
     touchdown a sole lifted by the body's rocking is commanded ``step_reach_down`` of its
     measured height above its ground lower (``capture_step.reach_down``).
 
@@ -163,10 +168,16 @@ class Stabilizer(LeafSystem):
         R_WB = RotationMatrix(Quaternion(q[:4])).matrix()
         swing = step_state.swing_side if step_state.phase != capture_step.IDLE else None
         correction = None
+        following = step_state.phase == capture_step.LANDED and step_state.follow == 1
         if swing is not None:
             inputs.support[swing] = capture_step.landed(step_state)
+            if capture_step.landed(step_state):
+                # the stance foot: after a follow-up step the crossed foot, which the
+                # supervisor does not know as a support foot; during it, in the air
+                inputs.support[step_state.stance_side] = not following
         if capture_step.landed(step_state):
-            if previous.phase == capture_step.SWING:    # records the soles into inputs too
+            if previous.phase == capture_step.SWING or (previous.follow == 1 and step_state.follow == 2):
+                # records the soles into inputs too
                 self._touchdown(step_state, u, inputs, rot_x(state.phi[0]) @ rot_y(state.phi[1]) @ R_WB)
             else:
                 self._follow_loaded_soles(step_state, u)
@@ -207,6 +218,8 @@ class Stabilizer(LeafSystem):
             # moves the waist against the feet
             R_c, p_c = correction
             soles = {s: (p_c + R_c @ p, R_c @ R) for s, (p, R) in soles.items()}
+            if following:
+                soles[step_state.stance_side] = self._follow_sole(step_state, u, p_B, R_B)
             # the split stance's legs move the CoM against the reference model's: the static
             # ZMP reference is the CoM of the commanded stance without the ZMP control's dp
             q_static = self._stance_configuration(q, R_B, soles)
@@ -233,7 +246,7 @@ class Stabilizer(LeafSystem):
         discrete_state.get_mutable_value(self._zmp_reference_state)[:] = inputs.zmp_ref
         step_state.ground = capture_step.lowest_soles(previous, step_state, u["sole_poses"][[2, 6]])
         if correction is not None:
-            soles = self._reach_down(step_state, u, correction, soles)
+            soles = self._reach_down(step_state, u, correction, soles, skip=step_state.stance_side if following else None)
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
             q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
@@ -242,8 +255,8 @@ class Stabilizer(LeafSystem):
         discrete_state.get_mutable_value(self._laws_state)[:] = new.to_vector()
         discrete_state.get_mutable_value(self._step_state)[:] = step_state.to_vector()
         v_cmd = u["v_ref"].copy()
-        if self._gains.swing_feedforward and step_state.phase == capture_step.SWING:
-            leg = LEG_SLICES[step_state.swing_side]
+        if self._gains.swing_feedforward and (step_state.phase == capture_step.SWING or following):
+            leg = LEG_SLICES[step_state.stance_side if following else step_state.swing_side]
             v_cmd[leg] = (q_cmd[leg] - q_previous[leg]) / self._period
         discrete_state.get_mutable_value(self._command_state)[:] = np.concatenate((q_cmd, v_cmd))
 
@@ -256,7 +269,10 @@ class Stabilizer(LeafSystem):
         swing, stance = step_state.swing_side, step_state.stance_side
         i, j = 4 * capture_step.SIDE_INDEX[swing], 4 * capture_step.SIDE_INDEX[stance]
         step_state.p_land[:2] = u["sole_poses"][i:i + 2]
-        step_state.p_stance = np.r_[u["sole_poses"][j:j + 2], inputs.p_WS[stance][2]]
+        # after a follow-up step the stance is the crossed foot, already landed (not the
+        # reference model's lifted free foot)
+        z_stance = step_state.p_stance[2] if step_state.follow == 2 else inputs.p_WS[stance][2]
+        step_state.p_stance = np.r_[u["sole_poses"][j:j + 2], z_stance]
         step_state.yaw_land = np.array([u["sole_poses"][i + 3], u["sole_poses"][j + 3]])
         self._landed_soles(step_state, inputs)
         R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
@@ -283,12 +299,29 @@ class Stabilizer(LeafSystem):
                 p[:2] += a * (u["sole_poses"][i:i + 2] - p[:2])
                 step_state.yaw_land[k] += a * (u["sole_poses"][i + 3] - step_state.yaw_land[k])
 
-    def _reach_down(self, step_state: CaptureStepState, u: dict, correction, soles: dict) -> dict:
+    def _follow_sole(self, step_state: CaptureStepState, u: dict, p_B, R_B):
+        """The follow-up step's sole (commanded world) on its swing (capture_step, rule 4b),
+        commanded through the measured waist, its ankle within reach of the measured hip."""
+        g = self._gains
+        side = step_state.stance_side
+        R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
+        R_target = rot_z(step_state.yaw_land[1])
+        p_target = capture_step.swing_position(capture_step.follow_state(step_state), g.step_time, g.step_height)
+        to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
+        p_ankle = capture_step.within_reach(hip_point(side, u["p_waist"], R_meas), p_target + to_ankle,
+                                            g.step_reach * (THIGH + SHANK))
+        return capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas, p_ankle - to_ankle, R_target)
+
+    def _reach_down(self, step_state: CaptureStepState, u: dict, correction, soles: dict, skip=None) -> dict:
         """``soles`` (commanded world) with each sole the body's rocking has lifted lowered
-        toward its ground along the commanded world's vertical (capture_step, rule 4)."""
+        toward its ground along the commanded world's vertical (capture_step, rule 4); not
+        the ``skip`` side (on its follow-up swing)."""
         down = correction[0] @ np.array([0.0, 0.0, 1.0])
         lowered = {}
         for s, (p, R) in soles.items():
+            if s == skip:
+                lowered[s] = (p, R)
+                continue
             z = float(u["sole_poses"][4 * capture_step.SIDE_INDEX[s] + 2])
             h = capture_step.reach_down(step_state, s, z, float(u[f"wrench_{s[0]}"][5]),
                                         self._gains.contact_force, self._gains.step_reach_down)

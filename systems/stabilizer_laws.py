@@ -169,12 +169,19 @@ class StabilizerGains:
                                    # the capture point follows the crossed foot ahead
     crossover_gap: float = 0.04    # [m] the crossed sole's heel this far ahead of the stance sole's toe
     crossover_lean_far: float = 0.08  # [m] ... and up to this much farther as the plan lies beyond the
-                                      # crossing leg's reach (0.12 alike; LS +y 20 N s back in 1.35 s,
-                                      # without 1.85 s; a fixed 0.12-0.16 m lean: 2.0 s, falls at 23 N s)
+                                      # crossing leg's reach (0.1-0.12 alike; LS +y 19 N s back in 1.31 s,
+                                      # without 1.63 s; a fixed 0.12-0.16 m lean: slower, falls sooner)
     crossover_far: float = 0.12    # [m] ... from 0 when the plan's landing lies this far across the
                                    # stance sole (the crossed foot lands about 9 cm across; at 0.15
                                    # slower from 20 N s, 23 N s falls) ...
     crossover_far_span: float = 0.1  # [m] ... to the full amount this much farther (0.05 alike)
+    crossover_gap_far: float = 0.03  # [m] ... and the crossed heel lands up to this much farther ahead
+                                     # (the foot lands short of such a plan and the stance sole yaws:
+                                     # with the nominal gap the soles overlapped by up to 10 mm)
+    follow_step: bool = True       # after a crossover's touchdown, the stance foot, lifted by the body
+                                   # tipping over the crossed foot, steps out if the capture point is
+                                   # still step_trigger outside (capture_step, rule 4b; LS +y limit
+                                   # 22.5 N s without, 26.5 N s with)
     step_press: float = 0.005      # [m] the swing ends this far below the stance sole
     step_upright_time: float = 0.3 # [s] after touchdown the body's tilt is righted with this time constant
     step_rest_time: float = 0.28   # [s] ... and the waist carried to its rest point (about 1 / omega)

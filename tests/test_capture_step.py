@@ -11,7 +11,7 @@ from systems.capture_step import (IDLE, LANDED, SWING, CaptureStepState, capture
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
 from systems.leg_ik import rot_x, rot_y, rot_z
 from systems.stabilizer_laws import StabilizerGains, StabilizerInputs
-from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon
+from systems.zmp import convex_hull, distance_inside_polygon, sole_centre, sole_polygon
 
 G = 9.81
 SOLE_LENGTH = SOLE_X[1] - SOLE_X[0]
@@ -537,6 +537,86 @@ def test_the_crossover_reach_scale_grows_with_the_plan_across_the_stance_sole():
     assert scale(-0.17) == pytest.approx(0.5)          # a left foot crossing to -y
     assert scale(0.22) == pytest.approx(1.0) and scale(0.40) == 1.0
     assert scale(0.17, ahead=0.0) == pytest.approx(scale(0.17, ahead=0.4))
+
+
+def test_a_crossover_aimed_far_across_lands_farther_ahead():
+    """The crossed heel lands ``crossover_gap`` ahead of the stance toe, up to
+    ``crossover_gap_far`` more as the plan lies beyond ``crossover_far`` across the
+    stance sole (the foot lands short of such a plan, and the stance sole yaws)."""
+    g = StabilizerGains()
+    inp = inputs({"left": True, "right": False}, fz=(600.0, 0.0))
+    c_stance = sole_centre("left", inp.p_WS["left"], inp.R_WS["left"])
+    scales = []
+    for across in (0.05, 0.08, 0.09, 0.1, 0.12):
+        p = cs._landing_origin(g, c_stance + np.array([0.0, across]), 3.6, "right", inp, 0.35, False, True)
+        far = cs.crossover_reach_scale(CaptureStepState(p_land=p), inp.p_WS["left"], inp.R_WS["left"],
+                                       g.crossover_far, g.crossover_far_span)
+        ahead = p[0] + sole_center("right")[0] - c_stance[0]
+        assert ahead == pytest.approx(SOLE_X[1] - SOLE_X[0] + g.crossover_gap + far * g.crossover_gap_far)
+        scales.append(far)
+    assert scales[0] == 0.0 and scales[-1] == 1.0 and 0.0 < scales[2] < 1.0
+    assert scales == sorted(scales)
+
+
+def _crossed(follow=0, follow_t=0.0):
+    """Landed after a crossover on the left foot: the right foot crossed to (0.28, 0.18),
+    the left one at (0, 0.095)."""
+    return CaptureStepState(phase=LANDED, side=1, t=0.05, crossover=1, p_land=np.array([0.28, 0.18, -0.005]),
+                            p_stance=np.array([0.0, 0.095, 0.0]), yaw_land=np.array([0.02, -0.01]),
+                            follow=follow, follow_t=follow_t, follow_start=np.array([0.0, 0.095, 0.0]),
+                            follow_land=np.array([0.1, 0.35, -0.01]))
+
+
+def _outside_beside_the_crossed_foot():
+    """The CoM at rest 4 cm beyond the crossed foot's outer (left) edge, behind its heel."""
+    return np.array([0.2, 0.30, 0.75]), np.zeros(3)
+
+
+def test_the_follow_up_step_waits_for_the_stance_foot_to_come_off_the_ground():
+    g = StabilizerGains()
+    com, v = _outside_beside_the_crossed_foot()
+    loaded = cs.update(g, _crossed(), inputs({"left": True, "right": True}, fz=(300.0, 300.0)), com, v, 0.005)
+    assert loaded.follow == 0 and loaded.phase == LANDED and loaded.side == 1
+    # inside the crossed stance, nothing to catch
+    inside = cs.update(g, _crossed(), inputs({"left": True, "right": True}, fz=(0.0, 600.0)),
+                       np.array([0.2, 0.2, 0.75]), v, 0.005)
+    assert inside.follow == 0
+    g.follow_step = False
+    assert cs.update(g, _crossed(), inputs({"left": True, "right": True}, fz=(0.0, 600.0)), com, v, 0.005).follow == 0
+
+
+def test_the_follow_up_step_steps_the_lifted_stance_foot_out_toward_the_capture_point():
+    g = StabilizerGains()
+    com, v = _outside_beside_the_crossed_foot()
+    new = cs.update(g, _crossed(), inputs({"left": True, "right": True}, fz=(0.0, 600.0)), com, v, 0.005)
+    assert new.follow == 1 and new.follow_t == 0.0
+    np.testing.assert_array_equal(new.follow_start, [0.0, 0.095, 0.0])
+    # on its own side of the crossed foot, at least min_step_width beside it, under the capture point
+    centre = new.follow_land[:2] + sole_center("left")
+    assert centre[1] - (0.18 + sole_center("right")[1]) >= g.min_step_width - 1e-9
+    assert distance_inside_polygon(com[:2], sole_polygon("left", new.follow_land, rot_z(-0.01))) > 0.0
+    assert new.follow_land[2] == pytest.approx(-0.005 - g.step_press)
+    assert new.side == 1 and new.crossover == 1, "the crossover's landed phase goes on"
+
+
+def test_at_the_follow_up_touchdown_its_foot_is_the_steps_swing_foot():
+    g = StabilizerGains()
+    com, v = np.array([0.1, 0.3, 0.75]), np.zeros(3)
+    swinging = cs.update(g, _crossed(follow=1, follow_t=0.05), inputs({"left": True, "right": True}, fz=(0.0, 600.0)),
+                         com, v, 0.005)
+    assert swinging.follow == 1 and swinging.follow_t == pytest.approx(0.055) and swinging.side == 1
+    done = cs.update(g, _crossed(follow=1, follow_t=g.step_time), inputs({"left": True, "right": True},
+                                                                         fz=(0.0, 600.0)), com, v, 0.005)
+    assert (done.follow, done.side, done.crossover, done.t, done.phase) == (2, 0, 0, 0.0, LANDED)
+    np.testing.assert_allclose(done.p_land, [0.1, 0.35, -0.01])
+    np.testing.assert_array_equal(done.p_stance, [0.28, 0.18, -0.005])
+    np.testing.assert_array_equal(done.p_start, [0.0, 0.095, 0.0])
+    np.testing.assert_array_equal(done.yaw_land, [-0.01, 0.02])
+    # touched early (past half its swing): lands where it is
+    early = cs.update(g, _crossed(follow=1, follow_t=0.6 * g.step_time),
+                      inputs({"left": True, "right": True}, fz=(200.0, 400.0)), com, v, 0.005)
+    assert early.follow == 2
+    assert early.p_land[1] < 0.35 and early.p_land[2] == pytest.approx(-0.01)
 
 
 def test_an_unloaded_sole_reaches_down_by_a_fraction_of_its_height_above_its_ground():

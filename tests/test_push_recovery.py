@@ -606,17 +606,17 @@ def _far_lean_off(scenario):
 
 
 def test_a_far_crossover_leans_farther_ahead_and_the_zmp_is_back_within_1_5_s():
-    """20 N s toward the support foot in LS: the crossover's plan lies 16-17 cm across the
-    support sole, where the crossed foot cannot go (it lands about 9 cm across), and the
-    waist leans up to ``crossover_lean_far`` farther ahead over the swing
+    """19 N s toward the support foot in LS: the crossover's plan lies about 16 cm across
+    the support sole, where the crossed foot cannot go (it lands about 9 cm across), and
+    the waist leans up to ``crossover_lean_far`` farther ahead over the swing
     (``crossover_far``, ``crossover_far_span``), so that the capture point follows the
-    crossed foot's sole forward instead of sliding out behind it. Back within 10 mm 1.35 s
-    after the push; with the waist leaning only the fixed ``crossover_lean``, 1.85 s. At
+    crossed foot's sole forward instead of sliding out behind it. Back within 10 mm 1.27 s
+    after the push; with the waist leaning only the fixed ``crossover_lean``, 1.63 s. At
     17 N s the plan passes ``crossover_far`` only while the push acts: the waist moves
-    2 mm farther, and the ZMP is back as soon (1.31 / 1.30 s)."""
-    scenario = push_scenario("experiment1", "lateral", 20.0, stabilizer=True)
+    a few mm farther, and the ZMP is back as soon."""
+    scenario = push_scenario("experiment1", "lateral", 19.0, stabilizer=True)
     leaning = simulate(MakeHumanoidDiagram(scenario))
-    plain = simulate(MakeHumanoidDiagram(_far_lean_off(push_scenario("experiment1", "lateral", 20.0,
+    plain = simulate(MakeHumanoidDiagram(_far_lean_off(push_scenario("experiment1", "lateral", 19.0,
                                                                        stabilizer=True))))
     for result in (leaning, plain):
         assert not result.fell, result.fall_reason
@@ -629,14 +629,49 @@ def test_a_far_crossover_leans_farther_ahead_and_the_zmp_is_back_within_1_5_s():
     assert abs(zmp_recovery_time(small[0], 1.6) - zmp_recovery_time(small[1], 1.6)) < 0.05
 
 
-def test_a_far_crossover_catches_23_n_s_toward_the_support_foot():
-    """23 N s toward the support foot in LS: beyond the limit of the crossover whose waist
-    leans only the fixed ``crossover_lean`` (22 N s); with the lean growing with the plan
-    the robot stands crossed."""
-    result = simulate(MakeHumanoidDiagram(push_scenario("experiment1", "lateral", 23.0, stabilizer=True)))
+def _no_follow_up(scenario):
+    scenario.stabilizer.follow_step = False
+    return scenario
+
+
+def test_a_far_crossover_catches_22_n_s_toward_the_support_foot():
+    """22 N s toward the support foot in LS, without the follow-up step: the crossover
+    whose waist leans only the fixed ``crossover_lean`` falls; with the lean growing with
+    the plan the robot stands crossed (up to 22.5 N s)."""
+    result = simulate(MakeHumanoidDiagram(_no_follow_up(push_scenario("experiment1", "lateral", 22.0,
+                                                                      stabilizer=True))))
     assert not result.fell, result.fall_reason
     assert np.any(result.log["capture_step_state"][:, 27] == 1), "a crossover"
-    assert simulate(MakeHumanoidDiagram(_far_lean_off(push_scenario("experiment1", "lateral", 23.0,
+    assert not np.any(result.log["capture_step_state"][:, 31] > 0), "no follow-up step"
+    assert simulate(MakeHumanoidDiagram(_far_lean_off(_no_follow_up(
+        push_scenario("experiment1", "lateral", 22.0, stabilizer=True))))).fell
+
+
+def test_a_follow_up_step_uncrosses_the_legs_and_catches_26_n_s_toward_the_support_foot():
+    """26 N s toward the support foot in LS (1.46 x the unstabilized limit, 17.8 N s): the
+    crossed foot lands about 9 cm across and the capture point is still beyond its outer
+    edge; the body tips over it and lifts the support foot, which then steps out beyond
+    the crossed foot (capture_step, rule 4b). The legs end uncrossed, the left foot to the
+    left of the right one; the soles never overlap, the legs' capsules never touch, every
+    joint command stays within its limits; and both feet carry the robot at the end.
+    Without the follow-up step the robot falls over the crossed foot."""
+    scenario = push_scenario("experiment1", "lateral", 26.0, stabilizer=True)
+    station = MakeHumanoidDiagram(scenario)
+    result = simulate(station)
+    assert not result.fell, result.fall_reason
+    log = result.log
+    step = log["capture_step_state"]
+    assert np.any(step[:, 27] == 1), "a crossover"
+    assert np.any(step[:, 31] == 2), "a follow-up step"
+    p_left, p_right = log["p_l_sole"][-1], log["p_r_sole"][-1]
+    assert p_left[1] - p_right[1] > 0.15, "uncrossed: the left foot beside the right one, on its left"
+    assert abs(p_left[2]) < 0.005 and abs(p_right[2]) < 0.005
+    assert min(log["fz_l"][-1], log["fz_r"][-1]) > 100.0
+    assert not any(_soles_overlap(log, i) for i in range(len(log["t"])))
+    assert _leg_clearance(station, log) > 0.0
+    lower, upper = joint_position_limits(station.plant)
+    assert np.all(log["q_cmd"] >= lower - 1e-12) and np.all(log["q_cmd"] <= upper + 1e-12)
+    assert simulate(MakeHumanoidDiagram(_no_follow_up(push_scenario("experiment1", "lateral", 26.0,
                                                                      stabilizer=True)))).fell
 
 
