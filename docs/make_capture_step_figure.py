@@ -4,7 +4,10 @@
   times what the robot survives without the stabilizer), caught by a capture step;
 - docs/crossover_step.png: a 20 N s lateral push toward the support foot in single
   support (the unstabilized robot survives 17.8 N s), caught by the free foot crossing
-  in front of it.
+  in front of it;
+- docs/follow_up_step.png: a 26 N s lateral push toward the support foot in single
+  support (1.46 times the unstabilized limit), beyond the crossing leg's reach: the
+  crossover, then the lifted support foot stepping out beyond the crossed foot.
 
     python docs/make_capture_step_figure.py
 """
@@ -14,7 +17,8 @@ from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.plotting import plot_capture_step
 from diagrams.push_recovery import push_scenario
 
-FIGURES = {"capture_step.png": ("forward", 50.0), "crossover_step.png": ("lateral", 20.0)}
+FIGURES = {"capture_step.png": ("forward", 50.0), "crossover_step.png": ("lateral", 20.0),
+           "follow_up_step.png": ("lateral", 26.0)}
 
 
 def render(name: str, direction: str, impulse: float) -> Path:

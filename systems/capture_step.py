@@ -117,8 +117,8 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    9 cm across whatever it is aimed at, and a push beyond that leaves the capture point
    outside the crossed stance, beside the crossed foot; the body tips over that foot's
    outer edge and the stance foot, behind it, comes off the ground. Once it carries less
-   than ``contact_force`` with the capture point more than ``step_trigger`` outside the
-   hull of both soles, it steps out toward the capture point as a step from the crossed
+   than ``contact_force`` with the capture point outside the hull of both soles, it
+   steps out toward the capture point as a step from the crossed
    foot would (rule 2, ``step_time``; commanded through the measured waist within the
    landed phase's map, :func:`follow_state`), which uncrosses the legs; at its touchdown
    it is the step's swing foot, the crossed foot its stance, and the landed phase starts
@@ -147,6 +147,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
+from systems.leg_ik import rot_z
 from systems.rmc import GRAVITY
 from systems.stabilizer_laws import SIDES, support_hull, support_margin
 from systems.zmp import convex_hull, distance_inside_polygon, nearest_edge, sole_centre, sole_polygon
@@ -564,13 +565,8 @@ def landed_soles(state: CaptureStepState) -> tuple[dict, dict]:
     """(p_WS, R_WS) of both soles as recorded at touchdown (rule 4): the swing side's
     ``p_land``, the stance side's ``p_stance``, each turned by its ``yaw_land``."""
     p = {state.swing_side: state.p_land, state.stance_side: state.p_stance}
-    R = {state.swing_side: _rot_z(state.yaw_land[0]), state.stance_side: _rot_z(state.yaw_land[1])}
+    R = {state.swing_side: rot_z(state.yaw_land[0]), state.stance_side: rot_z(state.yaw_land[1])}
     return p, R
-
-
-def _rot_z(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def follow_state(state: CaptureStepState) -> CaptureStepState:
@@ -601,7 +597,10 @@ def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, 
             return
         xi, omega = capture_point(com, com_velocity, z_ground=p_WS[state.swing_side][2])
         hull = convex_hull(np.vstack([sole_polygon(s, p_WS[s], R_WS[s]) for s in SIDES]))
-        if distance_inside_polygon(xi, hull) > -gains.step_trigger:
+        # already outside: the crossed stance cannot stop it (with step_trigger, 2 cm, the
+        # capture point of a 23 N s push hovered 2-8 mm out for 0.3 s while the foot was up,
+        # the foot came down lightly loaded, and the robot fell)
+        if distance_inside_polygon(xi, hull) > 0.0:
             return
         new.follow_land = _landing_origin(gains, xi, omega, side, _Soles(p_WS, R_WS), gains.step_time, False)
         new.follow_start, new.follow, new.follow_t = np.asarray(state.p_stance, float).copy(), 1, 0.0

@@ -330,9 +330,9 @@ class Stabilizer(LeafSystem):
 
     @staticmethod
     def _landed_soles(step_state: CaptureStepState, inputs: StabilizerInputs) -> None:
-        swing, stance = step_state.swing_side, step_state.stance_side
-        inputs.p_WS[swing], inputs.p_WS[stance] = step_state.p_land, step_state.p_stance
-        inputs.R_WS[swing], inputs.R_WS[stance] = rot_z(step_state.yaw_land[0]), rot_z(step_state.yaw_land[1])
+        p_WS, R_WS = capture_step.landed_soles(step_state)
+        inputs.p_WS.update(p_WS)
+        inputs.R_WS.update(R_WS)
 
     def _correction(self, step_state: CaptureStepState, p_WB_ref, inputs: StabilizerInputs):
         g = self._gains

@@ -180,8 +180,8 @@ class StabilizerGains:
                                      # with the nominal gap the soles overlapped by up to 10 mm)
     follow_step: bool = True       # after a crossover's touchdown, the stance foot, lifted by the body
                                    # tipping over the crossed foot, steps out if the capture point is
-                                   # still step_trigger outside (capture_step, rule 4b; LS +y limit
-                                   # 22.5 N s without, 26.5 N s with)
+                                   # still outside (capture_step, rule 4b; LS +y limit 22.5 N s
+                                   # without, 26.5 N s with)
     step_press: float = 0.005      # [m] the swing ends this far below the stance sole
     step_upright_time: float = 0.3 # [s] after touchdown the body's tilt is righted with this time constant
     step_rest_time: float = 0.28   # [s] ... and the waist carried to its rest point (about 1 / omega)

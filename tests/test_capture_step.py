@@ -581,6 +581,10 @@ def test_the_follow_up_step_waits_for_the_stance_foot_to_come_off_the_ground():
     inside = cs.update(g, _crossed(), inputs({"left": True, "right": True}, fz=(0.0, 600.0)),
                        np.array([0.2, 0.2, 0.75]), v, 0.005)
     assert inside.follow == 0
+    # 5 mm outside is enough: the crossed stance cannot stop it
+    just_out = cs.update(g, _crossed(), inputs({"left": True, "right": True}, fz=(0.0, 600.0)),
+                         np.array([0.2, 0.265, 0.75]), v, 0.005)
+    assert just_out.follow == 1
     g.follow_step = False
     assert cs.update(g, _crossed(), inputs({"left": True, "right": True}, fz=(0.0, 600.0)), com, v, 0.005).follow == 0
 

@@ -647,15 +647,18 @@ def test_a_far_crossover_catches_22_n_s_toward_the_support_foot():
         push_scenario("experiment1", "lateral", 22.0, stabilizer=True))))).fell
 
 
-def test_a_follow_up_step_uncrosses_the_legs_and_catches_26_n_s_toward_the_support_foot():
-    """26 N s toward the support foot in LS (1.46 x the unstabilized limit, 17.8 N s): the
+@pytest.mark.parametrize("impulse", [23.0, 26.0])
+def test_a_follow_up_step_uncrosses_the_legs_and_catches_a_push_toward_the_support_foot(impulse):
+    """23 and 26 N s toward the support foot in LS (1.29 and 1.46 x the unstabilized
+    limit, 17.8 N s; at 23 N s the capture point hovers 2-8 mm outside the crossed stance
+    while the support foot is up, and a trigger 2 cm outside never came): the
     crossed foot lands about 9 cm across and the capture point is still beyond its outer
     edge; the body tips over it and lifts the support foot, which then steps out beyond
     the crossed foot (capture_step, rule 4b). The legs end uncrossed, the left foot to the
     left of the right one; the soles never overlap, the legs' capsules never touch, every
     joint command stays within its limits; and both feet carry the robot at the end.
     Without the follow-up step the robot falls over the crossed foot."""
-    scenario = push_scenario("experiment1", "lateral", 26.0, stabilizer=True)
+    scenario = push_scenario("experiment1", "lateral", impulse, stabilizer=True)
     station = MakeHumanoidDiagram(scenario)
     result = simulate(station)
     assert not result.fell, result.fall_reason
@@ -671,7 +674,7 @@ def test_a_follow_up_step_uncrosses_the_legs_and_catches_26_n_s_toward_the_suppo
     assert _leg_clearance(station, log) > 0.0
     lower, upper = joint_position_limits(station.plant)
     assert np.all(log["q_cmd"] >= lower - 1e-12) and np.all(log["q_cmd"] <= upper + 1e-12)
-    assert simulate(MakeHumanoidDiagram(_no_follow_up(push_scenario("experiment1", "lateral", 26.0,
+    assert simulate(MakeHumanoidDiagram(_no_follow_up(push_scenario("experiment1", "lateral", impulse,
                                                                      stabilizer=True)))).fell
 
 
