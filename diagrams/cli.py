@@ -148,7 +148,8 @@ def _push(args, scenario) -> int:
                 last = CaptureStepState.from_vector(step[landed[-1]])
                 moved = np.hypot(*(last.p_land[:2] - last.p_start[:2]))
                 if last.follow == 2:
-                    line += f"; a crossover step, then a follow-up step with the {last.swing_side} foot ({100 * moved:.0f} cm)"
+                    line += (f"; a crossover step, then a follow-up step with the {last.swing_side} foot "
+                             f"({100 * moved:.0f} cm)")
                 else:
                     kind = "a crossover step" if last.crossover else "a capture step"
                     line += f"; {kind} with the {last.swing_side} foot ({100 * moved:.0f} cm)"

@@ -438,8 +438,8 @@ def _landing_origin(gains, xi, omega, side, inp, time_left, double: bool, crosso
         # aimed far across, the sole lands short of its plan and the stance sole yaws:
         # it lands farther ahead, clear of the stance toe
         origin = centre - inp.R_WS[side][:2, :2] @ sole_center(side)
-        far = crossover_reach_scale(CaptureStepState(p_land=np.r_[origin, 0.0]), inp.p_WS[stance], inp.R_WS[stance],
-                                    gains.crossover_far, gains.crossover_far_span)
+        far = crossover_reach_scale(CaptureStepState(p_land=np.r_[origin, 0.0]), inp.p_WS[stance],
+                                    inp.R_WS[stance], gains.crossover_far, gains.crossover_far_span)
         if far > 0.0:
             centre = centre_at(gains.crossover_gap + far * gains.crossover_gap_far)
     else:

@@ -45,8 +45,8 @@ class Stabilizer(LeafSystem):
     down by ``step_crouch`` and the swing ankle is kept within ``step_reach`` of the leg's
     length from the measured hip; in a crossover the waist also leans ahead
     (``crossover_lean``, more as the plan lies beyond the leg's reach:
-    ``crossover_lean_far``, ``capture_step.crossover_reach_scale``) and the swing ankle is kept within its hip roll's range,
-    ``HIP_ROLL_MARGIN`` inside the limits (``capture_step.within_hip_roll``). A
+    ``crossover_lean_far``, ``capture_step.crossover_reach_scale``) and the swing ankle
+    is kept within its hip roll's range, ``HIP_ROLL_MARGIN`` inside the limits (``capture_step.within_hip_roll``). A
     crossover's follow-up step (``follow_step``, capture_step rule 4b) swings the stance
     foot within the landed phase: that sole is commanded through the measured waist and
     is no support foot until it lands, when the landed phase is recorded anew with the
@@ -246,7 +246,8 @@ class Stabilizer(LeafSystem):
         discrete_state.get_mutable_value(self._zmp_reference_state)[:] = inputs.zmp_ref
         step_state.ground = capture_step.lowest_soles(previous, step_state, u["sole_poses"][[2, 6]])
         if correction is not None:
-            soles = self._reach_down(step_state, u, correction, soles, skip=step_state.stance_side if following else None)
+            soles = self._reach_down(step_state, u, correction, soles,
+                                     skip=step_state.stance_side if following else None)
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
             q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
