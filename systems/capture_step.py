@@ -123,9 +123,11 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    landed phase's map, :func:`follow_state`), which uncrosses the legs; at its touchdown
    it is the step's swing foot, the crossed foot its stance, and the landed phase starts
    anew (rule 4). The path goes back first (its toe ``FOLLOW_CLEARANCE`` behind the
-   crossed heel: the crossed foot, tipped onto its edge, slides and yaws meanwhile),
-   then across, then ahead. LS toward the support foot: without it the limit is
-   22.5 N s, with it 26.5 N s.
+   crossed heel, :func:`follow_back_off`, farther back every tick the measured crossed
+   sole, tipped onto its edge, slides and yaws toward it), then across, then ahead, its
+   apex ``follow_step_height`` m up (the body, rolled 14-17 deg toward that foot, brings
+   the ground closer: at 2 cm it touched down early and short from 27 N s). LS toward the support foot: without it the limit is
+   22.5 N s, with it 28.1 N s.
 5. Re-anchor (``step_reanchor_time`` s after touchdown): the stabilizer publishes the
    commanded stance as a configuration of the reference model in W (``reanchor``: a
    count, q, its CoM); the RMC generator adopts it as its reference configuration and
@@ -569,6 +571,16 @@ def landed_soles(state: CaptureStepState) -> tuple[dict, dict]:
     return p, R
 
 
+def follow_back_off(side: str, p_start, R_start, crossed: str, p_crossed, R_crossed) -> float:
+    """How far (m, <= 0) a follow-up swing first moves along the crossed sole's x axis so
+    that its toe, from the sole pose (``p_start``, ``R_start``), is ``FOLLOW_CLEARANCE``
+    behind the crossed sole's heel (rule 4b)."""
+    u = np.asarray(R_crossed)[:2, 0]
+    heel = min(float(c @ u) for c in sole_polygon(crossed, p_crossed, R_crossed))
+    toe = max(float(c @ u) for c in sole_polygon(side, p_start, R_start))
+    return min(0.0, heel - FOLLOW_CLEARANCE - toe)
+
+
 def follow_state(state: CaptureStepState) -> CaptureStepState:
     """The follow-up swing as a swing of its own, for :func:`swing_position`."""
     return CaptureStepState(phase=SWING, side=SIDE_INDEX[state.stance_side], t=state.follow_t,
@@ -605,10 +617,7 @@ def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, 
         new.follow_land = _landing_origin(gains, xi, omega, side, _Soles(p_WS, R_WS), gains.step_time, False)
         new.follow_start, new.follow, new.follow_t = np.asarray(state.p_stance, float).copy(), 1, 0.0
         crossed = state.swing_side
-        u = R_WS[crossed][:2, 0]
-        heel = min(float(c @ u) for c in sole_polygon(crossed, p_WS[crossed], R_WS[crossed]))
-        toe = max(float(c @ u) for c in sole_polygon(side, p_WS[side], R_WS[side]))
-        new.follow_back = min(0.0, heel - FOLLOW_CLEARANCE - toe)
+        new.follow_back = follow_back_off(side, p_WS[side], R_WS[side], crossed, p_WS[crossed], R_WS[crossed])
     elif state.follow == 1:
         new.follow_t = state.follow_t + dt
         touched = new.follow_t > 0.5 * gains.step_time and fz > gains.contact_force

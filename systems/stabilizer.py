@@ -302,12 +302,19 @@ class Stabilizer(LeafSystem):
 
     def _follow_sole(self, step_state: CaptureStepState, u: dict, p_B, R_B):
         """The follow-up step's sole (commanded world) on its swing (capture_step, rule 4b),
-        commanded through the measured waist, its ankle within reach of the measured hip."""
+        commanded through the measured waist, its ankle within reach of the measured hip;
+        its back-off grows as the measured crossed sole slides toward it."""
         g = self._gains
         side = step_state.stance_side
         R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
         R_target = rot_z(step_state.yaw_land[1])
-        p_target = capture_step.swing_position(capture_step.follow_state(step_state), g.step_time, g.step_height)
+        crossed = step_state.swing_side
+        k = 4 * capture_step.SIDE_INDEX[crossed]
+        step_state.follow_back = min(step_state.follow_back, capture_step.follow_back_off(
+            side, step_state.follow_start, rot_z(step_state.yaw_land[1]),
+            crossed, u["sole_poses"][k:k + 3], rot_z(u["sole_poses"][k + 3])))
+        p_target = capture_step.swing_position(capture_step.follow_state(step_state), g.step_time,
+                                               g.follow_step_height)
         to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
         p_ankle = capture_step.within_reach(hip_point(side, u["p_waist"], R_meas), p_target + to_ankle,
                                             g.step_reach * (THIGH + SHANK))

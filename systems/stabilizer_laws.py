@@ -175,13 +175,16 @@ class StabilizerGains:
                                    # stance sole (the crossed foot lands about 9 cm across; at 0.15
                                    # slower from 20 N s, 23 N s falls) ...
     crossover_far_span: float = 0.1  # [m] ... to the full amount this much farther (0.05 alike)
-    crossover_gap_far: float = 0.03  # [m] ... and the crossed heel lands up to this much farther ahead
+    crossover_gap_far: float = 0.05  # [m] ... and the crossed heel lands up to this much farther ahead
                                      # (the foot lands short of such a plan and the stance sole yaws:
-                                     # with the nominal gap the soles overlapped by up to 10 mm)
+                                     # with the nominal gap the soles overlapped by up to 10 mm, with
+                                     # 3 cm by 1-4 mm at 27-28 N s)
     follow_step: bool = True       # after a crossover's touchdown, the stance foot, lifted by the body
                                    # tipping over the crossed foot, steps out if the capture point is
                                    # still outside (capture_step, rule 4b; LS +y limit 22.5 N s
-                                   # without, 26.5 N s with)
+                                   # without, 28.1 N s with)
+    follow_step_height: float = 0.06  # [m] the follow-up swing's apex (at step_height, 2 cm, it
+                                      # touched down early and short from 27 N s; LS +y limit 26.5)
     step_press: float = 0.005      # [m] the swing ends this far below the stance sole
     step_upright_time: float = 0.3 # [s] after touchdown the body's tilt is righted with this time constant
     step_rest_time: float = 0.28   # [s] ... and the waist carried to its rest point (about 1 / omega)

@@ -603,6 +603,23 @@ def test_the_follow_up_step_steps_the_lifted_stance_foot_out_toward_the_capture_
     assert new.side == 1 and new.crossover == 1, "the crossover's landed phase goes on"
 
 
+def test_the_follow_up_swing_backs_off_behind_the_crossed_heel():
+    """Its toe ``FOLLOW_CLEARANCE`` behind the crossed heel along the crossed sole's x
+    axis; no back-off once it already is; the path goes back first, then across."""
+    R = rot_z(0.0)
+    toe, heel = SOLE_X[1], 0.28 + SOLE_X[0]
+    back = cs.follow_back_off("left", np.zeros(3), R, "right", np.array([0.28, 0.18, 0.0]), R)
+    assert back == pytest.approx(heel - cs.FOLLOW_CLEARANCE - toe)
+    assert cs.follow_back_off("left", np.zeros(3), R, "right", np.array([0.5, 0.18, 0.0]), R) == 0.0
+    state = CaptureStepState(phase=SWING, side=0, follow=1, follow_back=back, p_start=np.zeros(3),
+                             p_land=np.array([0.1, 0.3, 0.0]), yaw_land=np.zeros(2))
+    h_back = cs.FOLLOW_BACK_END * cs.HORIZONTAL_FRACTION * 0.2
+    p = cs.swing_position(CaptureStepState(**{**state.__dict__, "t": h_back}), 0.2, 0.06)
+    assert p[0] == pytest.approx(back, abs=1e-3) and p[1] < 0.3 * 0.5
+    end = cs.swing_position(CaptureStepState(**{**state.__dict__, "t": 0.2}), 0.2, 0.06)
+    np.testing.assert_allclose(end[:2], [0.1, 0.3])
+
+
 def test_at_the_follow_up_touchdown_its_foot_is_the_steps_swing_foot():
     g = StabilizerGains()
     com, v = np.array([0.1, 0.3, 0.75]), np.zeros(3)

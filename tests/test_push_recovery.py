@@ -647,11 +647,13 @@ def test_a_far_crossover_catches_22_n_s_toward_the_support_foot():
         push_scenario("experiment1", "lateral", 22.0, stabilizer=True))))).fell
 
 
-@pytest.mark.parametrize("impulse", [23.0, 26.0])
+@pytest.mark.parametrize("impulse", [23.0, 26.0, 28.0])
 def test_a_follow_up_step_uncrosses_the_legs_and_catches_a_push_toward_the_support_foot(impulse):
-    """23 and 26 N s toward the support foot in LS (1.29 and 1.46 x the unstabilized
-    limit, 17.8 N s; at 23 N s the capture point hovers 2-8 mm outside the crossed stance
-    while the support foot is up, and a trigger 2 cm outside never came): the
+    """23, 26 and 28 N s toward the support foot in LS (1.29, 1.46 and 1.57 x the
+    unstabilized limit, 17.8 N s; at 23 N s the capture point hovers 2-8 mm outside the
+    crossed stance while the support foot is up, and a trigger 2 cm outside never came;
+    at 28 N s the crossed foot slides toward the follow-up foot's path, whose back-off
+    grows with it, and the follow-up swing's apex must be 6 cm): the
     crossed foot lands about 9 cm across and the capture point is still beyond its outer
     edge; the body tips over it and lifts the support foot, which then steps out beyond
     the crossed foot (capture_step, rule 4b). The legs end uncrossed, the left foot to the
