@@ -117,17 +117,17 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    9 cm across whatever it is aimed at, and a push beyond that leaves the capture point
    outside the crossed stance, beside the crossed foot; the body tips over that foot's
    outer edge and the stance foot, behind it, comes off the ground. Once it carries less
-   than ``contact_force`` with the capture point outside the hull of both soles, it
-   steps out toward the capture point as a step from the crossed
-   foot would (rule 2, ``step_time``; commanded through the measured waist within the
+   than ``contact_force`` with the capture point outside the hull of both soles
+   (:func:`soles_hull`), it steps out toward the capture point as a step from the
+   crossed foot would (rule 2, ``step_time``; commanded through the measured waist within the
    landed phase's map, :func:`follow_state`), which uncrosses the legs; at its touchdown
    it is the step's swing foot, the crossed foot its stance, and the landed phase starts
    anew (rule 4). The path goes back first (its toe ``FOLLOW_CLEARANCE`` behind the
    crossed heel, :func:`follow_back_off`, farther back every tick the measured crossed
    sole, tipped onto its edge, slides and yaws toward it), then across, then ahead, its
    apex ``follow_step_height`` m up (the body, rolled 14-17 deg toward that foot, brings
-   the ground closer: at 2 cm it touched down early and short from 27 N s). LS toward the support foot: without it the limit is
-   22.5 N s, with it 28.1 N s.
+   the ground closer: at 2 cm it touched down early and short from 27 N s). LS toward
+   the support foot: without it the limit is 22.5 N s, with it 28.1 N s.
 5. Re-anchor (``step_reanchor_time`` s after touchdown): the stabilizer publishes the
    commanded stance as a configuration of the reference model in W (``reanchor``: a
    count, q, its CoM); the RMC generator adopts it as its reference configuration and
@@ -406,13 +406,13 @@ def crossover_lean(state: CaptureStepState, step_time: float, lean: float) -> np
     return lean * _quintic(min(max(state.t / step_time, 0.0), 1.0)) * np.array([math.cos(yaw), math.sin(yaw), 0.0])
 
 
-def crossover_reach_scale(state: CaptureStepState, p_WS_stance, R_WS_stance, start: float, span: float) -> float:
+def crossover_reach_scale(p_land, p_WS_stance, R_WS_stance, start: float, span: float) -> float:
     """How far (0-1) a crossover's plan lies beyond the crossing leg's plain reach: the
-    landing sole origin's distance across the stance sole (its y axis, m) from the stance
-    sole origin, ``start`` m -> 0, ``start + span`` m -> 1 (rule 2). The crossed foot
-    lands about 9 cm across whatever it is aimed at (the hip roll's limit); the plan goes
-    on growing with the push."""
-    d = np.asarray(R_WS_stance)[:2, :2].T @ (state.p_land[:2] - np.asarray(p_WS_stance, float)[:2])
+    landing sole origin ``p_land``'s distance across the stance sole (its y axis, m) from
+    the stance sole origin, ``start`` m -> 0, ``start + span`` m -> 1 (rule 2). The crossed
+    foot lands about 9 cm across whatever it is aimed at (the hip roll's limit); the plan
+    goes on growing with the push."""
+    d = np.asarray(R_WS_stance)[:2, :2].T @ (np.asarray(p_land, float)[:2] - np.asarray(p_WS_stance, float)[:2])
     return min(max((abs(float(d[1])) - start) / span, 0.0), 1.0)
 
 
@@ -440,8 +440,8 @@ def _landing_origin(gains, xi, omega, side, inp, time_left, double: bool, crosso
         # aimed far across, the sole lands short of its plan and the stance sole yaws:
         # it lands farther ahead, clear of the stance toe
         origin = centre - inp.R_WS[side][:2, :2] @ sole_center(side)
-        far = crossover_reach_scale(CaptureStepState(p_land=np.r_[origin, 0.0]), inp.p_WS[stance],
-                                    inp.R_WS[stance], gains.crossover_far, gains.crossover_far_span)
+        far = crossover_reach_scale(origin, inp.p_WS[stance], inp.R_WS[stance],
+                                    gains.crossover_far, gains.crossover_far_span)
         if far > 0.0:
             centre = centre_at(gains.crossover_gap + far * gains.crossover_gap_far)
     else:
@@ -608,7 +608,7 @@ def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, 
         if fz >= gains.contact_force:
             return
         xi, omega = capture_point(com, com_velocity, z_ground=p_WS[state.swing_side][2])
-        hull = convex_hull(np.vstack([sole_polygon(s, p_WS[s], R_WS[s]) for s in SIDES]))
+        hull = soles_hull(p_WS, R_WS)
         # already outside: the crossed stance cannot stop it (with step_trigger, 2 cm, the
         # capture point of a 23 N s push hovered 2-8 mm out for 0.3 s while the foot was up,
         # the foot came down lightly loaded, and the robot fell)
@@ -650,11 +650,17 @@ def rotation_matrix(v: np.ndarray) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
 
 
+def soles_hull(p_WS: dict, R_WS: dict) -> np.ndarray:
+    """The hull (counter-clockwise corners, m, W) of both soles at (``p_WS``, ``R_WS``),
+    whether or not they carry weight."""
+    return convex_hull(np.vstack([sole_polygon(s, p_WS[s], R_WS[s]) for s in SIDES]))
+
+
 def rest_point(xi: np.ndarray, p_WS: dict, R_WS: dict, margin: float) -> np.ndarray:
     """Where the CoM comes to rest after touchdown (2, m, W): the capture point, kept
     ``margin`` m inside the hull of both soles (the linear inverted pendulum stops at
     its capture point when the ZMP stays there)."""
-    hull = convex_hull(np.vstack([sole_polygon(s, p_WS[s], R_WS[s]) for s in SIDES]))
+    hull = soles_hull(p_WS, R_WS)
     p = np.asarray(xi, float)
     if distance_inside_polygon(p, hull) >= margin:
         return p.copy()

@@ -199,7 +199,7 @@ class Stabilizer(LeafSystem):
             p_B = p_B - np.array([0.0, 0.0, capture_step.swing_crouch(step_state, duration, g.step_crouch)])
             if step_state.crossover:
                 stance = step_state.stance_side
-                far = capture_step.crossover_reach_scale(step_state, inputs.p_WS[stance], inputs.R_WS[stance],
+                far = capture_step.crossover_reach_scale(step_state.p_land, inputs.p_WS[stance], inputs.R_WS[stance],
                                                          g.crossover_far, g.crossover_far_span)
                 lean = g.crossover_lean + far * g.crossover_lean_far
                 p_B = p_B + capture_step.crossover_lean(step_state, duration, lean)
@@ -311,7 +311,7 @@ class Stabilizer(LeafSystem):
         crossed = step_state.swing_side
         k = 4 * capture_step.SIDE_INDEX[crossed]
         step_state.follow_back = min(step_state.follow_back, capture_step.follow_back_off(
-            side, step_state.follow_start, rot_z(step_state.yaw_land[1]),
+            side, step_state.follow_start, R_target,
             crossed, u["sole_poses"][k:k + 3], rot_z(u["sole_poses"][k + 3])))
         p_target = capture_step.swing_position(capture_step.follow_state(step_state), g.step_time,
                                                g.follow_step_height)

@@ -529,8 +529,8 @@ def test_the_crossover_reach_scale_grows_with_the_plan_across_the_stance_sole():
     x_axis, y_axis = R[:2, 0], R[:2, 1]
 
     def scale(across, ahead=0.25):
-        state = CaptureStepState(phase=SWING, p_land=np.r_[p_stance[:2] + ahead * x_axis + across * y_axis, 0.0])
-        return cs.crossover_reach_scale(state, p_stance, R, 0.12, 0.1)
+        p_land = np.r_[p_stance[:2] + ahead * x_axis + across * y_axis, 0.0]
+        return cs.crossover_reach_scale(p_land, p_stance, R, 0.12, 0.1)
 
     assert scale(0.10) == 0.0 and scale(0.12) == 0.0
     assert scale(0.17) == pytest.approx(0.5)
@@ -549,7 +549,7 @@ def test_a_crossover_aimed_far_across_lands_farther_ahead():
     scales = []
     for across in (0.05, 0.08, 0.09, 0.1, 0.12):
         p = cs._landing_origin(g, c_stance + np.array([0.0, across]), 3.6, "right", inp, 0.35, False, True)
-        far = cs.crossover_reach_scale(CaptureStepState(p_land=p), inp.p_WS["left"], inp.R_WS["left"],
+        far = cs.crossover_reach_scale(p, inp.p_WS["left"], inp.R_WS["left"],
                                        g.crossover_far, g.crossover_far_span)
         ahead = p[0] + sole_center("right")[0] - c_stance[0]
         assert ahead == pytest.approx(SOLE_X[1] - SOLE_X[0] + g.crossover_gap + far * g.crossover_gap_far)
