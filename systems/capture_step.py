@@ -112,7 +112,11 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    jump of r_ref against the CoM). The ZMP control's reference is the ZMP of that
    planned path: the commanded stance's CoM mapped into W, minus its planned
    acceleration over omega^2 (:func:`landed_acceleration`); the ZMP control itself holds
-   its waist offset from touchdown until that path is at rest.
+   its waist offset from touchdown until that path is at rest. From then on the ankles
+   drive the measured capture point onto it (the stabilizer's law 4, DCM feedback,
+   ``dcm_feedback``): a stance left rocking from foot to foot, each sole rolling on its
+   edge in turn, was damped only by the slow ZMP control, which let it ring for a second
+   (LS toward the support foot, 22.5 N s, back in 1.94 s; with it 1.46 s).
 4b. Follow-up step (``follow_step``; after a crossover): the crossed foot lands about
    9 cm across whatever it is aimed at, and a push beyond that leaves the capture point
    outside the crossed stance, beside the crossed foot; the body tips over that foot's

@@ -12,7 +12,7 @@ from systems.capture_step import REANCHOR_SIZE, CaptureStepState
 from systems.humanoid_model import (ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, joint_position_limits,
                                     joint_velocity_limits, make_reference_plant)
 from systems.leg_ik import hip_point, leg_ik, rot_x, rot_y, rot_z
-from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState,
+from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, dcm_zmp_target,
                                      limit_joints, modified_poses, step)
 
 
@@ -53,7 +53,10 @@ class Stabilizer(LeafSystem):
     crossed foot as the stance (which the supervisor, still in LS or RS, does not know
     as a support foot: after touchdown both feet are support for every law). After
     touchdown a sole lifted by the body's rocking is commanded ``step_reach_down`` of its
-    measured height above its ground lower (``capture_step.reach_down``).
+    measured height above its ground lower (``capture_step.reach_down``). Once the step's
+    planned path is at rest, the soles' CoPs in double support add up to the ZMP that
+    drives the measured capture point onto that path's ZMP (``dcm_feedback``, law 4's DCM
+    feedback, ``stabilizer_laws.dcm_zmp_target``).
 
     Every joint command, arms included, stays within its joint's declared position limits
     and moves at most ``joint_speed_fraction`` of its declared velocity limit per second
@@ -189,8 +192,13 @@ class Stabilizer(LeafSystem):
                               if previous.phase == capture_step.SWING else
                               context.get_discrete_state(self._zmp_reference_state).get_value().copy())
         # from touchdown until its planned CoM path is at rest, the capture step does the
-        # ZMP control's work (see stabilizer_laws, law 2)
+        # ZMP control's work (see stabilizer_laws, law 2); from then on the ankles drive the
+        # capture point onto the (resting) plan's ZMP (law 4's DCM feedback)
         inputs.hold_zmp = capture_step.landed(step_state) and step_state.t < step_state.settle_time
+        if (self._gains.dcm_feedback and capture_step.landed(step_state) and not following
+                and not inputs.hold_zmp):
+            xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_stance[2])
+            inputs.zmp_target = dcm_zmp_target(xi, inputs.zmp_ref, self._gains.k_dcm, self._gains.max_dcm_offset)
         new = step(self._gains, state, inputs, self._period)
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
         if step_state.phase == capture_step.SWING:

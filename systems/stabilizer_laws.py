@@ -62,6 +62,21 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
 
    In single support the support sole's target CoP is its measured CoP kept
    edge_margin inside its edges: the ankle yields only when the sole would roll over.
+
+   **DCM feedback after a capture step** (``dcm_feedback``; not in the paper, after
+   Kajita 2010 and mc_rtc's DCM stabilizer): once a step's planned CoM path is at rest
+   (law 2's hold is over), the two CoPs add up instead to the ZMP that drives the
+   capture point xi = c + v / omega of the measured CoM back onto the static reference
+   p_ref (:func:`dcm_zmp_target`)::
+
+       p_d = p_ref + clip(k_dcm * (xi - p_ref), max_dcm_offset),  xi' = omega (xi - p_d)
+
+   so that xi - p_ref decays at (k_dcm - 1) omega. Only while both soles carry more
+   than ``contact_force`` and the ZMP is ``zmp_edge_margin`` inside the polygon (a sole
+   rolling on an edge has no torque to give; winding its ankle up there threw the body
+   over the other way). The ankles then damp the body's rocking from foot to foot,
+   which the slow law 2 (k_zmp = 1 / s through a 4 rad/s filter) let ring for a second:
+   LS toward the support foot 22.5 N s back within 10 mm in 1.46 s, not 1.94 s.
 5. Capture step (``step``, ``systems/capture_step.py``; not in the paper): when the
    capture point of the measured CoM leaves the support polygon by ``step_trigger``, or
    comes within ``step_early_margin`` of an edge that a step can reach beyond, a
@@ -183,6 +198,11 @@ class StabilizerGains:
                                    # tipping over the crossed foot, steps out if the capture point is
                                    # still outside (capture_step, rule 4b; LS +y limit 22.5 N s
                                    # without, 28.1 N s with)
+    dcm_feedback: bool = True      # after a capture step's settle the double-support CoPs drive the
+                                   # capture point onto the reference (law 4, :func:`dcm_zmp_target`)
+    k_dcm: float = 3.0             # [-] ... p_d = p_ref + k_dcm (xi - p_ref): xi converges at (k_dcm - 1) omega
+                                   # (1.5-4 alike at 80 % of the maxima; 3 is 0.02-0.08 s faster than 2 on the slope)
+    max_dcm_offset: float = 0.05   # [m] ... |p_d - p_ref| at most this
     follow_step_height: float = 0.06  # [m] the follow-up swing's apex (at step_height, 2 cm, it
                                       # touched down early and short from 27 N s; LS +y limit 26.5)
     step_press: float = 0.005      # [m] the swing ends this far below the stance sole
@@ -266,6 +286,8 @@ class StabilizerInputs:
     p_WS: dict                     # side -> (3) reference sole origin
     hold_zmp: bool = False         # law 2 holds dp (after a capture step's touchdown, while
                                    # its planned CoM path does the ZMP control's work)
+    zmp_target: object = None      # (2) m or None: in double support the soles' CoPs add up to this
+                                   # (law 4's DCM feedback after a capture step), else to the measured ZMP
 
 
 def _clip(x, limit):
@@ -320,14 +342,28 @@ def clamp_into_sole(p_xy: np.ndarray, side: str, p_WS: np.ndarray, R_WS: np.ndar
     return p_WS[:2] + R_WS[:2, :2] @ local, local
 
 
-def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains"):
+def dcm_zmp_target(xi: np.ndarray, p_ref: np.ndarray, k_dcm: float, max_offset: float) -> np.ndarray:
+    """Law 4's DCM feedback (2, m, W): the ZMP p_ref + k_dcm (xi - p_ref), its offset from
+    ``p_ref`` clipped to ``max_offset`` m in norm, that drives the capture point ``xi``
+    (m) back onto the static reference ``p_ref`` (m): xi' = omega (xi - p_d)."""
+    p_ref = np.asarray(p_ref, float)
+    offset = k_dcm * (np.asarray(xi, float) - p_ref)
+    norm = float(np.hypot(*offset))
+    if norm > max_offset:
+        offset *= max_offset / norm
+    return p_ref + offset
+
+
+def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains", settled: bool = True):
     """Target normal forces (N) and CoPs (sole frame, m) of both soles.
 
     Double support: the reference ZMP splits the weight along the segment between the
     sole centres (alpha); each sole's target CoP is its centre plus the common offset
     that makes the soles' CoPs add up to the *measured* ZMP, so that the ankles only
     even out the soles (flat contact) and never move the total ZMP, which is the ZMP
-    control's job; kept ``edge_margin`` inside the sole's edges, so that a sole rocking
+    control's job (after a capture step's settle, to ``inp.zmp_target`` instead, the DCM
+    feedback, while both soles are loaded and the ZMP is ``settled`` inside the
+    polygon); kept ``edge_margin`` inside the sole's edges, so that a sole rocking
     on an edge is laid flat again. Single support: the support sole's target CoP is its measured CoP
     kept ``edge_margin`` inside the sole's edges (the ankle yields only when the sole
     is about to roll over an edge).
@@ -346,6 +382,9 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains"):
         f_left = clamp((1.0 - alpha) * f_total, f_min, f_total - f_min)
         force = {"left": f_left, "right": f_total - f_left}
         zmp = np.asarray(inp.zmp, float)
+        flat = settled and min(fz.values()) > gains.contact_force
+        if inp.zmp_target is not None and flat:
+            zmp = np.asarray(inp.zmp_target, float)
         if f_total > gains.contact_force and np.all(np.isfinite(zmp)):
             offset = zmp - (fz["left"] * centres["left"] + fz["right"] * centres["right"]) / f_total
         else:
@@ -409,7 +448,7 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
 
     # 3. and 4. foot adjustment with force distribution
     fz = {s: float(inp.wrench[s][5]) for s in SIDES}
-    force_d, cop_d = cop_targets(inp, g)
+    force_d, cop_d = cop_targets(inp, g, settled)
     for s in SIDES:
         in_contact = fz[s] > g.contact_force
         if g.foot and in_contact:

@@ -275,21 +275,23 @@ def test_after_a_capture_step_the_zmp_is_back_within_10_mm_in_1_5_s():
 def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset_clamp():
     """38 N s along +y on the 3 deg lateral slope, pushed at t = 4 s (stepped out early, at
     a side edge): standing there takes 34 mm of the ZMP control's waist offset. The step's
-    new stance needs more: with the clamp at 4 cm the offset saturates and the ZMP stalls
-    just over 10 mm off its reference until the hand-over, back after 2.11 s; at 5 cm it is
-    back within 1.5 s (1.10 s)."""
-    def run(clamp):
+    new stance needs more: without law 4's DCM feedback, with the clamp at 4 cm the offset
+    saturates and the ZMP stalls just over 10 mm off its reference until the hand-over,
+    back after 2.11 s; at 5 cm it is back within 1.5 s (1.10 s). With the DCM feedback the
+    ankles put the ZMP where the waist offset cannot: back in 0.99 s even at 4 cm."""
+    def run(clamp, dcm_feedback):
         scenario = push_scenario(sloped("standing", 3.0), "lateral", 38.0, stabilizer=True, push_start=4.0)
         scenario.stabilizer.max_waist_offset = clamp
+        scenario.stabilizer.dcm_feedback = dcm_feedback
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
         assert np.any(result.log["capture_step_state"][:, 0] == LANDED), "a capture step"
         return result
-    result = run(StabilizerGains().max_waist_offset)
-    assert zmp_recovery_time(result, 4.1) < RECOVERY_TARGET
-    clamped = run(0.04)
+    assert zmp_recovery_time(run(StabilizerGains().max_waist_offset, False), 4.1) < RECOVERY_TARGET
+    clamped = run(0.04, False)
     assert zmp_recovery_time(clamped, 4.1) > 2.0
     assert np.max(np.abs(clamped.log["stabilizer_state"][:, 3])) == pytest.approx(0.04)
+    assert zmp_recovery_time(run(0.04, True), 4.1) < RECOVERY_TARGET
 
 
 def first_swing_and_recovery(base, direction, impulse, **gains):
@@ -600,6 +602,11 @@ def test_a_small_crossover_settles_sooner_and_the_zmp_is_back_within_1_5_s(impul
     assert zmp_recovery_time(result, 1.6) < RECOVERY_TARGET
 
 
+def _no_dcm_feedback(scenario):
+    scenario.stabilizer.dcm_feedback = False
+    return scenario
+
+
 def _far_lean_off(scenario):
     scenario.stabilizer.crossover_lean_far = 1e-9
     return scenario
@@ -610,14 +617,15 @@ def test_a_far_crossover_leans_farther_ahead_and_the_zmp_is_back_within_1_5_s():
     the support sole, where the crossed foot cannot go (it lands about 9 cm across), and
     the waist leans up to ``crossover_lean_far`` farther ahead over the swing
     (``crossover_far``, ``crossover_far_span``), so that the capture point follows the
-    crossed foot's sole forward instead of sliding out behind it. Back within 10 mm 1.27 s
-    after the push; with the waist leaning only the fixed ``crossover_lean``, 1.63 s. At
-    17 N s the plan passes ``crossover_far`` only while the push acts: the waist moves
-    a few mm farther, and the ZMP is back as soon."""
-    scenario = push_scenario("experiment1", "lateral", 19.0, stabilizer=True)
+    crossed foot's sole forward instead of sliding out behind it. Without law 4's DCM
+    feedback (which since brings both back in 1.19-1.23 s) the ZMP is back within 10 mm
+    1.27 s after the push, and with the waist leaning only the fixed ``crossover_lean``,
+    1.65 s. At 17 N s the plan passes ``crossover_far`` only while the push acts: the
+    waist moves a few mm farther, and the ZMP is back as soon."""
+    scenario = _no_dcm_feedback(push_scenario("experiment1", "lateral", 19.0, stabilizer=True))
     leaning = simulate(MakeHumanoidDiagram(scenario))
-    plain = simulate(MakeHumanoidDiagram(_far_lean_off(push_scenario("experiment1", "lateral", 19.0,
-                                                                       stabilizer=True))))
+    plain = simulate(MakeHumanoidDiagram(_far_lean_off(_no_dcm_feedback(push_scenario(
+        "experiment1", "lateral", 19.0, stabilizer=True)))))
     for result in (leaning, plain):
         assert not result.fell, result.fall_reason
         assert np.any(result.log["capture_step_state"][:, 27] == 1), "a crossover"
@@ -645,6 +653,23 @@ def test_a_far_crossover_catches_22_n_s_toward_the_support_foot():
     assert not np.any(result.log["capture_step_state"][:, 31] > 0), "no follow-up step"
     assert simulate(MakeHumanoidDiagram(_far_lean_off(_no_follow_up(
         push_scenario("experiment1", "lateral", 22.0, stabilizer=True))))).fell
+
+
+def test_after_a_follow_up_step_the_dcm_feedback_stops_the_rocking_within_1_5_s():
+    """22.5 N s toward the support foot in LS (80 % of the stabilized limit, 28.1 N s): a
+    crossover and its follow-up step leave a wide diagonal stance, on which the body
+    rocks from foot to foot, each sole rolling on its edge in turn. Once the step's
+    planned path is at rest, the soles' CoPs add up to the ZMP that drives the measured
+    capture point onto the reference (law 4's DCM feedback): the ZMP is back within
+    10 mm 1.46 s after the push; without it, with only law 2's slow ZMP control, 1.94 s."""
+    scenario = push_scenario("experiment1", "lateral", 22.5, stabilizer=True)
+    with_feedback = simulate(MakeHumanoidDiagram(scenario))
+    without = simulate(MakeHumanoidDiagram(_no_dcm_feedback(push_scenario("experiment1", "lateral", 22.5,
+                                                                          stabilizer=True))))
+    for result in (with_feedback, without):
+        assert not result.fell, result.fall_reason
+        assert np.any(result.log["capture_step_state"][:, 31] == 2), "a follow-up step"
+    assert zmp_recovery_time(with_feedback, 1.6) < RECOVERY_TARGET < zmp_recovery_time(without, 1.6)
 
 
 @pytest.mark.parametrize("impulse", [23.0, 26.0, 28.0])
@@ -696,7 +721,8 @@ def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
     """63 N s along +y in CS (90 % of the stabilized limit): the body lands rolled on the
     stepping foot's outer edge and the other foot is lifted. Reaching down to its ground
     (``step_reach_down``), that foot is off the ground 0.80 s and comes down with 1.05 kN;
-    without, 0.99 s and 1.54 kN, and the ZMP takes 0.37 s longer to come back."""
+    without, 0.99 s and 1.54 kN, and the ZMP takes 0.37 s longer to come back (without
+    law 4's DCM feedback; with it, which damps what rocking is left, 0.17 s)."""
     ok, result = survives("standing", "lateral", 63.0, stabilizer=True)
     assert ok, result.fall_reason
     off, peak = _rocking(result)
@@ -707,7 +733,10 @@ def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
     assert not without.fell
     off_without, peak_without = _rocking(without)
     assert off_without > 0.92 and peak_without > 1350.0, (off_without, peak_without)
-    assert zmp_recovery_time(without, 1.6) > zmp_recovery_time(result, 1.6) + 0.25
+    assert zmp_recovery_time(without, 1.6) > zmp_recovery_time(result, 1.6) + 0.1
+    reaching, plain = (simulate(MakeHumanoidDiagram(_no_dcm_feedback(s))) for s in (
+        push_scenario("standing", "lateral", 63.0, stabilizer=True), scenario))
+    assert zmp_recovery_time(plain, 1.6) > zmp_recovery_time(reaching, 1.6) + 0.25
 
 
 def test_a_crossover_catches_a_push_while_the_operator_drives_the_free_foot():

@@ -11,8 +11,8 @@ import pytest
 
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
 from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, clamp_into_sole,
-                                     cop_targets, limit_joints, limit_rate, modified_poses, step,
-                                     support_margin)
+                                     cop_targets, dcm_zmp_target, limit_joints, limit_rate, modified_poses,
+                                     step, support_margin)
 
 DT = 0.005
 G = StabilizerGains()
@@ -239,6 +239,39 @@ def test_double_support_toe_pressure_turns_the_sole_toe_up():
     p, R = soles["left"]
     assert R[2, 0] > 0   # sole x axis points up
     np.testing.assert_allclose(p + R[:, 2] * ANKLE, P_WS["left"] + [0, 0, ANKLE], atol=1e-15)
+
+
+def test_dcm_zmp_target_puts_the_zmp_beyond_the_capture_point_and_is_clipped():
+    p_ref = np.array([0.1, 0.2])
+    xi = p_ref + [0.01, -0.005]
+    p_d = dcm_zmp_target(xi, p_ref, 2.0, 0.05)
+    np.testing.assert_allclose(p_d, p_ref + 2.0 * (xi - p_ref), atol=1e-15)
+    # the linear inverted pendulum's capture point then converges: xi' = omega (xi - p_d) points to p_ref
+    assert (xi - p_d) @ (xi - p_ref) < 0
+    far = dcm_zmp_target(p_ref + [0.3, 0.4], p_ref, 2.0, 0.05)
+    np.testing.assert_allclose(far, p_ref + [0.03, 0.04], atol=1e-15)
+
+
+def test_double_support_cops_add_up_to_the_zmp_target_only_while_both_soles_are_flat():
+    target = MID + [0.02, 0.01]
+    inp = dataclasses.replace(inputs(), zmp_target=target)
+    force_d, cop_d = cop_targets(inp, G)
+    total = sum(force_d.values())
+    # the target CoPs' common offset puts their force-weighted sum (measured forces, equal here) on the target
+    centre_sum = sum(0.5 * (P_WS[s][:2] + cop_d[s]) for s in SIDES)
+    np.testing.assert_allclose(centre_sum, target, atol=1e-12)
+    assert total == pytest.approx(WEIGHT)
+    # the measured ZMP (at MID) is behind the target: both soles turn to press their toes (ankle pitch > 0)
+    new = step(G, zero_state(), inp, DT)
+    assert new.ankle["left"][1] > 0 and new.ankle["right"][1] > 0
+    # a sole below contact_force, or a ZMP at the polygon's edge: the CoPs add up to the measured ZMP again
+    light = dataclasses.replace(inputs(f={"left": 10.0, "right": WEIGHT}), zmp_target=target)
+    _, cop_light = cop_targets(light, G)
+    _, cop_measured = cop_targets(inputs(f={"left": 10.0, "right": WEIGHT}), G)
+    np.testing.assert_allclose(cop_light["right"], cop_measured["right"], atol=1e-12)
+    _, cop_edge = cop_targets(inp, G, settled=False)
+    _, cop_plain = cop_targets(inputs(), G)
+    np.testing.assert_allclose(cop_edge["left"], cop_plain["left"], atol=1e-12)
 
 
 def test_single_support_sole_at_its_toe_edge_turns_toe_up():
@@ -597,7 +630,7 @@ _NUMERIC = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (fl
 
 
 def test_every_numeric_gain_is_checked():
-    assert len(_NUMERIC) == 53
+    assert len(_NUMERIC) == 55
 
 
 def test_gains_validate_rejects_a_steering_window_longer_than_the_hand_over_delay():
