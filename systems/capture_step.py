@@ -92,7 +92,8 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    body rocking on the other foot's edge has lifted it) is commanded ``step_reach_down``
    of its measured height above its ground (the lowest its sole has been since the
    trigger, ``ground``) lower, so that it meets the ground as the body rocks back
-   instead of striking it: after a 60 N s CS lateral step the lifted foot was off the
+   instead of striking it (the lowering follows that target with ``step_reach_time``,
+   :func:`smooth_reach`): after a 60 N s CS lateral step the lifted foot was off the
    ground 0.92 s and came down with 1.75 kN; with it, 0.70 s and 1.0 kN (at 63 N s, with
    the settle scaled to its path: 0.99 s and 1.54 kN; 0.80 s and 1.05 kN). The map from W to the
    commanded waist's world (:func:`landed_correction`) starts at the measured body pose,
@@ -190,15 +191,16 @@ class CaptureStepState:
     follow_start: np.ndarray = field(default_factory=lambda: np.zeros(3))  # its sole origin at its trigger (m, W)
     follow_land: np.ndarray = field(default_factory=lambda: np.zeros(3))   # its landing sole origin (m, W)
     follow_back: float = 0.0    # how far (m, <= 0) it first moves along the crossed sole's x axis
+    reach: np.ndarray = field(default_factory=lambda: np.zeros(2))  # [left, right] how far each sole is lowered now (m, rule 4)
 
-    SIZE = 40
+    SIZE = 42
 
     def to_vector(self) -> np.ndarray:
         return np.concatenate(((self.phase, self.side, self.t), self.p_start, self.p_land,
                                self.p_waist_land, self.tilt_land, self.com_rest, self.waist_offset,
                                self.p_stance, self.yaw_land, (self.reanchor_ticks, self.crouch, self.double, self.crossover), self.ground,
                                (self.settle_time, self.follow, self.follow_t), self.follow_start, self.follow_land,
-                               (self.follow_back,)))
+                               (self.follow_back,), self.reach))
 
     @staticmethod
     def from_vector(x: np.ndarray) -> "CaptureStepState":  # noqa: D102
@@ -211,7 +213,7 @@ class CaptureStepState:
                                 crossover=int(round(x[27])), ground=np.array(x[28:30], float),
                                 settle_time=float(x[30]), follow=int(round(x[31])), follow_t=float(x[32]),
                                 follow_start=np.array(x[33:36], float), follow_land=np.array(x[36:39], float),
-                                follow_back=float(x[39]))
+                                follow_back=float(x[39]), reach=np.array(x[40:42], float))
 
     @property
     def swing_side(self) -> str:
@@ -688,6 +690,15 @@ def reach_down(state: CaptureStepState, side: str, z_measured: float, fz: float,
     if not landed(state) or fz >= contact_force:
         return 0.0
     return fraction * max(z_measured - float(state.ground[SIDE_INDEX[side]]), 0.0)
+
+
+def smooth_reach(previous: float, target: float, dt: float, time_constant: float) -> float:
+    """The lowering (m) of a sole this tick (rule 4): ``previous`` moved toward the
+    :func:`reach_down` ``target`` with ``time_constant`` s (first order, ``dt`` s ticks).
+    The target is 0 once the sole carries ``contact_force``; a sole touching down on its
+    edge does so with its origin still mm up, and switched at once its command jumped by
+    the full reach every other tick (the knee chattering at its 6 rad/s limit for 0.3 s)."""
+    return previous + (target - previous) * min(dt / time_constant, 1.0)
 
 
 def lowest_soles(previous: CaptureStepState, state: CaptureStepState, z_measured) -> np.ndarray:

@@ -53,7 +53,8 @@ class Stabilizer(LeafSystem):
     crossed foot as the stance (which the supervisor, still in LS or RS, does not know
     as a support foot: after touchdown both feet are support for every law). After
     touchdown a sole lifted by the body's rocking is commanded ``step_reach_down`` of its
-    measured height above its ground lower (``capture_step.reach_down``). Once the step's
+    measured height above its ground lower (``capture_step.reach_down``, followed with
+    ``step_reach_time``). Once the step's
     planned path is at rest, the soles' CoPs in double support add up to the ZMP that
     drives the measured capture point onto that path's ZMP (``dcm_feedback``, law 4's DCM
     feedback, ``stabilizer_laws.dcm_zmp_target``).
@@ -89,7 +90,7 @@ class Stabilizer(LeafSystem):
     Output ports:
       - ``desired_state`` (60): [q_cmd; v_cmd] for the plant's PD actuators.
       - ``stabilizer_state`` (13): the laws' integrators (see StabilizerState.to_vector).
-      - ``capture_step_state`` (31): the capture step (``CaptureStepState.to_vector``):
+      - ``capture_step_state`` (42): the capture step (``CaptureStepState.to_vector``):
         phase (0 idle, 1 swing, 2 landed, 3 re-anchor), side (0 left, 1 right), time in
         phase (s), swing start and landing sole origins (m), and the touchdown's records.
       - ``zmp_reference`` (2, m): the ZMP reference the ZMP control regulates to, in W:
@@ -256,6 +257,8 @@ class Stabilizer(LeafSystem):
         if correction is not None:
             soles = self._reach_down(step_state, u, correction, soles,
                                      skip=step_state.stance_side if following else None)
+        else:
+            step_state.reach = np.zeros(2)
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
             q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
@@ -335,13 +338,17 @@ class Stabilizer(LeafSystem):
         down = correction[0] @ np.array([0.0, 0.0, 1.0])
         lowered = {}
         for s, (p, R) in soles.items():
+            k = capture_step.SIDE_INDEX[s]
             if s == skip:
+                step_state.reach[k] = 0.0
                 lowered[s] = (p, R)
                 continue
-            z = float(u["sole_poses"][4 * capture_step.SIDE_INDEX[s] + 2])
-            h = capture_step.reach_down(step_state, s, z, float(u[f"wrench_{s[0]}"][5]),
-                                        self._gains.contact_force, self._gains.step_reach_down)
-            lowered[s] = (p - h * down, R)
+            z = float(u["sole_poses"][4 * k + 2])
+            target = capture_step.reach_down(step_state, s, z, float(u[f"wrench_{s[0]}"][5]),
+                                             self._gains.contact_force, self._gains.step_reach_down)
+            step_state.reach[k] = capture_step.smooth_reach(step_state.reach[k], target, self._period,
+                                                            self._gains.step_reach_time)
+            lowered[s] = (p - step_state.reach[k] * down, R)
         return lowered
 
     @staticmethod

@@ -216,6 +216,8 @@ class StabilizerGains:
     step_reach_down: float = 0.7   # [-] after touchdown an unloaded sole is commanded this fraction of its
                                    # height above its ground lower (0.5-0.85 alike; at 1.3 the largest
                                    # pushes fall; capture_step rule 4)
+    step_reach_time: float = 0.02  # [s] ... the lowering follows its target with this time constant
+                                   # (switched at once, a sole touching down on its edge chattered)
     step_reanchor_time: float = 2.0  # [s] after touchdown the stance is handed to the generator and
                                      # supervisor, the CoM at rest between the feet
     step_steer_window: float = 1.5 # [s] in this last part before the hand-over the stance's CoM is

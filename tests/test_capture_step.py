@@ -295,7 +295,9 @@ def test_state_vector_round_trip():
                          p_waist_land=np.arange(6.0, 9.0), tilt_land=np.arange(9.0, 12.0),
                          com_rest=np.arange(12.0, 14.0), waist_offset=np.arange(14.0, 16.0),
                          p_stance=np.arange(16.0, 19.0), yaw_land=np.arange(19.0, 21.0), reanchor_ticks=1,
-                         crouch=0.03, double=1, crossover=1, ground=np.array([0.001, -0.002]))
+                         crouch=0.03, double=1, crossover=1, ground=np.array([0.001, -0.002]),
+                         settle_time=0.6, follow=2, follow_t=0.2, follow_start=np.arange(21.0, 24.0),
+                         follow_land=np.arange(24.0, 27.0), follow_back=-0.01, reach=np.array([0.004, 0.0]))
     v = s.to_vector()
     assert v.shape == (CaptureStepState.SIZE,)
     np.testing.assert_allclose(CaptureStepState.from_vector(v).to_vector(), v)
@@ -648,6 +650,17 @@ def test_an_unloaded_sole_reaches_down_by_a_fraction_of_its_height_above_its_gro
     assert cs.reach_down(state, "left", -0.001, 0.0, 20.0, 0.7) == 0.0, "never below its ground"
     swinging = CaptureStepState(phase=SWING, ground=np.zeros(2))
     assert cs.reach_down(swinging, "left", 0.05, 0.0, 20.0, 0.7) == 0.0, "only after touchdown"
+
+
+def test_the_lowering_follows_its_target_with_its_time_constant():
+    # first order: a quarter of the way per 5 ms tick at 20 ms, never past the target
+    assert cs.smooth_reach(0.0, 0.004, 0.005, 0.02) == pytest.approx(0.001)
+    assert cs.smooth_reach(0.004, 0.0, 0.005, 0.02) == pytest.approx(0.003)
+    assert cs.smooth_reach(0.004, 0.0, 0.005, 0.001) == 0.0
+    h = 0.0
+    for _ in range(40):   # 0.2 s: ten time constants
+        h = cs.smooth_reach(h, 0.004, 0.005, 0.02)
+    assert h == pytest.approx(0.004, rel=1e-4)
 
 
 def test_the_ground_is_the_lowest_each_sole_has_been_since_the_trigger():

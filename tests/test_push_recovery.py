@@ -739,6 +739,32 @@ def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
     assert zmp_recovery_time(plain, 1.6) > zmp_recovery_time(reaching, 1.6) + 0.25
 
 
+def _leg_command_reversals(result):
+    """Ticks after touchdown at which a leg joint's commanded velocity reverses between
+    two ticks that both exceed 3 rad/s (half the joints' velocity limit): chatter."""
+    log = result.log
+    dq = np.diff(log["q_cmd"][:, :12], axis=0) / np.diff(log["t"])[:, None]
+    reversing = (np.sign(dq[1:]) != np.sign(dq[:-1])) & (np.abs(dq[1:]) > 3.0) & (np.abs(dq[:-1]) > 3.0)
+    landed = log["capture_step_state"][2:, 0] >= LANDED
+    return int(reversing[landed].sum())
+
+
+def test_a_lifted_sole_reaching_down_onto_its_edge_does_not_chatter():
+    """26 N s toward the support foot in LS: after the follow-up step the body rocks and
+    lifts the left foot 6-8 mm; reaching down, it touches on its edge with its origin
+    still 6 mm up. Switched off at once when that sole passed ``contact_force``, the
+    lowering (4 mm) came and went every other tick and the knee's command reversed at
+    its 6 rad/s limit 38 times in 0.3 s; followed with ``step_reach_time`` (20 ms), once."""
+    smooth = simulate(MakeHumanoidDiagram(push_scenario("experiment1", "lateral", 26.0, stabilizer=True)))
+    scenario = push_scenario("experiment1", "lateral", 26.0, stabilizer=True)
+    scenario.stabilizer.step_reach_time = 1e-6   # at once
+    switched = simulate(MakeHumanoidDiagram(scenario))
+    for result in (smooth, switched):
+        assert not result.fell, result.fall_reason
+    assert _leg_command_reversals(smooth) <= 2
+    assert _leg_command_reversals(switched) > 20
+
+
 def test_a_crossover_catches_a_push_while_the_operator_drives_the_free_foot():
     """Experiment 1 as the operator runs it, pushed 20 N s along +y at t = 8 s while the
     right foot is driven back behind the support foot: the crossover brings it ahead and

@@ -630,7 +630,7 @@ _NUMERIC = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (fl
 
 
 def test_every_numeric_gain_is_checked():
-    assert len(_NUMERIC) == 55
+    assert len(_NUMERIC) == 56
 
 
 def test_gains_validate_rejects_a_steering_window_longer_than_the_hand_over_delay():
