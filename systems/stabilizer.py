@@ -12,8 +12,8 @@ from systems.capture_step import REANCHOR_SIZE, CaptureStepState
 from systems.humanoid_model import (ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, joint_position_limits,
                                     joint_velocity_limits, make_reference_plant)
 from systems.leg_ik import hip_point, leg_ik, rot_x, rot_y, rot_z
-from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, dcm_zmp_target,
-                                     limit_joints, modified_poses, step)
+from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, dcm_push_active,
+                                     dcm_zmp_target, limit_joints, modified_poses, step)
 
 
 #: A sole carrying more than this (N) after a capture step stands where it is measured.
@@ -57,7 +57,9 @@ class Stabilizer(LeafSystem):
     ``step_reach_time``). Once the step's
     planned path is at rest, the soles' CoPs in double support add up to the ZMP that
     drives the measured capture point onto that path's ZMP (``dcm_feedback``, law 4's DCM
-    feedback, ``stabilizer_laws.dcm_zmp_target``).
+    feedback, ``stabilizer_laws.dcm_zmp_target``); after a push ridden out in double
+    support, onto the reference ZMP (``dcm_push``, ``stabilizer_laws.dcm_push_active``,
+    its flag in a discrete state of its own).
 
     Every joint command, arms included, stays within its joint's declared position limits
     and moves at most ``joint_speed_fraction`` of its declared velocity limit per second
@@ -128,6 +130,8 @@ class Stabilizer(LeafSystem):
             self._plant.CalcCenterOfMassPositionInWorld(self._plant_context)[:2])
         self._command_state = self.DeclareDiscreteState(np.r_[q0[7:], np.zeros(n)])
         self._reanchor_state = self.DeclareDiscreteState(np.zeros(REANCHOR_SIZE))
+        #: 1.0 while law 4's DCM feedback acts after a push ridden out in double support
+        self._dcm_push_state = self.DeclareDiscreteState(np.zeros(1))
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period, offset_sec=0.0, update=self._update)
         self._desired_state_port = self.DeclareStateOutputPort("desired_state", self._command_state)
         self._stabilizer_state_port = self.DeclareStateOutputPort("stabilizer_state", self._laws_state)
@@ -200,6 +204,8 @@ class Stabilizer(LeafSystem):
                 and not inputs.hold_zmp):
             xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_stance[2])
             inputs.zmp_target = dcm_zmp_target(xi, inputs.zmp_ref, self._gains.k_dcm, self._gains.max_dcm_offset)
+        pushed = self._dcm_push(context, step_state, inputs, u)
+        discrete_state.get_mutable_value(self._dcm_push_state)[:] = float(pushed)
         new = step(self._gains, state, inputs, self._period)
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
         if step_state.phase == capture_step.SWING:
@@ -271,6 +277,25 @@ class Stabilizer(LeafSystem):
             leg = LEG_SLICES[step_state.stance_side if following else step_state.swing_side]
             v_cmd[leg] = (q_cmd[leg] - q_previous[leg]) / self._period
         discrete_state.get_mutable_value(self._command_state)[:] = np.concatenate((q_cmd, v_cmd))
+
+    def _dcm_push(self, context, step_state: CaptureStepState, inputs: StabilizerInputs, u: dict) -> bool:
+        """Law 4's DCM feedback after a push ridden out in double support (no step):
+        whether it acts this tick (``stabilizer_laws.dcm_push_active``); if so, sets
+        ``inputs.zmp_target``."""
+        g = self._gains
+        if not (g.dcm_feedback and g.dcm_push and step_state.phase == capture_step.IDLE):
+            return False
+        supports = [s for s in SIDES if inputs.support[s]]
+        if not supports:
+            return False
+        xi, _ = capture_step.capture_point(u["com"], u["com_velocity"],
+                                           z_ground=min(inputs.p_WS[s][2] for s in supports))
+        active = dcm_push_active(context.get_discrete_state(self._dcm_push_state).get_value()[0] > 0.5, xi,
+                                 inputs.zmp_ref, context.get_discrete_state(self._zmp_reference_state).get_value(),
+                                 len(supports) == 2, self._period, g.dcm_push_on)
+        if active:
+            inputs.zmp_target = dcm_zmp_target(xi, inputs.zmp_ref, g.k_dcm, g.max_dcm_offset)
+        return active
 
     # -- the capture step's touchdown and re-anchoring ---------------------------------------
 

@@ -77,6 +77,13 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    over the other way). The ankles then damp the body's rocking from foot to foot,
    which the slow law 2 (k_zmp = 1 / s through a 4 rad/s filter) let ring for a second:
    LS toward the support foot 22.5 N s back within 10 mm in 1.46 s, not 1.94 s.
+   The same after a push ridden out in double support (``dcm_push``, no step), against
+   the reference ZMP p_ref: from the tick the capture point is ``dcm_push_on`` from it
+   until a step starts, a foot is no support, or p_ref moves (the operator;
+   :func:`dcm_push_active`). Experiment 2's teleoperation keeps it within 3.6 cm, and
+   against a moving reference the feedback made r_ref outrun its speed limit there;
+   switched off again once the capture point was back within 1-2 mm it came back no
+   sooner than without (CS lateral 27.8 N s 1.22-1.35 s; latched, 0.97 s).
 5. Capture step (``step``, ``systems/capture_step.py``; not in the paper): when the
    capture point of the measured CoM leaves the support polygon by ``step_trigger``, or
    comes within ``step_early_margin`` of an edge that a step can reach beyond, a
@@ -203,6 +210,9 @@ class StabilizerGains:
     k_dcm: float = 3.0             # [-] ... p_d = p_ref + k_dcm (xi - p_ref): xi converges at (k_dcm - 1) omega
                                    # (1.5-4 alike at 80 % of the maxima; 3 is 0.02-0.08 s faster than 2 on the slope)
     max_dcm_offset: float = 0.05   # [m] ... |p_d - p_ref| at most this
+    dcm_push: bool = True          # ... and after a push ridden out in double support (no step)
+    dcm_push_on: float = 0.04      # [m] ... from when the capture point is this far from the reference ZMP
+                                   # (Experiment 2's weight shifts: up to 3.6 cm)
     follow_step_height: float = 0.06  # [m] the follow-up swing's apex (at step_height, 2 cm, it
                                       # touched down early and short from 27 N s; LS +y limit 26.5)
     step_press: float = 0.005      # [m] the swing ends this far below the stance sole
@@ -354,6 +364,23 @@ def dcm_zmp_target(xi: np.ndarray, p_ref: np.ndarray, k_dcm: float, max_offset: 
     if norm > max_offset:
         offset *= max_offset / norm
     return p_ref + offset
+
+
+#: m/s: a reference ZMP moving faster than this is the operator's (law 4's push feedback stops)
+REFERENCE_AT_REST = 0.05
+
+
+def dcm_push_active(active: bool, xi: np.ndarray, p_ref: np.ndarray, p_ref_previous: np.ndarray, double: bool,
+                    dt: float, on: float) -> bool:
+    """Law 4's DCM feedback after a push ridden out in double support: whether it acts
+    this tick. It starts when the capture point ``xi`` (m, W) is more than ``on`` m from
+    the reference ZMP ``p_ref`` (m, W) and goes on (``active``: last tick's answer) while
+    both feet are support (``double``) and ``p_ref`` stands still (it moved at most
+    ``REFERENCE_AT_REST`` m/s since ``p_ref_previous``, ``dt`` s ago)."""
+    moved = float(np.hypot(*(np.asarray(p_ref, float) - np.asarray(p_ref_previous, float))))
+    if not double or moved > REFERENCE_AT_REST * dt:
+        return False
+    return bool(active) or float(np.hypot(*(np.asarray(xi, float) - np.asarray(p_ref, float)))) > on
 
 
 def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains", settled: bool = True):

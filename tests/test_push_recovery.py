@@ -305,6 +305,22 @@ def first_swing_and_recovery(base, direction, impulse, **gains):
     return first, zmp_recovery_time(result, 1.6), result.fell
 
 
+def test_a_push_ridden_out_in_double_support_is_damped_by_the_ankles():
+    """30 N s along +y in CS, ridden out without a step (just inside the side edge's early
+    trigger): law 4's DCM feedback, on from when the capture point is 4 cm from the
+    reference ZMP until the stance changes, drives it back through the ankles, and the
+    ZMP is back within 10 mm 1.06 s after the push; without it (law 2's waist offset
+    alone) 1.55 s."""
+    def run(push_feedback):
+        scenario = push_scenario("standing", "lateral", 30.0, stabilizer=True)
+        scenario.stabilizer.dcm_push = push_feedback
+        result = simulate(MakeHumanoidDiagram(scenario))
+        assert not result.fell, result.fall_reason
+        assert not np.any(result.log["capture_step_state"][:, 0] > 0), "no step"
+        return zmp_recovery_time(result, 1.6)
+    assert run(True) < RECOVERY_TARGET < run(False)
+
+
 def test_just_past_the_ankle_limit_the_robot_steps_at_once():
     """33.75 N s forward in CS (the unstabilized robot survives 33.8): the capture point
     stays a few mm inside the toes. With the early trigger (2 cm inside the edge) the robot
@@ -343,11 +359,13 @@ def test_a_mid_sized_lateral_push_is_stepped_out_before_it_lifts_the_far_foot():
     trigger 4 cm inside a side edge (``step_early_margin_side``) the left foot steps out
     while the push acts and the ZMP is back within 10 mm 1.01 s after it; with the 3 cm of
     a front or back edge the body rides the push out on the left edge with the right foot
-    lifted, rocks back onto the right foot's edge, and is back only after 1.57 s."""
+    lifted, rocks back onto the right foot's edge, and is back only after 1.57 s (without
+    law 4's DCM feedback after a push ridden out, ``dcm_push``; with it 1.39 s)."""
     first, recovery, fell = first_swing_and_recovery("standing", "lateral", 35.0)
     assert not fell and first is not None and first <= 1.6, (first, fell)
     assert recovery < 1.2, recovery
-    first, recovery, fell = first_swing_and_recovery("standing", "lateral", 35.0, step_early_margin_side=0.03)
+    first, recovery, fell = first_swing_and_recovery("standing", "lateral", 35.0, step_early_margin_side=0.03,
+                                                     dcm_push=False)
     assert not fell and first is None
     assert recovery > RECOVERY_TARGET, recovery
 

@@ -199,7 +199,10 @@ def test_zmp_behind_the_reference_moves_the_waist_forward(stabilizer, plant, q0,
         np.testing.assert_allclose(dx[1:], 0.0, atol=1e-9)
 
 
-def test_reference_zmp_on_the_left_sole_lowers_the_left_sole(stabilizer, plant, q0, reference):
+def test_reference_zmp_on_the_left_sole_lowers_the_left_sole(plant, q0, reference):
+    # a capture point 10 cm from the reference ZMP would start law 4's push feedback too,
+    # which turns the ankles: this is the force difference alone
+    stabilizer = Stabilizer(StabilizerGains(dcm_push=False), q0, PERIOD)
     values = consistent_inputs(q0, reference)
     values["zmp_ref"] = reference["centres"]["left"][:2]
     context = fixed_context(stabilizer, values)
@@ -215,6 +218,32 @@ def test_reference_zmp_on_the_left_sole_lowers_the_left_sole(stabilizer, plant, 
         plant.GetFrameByName(SOLE_FRAMES["left"]).CalcPoseInWorld(c))
     p_left = X_WB.multiply(X_BSl).translation()
     assert p_left[2] - reference["X_WS"]["left"].translation()[2] == pytest.approx(-state.dz, abs=1e-9)
+
+
+def test_a_capture_point_far_from_a_resting_reference_starts_the_push_feedback(plant, q0, reference):
+    """Law 4's DCM feedback after a push: the CoM 8 cm/s toward +y in double support (its
+    capture point about 2.3 cm out) leaves the ankles alone; at 20 cm/s (5.7 cm) both
+    soles turn to press their +y edges (ankle roll < 0: the +y edge down), pushing the
+    ZMP beyond the capture point, and go on doing so the next ticks while the reference
+    stands still; not with ``dcm_push`` off."""
+    def ankles(speed, ticks=3):
+        stabilizer = Stabilizer(StabilizerGains(), q0, PERIOD)
+        values = consistent_inputs(q0, reference)
+        values["com_velocity"] = np.array([0.0, speed, 0.0])
+        context = fixed_context(stabilizer, values)
+        tick(stabilizer, context, ticks)
+        return StabilizerState.from_vector(stabilizer.get_stabilizer_state_output_port().Eval(context)).ankle
+    slow, fast = ankles(0.08), ankles(0.20)
+    for s in SIDES:
+        assert abs(slow[s][0]) < 1e-9
+        assert fast[s][0] < -1e-4
+    off = Stabilizer(StabilizerGains(dcm_push=False), q0, PERIOD)
+    values = consistent_inputs(q0, reference)
+    values["com_velocity"] = np.array([0.0, 0.20, 0.0])
+    context = fixed_context(off, values)
+    tick(off, context, 3)
+    assert all(abs(a[0]) < 1e-9 for a in StabilizerState.from_vector(
+        off.get_stabilizer_state_output_port().Eval(context)).ankle.values())
 
 
 def test_simulator_ticks_match_the_update(stabilizer, q0, reference):

@@ -11,7 +11,7 @@ import pytest
 
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
 from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, clamp_into_sole,
-                                     cop_targets, dcm_zmp_target, limit_joints, limit_rate, modified_poses,
+                                     cop_targets, dcm_push_active, dcm_zmp_target, limit_joints, limit_rate, modified_poses,
                                      step, support_margin)
 
 DT = 0.005
@@ -250,6 +250,21 @@ def test_dcm_zmp_target_puts_the_zmp_beyond_the_capture_point_and_is_clipped():
     assert (xi - p_d) @ (xi - p_ref) < 0
     far = dcm_zmp_target(p_ref + [0.3, 0.4], p_ref, 2.0, 0.05)
     np.testing.assert_allclose(far, p_ref + [0.03, 0.04], atol=1e-15)
+
+
+def test_the_push_feedback_starts_beyond_its_threshold_and_stops_when_the_stance_or_reference_changes():
+    p_ref = np.array([0.0, 0.0])
+    dt, on = 0.005, 0.04
+    # a capture point 3.6 cm out (Experiment 2's weight shifts at most) does not start it, 4.1 cm does
+    assert not dcm_push_active(False, [0.0, 0.036], p_ref, p_ref, True, dt, on)
+    assert dcm_push_active(False, [0.0, 0.041], p_ref, p_ref, True, dt, on)
+    # once on it stays on, however close the capture point comes back
+    assert dcm_push_active(True, [0.0, 0.0005], p_ref, p_ref, True, dt, on)
+    # until a foot is no support, or the reference moves faster than REFERENCE_AT_REST
+    assert not dcm_push_active(True, [0.0, 0.06], p_ref, p_ref, False, dt, on)
+    moved = p_ref + [0.0, 1.1 * 0.05 * dt]
+    assert not dcm_push_active(True, [0.0, 0.06], moved, p_ref, True, dt, on)
+    assert dcm_push_active(True, [0.0, 0.06], p_ref + [0.0, 0.9 * 0.05 * dt], p_ref, True, dt, on)
 
 
 def test_double_support_cops_add_up_to_the_zmp_target_only_while_both_soles_are_flat():
@@ -630,7 +645,7 @@ _NUMERIC = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (fl
 
 
 def test_every_numeric_gain_is_checked():
-    assert len(_NUMERIC) == 56
+    assert len(_NUMERIC) == 57
 
 
 def test_gains_validate_rejects_a_steering_window_longer_than_the_hand_over_delay():
