@@ -271,6 +271,7 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
         extra_logs["stabilizer_state"] = stabilizer.get_stabilizer_state_output_port()
         extra_logs["capture_step_state"] = stabilizer.get_capture_step_state_output_port()
         extra_logs["stabilizer_zmp_ref"] = stabilizer.get_zmp_reference_output_port()
+        extra_logs["dcm_feedback"] = stabilizer.get_dcm_feedback_output_port()
     else:
         builder.Connect(rmc.GetOutputPort("desired_state"), plant.get_desired_state_input_port(station.instance))
         extra_logs["q_cmd"] = _select(builder, rmc.GetOutputPort("desired_state"), 0, NUM_JOINTS, "q_cmd")
@@ -367,6 +368,8 @@ def collect_log(station: HumanoidStation, root_context) -> dict[str, np.ndarray]
     reasons = log.pop("supervisor_reason_code")[:, 0].astype(int)
     log["supervisor_reason"] = np.array([REASON_TEXT[SupervisorReason(c)] for c in reasons])
     log["bad_input_count"] = log["bad_input_count"][:, 0]
+    if "dcm_feedback" in log:
+        log["dcm_feedback"] = log["dcm_feedback"][:, 0].astype(int)
     return log
 
 

@@ -23,6 +23,9 @@ LOADED_SOLE = 100.0
 #: rad: a crossover's swing leg is kept this far inside its hip roll limits
 HIP_ROLL_MARGIN = 0.02
 
+#: the ``dcm_feedback`` output: law 4's DCM feedback off, after a capture step, after a push ridden out
+DCM_OFF, DCM_AFTER_STEP, DCM_AFTER_PUSH = 0.0, 1.0, 2.0
+
 
 class Stabilizer(LeafSystem):
     """Body inclination, ZMP and foot adjustment control (``systems/stabilizer_laws.py``
@@ -59,7 +62,7 @@ class Stabilizer(LeafSystem):
     drives the measured capture point onto that path's ZMP (``dcm_feedback``, law 4's DCM
     feedback, ``stabilizer_laws.dcm_zmp_target``); after a push ridden out in double
     support, onto the reference ZMP (``dcm_push``, ``stabilizer_laws.dcm_push_active``,
-    its flag in a discrete state of its own).
+    its latch in the ``dcm_feedback`` state).
 
     Every joint command, arms included, stays within its joint's declared position limits
     and moves at most ``joint_speed_fraction`` of its declared velocity limit per second
@@ -100,6 +103,9 @@ class Stabilizer(LeafSystem):
       - ``reanchor`` (41): [count, q (37), CoM (3, m)]: the count goes up by one when a
         capture step's stance is published as the reference model's configuration q in
         W (``systems.capture_step`` rule 5); zero before the first.
+      - ``dcm_feedback`` (1): law 4's DCM feedback this tick, ``DCM_OFF`` (0),
+        ``DCM_AFTER_STEP`` (1) or ``DCM_AFTER_PUSH`` (2): its ZMP target is set (the
+        soles follow it while both are loaded and the ZMP is inside the polygon).
     """
 
     def __init__(self, gains: StabilizerGains, q0: np.ndarray, period: float = 0.005):
@@ -130,14 +136,15 @@ class Stabilizer(LeafSystem):
             self._plant.CalcCenterOfMassPositionInWorld(self._plant_context)[:2])
         self._command_state = self.DeclareDiscreteState(np.r_[q0[7:], np.zeros(n)])
         self._reanchor_state = self.DeclareDiscreteState(np.zeros(REANCHOR_SIZE))
-        #: 1.0 while law 4's DCM feedback acts after a push ridden out in double support
-        self._dcm_push_state = self.DeclareDiscreteState(np.zeros(1))
+        #: law 4's DCM feedback this tick: DCM_OFF, DCM_AFTER_STEP or DCM_AFTER_PUSH (the latch)
+        self._dcm_state = self.DeclareDiscreteState(np.zeros(1))
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period, offset_sec=0.0, update=self._update)
         self._desired_state_port = self.DeclareStateOutputPort("desired_state", self._command_state)
         self._stabilizer_state_port = self.DeclareStateOutputPort("stabilizer_state", self._laws_state)
         self._capture_step_state_port = self.DeclareStateOutputPort("capture_step_state", self._step_state)
         self._zmp_reference_port = self.DeclareStateOutputPort("zmp_reference", self._zmp_reference_state)
         self._reanchor_port = self.DeclareStateOutputPort("reanchor", self._reanchor_state)
+        self._dcm_feedback_port = self.DeclareStateOutputPort("dcm_feedback", self._dcm_state)
 
     def get_desired_state_output_port(self):
         return self._desired_state_port
@@ -153,6 +160,9 @@ class Stabilizer(LeafSystem):
 
     def get_reanchor_output_port(self):
         return self._reanchor_port
+
+    def get_dcm_feedback_output_port(self):
+        return self._dcm_feedback_port
 
     @property
     def gains(self) -> StabilizerGains:
@@ -204,8 +214,11 @@ class Stabilizer(LeafSystem):
                 and not inputs.hold_zmp):
             xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_stance[2])
             inputs.zmp_target = dcm_zmp_target(xi, inputs.zmp_ref, self._gains.k_dcm, self._gains.max_dcm_offset)
-        pushed = self._dcm_push(context, step_state, inputs, u)
-        discrete_state.get_mutable_value(self._dcm_push_state)[:] = float(pushed)
+        if self._dcm_push(context, step_state, inputs, u):
+            mode = DCM_AFTER_PUSH
+        else:
+            mode = DCM_AFTER_STEP if inputs.zmp_target is not None else DCM_OFF
+        discrete_state.get_mutable_value(self._dcm_state)[:] = mode
         new = step(self._gains, state, inputs, self._period)
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
         if step_state.phase == capture_step.SWING:
@@ -290,7 +303,7 @@ class Stabilizer(LeafSystem):
             return False
         xi, _ = capture_step.capture_point(u["com"], u["com_velocity"],
                                            z_ground=min(inputs.p_WS[s][2] for s in supports))
-        active = dcm_push_active(context.get_discrete_state(self._dcm_push_state).get_value()[0] > 0.5, xi,
+        active = dcm_push_active(context.get_discrete_state(self._dcm_state).get_value()[0] == DCM_AFTER_PUSH, xi,
                                  inputs.zmp_ref, context.get_discrete_state(self._zmp_reference_state).get_value(),
                                  len(supports) == 2, self._period, g.dcm_push_on)
         if active:

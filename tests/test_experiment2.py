@@ -32,6 +32,11 @@ def test_staggered_stance_right_foot_ahead_and_to_the_right(log):
     assert log["support_state"][0] == "LBS"
 
 
+def test_the_push_feedback_never_acts_in_the_teleoperation(log):
+    # the capture point trails the moving reference by at most 3.6 cm, under dcm_push_on
+    assert not np.any(log["dcm_feedback"] == 2)
+
+
 def test_the_paper_sequence_of_states(log):
     seq = [(a, b) for _, a, b, _ in transitions(log)]
     assert seq == [("LBS", "LS"), ("LS", "LBS"), ("LBS", "CS")]

@@ -317,6 +317,7 @@ def test_a_push_ridden_out_in_double_support_is_damped_by_the_ankles():
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
         assert not np.any(result.log["capture_step_state"][:, 0] > 0), "no step"
+        assert np.any(result.log["dcm_feedback"] == 2) == push_feedback
         return zmp_recovery_time(result, 1.6)
     assert run(True) < RECOVERY_TARGET < run(False)
 
@@ -687,6 +688,7 @@ def test_after_a_follow_up_step_the_dcm_feedback_stops_the_rocking_within_1_5_s(
     for result in (with_feedback, without):
         assert not result.fell, result.fall_reason
         assert np.any(result.log["capture_step_state"][:, 31] == 2), "a follow-up step"
+    assert np.any(with_feedback.log["dcm_feedback"] == 1) and not np.any(without.log["dcm_feedback"] == 1)
     assert zmp_recovery_time(with_feedback, 1.6) < RECOVERY_TARGET < zmp_recovery_time(without, 1.6)
 
 

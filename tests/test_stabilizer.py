@@ -17,7 +17,7 @@ from pydrake.systems.analysis import Simulator
 from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import load_scenario
 from systems.humanoid_model import JOINT_NAMES, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, sole_center
-from systems.stabilizer import Stabilizer
+from systems.stabilizer import DCM_AFTER_PUSH, DCM_OFF, Stabilizer
 from systems.capture_step import IDLE, SWING, CaptureStepState
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerState
 
@@ -106,7 +106,8 @@ def test_ports(stabilizer):
     assert stabilizer.num_input_ports() == len(INPUTS)
     for name, size in INPUTS.items():
         assert stabilizer.GetInputPort(name).size() == size
-    assert stabilizer.num_output_ports() == 5
+    assert stabilizer.num_output_ports() == 6
+    assert stabilizer.get_dcm_feedback_output_port().size() == 1
     assert stabilizer.get_reanchor_output_port().size() == 41
     assert stabilizer.get_desired_state_output_port().get_name() == "desired_state"
     assert stabilizer.get_desired_state_output_port().size() == 2 * NUM_JOINTS
@@ -232,8 +233,11 @@ def test_a_capture_point_far_from_a_resting_reference_starts_the_push_feedback(p
         values["com_velocity"] = np.array([0.0, speed, 0.0])
         context = fixed_context(stabilizer, values)
         tick(stabilizer, context, ticks)
+        modes.append(stabilizer.get_dcm_feedback_output_port().Eval(context)[0])
         return StabilizerState.from_vector(stabilizer.get_stabilizer_state_output_port().Eval(context)).ankle
+    modes = []
     slow, fast = ankles(0.08), ankles(0.20)
+    assert modes == [DCM_OFF, DCM_AFTER_PUSH]
     for s in SIDES:
         assert abs(slow[s][0]) < 1e-9
         assert fast[s][0] < -1e-4
