@@ -210,15 +210,8 @@ class Stabilizer(LeafSystem):
         # ZMP control's work (see stabilizer_laws, law 2); from then on the ankles drive the
         # capture point onto the (resting) plan's ZMP (law 4's DCM feedback)
         inputs.hold_zmp = capture_step.landed(step_state) and step_state.t < step_state.settle_time
-        if (self._gains.dcm_feedback and capture_step.landed(step_state) and not following
-                and not inputs.hold_zmp):
-            xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_stance[2])
-            inputs.zmp_target = dcm_zmp_target(xi, inputs.zmp_ref, self._gains.k_dcm, self._gains.max_dcm_offset)
-        if self._dcm_push(context, step_state, inputs, u):
-            mode = DCM_AFTER_PUSH
-        else:
-            mode = DCM_AFTER_STEP if inputs.zmp_target is not None else DCM_OFF
-        discrete_state.get_mutable_value(self._dcm_state)[:] = mode
+        discrete_state.get_mutable_value(self._dcm_state)[:] = self._dcm_feedback(context, step_state, inputs, u,
+                                                                                  following)
         new = step(self._gains, state, inputs, self._period)
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
         if step_state.phase == capture_step.SWING:
@@ -291,24 +284,33 @@ class Stabilizer(LeafSystem):
             v_cmd[leg] = (q_cmd[leg] - q_previous[leg]) / self._period
         discrete_state.get_mutable_value(self._command_state)[:] = np.concatenate((q_cmd, v_cmd))
 
-    def _dcm_push(self, context, step_state: CaptureStepState, inputs: StabilizerInputs, u: dict) -> bool:
-        """Law 4's DCM feedback after a push ridden out in double support (no step):
-        whether it acts this tick (``stabilizer_laws.dcm_push_active``); if so, sets
-        ``inputs.zmp_target``."""
+    def _dcm_feedback(self, context, step_state: CaptureStepState, inputs: StabilizerInputs, u: dict,
+                      following: bool) -> float:
+        """Law 4's DCM feedback this tick (``DCM_OFF``, ``DCM_AFTER_STEP``, ``DCM_AFTER_PUSH``);
+        unless off, sets ``inputs.zmp_target`` (``stabilizer_laws.dcm_zmp_target``). After a
+        capture step once its planned path is at rest (not during a follow-up swing); idle,
+        after a push ridden out in double support while ``stabilizer_laws.dcm_push_active``
+        (its latch: last tick's answer)."""
         g = self._gains
-        if not (g.dcm_feedback and g.dcm_push and step_state.phase == capture_step.IDLE):
-            return False
-        supports = [s for s in SIDES if inputs.support[s]]
-        if not supports:
-            return False
-        xi, _ = capture_step.capture_point(u["com"], u["com_velocity"],
-                                           z_ground=min(inputs.p_WS[s][2] for s in supports))
-        active = dcm_push_active(context.get_discrete_state(self._dcm_state).get_value()[0] == DCM_AFTER_PUSH, xi,
-                                 inputs.zmp_ref, context.get_discrete_state(self._zmp_reference_state).get_value(),
-                                 len(supports) == 2, self._period, g.dcm_push_on)
-        if active:
-            inputs.zmp_target = dcm_zmp_target(xi, inputs.zmp_ref, g.k_dcm, g.max_dcm_offset)
-        return active
+        if not g.dcm_feedback:
+            return DCM_OFF
+        if capture_step.landed(step_state):
+            if following or inputs.hold_zmp:
+                return DCM_OFF
+            mode, z_ground = DCM_AFTER_STEP, step_state.p_stance[2]
+        else:
+            supports = [s for s in SIDES if inputs.support[s]]
+            if not (g.dcm_push and step_state.phase == capture_step.IDLE and supports):
+                return DCM_OFF
+            mode, z_ground = DCM_AFTER_PUSH, min(inputs.p_WS[s][2] for s in supports)
+        xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=z_ground)
+        if mode == DCM_AFTER_PUSH and not dcm_push_active(
+                context.get_discrete_state(self._dcm_state).get_value()[0] == DCM_AFTER_PUSH, xi, inputs.zmp_ref,
+                context.get_discrete_state(self._zmp_reference_state).get_value(), len(supports) == 2,
+                self._period, g.dcm_push_on):
+            return DCM_OFF
+        inputs.zmp_target = dcm_zmp_target(xi, inputs.zmp_ref, g.k_dcm, g.max_dcm_offset)
+        return mode
 
     # -- the capture step's touchdown and re-anchoring ---------------------------------------
 

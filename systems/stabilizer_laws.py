@@ -299,7 +299,8 @@ class StabilizerInputs:
     hold_zmp: bool = False         # law 2 holds dp (after a capture step's touchdown, while
                                    # its planned CoM path does the ZMP control's work)
     zmp_target: object = None      # (2) m or None: in double support the soles' CoPs add up to this
-                                   # (law 4's DCM feedback after a capture step), else to the measured ZMP
+                                   # (law 4's DCM feedback after a capture step or a push), else to the
+                                   # measured ZMP
 
 
 def _clip(x, limit):
@@ -390,8 +391,8 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains", settled: bool =
     sole centres (alpha); each sole's target CoP is its centre plus the common offset
     that makes the soles' CoPs add up to the *measured* ZMP, so that the ankles only
     even out the soles (flat contact) and never move the total ZMP, which is the ZMP
-    control's job (after a capture step's settle, to ``inp.zmp_target`` instead, the DCM
-    feedback, while both soles are loaded and the ZMP is ``settled`` inside the
+    control's job (after a capture step's settle or a push, to ``inp.zmp_target`` instead,
+    the DCM feedback, while both soles are loaded and the ZMP is ``settled`` inside the
     polygon); kept ``edge_margin`` inside the sole's edges, so that a sole rocking
     on an edge is laid flat again. Single support: the support sole's target CoP is its measured CoP
     kept ``edge_margin`` inside the sole's edges (the ankle yields only when the sole

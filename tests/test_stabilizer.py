@@ -227,27 +227,22 @@ def test_a_capture_point_far_from_a_resting_reference_starts_the_push_feedback(p
     soles turn to press their +y edges (ankle roll < 0: the +y edge down), pushing the
     ZMP beyond the capture point, and go on doing so the next ticks while the reference
     stands still; not with ``dcm_push`` off."""
-    def ankles(speed, ticks=3):
-        stabilizer = Stabilizer(StabilizerGains(), q0, PERIOD)
+    def ankles(speed, **gains):
+        """(ankle offsets, dcm_feedback mode) after 3 ticks with the CoM moving at ``speed`` m/s along +y."""
+        stabilizer = Stabilizer(StabilizerGains(**gains), q0, PERIOD)
         values = consistent_inputs(q0, reference)
         values["com_velocity"] = np.array([0.0, speed, 0.0])
         context = fixed_context(stabilizer, values)
-        tick(stabilizer, context, ticks)
-        modes.append(stabilizer.get_dcm_feedback_output_port().Eval(context)[0])
-        return StabilizerState.from_vector(stabilizer.get_stabilizer_state_output_port().Eval(context)).ankle
-    modes = []
-    slow, fast = ankles(0.08), ankles(0.20)
-    assert modes == [DCM_OFF, DCM_AFTER_PUSH]
+        tick(stabilizer, context, 3)
+        state = StabilizerState.from_vector(stabilizer.get_stabilizer_state_output_port().Eval(context))
+        return state.ankle, stabilizer.get_dcm_feedback_output_port().Eval(context)[0]
+    (slow, slow_mode), (fast, fast_mode) = ankles(0.08), ankles(0.20)
+    off, off_mode = ankles(0.20, dcm_push=False)
+    assert (slow_mode, fast_mode, off_mode) == (DCM_OFF, DCM_AFTER_PUSH, DCM_OFF)
     for s in SIDES:
         assert abs(slow[s][0]) < 1e-9
         assert fast[s][0] < -1e-4
-    off = Stabilizer(StabilizerGains(dcm_push=False), q0, PERIOD)
-    values = consistent_inputs(q0, reference)
-    values["com_velocity"] = np.array([0.0, 0.20, 0.0])
-    context = fixed_context(off, values)
-    tick(off, context, 3)
-    assert all(abs(a[0]) < 1e-9 for a in StabilizerState.from_vector(
-        off.get_stabilizer_state_output_port().Eval(context)).ankle.values())
+        assert abs(off[s][0]) < 1e-9
 
 
 def test_simulator_ticks_match_the_update(stabilizer, q0, reference):

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
-from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, clamp_into_sole,
-                                     cop_targets, dcm_push_active, dcm_zmp_target, limit_joints, limit_rate, modified_poses,
-                                     step, support_margin)
+from systems.stabilizer_laws import (REFERENCE_AT_REST, SIDES, StabilizerGains, StabilizerInputs, StabilizerState,
+                                     clamp_into_sole, cop_targets, dcm_push_active, dcm_zmp_target, limit_joints,
+                                     limit_rate, modified_poses, step, support_margin)
 
 DT = 0.005
 G = StabilizerGains()
@@ -262,9 +262,9 @@ def test_the_push_feedback_starts_beyond_its_threshold_and_stops_when_the_stance
     assert dcm_push_active(True, [0.0, 0.0005], p_ref, p_ref, True, dt, on)
     # until a foot is no support, or the reference moves faster than REFERENCE_AT_REST
     assert not dcm_push_active(True, [0.0, 0.06], p_ref, p_ref, False, dt, on)
-    moved = p_ref + [0.0, 1.1 * 0.05 * dt]
+    moved = p_ref + [0.0, 1.1 * REFERENCE_AT_REST * dt]
     assert not dcm_push_active(True, [0.0, 0.06], moved, p_ref, True, dt, on)
-    assert dcm_push_active(True, [0.0, 0.06], p_ref + [0.0, 0.9 * 0.05 * dt], p_ref, True, dt, on)
+    assert dcm_push_active(True, [0.0, 0.06], p_ref + [0.0, 0.9 * REFERENCE_AT_REST * dt], p_ref, True, dt, on)
 
 
 def test_double_support_cops_add_up_to_the_zmp_target_only_while_both_soles_are_flat():
