@@ -132,7 +132,15 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    sole, tipped onto its edge, slides and yaws toward it), then across, then ahead, its
    apex ``follow_step_height`` m up (the body, rolled 14-17 deg toward that foot, brings
    the ground closer: at 2 cm it touched down early and short from 27 N s). LS toward
-   the support foot: without it the limit is 22.5 N s, with it 28.1 N s.
+   the support foot: without it the limit is 22.5 N s, with it 28.1 N s. Its foot lands
+   under the capture point, the body rolled toward it and the crossed foot in the air,
+   so the landed phase's path ends not in the middle of the soles but at the point of the
+   line between their centres nearest the CoM's rest point, at least
+   ``follow_settle_fraction`` of that line from its ends (:func:`settle_point`): carried
+   to the middle, a path planned for two feet asked the one loaded sole for a ZMP beyond
+   its heel, the body rocked over to the crossed foot and back, on one foot for 1.2 s,
+   and the ZMP was back within 10 mm 2.5 s after a 27 N s push (now 0.55 s, 1.62 s;
+   every push swept from 22.75 to 28 N s 1.5-1.75 s, not 1.9-2.5 s).
 5. Re-anchor (``step_reanchor_time`` s after touchdown): the stabilizer publishes the
    commanded stance as a configuration of the reference model in W (``reanchor``: a
    count, q, its CoM); the RMC generator adopts it as its reference configuration and
@@ -156,6 +164,7 @@ import numpy as np
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
 from systems.leg_ik import rot_z
 from systems.rmc import GRAVITY
+from systems.scalar import clamp
 from systems.stabilizer_laws import SIDES, support_hull, support_margin
 from systems.zmp import convex_hull, distance_inside_polygon, nearest_edge, sole_centre, sole_polygon
 
@@ -192,15 +201,16 @@ class CaptureStepState:
     follow_land: np.ndarray = field(default_factory=lambda: np.zeros(3))   # its landing sole origin (m, W)
     follow_back: float = 0.0    # how far (m, <= 0) it first moves along the crossed sole's x axis
     reach: np.ndarray = field(default_factory=lambda: np.zeros(2))  # [left, right] how far each sole is lowered now (m, rule 4)
+    settle_fraction: float = 0.5  # where on the line between the sole centres the CoM settles (:func:`settle_point`)
 
-    SIZE = 42
+    SIZE = 43
 
     def to_vector(self) -> np.ndarray:
         return np.concatenate(((self.phase, self.side, self.t), self.p_start, self.p_land,
                                self.p_waist_land, self.tilt_land, self.com_rest, self.waist_offset,
                                self.p_stance, self.yaw_land, (self.reanchor_ticks, self.crouch, self.double, self.crossover), self.ground,
                                (self.settle_time, self.follow, self.follow_t), self.follow_start, self.follow_land,
-                               (self.follow_back,), self.reach))
+                               (self.follow_back,), self.reach, (self.settle_fraction,)))
 
     @staticmethod
     def from_vector(x: np.ndarray) -> "CaptureStepState":  # noqa: D102
@@ -213,7 +223,8 @@ class CaptureStepState:
                                 crossover=int(round(x[27])), ground=np.array(x[28:30], float),
                                 settle_time=float(x[30]), follow=int(round(x[31])), follow_t=float(x[32]),
                                 follow_start=np.array(x[33:36], float), follow_land=np.array(x[36:39], float),
-                                follow_back=float(x[39]), reach=np.array(x[40:42], float))
+                                follow_back=float(x[39]), reach=np.array(x[40:42], float),
+                                settle_fraction=float(x[42]))
 
     @property
     def swing_side(self) -> str:
@@ -744,10 +755,24 @@ def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_tim
 
 
 def _waist_path_ends(state: CaptureStepState, p_WS: dict, R_WS: dict):
-    """(rest, mid) (2, m, W): the waist above the CoM's rest point and above the middle of
-    the two soles, the two ends of its path after touchdown."""
+    """(rest, mid) (2, m, W): the waist above the CoM's rest point and above its settle
+    point (:func:`settle_point`; after most steps the middle of the two soles), the two
+    ends of its path after touchdown."""
     return (np.asarray(state.com_rest, float) + state.waist_offset,
-            soles_midpoint(p_WS, R_WS) + state.waist_offset)
+            settle_point(state.com_rest, p_WS, R_WS, state.settle_fraction) + state.waist_offset)
+
+
+def settle_point(com_rest: np.ndarray, p_WS: dict, R_WS: dict, fraction: float) -> np.ndarray:
+    """Where the CoM's path after touchdown ends (2, m, W): the point of the segment from
+    the left to the right sole centre nearest ``com_rest``, kept ``fraction`` of the
+    segment's length from either end; with ``fraction`` 0.5 (every step but a follow-up,
+    rule 4b) the middle of the two soles."""
+    if fraction >= 0.5:
+        return soles_midpoint(p_WS, R_WS)
+    c_l, c_r = (sole_centre(s, p_WS[s], R_WS[s]) for s in SIDES)
+    d = c_r - c_l
+    f = clamp((np.asarray(com_rest, float) - c_l) @ d / max(float(d @ d), 1e-12), fraction, 1.0 - fraction)
+    return c_l + f * d
 
 
 def crouch_for_reach(p_WS: dict, R_WS: dict, waist_height: float, *, reach: float = 0.95,
@@ -793,14 +818,16 @@ def off_segment(p: np.ndarray, p_WS: dict, R_WS: dict) -> np.ndarray:
     return d - float(d @ u) * u
 
 
-def settle_duration(com_rest: np.ndarray, p_WS: dict, R_WS: dict, nominal: float, distance: float) -> float:
+def settle_duration(com_rest: np.ndarray, p_WS: dict, R_WS: dict, nominal: float, distance: float,
+                    fraction: float = 0.5) -> float:
     """How long (s) the waist's path from above the CoM's rest point ``com_rest`` to above
-    the middle of the soles takes (:func:`landed_correction`): ``nominal`` s for a path of
+    its settle point (:func:`settle_point` with ``fraction``; the middle of the soles)
+    takes (:func:`landed_correction`): ``nominal`` s for a path of
     ``distance`` m, scaled by sqrt(D / distance) for a path of D m, the factor kept within
     ``SETTLE_SCALE``. The quintic's peak acceleration, 5.77 D / T^2, is then the same for
     every step: a short path (a crossover's narrow stance) is not dragged out, a long one
     (a long step) does not rock the ZMP off its planned path."""
-    d = float(np.hypot(*(np.asarray(com_rest, float) - soles_midpoint(p_WS, R_WS))))
+    d = float(np.hypot(*(np.asarray(com_rest, float) - settle_point(com_rest, p_WS, R_WS, fraction))))
     return nominal * min(max(math.sqrt(d / distance), SETTLE_SCALE[0]), SETTLE_SCALE[1])
 
 

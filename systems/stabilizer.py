@@ -332,9 +332,11 @@ class Stabilizer(LeafSystem):
         step_state.tilt_land = capture_step.rotation_vector(R_B @ R_meas.T)
         xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_land[2])
         step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS, self._gains.step_rest_margin)
-        step_state.settle_time = capture_step.settle_duration(step_state.com_rest, inputs.p_WS, inputs.R_WS,
-                                                              self._gains.step_settle_time,
-                                                              self._gains.step_settle_distance)
+        # after a follow-up step the CoM settles near the foot it stands on (rule 4b)
+        step_state.settle_fraction = self._gains.follow_settle_fraction if step_state.follow == 2 else 0.5
+        step_state.settle_time = capture_step.settle_duration(
+            step_state.com_rest, inputs.p_WS, inputs.R_WS, self._gains.step_settle_time,
+            self._gains.step_settle_distance, step_state.settle_fraction)
         step_state.waist_offset = u["p_waist"][:2] - u["com"][:2]
         step_state.crouch = capture_step.crouch_for_reach(
             inputs.p_WS, inputs.R_WS, float(u["p_waist"][2]) - min(p[2] for p in inputs.p_WS.values()))

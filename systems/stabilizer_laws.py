@@ -213,6 +213,9 @@ class StabilizerGains:
     dcm_push: bool = True          # ... and after a push ridden out in double support (no step)
     dcm_push_on: float = 0.04      # [m] ... from when the capture point is this far from the reference ZMP
                                    # (Experiment 2's weight shifts: up to 3.6 cm)
+    follow_settle_fraction: float = 0.1   # [-] after a follow-up step the CoM settles at the point of the
+                                          # line between the sole centres nearest its rest point, at least
+                                          # this fraction of the line from either end (0.5: the middle)
     follow_step_height: float = 0.06  # [m] the follow-up swing's apex (at step_height, 2 cm, it
                                       # touched down early and short from 27 N s; LS +y limit 26.5)
     step_press: float = 0.005      # [m] the swing ends this far below the stance sole
@@ -256,6 +259,9 @@ class StabilizerGains:
         if self.step_steer_window >= self.step_reanchor_time:
             raise ValueError(f"stabilizer.step_steer_window: {self.step_steer_window!r} is not allowed; "
                              f"must be less than stabilizer.step_reanchor_time ({self.step_reanchor_time!r} s)")
+        if self.follow_settle_fraction > 0.5:
+            raise ValueError(f"stabilizer.follow_settle_fraction: {self.follow_settle_fraction!r} is not allowed; "
+                             "must be in (0, 0.5] (0.5: the middle of the two soles)")
 
 
 @dataclass

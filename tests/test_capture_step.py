@@ -297,7 +297,8 @@ def test_state_vector_round_trip():
                          p_stance=np.arange(16.0, 19.0), yaw_land=np.arange(19.0, 21.0), reanchor_ticks=1,
                          crouch=0.03, double=1, crossover=1, ground=np.array([0.001, -0.002]),
                          settle_time=0.6, follow=2, follow_t=0.2, follow_start=np.arange(21.0, 24.0),
-                         follow_land=np.arange(24.0, 27.0), follow_back=-0.01, reach=np.array([0.004, 0.0]))
+                         follow_land=np.arange(24.0, 27.0), follow_back=-0.01, reach=np.array([0.004, 0.0]),
+                         settle_fraction=0.1)
     v = s.to_vector()
     assert v.shape == (CaptureStepState.SIZE,)
     np.testing.assert_allclose(CaptureStepState.from_vector(v).to_vector(), v)
@@ -346,6 +347,38 @@ def test_landed_acceleration_is_the_second_derivative_of_the_waist_path():
     c0 = state.p_waist_land[:2] - state.waist_offset
     np.testing.assert_allclose(c0 - cs.landed_acceleration(state, rest, settle, p_WS, R_WS) / omega2,
                                state.com_rest, atol=1e-9)
+
+
+def test_the_settle_point_is_the_middle_or_the_nearest_point_of_the_line_between_the_soles():
+    """fraction 0.5 (every step but a follow-up): the soles' midpoint wherever the CoM
+    rests; smaller, the point of the segment between the sole centres nearest the rest
+    point, kept that fraction of the segment from either end."""
+    p_WS, R_WS = soles(left=(-0.1, 0.2), right=(0.1, -0.1))
+    c_l, c_r = centre("left", p_WS), centre("right", p_WS)
+    d = c_r - c_l
+    across = np.array([-d[1], d[0]]) / np.linalg.norm(d)
+    for rest in (c_l, c_l + 0.05 * across, c_r + 0.3 * d):
+        np.testing.assert_allclose(cs.settle_point(rest, p_WS, R_WS, 0.5), 0.5 * (c_l + c_r), atol=1e-12)
+    # beside the left sole centre, off the line: its foot on the line (30 % along)
+    np.testing.assert_allclose(cs.settle_point(c_l + 0.3 * d + 0.04 * across, p_WS, R_WS, 0.1), c_l + 0.3 * d,
+                               atol=1e-12)
+    # at (or beyond) an end: kept 10 % of the segment from it
+    np.testing.assert_allclose(cs.settle_point(c_l + 0.02 * across, p_WS, R_WS, 0.1), c_l + 0.1 * d, atol=1e-12)
+    np.testing.assert_allclose(cs.settle_point(c_r + 0.5 * d, p_WS, R_WS, 0.1), c_l + 0.9 * d, atol=1e-12)
+
+
+def test_the_path_after_a_follow_up_ends_at_its_settle_point_and_takes_as_long_as_its_length():
+    p_WS, R_WS = soles(left=(0.35, 0.08))
+    c_l, c_r = centre("left", p_WS), centre("right", p_WS)
+    rest = c_l + np.array([-0.02, 0.01])
+    state = CaptureStepState(phase=LANDED, p_waist_land=np.array([*rest, 0.7]), tilt_land=np.zeros(3),
+                             com_rest=rest, settle_fraction=0.1, t=5.0)
+    end = cs.to_world(landed_correction(state, np.zeros(3), 0.3, 0.28, 1.0, p_WS, R_WS), np.zeros(3))[:2]
+    np.testing.assert_allclose(end, cs.settle_point(rest, p_WS, R_WS, 0.1), atol=1e-9)
+    assert np.linalg.norm(end - c_l) < 0.25 * np.linalg.norm(c_r - c_l)
+    near = cs.settle_duration(rest, p_WS, R_WS, 1.0, 0.2, 0.1)
+    assert near == pytest.approx(1.0 * max(math.sqrt(np.linalg.norm(end - rest) / 0.2), cs.SETTLE_SCALE[0]))
+    assert near < cs.settle_duration(rest, p_WS, R_WS, 1.0, 0.2)
 
 
 def test_the_settle_takes_longer_for_a_longer_path_at_the_same_peak_acceleration():

@@ -14,8 +14,9 @@ from diagrams.scenario import Disturbance, load_scenario, validate_scenario
 from systems.capture_step import LANDED, SETTLE_SCALE, CaptureStepState
 from systems.humanoid_model import SOLE_X, joint_position_limits
 from systems.joystick import OperatorEntry
+from systems.leg_ik import rot_z
 from systems.stabilizer_laws import StabilizerGains
-from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_world
+from systems.zmp import convex_hull, distance_inside_polygon, sole_centre, sole_polygon_in_world
 
 
 def test_push_scenario_builds_one_waist_push_and_clears_the_operator():
@@ -692,6 +693,43 @@ def test_after_a_follow_up_step_the_dcm_feedback_stops_the_rocking_within_1_5_s(
     assert zmp_recovery_time(with_feedback, 1.6) < RECOVERY_TARGET < zmp_recovery_time(without, 1.6)
 
 
+def _one_foot_after_the_follow_up(result):
+    """Seconds, after the follow-up step's touchdown, during which one foot carries the robot alone."""
+    log = result.log
+    t, step = log["t"], log["capture_step_state"]
+    after = t > t[int(np.argmax(step[:, 31] == 2))]
+    one = (log["fz_l"] < 20.0) | (log["fz_r"] < 20.0)
+    return float(np.sum(after & one) * (t[1] - t[0]))
+
+
+def test_after_a_follow_up_step_the_com_settles_near_the_foot_it_stands_on():
+    """27 N s toward the support foot in LS: the follow-up foot lands under the capture
+    point, the body rolled 17 deg toward it and the crossed foot in the air. Carrying the
+    CoM from there to the middle of the two soles (0.5), a plan made for two feet, asks
+    the one loaded sole for a ZMP beyond its heel: the body rocks over to the crossed foot
+    and back, on one foot for 1.2 s, and the ZMP is back within 10 mm only after 2.5 s.
+    Settling at the point of the line between the sole centres nearest the rest point
+    (``follow_settle_fraction`` 0.1 of it from the end), 0.55 s and 1.62 s."""
+    results = {}
+    for fraction in (0.1, 0.5):
+        scenario = push_scenario("experiment1", "lateral", 27.0, stabilizer=True)
+        scenario.stabilizer.follow_settle_fraction = fraction
+        results[fraction] = result = simulate(MakeHumanoidDiagram(scenario))
+        assert not result.fell, result.fall_reason
+        assert np.any(result.log["capture_step_state"][:, 31] == 2), "a follow-up step"
+    near, middle = results[0.1], results[0.5]
+    assert _one_foot_after_the_follow_up(near) < 0.7 < 0.9 < _one_foot_after_the_follow_up(middle)
+    assert zmp_recovery_time(near, 1.6) < 1.75 and zmp_recovery_time(middle, 1.6) > 2.2
+    # the CoM at rest on the line between the sole centres, the follow-up (left) foot's end
+    log = near.log
+    p_WS = {"left": log["p_l_sole"][-1], "right": log["p_r_sole"][-1]}
+    R_WS = {s: rot_z(log[f"rpy_{s[0]}_sole"][-1, 2]) for s in ("left", "right")}
+    c_l, c_r = (sole_centre(s, p_WS[s], R_WS[s]) for s in ("left", "right"))
+    along = (log["com"][-1, :2] - c_l) @ (c_r - c_l) / ((c_r - c_l) @ (c_r - c_l))
+    assert 0.05 < along < 0.3, along
+    assert min(log["fz_l"][-1], log["fz_r"][-1]) > 100.0
+
+
 @pytest.mark.parametrize("impulse", [23.0, 26.0, 28.0])
 def test_a_follow_up_step_uncrosses_the_legs_and_catches_a_push_toward_the_support_foot(impulse):
     """23, 26 and 28 N s toward the support foot in LS (1.29, 1.46 and 1.57 x the
@@ -770,15 +808,20 @@ def _leg_command_reversals(result):
 
 
 def test_a_lifted_sole_reaching_down_onto_its_edge_does_not_chatter():
-    """26 N s toward the support foot in LS: after the follow-up step the body rocks and
-    lifts the left foot 6-8 mm; reaching down, it touches on its edge with its origin
-    still 6 mm up. Switched off at once when that sole passed ``contact_force``, the
-    lowering (4 mm) came and went every other tick and the knee's command reversed at
-    its 6 rad/s limit 38 times in 0.3 s; followed with ``step_reach_time`` (20 ms), once."""
-    smooth = simulate(MakeHumanoidDiagram(push_scenario("experiment1", "lateral", 26.0, stabilizer=True)))
-    scenario = push_scenario("experiment1", "lateral", 26.0, stabilizer=True)
-    scenario.stabilizer.step_reach_time = 1e-6   # at once
-    switched = simulate(MakeHumanoidDiagram(scenario))
+    """26 N s toward the support foot in LS, the CoM carried to the middle of the soles
+    after the follow-up step (``follow_settle_fraction`` 0.5; by default it settles near
+    the follow-up foot and the body no longer rocks here): the body rocks and lifts the
+    left foot 6-8 mm; reaching down, it touches on its edge with its origin still 6 mm
+    up. Switched off at once when that sole passed ``contact_force``, the lowering (4 mm)
+    came and went every other tick and the knee's command reversed at its 6 rad/s limit
+    38 times in 0.3 s; followed with ``step_reach_time`` (20 ms), once."""
+    def run(reach_time):
+        scenario = push_scenario("experiment1", "lateral", 26.0, stabilizer=True)
+        scenario.stabilizer.follow_settle_fraction = 0.5
+        scenario.stabilizer.step_reach_time = reach_time
+        return simulate(MakeHumanoidDiagram(scenario))
+
+    smooth, switched = run(StabilizerGains().step_reach_time), run(1e-6)   # 1 us: at once
     for result in (smooth, switched):
         assert not result.fell, result.fall_reason
     assert _leg_command_reversals(smooth) <= 2
