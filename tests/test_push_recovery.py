@@ -681,7 +681,8 @@ def test_after_a_follow_up_step_the_dcm_feedback_stops_the_rocking_within_1_5_s(
     rocks from foot to foot, each sole rolling on its edge in turn. Once the step's
     planned path is at rest, the soles' CoPs add up to the ZMP that drives the measured
     capture point onto the reference (law 4's DCM feedback): the ZMP is back within
-    10 mm 1.46 s after the push; without it, with only law 2's slow ZMP control, 1.94 s."""
+    10 mm 1.27 s after the push (1.45 s with the CoM settled in the middle of the soles,
+    ``follow_settle_fraction`` 0.5); without it, with only law 2's slow ZMP control, 1.96 s."""
     scenario = push_scenario("experiment1", "lateral", 22.5, stabilizer=True)
     with_feedback = simulate(MakeHumanoidDiagram(scenario))
     without = simulate(MakeHumanoidDiagram(_no_dcm_feedback(push_scenario("experiment1", "lateral", 22.5,
