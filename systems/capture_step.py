@@ -742,7 +742,8 @@ def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_tim
       over); this loads the other foot too
 
     ("above": plus ``state.waist_offset``, the waist's offset from the CoM). On the same
-    quintic the waist comes down by ``state.crouch`` (:func:`crouch_for_reach`).
+    quintic the waist comes down by ``state.crouch`` (:func:`crouch_for_reach`, bounded by
+    :func:`crouch_within_ankle_range` so that no ankle stands at its pitch limit).
     """
     fast = math.exp(-state.t / rest_time)
     settle = 1.0 - _quintic(min(state.t / settle_time, 1.0))
@@ -793,6 +794,25 @@ def crouch_for_reach(p_WS: dict, R_WS: dict, waist_height: float, *, reach: floa
             return max_crouch
         need = max(need, h - math.sqrt(longest ** 2 - d ** 2))
     return min(max(need, 0.0), max_crouch)
+
+
+def crouch_within_ankle_range(crouch: float, p_waist: np.ndarray, R_WB: np.ndarray, p_WS: dict, R_WS: dict,
+                              ankle_pitch_range: dict, margin: float, *, resolution: float = 0.0025) -> float:
+    """``crouch`` (m), made smaller (in ``resolution`` m steps, down to 0) until, with the
+    waist at ``p_waist`` lowered by it (``R_WB`` its orientation; m, W), each leg reaching
+    its sole (``p_WS``, ``R_WS``) keeps its ankle pitch ``margin`` rad inside that leg's
+    ``ankle_pitch_range`` (side -> (lower, upper), rad): a long split stance lowered for
+    reach (:func:`crouch_for_reach`) bends the rear ankle to its dorsiflexion limit, and
+    an ankle held at its limit has no torque left for the stabilizer's laws."""
+    from systems.leg_ik import leg_ik
+    c = float(crouch)
+    while c > 0.0:
+        p_B = np.asarray(p_waist, float) - np.array([0.0, 0.0, c])
+        pitches = {s: leg_ik(s, p_B, R_WB, p_WS[s], R_WS[s])[4] for s in SIDES}
+        if all(ankle_pitch_range[s][0] + margin <= pitches[s] <= ankle_pitch_range[s][1] - margin for s in SIDES):
+            return c
+        c = max(c - resolution, 0.0)
+    return 0.0
 
 
 def landed_acceleration(state: CaptureStepState, rest_time: float, settle_time: float,

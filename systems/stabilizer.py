@@ -1,6 +1,8 @@
 """Stabilizer: the reflex controller between the motion generator and the PD actuators."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
@@ -119,6 +121,7 @@ class Stabilizer(LeafSystem):
         self._max_joint_rate = gains.joint_speed_fraction * joint_velocity_limits(self._plant)
         self._q_lower, self._q_upper = joint_position_limits(self._plant)
         #: each hip roll's range (rad), HIP_ROLL_MARGIN inside its limits
+        self._ankle_pitch_range = {s: (self._q_lower[LEG_SLICES[s]][4], self._q_upper[LEG_SLICES[s]][4]) for s in SIDES}
         self._hip_roll_range = {s: (self._q_lower[LEG_SLICES[s]][1] + HIP_ROLL_MARGIN,
                                     self._q_upper[LEG_SLICES[s]][1] - HIP_ROLL_MARGIN) for s in SIDES}
 
@@ -340,6 +343,14 @@ class Stabilizer(LeafSystem):
         step_state.waist_offset = u["p_waist"][:2] - u["com"][:2]
         step_state.crouch = capture_step.crouch_for_reach(
             inputs.p_WS, inputs.R_WS, float(u["p_waist"][2]) - min(p[2] for p in inputs.p_WS.values()))
+        # ... but not so far that an ankle, with the waist upright at the end of its path,
+        # stands at its pitch limit (the rear ankle of a long split stance)
+        p_waist = np.r_[capture_step.settle_point(step_state.com_rest, inputs.p_WS, inputs.R_WS,
+                                                  step_state.settle_fraction) + step_state.waist_offset,
+                        u["p_waist"][2]]
+        step_state.crouch = capture_step.crouch_within_ankle_range(
+            step_state.crouch, p_waist, rot_z(math.atan2(R_B[1, 0], R_B[0, 0])), inputs.p_WS, inputs.R_WS,
+            self._ankle_pitch_range, self._gains.step_ankle_margin)
 
     def _follow_loaded_soles(self, step_state: CaptureStepState, u: dict) -> None:
         """A loaded sole's recorded pose follows the measured one (time constant

@@ -237,6 +237,12 @@ class StabilizerGains:
                                    # steered onto the line through the sole centres (< step_reanchor_time)
     step_steer_time: float = 0.4   # [s] ... with this time constant (at 0.28 s over the last 1 s the
                                    # steering's start rocks the ZMP by 2 cm across the feet)
+    step_ankle_margin: float = 0.1 # [rad] after touchdown the waist comes down for reach
+                                   # (capture_step.crouch_for_reach), only so far that each ankle, the
+                                   # waist upright above the path's end, keeps this far from its pitch
+                                   # limits (lowered 12 cm after a 40 cm step on the 3 deg slope, the
+                                   # rear ankle stood at its -1.2 rad limit and the ankles' regulation
+                                   # was lost: 70-78 N s back in 1.7-1.8 s, now 1.3-1.45 s)
     step_reach: float = 0.97       # [-] the swing ankle is kept within this fraction of thigh + shank
                                    # from the measured hip (a stretched knee's speed diverges)
     step_crouch: float = 0.06      # [m] the waist comes down this far during the swing (quintic), so

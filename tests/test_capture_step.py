@@ -402,6 +402,31 @@ def test_the_settle_takes_longer_for_a_longer_path_at_the_same_peak_acceleration
         nominal * cs.SETTLE_SCALE[1])
 
 
+def test_the_crouch_keeps_each_ankle_inside_its_pitch_range():
+    """A 40 cm split stance lowered 12 cm for reach (``crouch_for_reach``'s most): with the
+    waist upright above the middle, the rear (right) ankle would bend to -1.23 rad, past its
+    -1.2 rad limit; the crouch is reduced, in 2.5 mm steps, until both ankles keep the
+    margin (0.1 rad) inside their ranges, and not further. A crouch that fits is kept."""
+    from systems.leg_ik import leg_ik
+    p_WS, R_WS = soles(left=(0.40, 0.09), right=(0.0, -0.09))
+    mid = cs.soles_midpoint(p_WS, R_WS)
+    waist = np.array([*mid, 0.686])
+    limits = {s: (-1.2, 0.7) for s in ("left", "right")}
+    assert cs.crouch_for_reach(p_WS, R_WS, 0.686) == 0.12
+
+    def rear_ankle(crouch):
+        return leg_ik("right", waist - [0.0, 0.0, crouch], np.eye(3), p_WS["right"], R_WS["right"])[4]
+
+    assert rear_ankle(0.12) < -1.2
+    crouch = cs.crouch_within_ankle_range(0.12, waist, np.eye(3), p_WS, R_WS, limits, 0.1)
+    assert 0.03 < crouch < 0.12
+    assert rear_ankle(crouch) >= -1.1 > rear_ankle(crouch + 0.0025)
+    assert cs.crouch_within_ankle_range(0.02, waist, np.eye(3), p_WS, R_WS, limits, 0.1) == 0.02
+    # no crouch keeps the margin: none at all
+    assert cs.crouch_within_ankle_range(0.12, waist, np.eye(3), p_WS, R_WS, {s: (-0.5, 0.7) for s in limits},
+                                        0.1) == 0.0
+
+
 def test_crouch_gives_either_leg_its_reach_with_the_waist_over_the_other_sole():
     from models.make_humanoid import ANKLE_HEIGHT, HIP_Y, HIP_Z, SHANK, THIGH
     waist = 0.7275

@@ -295,6 +295,40 @@ def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset
     assert zmp_recovery_time(run(0.04, True), 4.1) < RECOVERY_TARGET
 
 
+def test_on_the_slope_a_long_step_is_not_lowered_onto_its_rear_ankles_limit(monkeypatch):
+    """74 N s forward on the 3 deg lateral slope, pushed at t = 4 s: a 40 cm step, after
+    which the waist comes down for reach (``crouch_for_reach``: 12 cm, its most). Lowered
+    that far, the rear ankle stands at its -1.2 rad dorsiflexion limit from 1 s after
+    the push on, its command clamped there, and what the laws ask of that sole is lost:
+    the ZMP stays 10-14 mm behind its reference, back only after 1.68 s. The crouch kept
+    so that each ankle stays ``step_ankle_margin`` (0.1 rad) inside its range: back in
+    1.37 s, and the rear ankle never reaches its limit."""
+    from systems import capture_step
+    from systems.humanoid_model import JOINT_NAMES
+
+    def run():
+        scenario = push_scenario(sloped("standing", 3.0), "forward", 74.0, stabilizer=True, push_start=4.0)
+        station = MakeHumanoidDiagram(scenario)
+        result = simulate(station)
+        assert not result.fell, result.fall_reason
+        step = result.log["capture_step_state"]
+        landed = step[:, 0] == LANDED
+        assert np.any(landed) and np.max(step[:, 25]) > 0.0, "a capture step, the waist lowered"
+        rear = "lr"[1 - int(step[np.argmax(landed), 1])]
+        lower, _ = joint_position_limits(station.plant)
+        k = JOINT_NAMES.index(f"{rear}_ankle_pitch")
+        at_limit = np.sum(landed & (result.log["q_cmd"][:, k] < lower[k] + 1e-6)) * 0.005
+        return result, at_limit, float(np.max(step[:, 25]))
+
+    kept, at_limit, crouch = run()
+    assert at_limit == 0.0 and crouch < 0.1
+    assert zmp_recovery_time(kept, 4.1) < RECOVERY_TARGET
+    monkeypatch.setattr(capture_step, "crouch_within_ankle_range", lambda crouch, *args, **kwargs: crouch)
+    lowered, at_limit, crouch = run()
+    assert at_limit > 0.5 and crouch == pytest.approx(0.12)
+    assert zmp_recovery_time(lowered, 4.1) > 1.6
+
+
 def first_swing_and_recovery(base, direction, impulse, **gains):
     """(time of the first swing tick or None, ZMP recovery time, fell) of one stabilized push."""
     scenario = push_scenario(base, direction, impulse, stabilizer=True)

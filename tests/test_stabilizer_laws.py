@@ -645,7 +645,7 @@ _NUMERIC = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (fl
 
 
 def test_every_numeric_gain_is_checked():
-    assert len(_NUMERIC) == 58
+    assert len(_NUMERIC) == 59
 
 
 def test_gains_validate_rejects_a_follow_settle_fraction_beyond_the_middle():
