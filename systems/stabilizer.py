@@ -121,9 +121,10 @@ class Stabilizer(LeafSystem):
         self._max_joint_rate = gains.joint_speed_fraction * joint_velocity_limits(self._plant)
         self._q_lower, self._q_upper = joint_position_limits(self._plant)
         #: each hip roll's range (rad), HIP_ROLL_MARGIN inside its limits
-        self._ankle_pitch_range = {s: (self._q_lower[LEG_SLICES[s]][4], self._q_upper[LEG_SLICES[s]][4]) for s in SIDES}
         self._hip_roll_range = {s: (self._q_lower[LEG_SLICES[s]][1] + HIP_ROLL_MARGIN,
                                     self._q_upper[LEG_SLICES[s]][1] - HIP_ROLL_MARGIN) for s in SIDES}
+        #: each ankle pitch's limits (rad)
+        self._ankle_pitch_range = {s: (self._q_lower[LEG_SLICES[s]][4], self._q_upper[LEG_SLICES[s]][4]) for s in SIDES}
 
         n = NUM_JOINTS
         self._ports = {}
