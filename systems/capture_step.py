@@ -101,7 +101,14 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    the waist above the CoM's rest point, the capture point at touchdown kept
    ``step_rest_margin`` inside the new polygon (``step_rest_time``, about 1 / omega:
    the linear inverted pendulum stops at its capture point with its ZMP held on it),
-   and from there above the middle of the two soles (a quintic blend that ends at rest
+   and from there above its settle point, the point of the line between the two sole
+   centres nearest the rest point, at least ``step_settle_fraction`` (0.4) of that line
+   from either end (a crossover's narrow stance: the middle, 0.5; at 0.4 LS 19 N s came
+   back 0.2 s later, and the hand-over designated the other foot) (:func:`settle_point`;
+   until stop 16 the middle, 0.5: the 90 %
+   pushes' recoveries were 0.1-0.2 s slower, and most 100 % pushes still rocked at the
+   end of a 3 s run; at 0.2, on one foot near a long step's front foot, the ZMP came back
+   later and one push fell) (a quintic blend that ends at rest
    ``step_settle_time`` s after touchdown for a path of ``step_settle_distance`` m,
    scaled by the square root of the path's length, :func:`settle_duration`; with a
    fixed 1 s a crossover's 7 cm path took as long as a long step's 30 cm, and the ZMP,
@@ -134,9 +141,8 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    the ground closer: at 2 cm it touched down early and short from 27 N s). LS toward
    the support foot: without it the limit is 22.5 N s, with it 28.1 N s. Its foot lands
    under the capture point, the body rolled toward it and the crossed foot in the air,
-   so the landed phase's path ends not in the middle of the soles but at the point of the
-   line between their centres nearest the CoM's rest point, at least
-   ``follow_settle_fraction`` of that line from its ends (:func:`settle_point`): carried
+   so the landed phase's settle point is kept only ``follow_settle_fraction`` (0.1) of the
+   line between the sole centres from its ends (:func:`settle_point`): carried
    to the middle, a path planned for two feet asked the one loaded sole for a ZMP beyond
    its heel, the body rocked over to the crossed foot and back, on one foot for 1.2 s,
    and the ZMP was back within 10 mm 2.5 s after a 27 N s push (now 0.55 s, 1.62 s;
@@ -737,7 +743,8 @@ def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_tim
     * to above the CoM's rest point ``state.com_rest`` with ``rest_time`` (about 1 /
       omega: the path of a linear inverted pendulum to its capture point with the ZMP
       held there), and from there
-    * to above the middle of the two soles (``p_WS``, ``R_WS``) on a quintic blend that
+    * to above its settle point (:func:`settle_point` of ``state.settle_fraction`` with the
+      soles ``p_WS``, ``R_WS``) on a quintic blend that
       ends, at rest, ``settle_time`` s after touchdown (before the stance is handed
       over); this loads the other foot too
 
@@ -757,7 +764,7 @@ def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_tim
 
 def _waist_path_ends(state: CaptureStepState, p_WS: dict, R_WS: dict):
     """(rest, mid) (2, m, W): the waist above the CoM's rest point and above its settle
-    point (:func:`settle_point`; after most steps the middle of the two soles), the two
+    point (:func:`settle_point`), the two
     ends of its path after touchdown."""
     return (np.asarray(state.com_rest, float) + state.waist_offset,
             settle_point(state.com_rest, p_WS, R_WS, state.settle_fraction) + state.waist_offset)
@@ -766,8 +773,9 @@ def _waist_path_ends(state: CaptureStepState, p_WS: dict, R_WS: dict):
 def settle_point(com_rest: np.ndarray, p_WS: dict, R_WS: dict, fraction: float) -> np.ndarray:
     """Where the CoM's path after touchdown ends (2, m, W): the point of the segment from
     the left to the right sole centre nearest ``com_rest``, kept ``fraction`` of the
-    segment's length from either end; with ``fraction`` 0.5 (every step but a follow-up,
-    rule 4b) the middle of the two soles."""
+    segment's length from either end (``step_settle_fraction``; after a crossover 0.5,
+    after its follow-up step, rule 4b, ``follow_settle_fraction``); with ``fraction`` 0.5
+    the middle of the two soles."""
     if fraction >= 0.5:
         return soles_midpoint(p_WS, R_WS)
     c_l, c_r = (sole_centre(s, p_WS[s], R_WS[s]) for s in SIDES)
@@ -841,7 +849,7 @@ def off_segment(p: np.ndarray, p_WS: dict, R_WS: dict) -> np.ndarray:
 def settle_duration(com_rest: np.ndarray, p_WS: dict, R_WS: dict, nominal: float, distance: float,
                     fraction: float = 0.5) -> float:
     """How long (s) the waist's path from above the CoM's rest point ``com_rest`` to above
-    its settle point (:func:`settle_point` with ``fraction``; the middle of the soles)
+    its settle point (:func:`settle_point` with ``fraction``; 0.5: the middle of the soles)
     takes (:func:`landed_correction`): ``nominal`` s for a path of
     ``distance`` m, scaled by sqrt(D / distance) for a path of D m, the factor kept within
     ``SETTLE_SCALE``. The quintic's peak acceleration, 5.77 D / T^2, is then the same for

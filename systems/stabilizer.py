@@ -337,7 +337,8 @@ class Stabilizer(LeafSystem):
         xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_land[2])
         step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS, self._gains.step_rest_margin)
         # after a follow-up step the CoM settles near the foot it stands on (rule 4b)
-        step_state.settle_fraction = self._gains.follow_settle_fraction if step_state.follow == 2 else 0.5
+        step_state.settle_fraction = (self._gains.follow_settle_fraction if step_state.follow == 2
+                                      else 0.5 if step_state.crossover else self._gains.step_settle_fraction)
         step_state.settle_time = capture_step.settle_duration(
             step_state.com_rest, inputs.p_WS, inputs.R_WS, self._gains.step_settle_time,
             self._gains.step_settle_distance, step_state.settle_fraction)

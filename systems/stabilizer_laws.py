@@ -222,7 +222,12 @@ class StabilizerGains:
     step_upright_time: float = 0.3 # [s] after touchdown the body's tilt is righted with this time constant
     step_rest_time: float = 0.28   # [s] ... and the waist carried to its rest point (about 1 / omega)
     step_rest_margin: float = 0.03 # [m] the CoM's rest point after a step: the capture point this far inside
-    step_settle_time: float = 1.0  # [s] ... from there to the middle of the two soles, at rest after this
+    step_settle_time: float = 1.0  # [s] ... from there to its settle point (next), at rest after this
+    step_settle_fraction: float = 0.4  # [-] ... the point of the line between the sole centres nearest the
+                                       # CoM's rest point, at least this fraction of the line from either end
+                                       # (after a crossover 0.5; after its follow-up follow_settle_fraction)
+                                       # (0.5: the middle; at 0.4 the 90 % pushes come back 0.1-0.2 s sooner and,
+                                       # at stop 15's maxima, every 100 % push but LS forward's within the run)
     step_settle_distance: float = 0.2  # [m] ... for a path this long; a path of D m takes
                                        # step_settle_time sqrt(D / step_settle_distance) (x 0.5-1.5;
                                        # capture_step.settle_duration; at 0.17 and 0.23 m slower recoveries)
@@ -265,9 +270,10 @@ class StabilizerGains:
         if self.step_steer_window >= self.step_reanchor_time:
             raise ValueError(f"stabilizer.step_steer_window: {self.step_steer_window!r} is not allowed; "
                              f"must be less than stabilizer.step_reanchor_time ({self.step_reanchor_time!r} s)")
-        if self.follow_settle_fraction > 0.5:
-            raise ValueError(f"stabilizer.follow_settle_fraction: {self.follow_settle_fraction!r} is not allowed; "
-                             "must be in (0, 0.5] (0.5: the middle of the two soles)")
+        for name in ("step_settle_fraction", "follow_settle_fraction"):
+            if getattr(self, name) > 0.5:
+                raise ValueError(f"stabilizer.{name}: {getattr(self, name)!r} is not allowed; "
+                                 "must be in (0, 0.5] (0.5: the middle of the two soles)")
 
 
 @dataclass

@@ -300,9 +300,11 @@ def test_on_the_slope_a_long_step_is_not_lowered_onto_its_rear_ankles_limit(monk
     which the waist comes down for reach (``crouch_for_reach``: 12 cm, its most). Lowered
     that far, the rear ankle stands at its -1.2 rad dorsiflexion limit from 1 s after
     the push on, its command clamped there, and what the laws ask of that sole is lost:
-    the ZMP stays 10-14 mm behind its reference, back only after 1.68 s. The crouch kept
-    so that each ankle stays ``step_ankle_margin`` (0.1 rad) inside its range: back in
-    1.37 s, and the rear ankle never reaches its limit."""
+    the robot sinks and falls 2.5 s after the push (with the CoM settled in the middle,
+    ``step_settle_fraction`` 0.5, it stood, the ZMP 10-14 mm behind its reference and
+    back only after 1.68 s). The crouch kept so that each ankle stays
+    ``step_ankle_margin`` (0.1 rad) inside its range: 7.5 cm, back in 1.15 s, and the
+    rear ankle never reaches its limit."""
     from systems import capture_step
     from systems.humanoid_model import JOINT_NAMES
 
@@ -310,7 +312,6 @@ def test_on_the_slope_a_long_step_is_not_lowered_onto_its_rear_ankles_limit(monk
         scenario = push_scenario(sloped("standing", 3.0), "forward", 74.0, stabilizer=True, push_start=4.0)
         station = MakeHumanoidDiagram(scenario)
         result = simulate(station)
-        assert not result.fell, result.fall_reason
         step = result.log["capture_step_state"]
         landed = step[:, 0] == LANDED
         assert np.any(landed) and np.max(step[:, 25]) > 0.0, "a capture step, the waist lowered"
@@ -321,12 +322,13 @@ def test_on_the_slope_a_long_step_is_not_lowered_onto_its_rear_ankles_limit(monk
         return result, at_limit, float(np.max(step[:, 25]))
 
     kept, at_limit, crouch = run()
+    assert not kept.fell, kept.fall_reason
     assert at_limit == 0.0 and crouch < 0.1
     assert zmp_recovery_time(kept, 4.1) < RECOVERY_TARGET
     monkeypatch.setattr(capture_step, "crouch_within_ankle_range", lambda crouch, *args, **kwargs: crouch)
     lowered, at_limit, crouch = run()
     assert at_limit > 0.5 and crouch == pytest.approx(0.12)
-    assert zmp_recovery_time(lowered, 4.1) > 1.6
+    assert zmp_recovery_time(lowered, 4.1) > 1.6   # inf if it fell
 
 
 def first_swing_and_recovery(base, direction, impulse, **gains):
@@ -490,27 +492,29 @@ def test_after_the_hand_over_the_reflex_is_armed_again():
 
 
 def test_after_the_hand_over_the_operator_drives_the_robot_from_its_new_stance():
-    """A capture step in CS puts the left foot 31 cm ahead; after the hand-over (RBS, the
-    rear foot designated) the operator lifts the front foot: r_ref moves onto the rear
-    foot (the lift waits meanwhile), RBS -> RS, and the foot rises while the rear foot
-    stands still. The waist came down after the step (the crouch), so the front leg still
-    reaches its sole with the CoM over the rear foot: the front foot neither slides nor
-    lifts before RS."""
+    """A capture step in CS puts the left foot 31 cm ahead; the CoM settles 40 % of the
+    way from the front foot (``step_settle_fraction``), and after the hand-over (LBS, the
+    nearer, front foot designated) the operator lifts the rear foot: r_ref moves onto the
+    front foot (the lift waits meanwhile), LBS -> LS, and the rear foot rises while the
+    front foot stands still. The waist came down after the step (the crouch), so the rear
+    leg still reaches its sole with the CoM over the front foot: the rear foot neither
+    slides nor lifts before LS."""
     scenario = push_scenario("standing", "forward", 45.0, stabilizer=True, settle=12.0)
-    scenario.operator = [OperatorEntry(start=4.5, end=13.5, target="left_foot", mode="translate",
+    scenario.operator = [OperatorEntry(start=4.5, end=13.5, target="right_foot", mode="translate",
                                        lever=[0.0, 0.0, 1.0])]
     result = simulate(MakeHumanoidDiagram(scenario))
     assert not result.fell, result.fall_reason
     log = result.log
+    assert log["p_l_sole"][-1][0] - log["p_r_sole"][-1][0] > 0.25, "the left foot ahead"
     states = [s for i, s in enumerate(log["support_state"]) if i == 0 or s != log["support_state"][i - 1]]
-    assert states == ["CS", "RBS", "RS"], states
+    assert states == ["CS", "LBS", "LS"], states
     after = log["t"] > 4.0
-    p_r = log["p_r_sole"][after]
-    assert np.max(np.abs(p_r - p_r[0])) < 0.003, "the support foot did not move"
-    before_rs = after & (log["support_state"] == "RBS")
-    p_l = log["p_l_sole"][before_rs]
-    assert np.max(np.abs(p_l - p_l[0])) < 0.005, "the front foot waited on the ground for RS"
-    assert log["p_l_sole"][-1][2] > 0.08, "the front foot is up"
+    p_l = log["p_l_sole"][after]
+    assert np.max(np.abs(p_l - p_l[0])) < 0.003, "the support foot did not move"
+    before_ls = after & (log["support_state"] == "LBS")
+    p_r = log["p_r_sole"][before_ls]
+    assert np.max(np.abs(p_r - p_r[0])) < 0.005, "the rear foot waited on the ground for LS"
+    assert log["p_r_sole"][-1][2] > 0.08, "the rear foot is up"
     np.testing.assert_allclose(log["r_ref"][-1][:2], log["com_ref"][-1][:2], atol=0.01)
 
 

@@ -645,13 +645,14 @@ _NUMERIC = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (fl
 
 
 def test_every_numeric_gain_is_checked():
-    assert len(_NUMERIC) == 59
+    assert len(_NUMERIC) == 60
 
 
-def test_gains_validate_rejects_a_follow_settle_fraction_beyond_the_middle():
-    with pytest.raises(ValueError, match=r"stabilizer\.follow_settle_fraction: 0\.6 .*\(0, 0\.5\]"):
-        gains(follow_settle_fraction=0.6).validate()
-    gains(follow_settle_fraction=0.5).validate()
+@pytest.mark.parametrize("name", ["step_settle_fraction", "follow_settle_fraction"])
+def test_gains_validate_rejects_a_settle_fraction_beyond_the_middle(name):
+    with pytest.raises(ValueError, match=rf"stabilizer\.{name}: 0\.6 .*\(0, 0\.5\]"):
+        gains(**{name: 0.6}).validate()
+    gains(**{name: 0.5}).validate()
 
 
 def test_gains_validate_rejects_a_steering_window_longer_than_the_hand_over_delay():
