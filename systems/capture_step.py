@@ -101,19 +101,18 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    the waist above the CoM's rest point, the capture point at touchdown kept
    ``step_rest_margin`` inside the new polygon (``step_rest_time``, about 1 / omega:
    the linear inverted pendulum stops at its capture point with its ZMP held on it),
-   and from there above its settle point, the point of the line between the two sole
-   centres nearest the rest point, at least ``step_settle_fraction`` (0.4) of that line
-   from either end (a crossover's narrow stance: the middle, 0.5; at 0.4 LS 19 N s came
-   back 0.2 s later, and the hand-over designated the other foot) (:func:`settle_point`;
-   until stop 16 the middle, 0.5: the 90 %
-   pushes' recoveries were 0.1-0.2 s slower, and most 100 % pushes still rocked at the
-   end of a 3 s run; at 0.2, on one foot near a long step's front foot, the ZMP came back
-   later and one push fell) (a quintic blend that ends at rest
+   and from there above its settle point (:func:`settle_point`: the point of the line
+   between the two sole centres nearest the rest point, at least ``step_settle_fraction``,
+   0.4, of that line from either end; after a crossover, whose stance is narrow, the
+   middle: at 0.4 LS 19 N s came back 0.2 s later. Until stop 16 every step settled in
+   the middle, and the 90 % pushes came back 0.1-0.2 s later, most 100 % pushes still
+   rocking at the end of a 3 s run; at 0.2 the body stayed on one foot near a long step's
+   front foot and one push fell). That path is a quintic blend that ends at rest
    ``step_settle_time`` s after touchdown for a path of ``step_settle_distance`` m,
    scaled by the square root of the path's length, :func:`settle_duration`; with a
    fixed 1 s a crossover's 7 cm path took as long as a long step's 30 cm, and the ZMP,
    held off its reference by the ZMP control's hold meanwhile, came back 1.56 s after a
-   17 N s push, not 1.30 s; the blend ends before the hand-over). In the last
+   17 N s push, not 1.30 s; the blend ends before the hand-over. In the last
    ``step_steer_window`` s before the hand-over, the waist's offset from the CoM is
    steered (time constant ``step_steer_time``) so that the commanded stance's CoM lies
    on the line through the sole centres, where the supervisor's reference will be (no
@@ -168,7 +167,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
-from systems.leg_ik import rot_z
+from systems.leg_ik import leg_ik, rot_z
 from systems.rmc import GRAVITY
 from systems.scalar import clamp
 from systems.stabilizer_laws import SIDES, support_hull, support_margin
@@ -764,8 +763,7 @@ def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_tim
 
 def _waist_path_ends(state: CaptureStepState, p_WS: dict, R_WS: dict):
     """(rest, mid) (2, m, W): the waist above the CoM's rest point and above its settle
-    point (:func:`settle_point`), the two
-    ends of its path after touchdown."""
+    point (:func:`settle_point`), the two ends of its path after touchdown."""
     return (np.asarray(state.com_rest, float) + state.waist_offset,
             settle_point(state.com_rest, p_WS, R_WS, state.settle_fraction) + state.waist_offset)
 
@@ -812,7 +810,6 @@ def crouch_within_ankle_range(crouch: float, p_waist: np.ndarray, R_WB: np.ndarr
     ``ankle_pitch_range`` (side -> (lower, upper), rad): a long split stance lowered for
     reach (:func:`crouch_for_reach`) bends the rear ankle to its dorsiflexion limit, and
     an ankle held at its limit has no torque left for the stabilizer's laws."""
-    from systems.leg_ik import leg_ik
     c = float(crouch)
     while c > 0.0:
         p_B = np.asarray(p_waist, float) - np.array([0.0, 0.0, c])
