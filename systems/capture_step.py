@@ -802,6 +802,16 @@ def crouch_for_reach(p_WS: dict, R_WS: dict, waist_height: float, *, reach: floa
     return min(max(need, 0.0), max_crouch)
 
 
+def settle_fraction(state: CaptureStepState, gains) -> float:
+    """The :func:`settle_point` fraction of a step landing now (``gains``: StabilizerGains):
+    after a follow-up step ``follow_settle_fraction`` (rule 4b: near the foot the body
+    stands on), after a crossover 0.5 (its narrow stance's middle), else
+    ``step_settle_fraction``."""
+    if state.follow == 2:
+        return gains.follow_settle_fraction
+    return 0.5 if state.crossover else gains.step_settle_fraction
+
+
 def crouch_within_ankle_range(crouch: float, p_waist: np.ndarray, R_WB: np.ndarray, p_WS: dict, R_WS: dict,
                               ankle_pitch_range: dict, margin: float, *, resolution: float = 0.0025) -> float:
     """``crouch`` (m), made smaller (in ``resolution`` m steps, down to 0) until, with the

@@ -97,7 +97,7 @@ class Stabilizer(LeafSystem):
     Output ports:
       - ``desired_state`` (60): [q_cmd; v_cmd] for the plant's PD actuators.
       - ``stabilizer_state`` (13): the laws' integrators (see StabilizerState.to_vector).
-      - ``capture_step_state`` (42): the capture step (``CaptureStepState.to_vector``):
+      - ``capture_step_state`` (43, ``CaptureStepState.SIZE``): the capture step (``CaptureStepState.to_vector``):
         phase (0 idle, 1 swing, 2 landed, 3 re-anchor), side (0 left, 1 right), time in
         phase (s), swing start and landing sole origins (m), and the touchdown's records.
       - ``zmp_reference`` (2, m): the ZMP reference the ZMP control regulates to, in W:
@@ -336,9 +336,7 @@ class Stabilizer(LeafSystem):
         step_state.tilt_land = capture_step.rotation_vector(R_B @ R_meas.T)
         xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_land[2])
         step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS, self._gains.step_rest_margin)
-        # after a follow-up step the CoM settles near the foot it stands on (rule 4b)
-        step_state.settle_fraction = (self._gains.follow_settle_fraction if step_state.follow == 2
-                                      else 0.5 if step_state.crossover else self._gains.step_settle_fraction)
+        step_state.settle_fraction = capture_step.settle_fraction(step_state, self._gains)
         step_state.settle_time = capture_step.settle_duration(
             step_state.com_rest, inputs.p_WS, inputs.R_WS, self._gains.step_settle_time,
             self._gains.step_settle_distance, step_state.settle_fraction)

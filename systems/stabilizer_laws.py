@@ -76,7 +76,8 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    rolling on an edge has no torque to give; winding its ankle up there threw the body
    over the other way). The ankles then damp the body's rocking from foot to foot,
    which the slow law 2 (k_zmp = 1 / s through a 4 rad/s filter) let ring for a second:
-   LS toward the support foot 22.5 N s back within 10 mm in 1.46 s, not 1.94 s.
+   LS toward the support foot 22.5 N s back within 10 mm in 1.46 s, not 1.94 s (since
+   the follow-up step's CoM settles near its foot, capture_step rule 4b: 1.27, not 1.96 s).
    The same after a push ridden out in double support (``dcm_push``, no step), against
    the reference ZMP p_ref: from the tick the capture point is ``dcm_push_on`` from it
    until a step starts, a foot is no support, or p_ref moves (the operator;
@@ -225,9 +226,10 @@ class StabilizerGains:
     step_settle_time: float = 1.0  # [s] ... from there to its settle point (next), at rest after this
     step_settle_fraction: float = 0.4  # [-] ... the point of the line between the sole centres nearest the
                                        # CoM's rest point, at least this fraction of the line from either end
-                                       # (after a crossover 0.5; after its follow-up follow_settle_fraction)
-                                       # (0.5: the middle; at 0.4 the 90 % pushes come back 0.1-0.2 s sooner and,
-                                       # at stop 15's maxima, every 100 % push but LS forward's within the run)
+                                       # (0.5: the middle; after a crossover 0.5, after its follow-up
+                                       # follow_settle_fraction, capture_step.settle_fraction; at 0.4 the 90 %
+                                       # pushes come back 0.1-0.2 s sooner than at 0.5 and, at stop 15's
+                                       # maxima, every 100 % push but LS forward's within the run)
     step_settle_distance: float = 0.2  # [m] ... for a path this long; a path of D m takes
                                        # step_settle_time sqrt(D / step_settle_distance) (x 0.5-1.5;
                                        # capture_step.settle_duration; at 0.17 and 0.23 m slower recoveries)

@@ -367,6 +367,13 @@ def test_the_settle_point_is_the_middle_or_the_nearest_point_of_the_line_between
     np.testing.assert_allclose(cs.settle_point(c_r + 0.5 * d, p_WS, R_WS, 0.1), c_l + 0.9 * d, atol=1e-12)
 
 
+def test_the_settle_fraction_of_a_step_follow_up_and_crossover():
+    g = StabilizerGains(step_settle_fraction=0.4, follow_settle_fraction=0.1)
+    assert cs.settle_fraction(CaptureStepState(phase=LANDED), g) == 0.4
+    assert cs.settle_fraction(CaptureStepState(phase=LANDED, crossover=1), g) == 0.5
+    assert cs.settle_fraction(CaptureStepState(phase=LANDED, follow=2), g) == 0.1
+
+
 def test_the_path_after_a_follow_up_ends_at_its_settle_point_and_takes_as_long_as_its_length():
     p_WS, R_WS = soles(left=(0.35, 0.08))
     c_l, c_r = centre("left", p_WS), centre("right", p_WS)
