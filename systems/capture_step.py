@@ -75,7 +75,13 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    crossover the part along the stance sole's axis is done at ``CROSS_AHEAD_FRACTION`` of
    that blend and the part across it starts at ``CROSS_ACROSS_START``, so that the sole
    keeps 2 cm from the stance sole), raised by ``step_height`` * sin(pi s) and
-   ending ``step_press`` m below the stance sole's height; its orientation is kept. A
+   ending ``step_press`` m below the stance sole's height, in a step from double support
+   below the ground's height at the landing point (:func:`ground_height`: the plane
+   through both soles' measured heights at the trigger; on the 3 deg lateral slope a foot
+   stepping 47 cm uphill, aimed at the stance sole's height, 2 cm below that ground,
+   touched down at mid-swing 9 cm short of its plan and the robot rocked over it: 64-69
+   N s back in 1.55-2.66 s, now 1.26-1.38 s, the row's limit 72.2 -> 75.9 N s); its
+   orientation is kept. A
    swing sole loaded past ``contact_force`` after mid-swing lands where it is. Its
    ankle is kept within ``step_reach`` of the leg's length from the measured hip
    (:func:`within_reach`), and the waist comes down by ``step_crouch`` m over the swing
@@ -572,6 +578,11 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
             xi, omega = capture_point(com, com_velocity, z_ground=inp.p_WS[state.stance_side][2])
             new.p_land = _landing_origin(gains, xi, omega, state.swing_side, inp, duration - new.t,
                                          bool(state.double), bool(state.crossover))
+            if state.double:
+                # state.ground: both soles' measured heights at the trigger (from the tick
+                # after it on)
+                new.p_land[2] = ground_height(new.p_land[:2], inp.p_WS, state.ground,
+                                              state.stance_side) - gains.step_press
         touched = (new.t > 0.5 * duration
                    and float(inp.wrench[state.swing_side][5]) > gains.contact_force)
         if touched:     # early touchdown (the body leant toward the foot): land where it is
@@ -583,6 +594,18 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
 
 
 RETARGET_FRACTION = 0.6
+
+
+def ground_height(p_xy, p_WS: dict, z_soles, stance: str) -> float:
+    """The ground's height (m) at ``p_xy`` (m, W) where a step from double support lands
+    (rule 3): on the plane through both soles' measured heights ``z_soles`` ([left, right],
+    m) at their origins ``p_WS`` (xy, m), sloped along the line between them and level
+    across it (two soles measure no more), from the ``stance`` sole's height."""
+    c = {s: np.asarray(p_WS[s][:2], float) for s in SIDES}
+    z = {s: float(z_soles[SIDE_INDEX[s]]) for s in SIDES}
+    seg = c["left"] - c["right"]
+    gradient = (z["left"] - z["right"]) * seg / float(seg @ seg)
+    return z[stance] + float(gradient @ (np.asarray(p_xy, float) - c[stance]))
 
 
 def landed_soles(state: CaptureStepState) -> tuple[dict, dict]:

@@ -1,4 +1,5 @@
 """The capture step's math (systems/capture_step.py), without a diagram."""
+import dataclasses
 import math
 
 import numpy as np
@@ -735,3 +736,33 @@ def test_the_ground_is_the_lowest_each_sole_has_been_since_the_trigger():
     later = CaptureStepState(phase=LANDED, ground=swing.ground)
     np.testing.assert_allclose(cs.lowest_soles(swing, later, [-0.004, 0.02]), [-0.004, 0.001])
     np.testing.assert_allclose(cs.lowest_soles(later, CaptureStepState(), [0.1, 0.1]), [0.0, 0.0])
+
+
+def test_the_ground_height_is_the_plane_through_both_soles_sloped_along_the_line_between_them():
+    p_WS, _ = soles()
+    # a 3 deg lateral slope: the left sole 10 mm above the right one, 19 cm across
+    z = [0.005, -0.005]
+    slope = 0.01 / 0.19
+    assert cs.ground_height(p_WS["right"][:2], p_WS, z, "right") == pytest.approx(-0.005)
+    assert cs.ground_height(p_WS["left"][:2], p_WS, z, "right") == pytest.approx(0.005)
+    # 28 cm beyond the left sole, and ahead of it (level across the line between the soles)
+    assert cs.ground_height([0.2, 0.375], p_WS, z, "left") == pytest.approx(0.005 + 0.28 * slope)
+    assert cs.ground_height([0.3, -0.095], p_WS, z, "left") == pytest.approx(-0.005)
+    # flat ground
+    assert cs.ground_height([0.2, 0.4], p_WS, [0.0, 0.0], "right") == 0.0
+
+
+def test_a_step_from_double_support_aims_below_the_ground_at_its_landing_point():
+    g = StabilizerGains()
+    inp = inputs({"left": True, "right": True})
+    state = CaptureStepState(phase=SWING, side=0, t=0.0, p_start=inp.p_WS["left"].copy(),
+                             p_land=np.array([0.0, 0.3, -g.step_press]), double=1,
+                             ground=np.array([0.005, -0.005]))
+    com, v = np.array([0.0, 0.05, 0.7]), np.array([0.0, 0.6, 0.0])
+    new = cs.update(g, state, inp, com, v, 0.005)
+    expected = cs.ground_height(new.p_land[:2], inp.p_WS, state.ground, "right") - g.step_press
+    assert new.p_land[1] > 0.2 and new.p_land[2] == pytest.approx(expected)
+    assert new.p_land[2] > 0.005        # uphill of the left sole, not at the stance sole's height
+    # from single support the stance sole's height (no plane to measure)
+    single = cs.update(g, dataclasses.replace(state, double=0), inp, com, v, 0.005)
+    assert single.p_land[2] == pytest.approx(-g.step_press)

@@ -331,6 +331,35 @@ def test_on_the_slope_a_long_step_is_not_lowered_onto_its_rear_ankles_limit(monk
     assert zmp_recovery_time(lowered, 4.1) > 1.6   # inf if it fell
 
 
+def test_on_the_slope_a_step_uphill_lands_where_it_was_aimed(monkeypatch):
+    """66 N s along +y on the 3 deg lateral slope, pushed at t = 4 s: the left foot steps
+    47 cm uphill, where the ground is 2 cm above the stance sole. Aimed at the ground there
+    (``capture_step.ground_height``: the plane through both soles' measured heights) it
+    touches down late in its swing (0.165 of 0.2 s), 28 cm beyond where it started, and the
+    ZMP is back within 1.5 s (1.28 s). Aimed at the stance sole's height, as before, it
+    struck the slope at mid-swing (0.1 s), 9 cm short, and the robot rocked over it: back
+    after 2.05 s."""
+    from systems import capture_step
+
+    def run():
+        scenario = push_scenario(sloped("standing", 3.0), "lateral", 66.0, stabilizer=True, push_start=4.0)
+        result = simulate(MakeHumanoidDiagram(scenario))
+        assert not result.fell, result.fall_reason
+        step, t = result.log["capture_step_state"], result.log["t"]
+        swing, landed = np.flatnonzero(step[:, 0] == 1), np.flatnonzero(step[:, 0] == LANDED)
+        assert len(swing) and len(landed) and step[landed[0], 1] == 0, "the left foot steps"
+        swing_time = t[landed[0]] - t[swing[0]]
+        return result, swing_time, float(result.log["p_l_sole"][landed[0], 1])
+
+    aimed, swing_time, y = run()
+    assert swing_time > 0.75 * StabilizerGains().step_time and y > 0.35
+    assert zmp_recovery_time(aimed, 4.1) < RECOVERY_TARGET
+    monkeypatch.setattr(capture_step, "ground_height", lambda p_xy, p_WS, z_soles, stance: p_WS[stance][2])
+    short, swing_time, y = run()
+    assert swing_time < 0.6 * StabilizerGains().step_time and y < 0.3
+    assert zmp_recovery_time(short, 4.1) > 1.8
+
+
 def first_swing_and_recovery(base, direction, impulse, **gains):
     """(time of the first swing tick or None, ZMP recovery time, fell) of one stabilized push."""
     scenario = push_scenario(base, direction, impulse, stabilizer=True)
