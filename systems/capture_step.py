@@ -25,8 +25,10 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    0.25 s later at 42 N s in CS, onto the loaded foot, and the robot fell. The swing
    foot is the free foot in single support; in double support the foot on the side the
    capture point leaves toward (the foot ahead along the lateral component of xi -
-   centre of the polygon; a forward push swings the less loaded one), even if it
-   carries the weight: the robot falls toward it.
+   centre of the polygon; a forward push swings the less loaded one, the left if both
+   carry the same to within ``SWING_LOAD_TIE``, 1 N: in a symmetric stance rounding
+   chose: a fresh install swung the right foot where the tests had seen the left), even
+   if it carries the weight: the robot falls toward it.
 2. Landing point: xi predicted at the end of the swing with the ZMP pinned at the
    stance polygon's point p nearest to xi::
 
@@ -184,6 +186,8 @@ PHASE_NAMES = {IDLE: "idle", SWING: "swing", LANDED: "landed", REANCHOR: "re-anc
 #: The re-anchor request: [count, q (37: the reference model's positions in W), CoM (3, m)].
 REANCHOR_SIZE = 41
 SIDE_INDEX = {"left": 0, "right": 1}
+#: Soles loaded within this (N) of each other in double support: a forward push swings the left foot.
+SWING_LOAD_TIE = 1.0
 
 
 @dataclass
@@ -284,6 +288,8 @@ def choose_swing_side(xi: np.ndarray, support: dict, p_WS: dict, R_WS: dict, fz:
     lateral = float((xi - mid) @ across) / float(across @ across)
     if abs(lateral) > 0.5:       # beyond a sole centre sideways: that foot steps out
         return "left" if lateral > 0 else "right"
+    if abs(fz["left"] - fz["right"]) < SWING_LOAD_TIE:
+        return "left"           # a symmetric stance: not a choice left to rounding
     return "left" if fz["left"] < fz["right"] else "right"
 
 

@@ -766,3 +766,12 @@ def test_a_step_from_double_support_aims_below_the_ground_at_its_landing_point()
     # from single support the stance sole's height (no plane to measure)
     single = cs.update(g, dataclasses.replace(state, double=0), inp, com, v, 0.005)
     assert single.p_land[2] == pytest.approx(-g.step_press)
+
+
+def test_a_forward_push_on_a_symmetric_stance_swings_the_left_foot_whatever_the_rounding():
+    p_WS, R_WS = soles()
+    support = {"left": True, "right": True}
+    xi = np.array([0.15, 0.0])
+    for fz in ({"left": 301.0, "right": 301.0 + 1e-9}, {"left": 301.0 + 1e-9, "right": 301.0}):
+        assert choose_swing_side(xi, support, p_WS, R_WS, fz) == "left"
+    assert choose_swing_side(xi, support, p_WS, R_WS, {"left": 320.0, "right": 280.0}) == "right"

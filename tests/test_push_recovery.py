@@ -273,13 +273,18 @@ def test_after_a_capture_step_the_zmp_is_back_within_10_mm_in_1_5_s():
     assert np.any(log["stabilizer_state"][landed & ~held][:, 2:4] != dp[0]), "released at rest"
 
 
-def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset_clamp():
+def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset_clamp(monkeypatch):
     """38 N s along +y on the 3 deg lateral slope, pushed at t = 4 s (stepped out early, at
-    a side edge): standing there takes 34 mm of the ZMP control's waist offset. The step's
-    new stance needs more: without law 4's DCM feedback, with the clamp at 4 cm the offset
-    saturates and the ZMP stalls just over 10 mm off its reference until the hand-over,
-    back after 2.11 s; at 5 cm it is back within 1.5 s (1.10 s). With the DCM feedback the
-    ankles put the ZMP where the waist offset cannot: back in 0.99 s even at 4 cm."""
+    a side edge): standing there takes 34 mm of the ZMP control's waist offset. Aimed at
+    the ground where it lands (``capture_step.ground_height``), the step's new stance
+    needs less than 4 cm, and without law 4's DCM feedback the ZMP is back within 1.5 s
+    even with the clamp at 4 cm. Aimed at the stance sole's height, as before stop 17, the
+    uphill foot landed short and the new stance needed more: with the clamp at 4 cm the
+    offset saturates and the ZMP stalls just over 10 mm off its reference until the
+    hand-over, back after 2.11 s; at 5 cm it is back within 1.5 s (1.10 s). With the DCM
+    feedback the ankles put the ZMP where the waist offset cannot: back in 0.99 s even at 4 cm."""
+    from systems import capture_step
+
     def run(clamp, dcm_feedback):
         scenario = push_scenario(sloped("standing", 3.0), "lateral", 38.0, stabilizer=True, push_start=4.0)
         scenario.stabilizer.max_waist_offset = clamp
@@ -288,6 +293,10 @@ def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset
         assert not result.fell, result.fall_reason
         assert np.any(result.log["capture_step_state"][:, 0] == LANDED), "a capture step"
         return result
+    aimed = run(0.04, False)
+    assert zmp_recovery_time(aimed, 4.1) < RECOVERY_TARGET
+    assert np.max(np.abs(aimed.log["stabilizer_state"][:, 3])) < 0.04 - 1e-3
+    monkeypatch.setattr(capture_step, "ground_height", lambda p_xy, p_WS, z_soles, stance: p_WS[stance][2])
     assert zmp_recovery_time(run(StabilizerGains().max_waist_offset, False), 4.1) < RECOVERY_TARGET
     clamped = run(0.04, False)
     assert zmp_recovery_time(clamped, 4.1) > 2.0
