@@ -27,8 +27,8 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    capture point leaves toward (the foot ahead along the lateral component of xi -
    centre of the polygon; a forward push swings the less loaded one, the left if both
    carry the same to within ``SWING_LOAD_TIE``, 1 N: in a symmetric stance rounding
-   chose: a fresh install swung the right foot where the tests had seen the left), even
-   if it carries the weight: the robot falls toward it.
+   chose: stop 17's machine swung the right foot where stop 16's had swung the left,
+   with numpy 2.3 and 2.4 alike), even if it carries the weight: the robot falls toward it.
 2. Landing point: xi predicted at the end of the swing with the ZMP pinned at the
    stance polygon's point p nearest to xi::
 
