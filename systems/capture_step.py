@@ -145,7 +145,12 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    crossed heel, :func:`follow_back_off`, farther back every tick the measured crossed
    sole, tipped onto its edge, slides and yaws toward it), then across, then ahead, its
    apex ``follow_step_height`` m up (the body, rolled 14-17 deg toward that foot, brings
-   the ground closer: at 2 cm it touched down early and short from 27 N s). LS toward
+   the ground closer: at 2 cm it touched down early and short from 27 N s), coming down
+   from there on sin^2 (``follow_soft_landing``), with no vertical speed at its end: on
+   sin the sole met the ground at about 0.9 m/s, with 3.2 kN at 25 N s, the body pitched
+   back 4 deg and the crossed foot came down late (22.5-28 N s back within 1.5 s at 3 of
+   12 pushes swept in 0.5 N s steps; now 2.3 kN, 0.4 deg, 11 of 12; sin^2 from lift-off
+   too, the foot passed low over the crossed heel at 23 and 28 N s). LS toward
    the support foot: without it the limit is 22.5 N s, with it 28.1 N s. Its foot lands
    under the capture point, the body rolled toward it and the crossed foot in the air,
    so the landed phase's settle point is kept only ``follow_settle_fraction`` (0.1) of the
@@ -356,14 +361,16 @@ def crossover_landing_point(xi: np.ndarray, omega: float, side: str, stance: str
     return c_stance + R @ local
 
 
-def swing_position(state: CaptureStepState, step_time: float, step_height: float) -> np.ndarray:
+def swing_position(state: CaptureStepState, step_time: float, step_height: float, soft: bool = False) -> np.ndarray:
     """The swing sole origin (3, m, W) at ``state.t`` (rule 3): the horizontal blend ends
     at ``HORIZONTAL_FRACTION`` of the swing, so that the foot comes down vertically. In a
     crossover the foot first moves ahead (done at ``CROSS_AHEAD_FRACTION`` of the
     horizontal blend) and only then across (from ``CROSS_ACROSS_START``), so that it passes
     in front of the stance foot; in a follow-up swing (``state.follow``, rule 4b) across
     first, then ahead, so that it passes behind the crossed foot's heel. "Ahead" and
-    "across" are along and across the stance sole (``state.yaw_land[1]``)."""
+    "across" are along and across the stance sole (``state.yaw_land[1]``). The height is
+    raised by ``step_height`` sin(pi s); ``soft``, by sin^2(pi s) after the apex (the same
+    rise, and the sole comes down with no vertical speed: a follow-up swing, rule 4b)."""
     s = min(max(state.t / step_time, 0.0), 1.0)
     h = min(s / HORIZONTAL_FRACTION, 1.0)
     p = state.p_start + _quintic(h) * (state.p_land - state.p_start)
@@ -380,7 +387,10 @@ def swing_position(state: CaptureStepState, step_time: float, step_height: float
         else:
             ahead, across = _blend(h, 0.0, CROSS_AHEAD_FRACTION), _blend(h, CROSS_ACROSS_START, 1.0)
             p[:2] = state.p_start[:2] + ahead * along * u + across * (d - along * u)
-    p[2] = state.p_start[2] + _quintic(s) * (state.p_land[2] - state.p_start[2]) + step_height * math.sin(math.pi * s)
+    bump = math.sin(math.pi * s)
+    if soft and s > 0.5:
+        bump = bump ** 2      # the same rise; comes down with no vertical speed
+    p[2] = state.p_start[2] + _quintic(s) * (state.p_land[2] - state.p_start[2]) + step_height * bump
     return p
 
 

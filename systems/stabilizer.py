@@ -378,7 +378,7 @@ class Stabilizer(LeafSystem):
             side, step_state.follow_start, R_target,
             crossed, u["sole_poses"][k:k + 3], rot_z(u["sole_poses"][k + 3])))
         p_target = capture_step.swing_position(capture_step.follow_state(step_state), g.step_time,
-                                               g.follow_step_height)
+                                               g.follow_step_height, soft=g.follow_soft_landing)
         to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
         p_ankle = capture_step.within_reach(hip_point(side, u["p_waist"], R_meas), p_target + to_ankle,
                                             g.step_reach * (THIGH + SHANK))

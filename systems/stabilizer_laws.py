@@ -219,6 +219,9 @@ class StabilizerGains:
                                           # this fraction of the line from either end (0.5: the middle)
     follow_step_height: float = 0.06  # [m] the follow-up swing's apex (at step_height, 2 cm, it
                                       # touched down early and short from 27 N s; LS +y limit 26.5)
+    follow_soft_landing: bool = True  # ... and from there down on sin^2, with no vertical speed at its end
+                                      # (capture_step rule 4b; on sin, 3.2 kN at touchdown at 25 N s, 2.3 kN
+                                      # so, and 22.5-28 N s back within 1.5 s at 3, not 11, of 12 pushes)
     step_press: float = 0.005      # [m] the swing ends this far below the stance sole
     step_upright_time: float = 0.3 # [s] after touchdown the body's tilt is righted with this time constant
     step_rest_time: float = 0.28   # [s] ... and the waist carried to its rest point (about 1 / omega)

@@ -775,3 +775,23 @@ def test_a_forward_push_on_a_symmetric_stance_swings_the_left_foot_whatever_the_
     for fz in ({"left": 301.0, "right": 301.0 + 1e-9}, {"left": 301.0 + 1e-9, "right": 301.0}):
         assert choose_swing_side(xi, support, p_WS, R_WS, fz) == "left"
     assert choose_swing_side(xi, support, p_WS, R_WS, {"left": 320.0, "right": 280.0}) == "right"
+
+
+def test_a_soft_swing_rises_as_before_and_comes_down_with_no_vertical_speed():
+    state = CaptureStepState(phase=SWING, p_start=np.array([0.0, 0.1, 0.0]), p_land=np.array([0.1, 0.3, -0.005]))
+    T, h, dt = 0.2, 0.06, 1e-4
+
+    def z(t, soft):
+        state.t = t
+        return swing_position(state, T, h, soft=soft)[2]
+
+    for soft in (False, True):
+        assert z(0.5 * T, soft) == pytest.approx(0.5 * (0.0 - 0.005) + h, abs=1e-9)
+        assert z(T, soft) == pytest.approx(-0.005)
+        np.testing.assert_allclose(swing_position(state, T, h, soft=soft)[:2], [0.1, 0.3])
+    for t in (0.02, 0.05, 0.08):
+        assert z(t, True) == pytest.approx(z(t, False))
+    assert z(0.75 * T, True) < z(0.75 * T, False) - 0.005
+    # the sin bump ends at h pi / T = 0.94 m/s downward, the soft one at rest
+    assert (z(T, False) - z(T - dt, False)) / dt == pytest.approx(-h * math.pi / T, rel=1e-2)
+    assert abs((z(T, True) - z(T - dt, True)) / dt) < 1e-2

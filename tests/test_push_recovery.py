@@ -779,6 +779,36 @@ def _one_foot_after_the_follow_up(result):
     return float(np.sum(after & one) * (t[1] - t[0]))
 
 
+def test_the_follow_up_foot_comes_down_softly_and_the_zmp_is_back_within_1_5_s():
+    """LS, 25 N s toward the support foot: a crossover, then a follow-up step. Its swing
+    comes down from its 6 cm apex on sin^2 (``follow_soft_landing``), with no vertical
+    speed at its end: the foot lands with about 2.3 kN, the body pitches back 0.4 deg, and
+    the ZMP is back within 1.5 s (1.34 s). On sin the sole met the ground at about
+    0.9 m/s, with 3.2 kN, the body pitched back 4 deg, and the ZMP was back only after
+    1.70 s."""
+    def run(soft, height):
+        scenario = push_scenario("experiment1", "lateral", 25.0, stabilizer=True)
+        scenario.stabilizer.follow_soft_landing = soft
+        scenario.stabilizer.follow_step_height = height
+        result = simulate(MakeHumanoidDiagram(scenario))
+        assert not result.fell, result.fall_reason
+        log = result.log
+        t, step = log["t"], log["capture_step_state"]
+        down = np.flatnonzero(step[:, 31] == 2)
+        assert len(down), "a follow-up step"
+        window = (t >= t[down[0]] - 0.05) & (t <= t[down[0]] + 0.1)
+        side = "lr"[int(step[down[0], 1])]
+        impact = float(np.max(log[f"fz_{side}"][window]))
+        pitched_back = -np.degrees(np.min(log["rpy_waist"][window, 1]))
+        return impact, pitched_back, zmp_recovery_time(result, 1.6)
+
+    gains = StabilizerGains()
+    impact, pitched_back, recovery = run(gains.follow_soft_landing, gains.follow_step_height)
+    assert impact < 2700.0 and pitched_back < 1.5 and recovery < RECOVERY_TARGET
+    impact, pitched_back, recovery = run(False, gains.follow_step_height)
+    assert impact > 2800.0 and pitched_back > 3.5 and recovery > 1.6
+
+
 def test_after_a_follow_up_step_the_com_settles_near_the_foot_it_stands_on():
     """27 N s toward the support foot in LS: the follow-up foot lands under the capture
     point, the body rolled 17 deg toward it and the crossed foot in the air. Carrying the
@@ -886,8 +916,9 @@ def _leg_command_reversals(result):
 
 def test_a_lifted_sole_reaching_down_onto_its_edge_does_not_chatter():
     """26 N s toward the support foot in LS, the CoM carried to the middle of the soles
-    after the follow-up step (``follow_settle_fraction`` 0.5; by default it settles near
-    the follow-up foot and the body no longer rocks here): the body rocks and lifts the
+    after the follow-up step (``follow_settle_fraction`` 0.5) and that foot landing hard
+    (``follow_soft_landing`` off; by default the CoM settles near the follow-up foot, the
+    foot comes down softly, and the body no longer rocks here): the body rocks and lifts the
     left foot 6-8 mm; reaching down, it touches on its edge with its origin still 6 mm
     up. Switched off at once when that sole passed ``contact_force``, the lowering (4 mm)
     came and went every other tick and the knee's command reversed at its 6 rad/s limit
@@ -895,6 +926,7 @@ def test_a_lifted_sole_reaching_down_onto_its_edge_does_not_chatter():
     def run(reach_time):
         scenario = push_scenario("experiment1", "lateral", 26.0, stabilizer=True)
         scenario.stabilizer.follow_settle_fraction = 0.5
+        scenario.stabilizer.follow_soft_landing = False
         scenario.stabilizer.step_reach_time = reach_time
         return simulate(MakeHumanoidDiagram(scenario))
 
