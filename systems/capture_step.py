@@ -137,7 +137,10 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    outside the crossed stance, beside the crossed foot; the body tips over that foot's
    outer edge and the stance foot, behind it, comes off the ground. Once it carries less
    than ``contact_force`` with the capture point outside the hull of both soles
-   (:func:`soles_hull`), it steps out toward the capture point as a step from the
+   (:func:`soles_hull`), or less than ``follow_margin`` inside it (1.5 cm: at 21.5-22 N s
+   it stayed 1-2 cm inside while the body, rolled 4.5 deg over the crossed foot, came
+   back only slowly, the ZMP back after 1.85-2.41 s; stepping, 1.25-1.48 s), it steps
+   out toward the capture point as a step from the
    crossed foot would (rule 2, ``step_time``; commanded through the measured waist within the
    landed phase's map, :func:`follow_state`), which uncrosses the legs; at its touchdown
    it is the step's swing foot, the crossed foot its stance, and the landed phase starts
@@ -673,7 +676,7 @@ def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, 
         # already outside: the crossed stance cannot stop it (with step_trigger, 2 cm, the
         # capture point of a 23 N s push hovered 2-8 mm out for 0.3 s while the foot was up,
         # the foot came down lightly loaded, and the robot fell)
-        if distance_inside_polygon(xi, hull) > 0.0:
+        if distance_inside_polygon(xi, hull) > gains.follow_margin:
             return
         new.follow_land = _landing_origin(gains, xi, omega, side, _Soles(p_WS, R_WS), gains.step_time, False)
         new.follow_start, new.follow, new.follow_t = np.asarray(state.p_stance, float).copy(), 1, 0.0

@@ -217,6 +217,9 @@ class StabilizerGains:
     follow_settle_fraction: float = 0.1   # [-] after a follow-up step the CoM settles at the point of the
                                           # line between the sole centres nearest its rest point, at least
                                           # this fraction of the line from either end (0.5: the middle)
+    follow_margin: float = 0.015   # [m] ... once the capture point is outside the hull of both soles or
+                                   # less than this inside it (0.01-0.02 alike; 0.03: 21 N s steps and
+                                   # takes 2.04 s, not 1.82)
     follow_step_height: float = 0.06  # [m] the follow-up swing's apex (at step_height, 2 cm, it
                                       # touched down early and short from 27 N s; LS +y limit 26.5)
     follow_soft_landing: bool = True  # ... and from there down on sin^2, with no vertical speed at its end

@@ -809,6 +809,25 @@ def test_the_follow_up_foot_comes_down_softly_and_the_zmp_is_back_within_1_5_s()
     assert impact > 2800.0 and pitched_back > 3.5 and recovery > 1.6
 
 
+def test_a_follow_up_step_starts_with_the_capture_point_just_inside_the_crossed_stance():
+    """LS, 21.5 N s toward the support foot: after the crossover the capture point stays
+    1-2 cm inside the hull of both soles while the support foot is off the ground and the
+    body, rolled 4.5 deg over the crossed foot, comes back only slowly. Stepping out once
+    it is less than ``follow_margin`` (1.5 cm) inside, the ZMP is back within 1.5 s
+    (1.25 s); waiting for it to leave the hull, no follow-up step comes, and 1.85 s."""
+    def run(margin):
+        scenario = push_scenario("experiment1", "lateral", 21.5, stabilizer=True)
+        scenario.stabilizer.follow_margin = margin
+        result = simulate(MakeHumanoidDiagram(scenario))
+        assert not result.fell, result.fall_reason
+        return bool(np.any(result.log["capture_step_state"][:, 31] == 2)), zmp_recovery_time(result, 1.6)
+
+    followed, recovery = run(StabilizerGains().follow_margin)
+    assert followed and recovery < RECOVERY_TARGET
+    followed, recovery = run(1e-6)
+    assert not followed and recovery > 1.7
+
+
 def test_after_a_follow_up_step_the_com_settles_near_the_foot_it_stands_on():
     """27 N s toward the support foot in LS: the follow-up foot lands under the capture
     point, the body rolled 17 deg toward it and the crossed foot in the air. Carrying the
