@@ -673,9 +673,10 @@ def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, 
             return
         xi, omega = capture_point(com, com_velocity, z_ground=p_WS[state.swing_side][2])
         hull = soles_hull(p_WS, R_WS)
-        # already outside: the crossed stance cannot stop it (with step_trigger, 2 cm, the
-        # capture point of a 23 N s push hovered 2-8 mm out for 0.3 s while the foot was up,
-        # the foot came down lightly loaded, and the robot fell)
+        # outside, or within follow_margin of the edge: the crossed stance cannot stop it
+        # (with step_trigger, 2 cm outside, the capture point of a 23 N s push hovered
+        # 2-8 mm out for 0.3 s while the foot was up, the foot came down lightly loaded,
+        # and the robot fell)
         if distance_inside_polygon(xi, hull) > gains.follow_margin:
             return
         new.follow_land = _landing_origin(gains, xi, omega, side, _Soles(p_WS, R_WS), gains.step_time, False)
