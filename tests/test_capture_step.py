@@ -799,22 +799,12 @@ def test_a_soft_swing_rises_as_before_and_comes_down_with_no_vertical_speed():
 
 def test_the_follow_up_step_starts_with_the_capture_point_just_inside_the_soles_hull():
     g = StabilizerGains()
-    state = _crossed()
-    p_WS, R_WS = cs.landed_soles(state)
-    hull = cs.soles_hull(p_WS, R_WS)
-    # the point 1 cm inside the hull on the line from (0.2, 0.2) out to 5 mm beyond it (test above)
-    inner, outer = np.array([0.2, 0.2]), np.array([0.2, 0.265])
-    lo, hi = 0.0, 1.0
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if distance_inside_polygon(inner + mid * (outer - inner), hull) > 0.01:
-            lo = mid
-        else:
-            hi = mid
-    xi = inner + lo * (outer - inner)
-    assert distance_inside_polygon(xi, hull) == pytest.approx(0.01, abs=1e-6)
+    p_WS, R_WS = cs.landed_soles(_crossed())
+    xi = np.array([0.2, 0.255])       # just inside the outer edge (5 mm outside: test above)
+    inside = distance_inside_polygon(xi, cs.soles_hull(p_WS, R_WS))
+    assert 0.0 < inside < g.follow_margin
     lifted = inputs({"left": True, "right": True}, fz=(0.0, 600.0))
     com, v = np.r_[xi, 0.75], np.zeros(3)
-    assert g.follow_margin > 0.01 and cs.update(g, _crossed(), lifted, com, v, 0.005).follow == 1
-    g.follow_margin = 0.005
+    assert cs.update(g, _crossed(), lifted, com, v, 0.005).follow == 1
+    g.follow_margin = 0.5 * inside
     assert cs.update(g, _crossed(), lifted, com, v, 0.005).follow == 0

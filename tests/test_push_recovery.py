@@ -273,6 +273,11 @@ def test_after_a_capture_step_the_zmp_is_back_within_10_mm_in_1_5_s():
     assert np.any(log["stabilizer_state"][landed & ~held][:, 2:4] != dp[0]), "released at rest"
 
 
+def _stance_sole_height(p_xy, p_WS, z_soles, stance):
+    """``capture_step.ground_height`` as it was before stop 17: the stance sole's height."""
+    return p_WS[stance][2]
+
+
 def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset_clamp(monkeypatch):
     """38 N s along +y on the 3 deg lateral slope, pushed at t = 4 s (stepped out early, at
     a side edge): standing there takes 34 mm of the ZMP control's waist offset. Aimed at
@@ -296,7 +301,7 @@ def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset
     aimed = run(0.04, False)
     assert zmp_recovery_time(aimed, 4.1) < RECOVERY_TARGET
     assert np.max(np.abs(aimed.log["stabilizer_state"][:, 3])) < 0.04 - 1e-3
-    monkeypatch.setattr(capture_step, "ground_height", lambda p_xy, p_WS, z_soles, stance: p_WS[stance][2])
+    monkeypatch.setattr(capture_step, "ground_height", _stance_sole_height)
     assert zmp_recovery_time(run(StabilizerGains().max_waist_offset, False), 4.1) < RECOVERY_TARGET
     clamped = run(0.04, False)
     assert zmp_recovery_time(clamped, 4.1) > 2.0
@@ -363,7 +368,7 @@ def test_on_the_slope_a_step_uphill_lands_where_it_was_aimed(monkeypatch):
     aimed, swing_time, y = run()
     assert swing_time > 0.75 * StabilizerGains().step_time and y > 0.35
     assert zmp_recovery_time(aimed, 4.1) < RECOVERY_TARGET
-    monkeypatch.setattr(capture_step, "ground_height", lambda p_xy, p_WS, z_soles, stance: p_WS[stance][2])
+    monkeypatch.setattr(capture_step, "ground_height", _stance_sole_height)
     short, swing_time, y = run()
     assert swing_time < 0.6 * StabilizerGains().step_time and y < 0.3
     assert zmp_recovery_time(short, 4.1) > 1.8
