@@ -1,6 +1,6 @@
 """Push recovery benchmark: the largest waist push survived with and without the stabilizer.
 
-Run: ``python benchmarks/push_recovery.py [--cases CS LS] [--iterations N] [--hi 120] [--plot FILE.png] [--slope DEG] [--no-profile] [--profile-plot FILE.png]``.
+Run: ``python benchmarks/push_recovery.py [--cases CS LS] [--iterations N] [--hi 120] [--plot FILE.png] [--slope DEG] [--no-profile] [--profile-plot FILE.png] [--sweep STEP [--sweep-plot FILE.png]] [--workers N]``.
 
 For double support (CS, ``standing``) and single support (LS, ``experiment1`` standing
 still), forward (+x) and lateral (+y) 0.1 s pushes on the waist at t = 1.5 s, 3 s of
@@ -14,17 +14,24 @@ push at 80 % of the stabilizer-off maximum, with and without the stabilizer. Wit
 ``--slope DEG``, also CS on ground rolled by DEG degrees, where the soles must be laid on
 the slope by the stabilizer's foot adjustment (pushed at t = 4 s, once they lie on it).
 Then, unless ``--no-profile``, a second table: the recovery after pushes at 30-100 % of
-each stabilized maximum (the issue asks it "after a push that it survives").
+each stabilized maximum (the issue asks it "after a push that it survives"). With
+``--sweep STEP``, a third table: the same on a grid of every STEP N s from 30 % of each
+maximum up to it, and the largest impulse up to which every push of the grid is back
+within 1.5 s, set against the stabilizer-off maximum (the pushes the unstabilized robot
+survives, times 1.5). ``--workers N`` runs the profile's and the sweep's pushes in N
+processes (default: the machine's cores).
 """
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from diagrams.push_recovery import (CASES, PROFILE_FRACTIONS, RATIO_TARGET, RECOVERY_TARGET,  # noqa: E402
-                                    plot_zmp_error, push_table, recovery_profile, sloped, summarize_profile)
+                                    plot_zmp_error, push_table, recovery_profile, recovery_sweep, sloped,
+                                    summarize_profile, sweep_impulses)
 
 
 SLOPE_PUSH_START = 4.0  # s
@@ -79,6 +86,34 @@ def format_profile(rows, fractions=PROFILE_FRACTIONS) -> str:
     return "\n".join(out)
 
 
+def format_sweep(rows, step) -> str:
+    """Each row's ``sweep`` (a :func:`recovery_sweep` on :func:`sweep_impulses`): up to
+    which impulse every push of the grid is back within the target, against 1.5 x off."""
+    header = ["case", "direction", "off (N s)", f"{RATIO_TARGET} x off", "on (N s)", "pushes",
+              f"back within {RECOVERY_TARGET} s", "all back up to (N s)", "/ off", f">= {RATIO_TARGET} x off?",
+              "misses (N s: s)"]
+    lines = []
+    for r in rows:
+        summary = summarize_profile(r["sweep"])
+        misses = [p for p in r["sweep"] if p["fell"] or p["recovery"] > RECOVERY_TARGET]
+        text = ", ".join(f"{p['impulse']:g}: " + ("fell" if p["fell"] else
+                         ("not back" if not math.isfinite(p["recovery"]) else f"{p['recovery']:.2f}"))
+                         for p in misses) or "none"
+        up_to = summary["met_up_to"]
+        lines.append([r["case"], r["direction"], f"{r['off']:.1f}", f"{RATIO_TARGET * r['off']:.1f}",
+                      f"{r['on']:.1f}", str(len(r["sweep"])), f"{summary['met']} of {summary['survived']}",
+                      f"{up_to:.1f}", f"{up_to / r['off']:.2f}" if r["off"] > 0 else "inf",
+                      "yes" if up_to >= RATIO_TARGET * r["off"] else "NO", text])
+    widths = [max(len(h), *(len(l[i]) for l in lines)) for i, h in enumerate(header)]
+    fmt = lambda cells: "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths)) + " |"  # noqa: E731
+    out = [fmt(header), "|" + "|".join("-" * (w + 2) for w in widths) + "|"] + [fmt(l) for l in lines]
+    out.append(f"\nEvery {step:g} N s from 30 % of each stabilized maximum up to it, stabilizer on; "
+               f"'all back up to': the largest impulse up to which every push of the grid is survived "
+               f"and its ZMP back within 10 mm within {RECOVERY_TARGET} s (the misses above it are listed "
+               f"too); '/ off': that impulse over the largest the robot survives without the stabilizer.")
+    return "\n".join(out)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--iterations", type=int, default=7, help="bisection steps (default 7)")
@@ -91,11 +126,22 @@ def main():
                         help="skip the recovery after pushes at 30-100 %% of each maximum")
     parser.add_argument("--profile-plot", type=Path, default=None,
                         help="PNG of that recovery profile (recovery time against the push)")
+    parser.add_argument("--sweep", type=float, default=None, metavar="STEP",
+                        help="also push every STEP N s from 30 %% of each maximum up to it (a third table)")
+    parser.add_argument("--sweep-plot", type=Path, default=None, help="PNG of that sweep (needs --sweep)")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                        help="processes for the profile's and the sweep's pushes (default: the cores)")
     parser.add_argument("--cases", nargs="*", choices=list(CASES), default=list(CASES),
                         help="the level-ground cases to run (default: all; none with --slope: the slope alone)")
     args = parser.parse_args()
     if args.plot is not None and "CS" not in args.cases:
         parser.error("--plot draws a CS push: add CS to --cases")
+    if args.sweep is not None and args.sweep <= 0:
+        parser.error(f"--sweep {args.sweep:g}: the grid's step must be > 0 N s")
+    if args.sweep_plot is not None and args.sweep is None:
+        parser.error("--sweep-plot draws the sweep: add --sweep STEP")
+    if args.workers < 1:
+        parser.error(f"--workers {args.workers}: at least 1")
     if not args.cases and args.slope is None:
         parser.error("nothing to run: give --cases CS and/or LS, or --slope DEG")
 
@@ -113,11 +159,23 @@ def main():
         for r in rows:
             base, push = bases[r["case"]]
             print(f"{r['case']} {r['direction']}: recovery profile", file=sys.stderr, flush=True)
-            r["profile"] = recovery_profile(base, r["direction"], r["on"], progress=True, **push)
+            r["profile"] = recovery_profile(base, r["direction"], r["on"], progress=True, workers=args.workers,
+                                            **push)
         print("\n" + format_profile(rows), flush=True)
         if args.profile_plot is not None:
             from diagrams.plotting import plot_recovery_profile
             print(f"profile plot: {plot_recovery_profile(rows, args.profile_plot, target=RECOVERY_TARGET)}", flush=True)
+
+    if args.sweep is not None:
+        for r in rows:
+            base, push = bases[r["case"]]
+            print(f"{r['case']} {r['direction']}: sweep every {args.sweep:g} N s", file=sys.stderr, flush=True)
+            r["sweep"] = recovery_sweep(base, r["direction"], sweep_impulses(r["on"], args.sweep), progress=True,
+                                        workers=args.workers, **push)
+        print("\n" + format_sweep(rows, args.sweep), flush=True)
+        if args.sweep_plot is not None:
+            from diagrams.plotting import plot_recovery_sweep
+            print(f"sweep plot: {plot_recovery_sweep(rows, args.sweep_plot, target=RECOVERY_TARGET)}", flush=True)
 
     if args.plot is not None:
         off = next(r["off"] for r in rows if r["case"] == "CS" and r["direction"] == "forward")

@@ -391,6 +391,38 @@ def plot_capture_step(log: dict, path: str, *, title: str = "") -> str:
     return _save_figure(lambda: capture_step_figure(log, title=title), path)
 
 
+def _recovery_lines(ax, rows: list[dict], key: str, x_of, ceiling: float, label) -> None:
+    """One line per row of its pushes ``r[key]`` at ``x_of(r, impulse)``: filled markers
+    where a capture step was taken, open where not, a triangle at ``ceiling`` for a push
+    survived but not back, a cross there for a fall."""
+    for r in rows:
+        x = np.array([x_of(r, p["impulse"]) for p in r[key]])
+        rec = np.array([p["recovery"] for p in r[key]], float)
+        fell = np.array([p["fell"] for p in r[key]])
+        stepped = np.array([p["stepped"] for p in r[key]])
+        shown = np.where(np.isfinite(rec), np.minimum(rec, ceiling), ceiling)
+        line, = ax.plot(x[~fell], shown[~fell], "-", label=label(r))
+        color = line.get_color()
+        ok = ~fell & np.isfinite(rec)
+        ax.plot(x[ok & stepped], shown[ok & stepped], "o", color=color)
+        ax.plot(x[ok & ~stepped], shown[ok & ~stepped], "o", color=color, markerfacecolor="white")
+        ax.plot(x[~fell & ~np.isfinite(rec)], shown[~fell & ~np.isfinite(rec)], "^", color=color)
+        ax.plot(x[fell], np.full(int(fell.sum()), ceiling), "x", color=color)
+
+
+def _recovery_axes(ax, target: float, ceiling: float, xlabel: str, title: str) -> None:
+    ax.axhline(target, color="k", ls="--", lw=1, label=f"target {target} s")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("ZMP back within 10 mm after [s]")
+    ax.set_ylim(0.0, ceiling + 0.1)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+
+
+RECOVERY_CEILING = 3.2  # s: the top of a recovery plot's axis, where falls and pushes not back are drawn
+
+
 def recovery_profile_figure(rows: list[dict], target: float = 1.5, title: str = ""):
     """The ZMP recovery (s after the push) against the push (% of each case's stabilized
     maximum), one line per row of the push benchmark (``case``, ``direction`` and a
@@ -400,27 +432,27 @@ def recovery_profile_figure(rows: list[dict], target: float = 1.5, title: str = 
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(8.5, 4.8))
-    ceiling = 3.2
-    for r in rows:
-        frac = np.array([100.0 * p["impulse"] / r["on"] for p in r["profile"]])
-        rec = np.array([p["recovery"] for p in r["profile"]], float)
-        fell = np.array([p["fell"] for p in r["profile"]])
-        stepped = np.array([p["stepped"] for p in r["profile"]])
-        shown = np.where(np.isfinite(rec), np.minimum(rec, ceiling), ceiling)
-        line, = ax.plot(frac[~fell], shown[~fell], "-", label=f"{r['case']} {r['direction']} (max {r['on']:.0f} N s)")
-        color = line.get_color()
-        ok = ~fell & np.isfinite(rec)
-        ax.plot(frac[ok & stepped], shown[ok & stepped], "o", color=color)
-        ax.plot(frac[ok & ~stepped], shown[ok & ~stepped], "o", color=color, markerfacecolor="white")
-        ax.plot(frac[~fell & ~np.isfinite(rec)], shown[~fell & ~np.isfinite(rec)], "^", color=color)
-        ax.plot(frac[fell], np.full(int(fell.sum()), ceiling), "x", color=color)
-    ax.axhline(target, color="k", ls="--", lw=1, label=f"target {target} s")
-    ax.set_xlabel("push [% of the stabilized maximum]")
-    ax.set_ylabel("ZMP back within 10 mm after [s]")
-    ax.set_ylim(0.0, ceiling + 0.1)
-    ax.set_title(title or "recovery after a survived push (filled: a capture step; ▲ not back; × fell)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left")
+    _recovery_lines(ax, rows, "profile", lambda r, i: 100.0 * i / r["on"], RECOVERY_CEILING,
+                    lambda r: f"{r['case']} {r['direction']} (max {r['on']:.0f} N s)")
+    _recovery_axes(ax, target, RECOVERY_CEILING, "push [% of the stabilized maximum]",
+                   title or "recovery after a survived push (filled: a capture step; ▲ not back; × fell)")
+    fig.tight_layout()
+    return fig
+
+
+def recovery_sweep_figure(rows: list[dict], target: float = 1.5, ratio: float = 1.5, title: str = ""):
+    """The ZMP recovery (s after the push) against the push in multiples of the largest
+    impulse the robot survives without the stabilizer (``off``), one line per row with a
+    ``sweep`` from :func:`diagrams.push_recovery.recovery_sweep`; markers as in
+    :func:`recovery_profile_figure`, the recovery target dashed and ``ratio`` x off dotted."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8.5, 4.8))
+    _recovery_lines(ax, rows, "sweep", lambda r, i: i / r["off"], RECOVERY_CEILING,
+                    lambda r: f"{r['case']} {r['direction']} (off {r['off']:.0f}, on {r['on']:.0f} N s)")
+    ax.axvline(ratio, color="k", ls=":", lw=1, label=f"{ratio} x off")
+    _recovery_axes(ax, target, RECOVERY_CEILING, "push [multiples of the stabilizer-off maximum]",
+                   title or "recovery on a grid of pushes (filled: a capture step; ▲ not back; × fell)")
     fig.tight_layout()
     return fig
 
@@ -428,3 +460,8 @@ def recovery_profile_figure(rows: list[dict], target: float = 1.5, title: str = 
 def plot_recovery_profile(rows: list[dict], path: str, *, target: float = 1.5) -> str:
     """Saves :func:`recovery_profile_figure` to ``path``; returns it."""
     return _save_figure(lambda: recovery_profile_figure(rows, target=target), path)
+
+
+def plot_recovery_sweep(rows: list[dict], path: str, *, target: float = 1.5) -> str:
+    """Saves :func:`recovery_sweep_figure` to ``path``; returns it."""
+    return _save_figure(lambda: recovery_sweep_figure(rows, target=target), path)

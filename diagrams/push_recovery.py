@@ -18,6 +18,9 @@ single support on the left foot (LS, right foot 3 cm up).
   within ``tol`` of the *static* ZMP reference, the horizontal projection of the RMC's
   CoM reference ``com_ref[:, :2]``, for the rest of the run;
 * :func:`push_table` gathers the four cases CS/LS x forward/lateral;
+* :func:`recovery_profile` and :func:`recovery_sweep` push the stabilized robot at
+  fractions of its maximum or on a grid of impulses (:func:`sweep_impulses`), and
+  :func:`summarize_profile` says up to which impulse every survived push came back;
 * :func:`lip_push_bound` and :func:`ankle_strategy_bound` give the largest impulse that
   *any* controller keeping both feet where they are and the centroidal angular momentum
   at zero can survive (the linear inverted pendulum with its ZMP pinned at the polygon's
@@ -268,27 +271,63 @@ def push_table(iterations: int = 7, progress: bool = True, *, hi: float = 80.0, 
 PROFILE_FRACTIONS = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 
 
+def _push_point(args) -> dict:
+    base, direction, impulse, push = args
+    ok, result = survives(base, direction, impulse, stabilizer=True, **push)
+    step_state = result.log.get("capture_step_state")
+    stepped = step_state is not None and bool(np.any(np.asarray(step_state)[:, 0] != 0))
+    push_end = push.get("push_start", 1.5) + push.get("push_duration", 0.1)
+    return {"impulse": impulse, "fell": not ok, "stepped": stepped,
+            "recovery": zmp_recovery_time(result, push_end)}
+
+
+def recovery_sweep(base: str | Scenario, direction: str, impulses, *, progress: bool = False,
+                   workers: int = 1, **push) -> list[dict]:
+    """The stabilized robot pushed at each of ``impulses`` (N s), in that order. One dict
+    per push: ``impulse`` (N s), ``fell``, ``stepped`` (a capture step was taken),
+    ``recovery`` (s, :func:`zmp_recovery_time`; inf if it fell or never came back).
+    ``workers`` > 1 runs the pushes in that many processes (each push is independent)."""
+    jobs = [(base, direction, float(i), push) for i in impulses]
+    if workers > 1 and len(jobs) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+        with ProcessPoolExecutor(min(workers, len(jobs))) as pool:
+            points = pool.map(_push_point, jobs)
+            rows = []
+            for r in points:
+                rows.append(r)
+                if progress:
+                    _report_point(direction, r)
+            return rows
+    rows = []
+    for job in jobs:
+        rows.append(_push_point(job))
+        if progress:
+            _report_point(direction, rows[-1])
+    return rows
+
+
+def _report_point(direction: str, r: dict) -> None:
+    print(f"  {direction} {r['impulse']:.1f} N s: " + ("fell" if r["fell"] else f"{r['recovery']:.2f} s")
+          + (" (stepped)" if r["stepped"] else ""), file=sys.stderr, flush=True)
+
+
+def sweep_impulses(on_max: float, step: float, lowest_fraction: float = PROFILE_FRACTIONS[0]) -> list[float]:
+    """The grid of a sweep: every multiple of ``step`` (N s) from ``lowest_fraction`` of
+    ``on_max`` up to ``on_max``, and ``on_max`` itself."""
+    if step <= 0:
+        raise ValueError(f"step {step!r}: a sweep's step must be > 0 N s")
+    first = math.ceil(lowest_fraction * on_max / step - 1e-9)
+    grid = [round(k * step, 6) for k in range(first, int(math.floor(on_max / step + 1e-9)) + 1)]
+    return grid if grid and abs(grid[-1] - on_max) < 1e-6 else grid + [on_max]
+
+
 def recovery_profile(base: str | Scenario, direction: str, on_max: float, *,
-                     fractions=PROFILE_FRACTIONS, progress: bool = False, **push) -> list[dict]:
+                     fractions=PROFILE_FRACTIONS, progress: bool = False, workers: int = 1, **push) -> list[dict]:
     """The issue's recovery target taken literally, "after a push that it survives": the
     stabilized robot pushed at each of ``fractions`` of ``on_max`` (N s, its largest
-    survived impulse). One dict per push: ``impulse`` (N s), ``fell``, ``stepped``
-    (a capture step was taken), ``recovery`` (s, :func:`zmp_recovery_time`; inf if it
-    fell or never came back)."""
-    push_end = push.get("push_start", 1.5) + push.get("push_duration", 0.1)
-    rows = []
-    for fraction in fractions:
-        impulse = fraction * on_max
-        ok, result = survives(base, direction, impulse, stabilizer=True, **push)
-        step_state = result.log.get("capture_step_state")
-        stepped = step_state is not None and bool(np.any(np.asarray(step_state)[:, 0] != 0))
-        rows.append({"impulse": impulse, "fell": not ok, "stepped": stepped,
-                     "recovery": zmp_recovery_time(result, push_end)})
-        if progress:
-            r = rows[-1]
-            print(f"  profile {direction} {impulse:.1f} N s: " + ("fell" if r["fell"] else f"{r['recovery']:.2f} s")
-                  + (" (stepped)" if stepped else ""), file=sys.stderr, flush=True)
-    return rows
+    survived impulse); :func:`recovery_sweep` at those impulses."""
+    return recovery_sweep(base, direction, [f * on_max for f in fractions], progress=progress,
+                          workers=workers, **push)
 
 
 def summarize_profile(profile: list[dict], target: float = RECOVERY_TARGET) -> dict:

@@ -18,7 +18,9 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    catch the robot there (:func:`_step_reaches`: the landed sole reaches
    ``MIN_STEP_REACH`` beyond the polygon's edge that xi is at; in single support only a
    crossover reaches beyond the support foot's outer edge, and it starts only once xi is
-   less than ``crossover_margin`` m inside that edge). Just past the ankle's limit the
+   less than ``crossover_margin`` m inside that edge; in double support only once xi is
+   more than ``step_early_push`` m from the reference ZMP, :func:`pushed`: a push, not
+   the operator's weight shift). Just past the ankle's limit the
    robot otherwise teeters on its toes for a second or more with xi a few mm in or out,
    and a lateral push toward the loaded foot is caught only by that foot stepping out
    while the push still acts: stepping only once xi had left the polygon, the step came
@@ -36,8 +38,12 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
 
    plus ``step_overshoot`` m along xi - p (so that xi ends inside the new sole), re-aimed
    every tick during the first ``RETARGET_FRACTION`` of the swing. The swing sole's
-   centre is put there, its distance from the stance sole's centre limited to
-   ``max_step_length`` m; beside the stance sole its lateral distance is kept at least
+   centre is put there, its offset from the stance sole's centre kept within the ellipse
+   of semi-axes ``max_step_length`` m along that sole and ``max_step_width`` m across it
+   (0.45 and 0.52: until stop 18 a circle of 0.45 m; CS lateral pushes from 63 N s then
+   rolled the body 8-18 deg over the landed foot's outer edge, back after 1.8-2.7 s, and
+   69.4 N s fell; a circle of 0.52 m slowed CS forward 64-74 N s from 1.0-1.3 to 1.4-1.8 s);
+   beside the stance sole its lateral distance is kept at least
    ``min_step_width`` m on its own side, ahead of or behind it the sole lands clear of
    it and at most in line with it (a tandem step; never crossing over), and, in a step
    from double support, at least ``min_step_width_ahead`` m to its own side: the foot
@@ -76,8 +82,13 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    ``HORIZONTAL_FRACTION`` of the swing, so that the foot comes down vertically; in a
    crossover the part along the stance sole's axis is done at ``CROSS_AHEAD_FRACTION`` of
    that blend and the part across it starts at ``CROSS_ACROSS_START``, so that the sole
-   keeps 2 cm from the stance sole), raised by ``step_height`` * sin(pi s) and
-   ending ``step_press`` m below the stance sole's height, in a step from double support
+   keeps 2 cm from the stance sole), raised by an apex * sin(pi s) (:func:`swing_apex`:
+   ``step_height`` for a step along the stance sole, ``step_height_side`` across it: a
+   lateral push rolls the body over the stance foot's outer edge and lowers the swing
+   hip: at 2 cm, CS 72 N s, the sole touched down on its edge at mid-swing, 14 cm short,
+   and at 3.5 cm after 0.17 s, 2 cm short; uphill the height follows
+   the horizontal blend, not the swing's, so that the sole keeps clear of the rising
+   ground) and ending ``step_press`` m below the stance sole's height, in a step from double support
    below the ground's height at the landing point (:func:`ground_height`: the plane
    through both soles' measured heights at the trigger; on the 3 deg lateral slope a foot
    stepping 47 cm uphill, aimed at the stance sole's height, 2 cm below that ground,
@@ -316,15 +327,17 @@ def predicted_capture_point(xi: np.ndarray, omega: float, stance: str, p_WS: dic
 
 def landing_point(xi: np.ndarray, omega: float, side: str, stance: str, p_WS: dict, R_WS: dict,
                   *, step_time: float, overshoot: float, max_length: float, min_width: float,
-                  min_gap: float = 0.02, width_ahead: float = 0.0) -> np.ndarray:
-    """The swing sole's *centre* (2, m, W) at landing (rule 2)."""
+                  min_gap: float = 0.02, width_ahead: float = 0.0, max_width: float | None = None) -> np.ndarray:
+    """The swing sole's *centre* (2, m, W) at landing (rule 2). Its offset from the stance
+    sole's centre, in that sole's axes, is kept within the ellipse of semi-axes
+    ``max_length`` (along the sole) and ``max_width`` (across; default ``max_length``)."""
     xi_T = predicted_capture_point(xi, omega, stance, p_WS, R_WS, step_time=step_time, overshoot=overshoot)
     R = R_WS[stance][:2, :2]
     c_stance = sole_centre(stance, p_WS[stance], R_WS[stance])
     local = R.T @ (xi_T - c_stance)              # in the stance sole's axes
-    length = float(np.hypot(*local))
-    if length > max_length:
-        local *= max_length / length
+    reach = float(np.hypot(local[0] / max_length, local[1] / (max_length if max_width is None else max_width)))
+    if reach > 1.0:
+        local /= reach
     sign = 1.0 if side == "left" else -1.0        # the swing foot's side of the stance foot
     sole_length = SOLE_X[1] - SOLE_X[0]
     if abs(local[0]) > 0.5 * sole_length:
@@ -393,8 +406,29 @@ def swing_position(state: CaptureStepState, step_time: float, step_height: float
     bump = math.sin(math.pi * s)
     if soft and s > 0.5:
         bump = bump ** 2      # the same rise; comes down with no vertical speed
-    p[2] = state.p_start[2] + _quintic(s) * (state.p_land[2] - state.p_start[2]) + step_height * bump
+    rise = state.p_land[2] - state.p_start[2]
+    # uphill the height follows the horizontal blend: lagging it, the sole of a wide step
+    # up the 3 deg slope passed below the rising ground and struck it 16 cm short
+    p[2] = state.p_start[2] + _quintic(h if rise > 0.0 else s) * rise + step_height * bump
     return p
+
+
+def swing_apex(state: CaptureStepState, step_height: float, step_height_side: float) -> float:
+    """A swing's apex (m, rule 3): ``step_height`` for a step along the stance sole,
+    ``step_height_side`` for one across it, in between by the square of the share of the
+    step (start to landing) across that sole; a crossover keeps ``step_height``. A push
+    to the side rolls the body about the stance sole's outer edge (10-13 deg in CS lateral
+    steps from 60 N s on), which lowers the swing hip: with 2 cm the sole came down on
+    its edge at mid-swing, 14 cm short of its plan (CS 72 N s), or struck the rising
+    ground of the 3 deg slope's uphill steps."""
+    if state.crossover:
+        return step_height
+    d = np.asarray(state.p_land[:2], float) - np.asarray(state.p_start[:2], float)
+    n2 = float(d @ d)
+    if n2 < 1e-12:
+        return step_height
+    across = np.array([-math.sin(state.yaw_land[1]), math.cos(state.yaw_land[1])])
+    return step_height + (step_height_side - step_height) * float(d @ across) ** 2 / n2
 
 
 HORIZONTAL_FRACTION = 0.75
@@ -494,7 +528,7 @@ def _landing_origin(gains, xi, omega, side, inp, time_left, double: bool, crosso
     else:
         centre = landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
                                overshoot=gains.step_overshoot, max_length=gains.max_step_length,
-                               min_width=gains.min_step_width,
+                               max_width=gains.max_step_width, min_width=gains.min_step_width,
                                width_ahead=gains.min_step_width_ahead if double else 0.0)
     R = inp.R_WS[side]
     return np.r_[centre - R[:2, :2] @ sole_center(side), inp.p_WS[stance][2] - gains.step_press]
@@ -547,6 +581,14 @@ def early_margin(gains, xi: np.ndarray, inp, double: bool) -> float:
     return gains.step_early_margin_side if side else gains.step_early_margin
 
 
+def pushed(gains, xi: np.ndarray, inp) -> bool:
+    """Whether the capture point ``xi`` (m, W) is more than ``step_early_push`` m from the
+    reference ZMP: a push, not the operator's weight shift onto one foot, which carries
+    xi within 5 cm of that sole's outer edge with the reference (Experiment 2: at most
+    3.6 cm from it). In double support the early trigger waits for it."""
+    return float(np.hypot(*(np.asarray(xi, float) - np.asarray(inp.zmp_ref, float)))) > gains.step_early_push
+
+
 def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: np.ndarray,
            dt: float) -> CaptureStepState:
     """One tick of the reflex (``gains``: the StabilizerGains; ``inp``: StabilizerInputs
@@ -568,6 +610,8 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         # early_margin walks the hull again: only near an edge
         if (margin >= max(gains.step_early_margin, gains.step_early_margin_side)
                 or margin >= early_margin(gains, xi, inp, double)):
+            return state
+        if margin > -gains.step_trigger and double and not pushed(gains, xi, inp):
             return state
         side, crossover, p_land = _step_plan(gains, xi, omega, inp, double)
         if margin > -gains.step_trigger and not _step_reaches(xi, side, p_land, inp):

@@ -230,7 +230,8 @@ class Stabilizer(LeafSystem):
                 p_B = p_B + capture_step.crossover_lean(step_state, duration, lean)
             R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
             R_target = soles[swing][1]
-            p_target = capture_step.swing_position(step_state, duration, g.step_height)
+            apex = capture_step.swing_apex(step_state, g.step_height, g.step_height_side)
+            p_target = capture_step.swing_position(step_state, duration, apex)
             p_hip = hip_point(swing, u["p_waist"], R_meas)
             to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
             p_ankle = capture_step.within_reach(p_hip, p_target + to_ankle, g.step_reach * (THIGH + SHANK))

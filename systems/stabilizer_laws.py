@@ -164,17 +164,29 @@ class StabilizerGains:
                                      # beyond that edge (at 0.04 CS forward 78 and LS forward 74 N s come
                                      # back 0.1 s later; before stop 11, at 0.02 CS lateral 38 N s rode out
                                      # for 1.8 s and at 0.04 CS lateral 54 N s fell)
-    step_early_margin_side: float = 0.04  # [m] ... at a side edge in double support (a lateral push: its
+    step_early_margin_side: float = 0.06  # [m] ... at a side edge in double support (a lateral push: its
                                           # moment lifts the far foot; CS lateral 35 N s was ridden out on an
-                                          # edge, back in 1.57 s; stepped, 1.01 s). At 0.05 it fired in
-                                          # Experiment 2, whose capture point comes within 4.8 cm of the
-                                          # right sole's outer edge as r_ref moves onto it, and the robot fell
+                                          # edge, back in 1.57 s; stepped, 1.01 s; at 0.04 until stop 18, the
+                                          # slope's 35 N s was ridden out, 1.52 s, stepped 0.94 s). Without
+                                          # step_early_push, from 0.05 on it fired in Experiment 2, whose
+                                          # capture point comes within 4.8 cm of the right sole's outer edge
+                                          # as r_ref moves onto it
+    step_early_push: float = 0.04  # [m] ... in double support only once the capture point is this far from
+                                   # the reference ZMP (capture_step.pushed; Experiment 2's weight shifts:
+                                   # up to 3.6 cm)
     step_time: float = 0.2         # [s] swing duration (0.3 before the swing feed-forward: CS lateral
                                    # pushes from 58 N s then fell, the foot down too late)
     step_height: float = 0.02      # [m] swing apex above the straight line
+    step_height_side: float = 0.035  # [m] ... for a step across the stance sole (capture_step.swing_apex;
+                                     # at 0.02 a CS lateral 72 N s step touched down at mid-swing 14 cm
+                                     # short; 0.03-0.04 alike, 0.04 slower toward the free foot in LS)
     step_overshoot: float = 0.02   # [m] landing centre beyond the predicted capture point
-    max_step_length: float = 0.45  # [m] landing sole centre from the stance sole centre (with the
-                                   # swing's crouch; 0.4 m before it, 0.5 m: CS 63 N s falls)
+    max_step_length: float = 0.45  # [m] landing sole centre from the stance sole centre, along that sole
+                                   # (with the swing's crouch; 0.4 m before it; at 0.52, stop 18, CS
+                                   # forward 64-74 N s came back in 1.4-1.8 s, not 1.0-1.3)
+    max_step_width: float = 0.52   # [m] ... across it (an ellipse of semi-axes max_step_length and this;
+                                   # until stop 18 0.45, and CS lateral 69.4 N s fell; at 0.56, with a
+                                   # 2 cm apex, CS lateral 68 N s took 2.5 s, at 0.52 1.4 s)
     min_step_width: float = 0.16   # [m] least lateral distance of the landing sole centre (no crossing)
     min_step_width_ahead: float = 0.16  # [m] ... ahead of or behind the stance sole, in a step from double
                                         # support (in line with the LIP target: the slope's

@@ -38,3 +38,26 @@ def test_push_recovery_profile_table():
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[2:6] == ["20: 0.50", "40: 1.70*", "60: inf*", "80: fell*"]
     assert cells[-3:] == ["1 of 3", "inf", "20.0"]
+
+
+def test_push_recovery_sweep_table():
+    """The push benchmark's third table: up to which impulse every push of the grid is
+    back within 1.5 s, that over the stabilizer-off maximum against 1.5, and the misses."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("bench_push", ROOT / "benchmarks" / "push_recovery.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    inf = float("inf")
+    sweep = [{"impulse": 10.0, "fell": False, "stepped": False, "recovery": 0.6},
+             {"impulse": 20.0, "fell": False, "stepped": True, "recovery": 1.2},
+             {"impulse": 30.0, "fell": False, "stepped": True, "recovery": 1.6},
+             {"impulse": 40.0, "fell": False, "stepped": True, "recovery": 1.1},
+             {"impulse": 50.0, "fell": False, "stepped": True, "recovery": inf}]
+    rows = [{"case": "CS", "direction": "forward", "off": 12.0, "on": 50.0, "sweep": sweep},
+            {"case": "LS", "direction": "lateral", "off": 20.0, "on": 50.0, "sweep": sweep}]
+    table = bench.format_sweep(rows, 10.0)
+    cells = {line.split("|")[2].strip() + line.split("|")[1].strip(): [c.strip() for c in line.strip("|").split("|")]
+             for line in table.splitlines() if line.startswith("| CS") or line.startswith("| LS")}
+    cs, ls = cells["forwardCS"], cells["lateralLS"]
+    assert cs[2:] == ["12.0", "18.0", "50.0", "5", "3 of 5", "20.0", "1.67", "yes", "30: 1.60, 50: not back"]
+    assert ls[3] == "30.0" and ls[7:10] == ["20.0", "1.00", "NO"]

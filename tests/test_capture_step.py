@@ -501,7 +501,7 @@ def test_a_crossover_lands_ahead_of_the_stance_sole_and_beyond_its_outer_edge():
 
 
 def test_the_early_margin_is_wider_at_a_side_edge_in_double_support():
-    """Double support: 4 cm (``step_early_margin_side``) with the capture point nearest
+    """Double support: ``step_early_margin_side`` (6 cm) with the capture point nearest
     the polygon's left or right side, 3 cm nearest its front or back; single support: 3 cm
     everywhere. The side is the soles' y axis, not W's: turned by 90 deg, the soles'
     front edge is W's side."""
@@ -808,3 +808,92 @@ def test_the_follow_up_step_starts_with_the_capture_point_just_inside_the_soles_
     assert cs.update(g, _crossed(), lifted, com, v, 0.005).follow == 1
     g.follow_margin = 0.5 * inside
     assert cs.update(g, _crossed(), lifted, com, v, 0.005).follow == 0
+
+
+def test_a_step_across_the_stance_sole_may_reach_farther_than_one_along_it():
+    """The landing offset from the stance sole's centre is kept within the ellipse of
+    semi-axes max_length (along the sole) and max_width (across)."""
+    p_WS, R_WS = soles()
+    kw = dict(step_time=0.2, overshoot=0.0, max_length=0.45, max_width=0.52, min_width=0.16)
+    c_right = centre("right", p_WS)
+    omega = 3.6
+    across = landing_point(c_right + [0.0, 2.0], omega, "left", "right", p_WS, R_WS, **kw)
+    np.testing.assert_allclose(across - c_right, [0.0, 0.52], atol=1e-9)
+    ahead = landing_point(c_right + [2.0, 0.0], omega, "left", "right", p_WS, R_WS, **kw)
+    assert ahead[0] - c_right[0] == pytest.approx(0.45) and ahead[1] - c_right[1] >= 0.0
+    diagonal = landing_point(c_right + [1.0, 1.0], omega, "left", "right", p_WS, R_WS, **kw)
+    dx, dy = diagonal - c_right
+    assert (dx / 0.45) ** 2 + (dy / 0.52) ** 2 == pytest.approx(1.0)
+    free = landing_point(c_right + [1.0, 1.0], omega, "left", "right", p_WS, R_WS,
+                         **dict(kw, max_length=10.0, max_width=10.0)) - c_right
+    assert dx * free[1] - dy * free[0] == pytest.approx(0.0, abs=1e-12)   # scaled along the unclipped plan
+    # without max_width the limit is the circle of max_length, as before
+    kw.pop("max_width")
+    np.testing.assert_allclose(landing_point(c_right + [0.0, 2.0], omega, "left", "right", p_WS, R_WS, **kw)
+                               - c_right, [0.0, 0.45], atol=1e-9)
+    # and the default gains reach 7 cm farther across than along
+    g = StabilizerGains()
+    assert g.max_step_width - g.max_step_length == pytest.approx(0.07)
+
+
+def test_uphill_the_swing_height_follows_the_foot_across_the_rising_ground():
+    """Landing higher than it started, the sole's height keeps pace with its horizontal
+    blend, so that it stays step_height sin(pi s) above the straight line under the foot;
+    level or downhill the height follows the whole swing's blend, as before."""
+    T, h = 0.2, 0.03
+    up = CaptureStepState(phase=SWING, p_start=np.array([0.0, 0.09, 0.005]), p_land=np.array([0.0, 0.44, 0.023]))
+    down = CaptureStepState(phase=SWING, p_start=np.array([0.0, 0.09, 0.005]), p_land=np.array([0.0, 0.44, -0.013]))
+    for t in (0.03, 0.06, 0.1, 0.15):
+        up.t = down.t = t
+        s = t / T
+        p = swing_position(up, T, h)
+        progress = (p[1] - 0.09) / 0.35                   # the horizontal blend's progress
+        assert p[2] == pytest.approx(0.005 + progress * 0.018 + h * math.sin(math.pi * s), abs=1e-12)
+        q = swing_position(down, T, h)
+        assert q[2] == pytest.approx(0.005 + cs._quintic(s) * -0.018 + h * math.sin(math.pi * s), abs=1e-12)
+    up.t = 0.5 * T
+    assert swing_position(up, T, h)[2] > 0.005 + cs._quintic(0.5) * 0.018 + h + 0.004   # 4 mm more clearance
+    for t, z in ((0.0, 0.005), (T, 0.023)):
+        up.t = t
+        assert swing_position(up, T, h)[2] == pytest.approx(z)
+
+
+def test_a_step_to_the_side_swings_higher_than_one_ahead():
+    state = CaptureStepState(phase=SWING, p_start=np.array([0.0, 0.095, 0.0]), yaw_land=np.zeros(2))
+    state.p_land = np.array([0.4, 0.095, -0.005])             # ahead, in its own track
+    assert cs.swing_apex(state, 0.02, 0.035) == pytest.approx(0.02)
+    state.p_land = np.array([0.0, 0.45, -0.005])              # straight to the side
+    assert cs.swing_apex(state, 0.02, 0.035) == pytest.approx(0.035)
+    state.p_land = np.array([0.2, 0.295, -0.005])             # 45 deg: half way
+    assert cs.swing_apex(state, 0.02, 0.035) == pytest.approx(0.0275)
+    # "across" is across the stance sole: yawed 90 deg, the same step is along it
+    state.yaw_land = np.array([0.0, 0.5 * math.pi])
+    state.p_land = np.array([0.0, 0.45, -0.005])
+    assert cs.swing_apex(state, 0.02, 0.035) == pytest.approx(0.02)
+    state.yaw_land, state.crossover = np.zeros(2), 1           # a crossover keeps step_height
+    assert cs.swing_apex(state, 0.02, 0.035) == pytest.approx(0.02)
+
+
+def test_in_double_support_the_early_trigger_waits_for_a_push_not_a_weight_shift():
+    """The capture point at rest 4 cm inside the left sole's outer edge, within the side
+    margin: with the reference ZMP in the middle (a push) the left foot steps out; with it
+    on the left sole (the operator's weight shift, as in Experiment 2) nothing; 3 cm
+    outside the edge the foot steps wherever the reference is."""
+    g = StabilizerGains()
+    outer = 0.095 + SOLE_Y["left"][1]
+    com = np.array([0.0, outer - 0.04, 0.765])
+    pushed_inp = inputs({"left": True, "right": True})
+    state = cs.update(g, CaptureStepState(), pushed_inp, com, np.zeros(3), 0.005)
+    assert state.phase == SWING and state.swing_side == "left"
+    shift = inputs({"left": True, "right": True})
+    shift.zmp_ref = centre("left", shift.p_WS)
+    assert np.hypot(*(com[:2] - shift.zmp_ref)) < g.step_early_push
+    assert cs.update(g, CaptureStepState(), shift, com, np.zeros(3), 0.005).phase == IDLE
+    outside = np.array([0.0, outer + 0.03, 0.765])
+    assert cs.update(g, CaptureStepState(), shift, outside, np.zeros(3), 0.005).phase == SWING
+    # in single support the reference is on the sole: the early trigger does not wait
+    single = inputs({"left": True, "right": False}, fz=(560.0, 0.0))
+    single.zmp_ref = centre("left", single.p_WS)
+    toe = np.array([SOLE_X[1] - 0.01, 0.095, 0.765])
+    assert np.hypot(*(toe[:2] - single.zmp_ref)) > g.step_early_push
+    assert not cs.pushed(g, single.zmp_ref + [0.01, 0.0], single)

@@ -192,3 +192,22 @@ def test_recovery_profile_figure(tmp_path):
     plt.close(fig)
     out = plotting.plot_recovery_profile(rows, tmp_path / "profile.png")
     assert (tmp_path / "profile.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.endswith("profile.png")
+
+
+def test_recovery_sweep_figure(tmp_path):
+    """The sweep's pushes in multiples of the stabilizer-off maximum, with 1.5 x off marked."""
+    inf = float("inf")
+    rows = [{"case": "LS", "direction": "lateral", "off": 20.0, "on": 40.0, "sweep": [
+        {"impulse": 20.0, "fell": False, "stepped": True, "recovery": 1.0},
+        {"impulse": 30.0, "fell": False, "stepped": True, "recovery": 1.8},
+        {"impulse": 40.0, "fell": True, "stepped": True, "recovery": inf}]}]
+    fig = plotting.recovery_sweep_figure(rows)
+    ax = fig.axes[0]
+    line = ax.get_lines()[0]
+    np.testing.assert_allclose(line.get_xdata(), [1.0, 1.5])
+    np.testing.assert_allclose(line.get_ydata(), [1.0, 1.8])
+    assert any(list(l.get_xdata()) == [1.5, 1.5] for l in ax.get_lines())       # the 1.5 x off line
+    assert "LS lateral (off 20, on 40 N s)" in ax.get_legend_handles_labels()[1]
+    plt.close(fig)
+    out = plotting.plot_recovery_sweep(rows, tmp_path / "sweep.png")
+    assert (tmp_path / "sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.endswith("sweep.png")

@@ -7,8 +7,8 @@ import pytest
 from diagrams import push_recovery
 from diagrams.humanoid_diagram import SimulationResult
 from diagrams.push_recovery import (RECOVERY_TARGET, ankle_strategy_bound, lip_push_bound, max_survived_impulse,
-                                    plot_zmp_error, push_scenario, push_table, recovery_profile, sloped,
-                                    summarize_profile, survives, zmp_recovery_time)
+                                    plot_zmp_error, push_scenario, push_table, recovery_profile, recovery_sweep,
+                                    sloped, summarize_profile, survives, sweep_impulses, zmp_recovery_time)
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import Disturbance, load_scenario, validate_scenario
 from systems.capture_step import LANDED, SETTLE_SCALE, CaptureStepState
@@ -125,6 +125,27 @@ def test_recovery_profile_pushes_at_each_fraction_and_summarizes_the_survived(mo
     summary = summarize_profile(profile, target=1.0)
     assert summary == {"survived": 3, "met": 2, "worst": pytest.approx(1.2, abs=0.006), "met_up_to": 40.0}
     assert summarize_profile(profile[:1], target=0.1)["met_up_to"] == 0.0
+
+
+def test_sweep_impulses_is_every_step_from_30_percent_up_to_the_maximum():
+    assert sweep_impulses(60.0, 5.0) == [20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0]
+    grid = sweep_impulses(68.4375, 1.0)
+    assert grid[0] == 21.0 and grid[-2:] == [68.0, 68.4375] and np.allclose(np.diff(grid[:-1]), 1.0)
+    assert sweep_impulses(28.125, 0.5)[:2] == [8.5, 9.0]
+    with pytest.raises(ValueError, match="step"):
+        sweep_impulses(60.0, 0.0)
+
+
+def test_a_sweep_in_two_processes_gives_the_same_pushes_as_one():
+    """Each push is its own simulation: run in worker processes, the sweep's falls, steps
+    and recoveries are those of the serial run, in the order of the impulses; a forward
+    CS push past the unstabilized limit (33.8 N s) is caught by a step, a small one not."""
+    serial = recovery_sweep("standing", "forward", [50.0, 10.0], settle=1.5)
+    parallel = recovery_sweep("standing", "forward", [50.0, 10.0], settle=1.5, workers=2)
+    assert parallel == serial
+    assert [p["impulse"] for p in serial] == [50.0, 10.0]
+    assert [p["stepped"] for p in serial] == [True, False] and not any(p["fell"] for p in serial)
+    assert serial[0]["recovery"] <= RECOVERY_TARGET and serial[1]["recovery"] < serial[0]["recovery"]
 
 
 def test_plot_zmp_error_writes_a_png(tmp_path):
