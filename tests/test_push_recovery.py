@@ -299,6 +299,21 @@ def _stance_sole_height(p_xy, p_WS, z_soles, stance):
     return p_WS[stance][2]
 
 
+def _first_step(result):
+    """(swing time s, swing side 0 left / 1 right, index of the touchdown) of the first step."""
+    step, t = result.log["capture_step_state"], result.log["t"]
+    swing, landed = np.flatnonzero(step[:, 0] == 1), np.flatnonzero(step[:, 0] == LANDED)
+    assert len(swing) and len(landed), "a capture step was taken"
+    return t[landed[0]] - t[swing[0]], int(step[landed[0], 1]), int(landed[0])
+
+
+def _with_gains(base, **gains):
+    scenario = load_scenario(base) if isinstance(base, str) else base
+    for name, value in gains.items():
+        setattr(scenario.stabilizer, name, value)
+    return scenario
+
+
 def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset_clamp(monkeypatch):
     """38 N s along +y on the 3 deg lateral slope, pushed at t = 4 s (stepped out early, at
     a side edge): standing there takes 34 mm of the ZMP control's waist offset. Aimed at
@@ -308,11 +323,15 @@ def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset
     uphill foot landed short and the new stance needed more: with the clamp at 4 cm the
     offset saturates and the ZMP stalls just over 10 mm off its reference until the
     hand-over, back after 2.11 s; at 5 cm it is back within 1.5 s (1.10 s). With the DCM
-    feedback the ankles put the ZMP where the waist offset cannot: back in 0.99 s even at 4 cm."""
+    feedback the ankles put the ZMP where the waist offset cannot: back in 0.99 s even at 4 cm.
+    Run with stop 17's steps to the side (4 cm early margin, 2 cm apex, 45 cm reach): with
+    stop 18's the old aim's step lands farther and the clamp does not bind (1.28 s)."""
     from systems import capture_step
 
     def run(clamp, dcm_feedback):
-        scenario = push_scenario(sloped("standing", 3.0), "lateral", 38.0, stabilizer=True, push_start=4.0)
+        base = _with_gains(sloped("standing", 3.0), step_early_margin_side=0.04, step_height_side=0.02,
+                           max_step_width=0.45)
+        scenario = push_scenario(base, "lateral", 38.0, stabilizer=True, push_start=4.0)
         scenario.stabilizer.max_waist_offset = clamp
         scenario.stabilizer.dcm_feedback = dcm_feedback
         result = simulate(MakeHumanoidDiagram(scenario))
@@ -368,31 +387,29 @@ def test_on_the_slope_a_long_step_is_not_lowered_onto_its_rear_ankles_limit(monk
 
 def test_on_the_slope_a_step_uphill_lands_where_it_was_aimed(monkeypatch):
     """66 N s along +y on the 3 deg lateral slope, pushed at t = 4 s: the left foot steps
-    47 cm uphill, where the ground is 2 cm above the stance sole. Aimed at the ground there
+    uphill, where the ground is 2 cm above the stance sole. Aimed at the ground there
     (``capture_step.ground_height``: the plane through both soles' measured heights) it
-    touches down late in its swing (0.165 of 0.2 s), 28 cm beyond where it started, and the
-    ZMP is back within 1.5 s (1.28 s). Aimed at the stance sole's height, as before, it
-    struck the slope at mid-swing (0.1 s), 9 cm short, and the robot rocked over it: back
-    after 2.05 s."""
+    touches down at y = 0.37 m and the ZMP is back within 1.5 s (1.22 s). Aimed at the
+    stance sole's height, as before stop 17, it strikes the slope at half its swing (0.1
+    s), 7 cm short, and the robot rocks over it: back after 1.68 s (with stop 17's 2 cm
+    apex and 45 cm reach: at y = 0.29 m, 2.05 s)."""
     from systems import capture_step
 
     def run():
         scenario = push_scenario(sloped("standing", 3.0), "lateral", 66.0, stabilizer=True, push_start=4.0)
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
-        step, t = result.log["capture_step_state"], result.log["t"]
-        swing, landed = np.flatnonzero(step[:, 0] == 1), np.flatnonzero(step[:, 0] == LANDED)
-        assert len(swing) and len(landed) and step[landed[0], 1] == 0, "the left foot steps"
-        swing_time = t[landed[0]] - t[swing[0]]
-        return result, swing_time, float(result.log["p_l_sole"][landed[0], 1])
+        swing_time, side, i = _first_step(result)
+        assert side == 0, "the left foot steps"
+        return result, swing_time, float(result.log["p_l_sole"][i, 1])
 
-    aimed, swing_time, y = run()
-    assert swing_time > 0.75 * StabilizerGains().step_time and y > 0.35
+    aimed, aimed_swing, y = run()
+    assert y > 0.35
     assert zmp_recovery_time(aimed, 4.1) < RECOVERY_TARGET
     monkeypatch.setattr(capture_step, "ground_height", _stance_sole_height)
     short, swing_time, y = run()
-    assert swing_time < 0.6 * StabilizerGains().step_time and y < 0.3
-    assert zmp_recovery_time(short, 4.1) > 1.8
+    assert swing_time < min(0.6 * StabilizerGains().step_time, aimed_swing) and y < 0.32
+    assert zmp_recovery_time(short, 4.1) > 1.55
 
 
 def first_swing_and_recovery(base, direction, impulse, **gains):
@@ -407,20 +424,20 @@ def first_swing_and_recovery(base, direction, impulse, **gains):
 
 
 def test_a_push_ridden_out_in_double_support_is_damped_by_the_ankles():
-    """30 N s along +y in CS, ridden out without a step (just inside the side edge's early
-    trigger): law 4's DCM feedback, on from when the capture point is 4 cm from the
-    reference ZMP until the stance changes, drives it back through the ankles, and the
-    ZMP is back within 10 mm 1.06 s after the push; without it (law 2's waist offset
-    alone) 1.55 s."""
+    """29 N s along +y in CS, ridden out without a step (just inside the side edge's early
+    trigger; 30 N s was, until stop 18 widened it): law 4's DCM feedback, on from when
+    the capture point is 4 cm from the reference ZMP until the stance changes, drives it
+    back through the ankles, and the ZMP is back within 10 mm 1.06 s after the push;
+    without it (law 2's waist offset alone) 1.46 s."""
     def run(push_feedback):
-        scenario = push_scenario("standing", "lateral", 30.0, stabilizer=True)
+        scenario = push_scenario("standing", "lateral", 29.0, stabilizer=True)
         scenario.stabilizer.dcm_push = push_feedback
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
         assert not np.any(result.log["capture_step_state"][:, 0] > 0), "no step"
         assert np.any(result.log["dcm_feedback"] == 2) == push_feedback
         return zmp_recovery_time(result, 1.6)
-    assert run(True) < RECOVERY_TARGET < run(False)
+    assert run(True) < 1.2 and run(False) > 1.35
 
 
 def test_just_past_the_ankle_limit_the_robot_steps_at_once():
@@ -601,6 +618,56 @@ def test_the_swing_leg_fed_its_command_velocity_catches_a_cs_lateral_push_of_1_5
     for swing in ({}, {"step_time": 0.3, "step_height": 0.04}):
         _, _, fell = first_swing_and_recovery("standing", "lateral", 62.0, swing_feedforward=False, **swing)
         assert fell, swing
+
+
+def test_a_step_to_the_side_reaches_farther_and_swings_higher_and_catches_72_n_s():
+    """72 N s along +y in CS, beyond stop 17's limit (68.4 N s): the left foot steps across
+    the stance sole, which lets it reach 52 cm from the right sole's centre (45 cm along
+    it, ``max_step_width``) and swing 3.5 cm high (``step_height_side``). It touches down
+    late in its swing, more than 0.5 m from the right foot, and the ZMP is back within
+    1.5 s (1.19 s). Held to 45 cm the step lands 46 cm out and the robot falls over it;
+    swung 2 cm high, the body's roll over the right foot brings the sole down on its edge
+    at mid-swing, 11 cm short, and the ZMP is back only after 2.2 s."""
+    g = StabilizerGains()
+
+    def run(**gains):
+        return survives(_with_gains("standing", **gains), "lateral", 72.0, stabilizer=True)
+
+    ok, result = run()
+    assert ok, result.fall_reason
+    swing_time, side, i = _first_step(result)
+    assert side == 0 and swing_time > 0.75 * g.step_time
+    assert result.log["p_l_sole"][i, 1] - result.log["p_r_sole"][i, 1] > 0.5
+    assert zmp_recovery_time(result, 1.6) < RECOVERY_TARGET
+    ok, _ = run(max_step_width=g.max_step_length)
+    assert not ok
+    ok, low = run(step_height_side=g.step_height)
+    assert ok, low.fall_reason
+    swing_time, _, i = _first_step(low)
+    assert swing_time < 0.6 * g.step_time
+    assert low.log["p_l_sole"][i, 1] - low.log["p_r_sole"][i, 1] < 0.42
+    assert zmp_recovery_time(low, 1.6) > 2.0
+
+
+def test_a_lateral_push_just_past_the_ankles_on_the_slope_is_stepped_out_not_ridden_out():
+    """35 N s along +y on the 3 deg lateral slope, pushed at t = 4 s: the capture point
+    comes within 6 cm of the left sole's outer edge (``step_early_margin_side``) while far
+    from the reference ZMP (a push, ``step_early_push``): the left foot steps out and the
+    ZMP is back within 1 s. With stop 17's 4 cm the robot rode it out on the left sole's
+    edge, the right foot up, rocked back onto the right foot and was back after 1.52 s."""
+    def run(**gains):
+        scenario = push_scenario(_with_gains(sloped("standing", 3.0), **gains), "lateral", 35.0,
+                                 stabilizer=True, push_start=4.0)
+        result = simulate(MakeHumanoidDiagram(scenario))
+        assert not result.fell, result.fall_reason
+        return result, bool(np.any(result.log["capture_step_state"][:, 0] != 0))
+
+    stepped, took_step = run()
+    assert took_step and zmp_recovery_time(stepped, 4.1) < 1.0
+    ridden, took_step = run(step_early_margin_side=0.04)
+    assert not took_step
+    assert np.max(ridden.log["p_r_sole"][:, 2] - ridden.log["p_r_sole"][0, 2]) > 0.01, "the right foot came up"
+    assert zmp_recovery_time(ridden, 4.1) > 1.4
 
 
 def test_a_capture_step_never_commands_a_joint_beyond_its_position_limits():
@@ -928,25 +995,24 @@ def _rocking(result):
 
 
 def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
-    """63 N s along +y in CS (90 % of the stabilized limit): the body lands rolled on the
+    """78 N s along +y in CS (94 % of the stabilized limit): the body lands rolled on the
     stepping foot's outer edge and the other foot is lifted. Reaching down to its ground
-    (``step_reach_down``), that foot is off the ground 0.80 s and comes down with 1.05 kN;
-    without, 0.99 s and 1.54 kN, and the ZMP takes 0.37 s longer to come back (without
-    law 4's DCM feedback; with it, which damps what rocking is left, 0.17 s)."""
-    ok, result = survives("standing", "lateral", 63.0, stabilizer=True)
+    (``step_reach_down``), that foot is off the ground 0.80 s and comes down with 0.91 kN,
+    and the ZMP is back within 1.5 s (1.46 s); without, 0.95 s and 1.68 kN (1.54 s). (At
+    63 N s, before stop 18's wider, higher steps to the side, 0.80 s and 1.05 kN against
+    0.99 s and 1.54 kN; now that foot comes up for 0.4 s.)"""
+    ok, result = survives("standing", "lateral", 78.0, stabilizer=True)
     assert ok, result.fall_reason
     off, peak = _rocking(result)
     assert off < 0.88 and peak < 1250.0, (off, peak)
-    scenario = push_scenario("standing", "lateral", 63.0, stabilizer=True)
+    assert zmp_recovery_time(result, 1.6) < RECOVERY_TARGET
+    scenario = push_scenario("standing", "lateral", 78.0, stabilizer=True)
     scenario.stabilizer.step_reach_down = 1e-9
     without = simulate(MakeHumanoidDiagram(scenario))
     assert not without.fell
     off_without, peak_without = _rocking(without)
-    assert off_without > 0.92 and peak_without > 1350.0, (off_without, peak_without)
-    assert zmp_recovery_time(without, 1.6) > zmp_recovery_time(result, 1.6) + 0.1
-    reaching, plain = (simulate(MakeHumanoidDiagram(_no_dcm_feedback(s))) for s in (
-        push_scenario("standing", "lateral", 63.0, stabilizer=True), scenario))
-    assert zmp_recovery_time(plain, 1.6) > zmp_recovery_time(reaching, 1.6) + 0.25
+    assert off_without > 0.9 and peak_without > 1350.0, (off_without, peak_without)
+    assert zmp_recovery_time(without, 1.6) > zmp_recovery_time(result, 1.6)
 
 
 def _leg_command_reversals(result):
