@@ -627,7 +627,7 @@ def test_a_step_to_the_side_reaches_farther_and_swings_higher_and_catches_72_n_s
     late in its swing, more than 0.5 m from the right foot, and the ZMP is back within
     1.5 s (1.19 s). Held to 45 cm the step lands 46 cm out and the robot falls over it;
     swung 2 cm high, the body's roll over the right foot brings the sole down on its edge
-    at mid-swing, 11 cm short, and the ZMP is back only after 2.2 s."""
+    at mid-swing, 14 cm short of its plan, and the ZMP is back only after 2.2 s."""
     g = StabilizerGains()
 
     def run(**gains):
