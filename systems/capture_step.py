@@ -142,7 +142,9 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    drive the measured capture point onto it (the stabilizer's law 4, DCM feedback,
    ``dcm_feedback``): a stance left rocking from foot to foot, each sole rolling on its
    edge in turn, was damped only by the slow ZMP control, which let it ring for a second
-   (LS toward the support foot, 22.5 N s, back in 1.94 s; with it 1.46 s).
+   (LS toward the support foot, 22.5 N s, back in 1.94 s; with it 1.46 s). After a
+   crossover, while the crossed stance holds the capture point (:func:`crossed_stance_holds`),
+   the ankles yield faster (the stabilizer's ``D_foot_crossed``).
 4b. Follow-up step (``follow_step``; after a crossover): the crossed foot lands about
    9 cm across whatever it is aimed at, and a push beyond that leaves the capture point
    outside the crossed stance, beside the crossed foot; the body tips over that foot's
@@ -677,6 +679,18 @@ def landed_soles(state: CaptureStepState) -> tuple[dict, dict]:
     p = {state.swing_side: state.p_land, state.stance_side: state.p_stance}
     R = {state.swing_side: rot_z(state.yaw_land[0]), state.stance_side: rot_z(state.yaw_land[1])}
     return p, R
+
+
+def crossed_stance_holds(gains, state: CaptureStepState, com: np.ndarray, com_velocity: np.ndarray,
+                         margin: float) -> bool:
+    """Whether, after a crossover's touchdown and before any follow-up step, the capture
+    point is more than ``margin`` m inside the hull of both soles: the crossed stance
+    holds it, and its ankles yield faster (``D_foot_crossed``)."""
+    if not (landed(state) and state.crossover and state.follow == 0):
+        return False
+    p_WS, R_WS = landed_soles(state)
+    xi, _ = capture_point(com, com_velocity, z_ground=p_WS[state.swing_side][2])
+    return distance_inside_polygon(xi, soles_hull(p_WS, R_WS)) > margin
 
 
 def follow_back_off(side: str, p_start, R_start, crossed: str, p_crossed, R_crossed) -> float:

@@ -1,6 +1,7 @@
 """Stabilizer: the reflex controller between the motion generator and the PD actuators."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -114,6 +115,9 @@ class Stabilizer(LeafSystem):
         super().__init__()
         gains.validate()
         self._gains = gains
+        # after a crossover's touchdown, until a follow-up step, the ankles of the narrow
+        # crossed stance yield faster (D_foot_crossed)
+        self._crossed_gains = dataclasses.replace(gains, D_foot=gains.D_foot_crossed)
         self._period = float(period)
         self._plant = make_reference_plant()
         self._plant_context = self._plant.CreateDefaultContext()
@@ -216,7 +220,9 @@ class Stabilizer(LeafSystem):
         inputs.hold_zmp = capture_step.landed(step_state) and step_state.t < step_state.settle_time
         discrete_state.get_mutable_value(self._dcm_state)[:] = self._dcm_feedback(context, step_state, inputs, u,
                                                                                   following)
-        new = step(self._gains, state, inputs, self._period)
+        crossed = capture_step.crossed_stance_holds(self._gains, step_state, u["com"], u["com_velocity"],
+                                                    self._gains.D_foot_crossed_margin)
+        new = step(self._crossed_gains if crossed else self._gains, state, inputs, self._period)
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
         if step_state.phase == capture_step.SWING:
             g = self._gains

@@ -38,7 +38,10 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
        d(a)/dt = (tau - tau_d) / D - a / T_foot,   |a| <= max_ankle_offset
 
    with D = D_foot in double support and D_foot_single in single support (a sole that
-   yields at its edge there shrinks the only polygon the robot has).
+   yields at its edge there shrinks the only polygon the robot has); after a crossover's
+   touchdown, while the crossed stance holds the capture point (more than
+   D_foot_crossed_margin inside both soles' hull, no follow-up step), D_foot_crossed
+   (:func:`systems.capture_step.crossed_stance_holds`).
 
    a (roll, pitch) rotates that sole's reference about its ankle: a sole pressed at its
    toe (tau_y < tau_y_d) turns toe-up until the torque is the target, so each sole
@@ -149,6 +152,13 @@ class StabilizerGains:
                                    # toe first on a 3 deg slope yield too slowly and the robot tips
                                    # back; at 100 a foot just put down rocks off the ground again)
     D_foot_single: float = 150.0   # [N m s/rad] ankle damping, single support
+    D_foot_crossed: float = 70.0   # [N m s/rad] ... in double support after a crossover's touchdown, no
+                                   # follow-up step (LS +y 21 N s: both ankles wound 30-40 mrad into their
+                                   # soles' edges while the body stood rolled over the crossed foot, then
+                                   # stood both soles on their other edges, back in 1.82 s; at 70 1.40 s;
+                                   # 60-90 alike at 21, all of them slower after a follow-up step ...)
+    D_foot_crossed_margin: float = 0.03  # [m] ... so only while the capture point is this far inside both
+                                         # soles' hull (at 0.015 LS +y 21.5 N s 1.25 -> 1.46 s)
     T_foot: float = 10.0           # [s]
     max_ankle_offset: float = 0.2  # [rad]
     k_force: float = 1.0e-4        # [m/(N s)] foot force difference gain

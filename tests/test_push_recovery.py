@@ -872,6 +872,26 @@ def _one_foot_after_the_follow_up(result):
     return float(np.sum(after & one) * (t[1] - t[0]))
 
 
+def test_after_a_crossover_that_holds_the_push_the_ankles_yield_faster_and_the_zmp_is_back_within_1_5_s():
+    """21 N s along +y in LS: the crossed foot holds the capture point (no follow-up step),
+    but the body stands rolled over it for half a second. With the ankles of the crossed
+    stance yielding faster (``D_foot_crossed`` 70 instead of ``D_foot`` 120 N m s/rad
+    while the capture point is 3 cm inside both soles' hull) the ZMP is back within 1.5 s
+    (1.40 s); at 120, as before stop 18, both ankles wound 30-40 mrad into their soles'
+    edges, stood both soles on their other edges once the body was upright, and the ZMP
+    was back after 1.82 s."""
+    def run(**gains):
+        scenario = push_scenario(_with_gains("experiment1", **gains), "lateral", 21.0, stabilizer=True)
+        result = simulate(MakeHumanoidDiagram(scenario))
+        assert not result.fell, result.fall_reason
+        step = result.log["capture_step_state"]
+        assert np.any(step[:, 27] == 1) and not np.any(step[:, 31] > 0), "a crossover, no follow-up step"
+        return zmp_recovery_time(result, 1.6)
+
+    assert run() < 1.45
+    assert run(D_foot_crossed=StabilizerGains().D_foot) > 1.7
+
+
 def test_the_follow_up_foot_comes_down_softly_and_the_zmp_is_back_within_1_5_s():
     """LS, 25 N s toward the support foot: a crossover, then a follow-up step. Its swing
     comes down from its 6 cm apex on sin^2 (``follow_soft_landing``), with no vertical

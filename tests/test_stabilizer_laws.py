@@ -645,7 +645,7 @@ _NUMERIC = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (fl
 
 
 def test_every_numeric_gain_is_checked():
-    assert len(_NUMERIC) == 64
+    assert len(_NUMERIC) == 66
 
 
 @pytest.mark.parametrize("name", ["step_settle_fraction", "follow_settle_fraction"])
