@@ -681,7 +681,7 @@ def landed_soles(state: CaptureStepState) -> tuple[dict, dict]:
     return p, R
 
 
-def crossed_stance_holds(gains, state: CaptureStepState, com: np.ndarray, com_velocity: np.ndarray,
+def crossed_stance_holds(state: CaptureStepState, com: np.ndarray, com_velocity: np.ndarray,
                          margin: float) -> bool:
     """Whether, after a crossover's touchdown and before any follow-up step, the capture
     point is more than ``margin`` m inside the hull of both soles: the crossed stance

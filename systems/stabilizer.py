@@ -220,7 +220,7 @@ class Stabilizer(LeafSystem):
         inputs.hold_zmp = capture_step.landed(step_state) and step_state.t < step_state.settle_time
         discrete_state.get_mutable_value(self._dcm_state)[:] = self._dcm_feedback(context, step_state, inputs, u,
                                                                                   following)
-        crossed = capture_step.crossed_stance_holds(self._gains, step_state, u["com"], u["com_velocity"],
+        crossed = capture_step.crossed_stance_holds(step_state, u["com"], u["com_velocity"],
                                                     self._gains.D_foot_crossed_margin)
         new = step(self._crossed_gains if crossed else self._gains, state, inputs, self._period)
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
