@@ -37,6 +37,14 @@ from diagrams.push_recovery import (CASES, PROFILE_FRACTIONS, RATIO_TARGET, RECO
 SLOPE_PUSH_START = 4.0  # s
 
 
+def markdown_rows(header, lines) -> list[str]:
+    """A markdown table's lines: ``header`` and each of ``lines`` (lists of cells), padded
+    to their columns' widths."""
+    widths = [max(len(h), *(len(l[i]) for l in lines)) for i, h in enumerate(header)]
+    fmt = lambda cells: "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths)) + " |"  # noqa: E731
+    return [fmt(header), "|" + "|".join("-" * (w + 2) for w in widths) + "|"] + [fmt(l) for l in lines]
+
+
 def format_table(rows, resolution) -> str:
     header = ["case", "direction", "max impulse off (N s)", "on (N s)", "ratio on/off",
               "target", "met?", "ankle bound (N s)", "target / bound",
@@ -48,10 +56,7 @@ def format_table(rows, resolution) -> str:
                       f"{r['ratio']:.2f}", f"{RATIO_TARGET}", "yes" if r["met"] else "NO",
                       f"{r['bound']:.1f}", f"{RATIO_TARGET * r['off'] / r['bound']:.2f}",
                       f"{rec} at {r['recovery_impulse']:.1f} N s: {'yes' if r['recovery_met'] else 'NO'}"])
-    widths = [max(len(h), *(len(l[i]) for l in lines)) for i, h in enumerate(header)]
-    fmt = lambda cells: "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths)) + " |"  # noqa: E731
-    out = [fmt(header), "|" + "|".join("-" * (w + 2) for w in widths) + "|"]
-    out += [fmt(l) for l in lines]
+    out = markdown_rows(header, lines)
     out.append(f"\nimpulse resolution {resolution:.3f} N s (bisection over [0, hi]); push 0.1 s on the "
                f"waist at t = 1.5 s, 3 s settling; recovery measured with the stabilizer at 80 % of its maximum."
                "\nankle bound: the largest impulse a linear inverted pendulum survives with its ZMP on the "
@@ -78,9 +83,7 @@ def format_profile(rows, fractions=PROFILE_FRACTIONS) -> str:
                      [f"{summary['met']} of {summary['survived']}",
                       "inf" if not math.isfinite(summary["worst"]) else f"{summary['worst']:.2f}",
                       f"{summary['met_up_to']:.1f}"])
-    widths = [max(len(h), *(len(l[i]) for l in lines)) for i, h in enumerate(header)]
-    fmt = lambda cells: "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths)) + " |"  # noqa: E731
-    out = [fmt(header), "|" + "|".join("-" * (w + 2) for w in widths) + "|"] + [fmt(l) for l in lines]
+    out = markdown_rows(header, lines)
     out.append("\nZMP recovery (s after the push's end, within 10 mm for good) with the stabilizer at each "
                "fraction of its maximum ('impulse N s: seconds'; * a capture step was taken).")
     return "\n".join(out)
@@ -104,9 +107,7 @@ def format_sweep(rows, step) -> str:
                       f"{r['on']:.1f}", str(len(r["sweep"])), f"{summary['met']} of {summary['survived']}",
                       f"{up_to:.1f}", f"{up_to / r['off']:.2f}" if r["off"] > 0 else "inf",
                       "yes" if up_to >= RATIO_TARGET * r["off"] else "NO", text])
-    widths = [max(len(h), *(len(l[i]) for l in lines)) for i, h in enumerate(header)]
-    fmt = lambda cells: "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths)) + " |"  # noqa: E731
-    out = [fmt(header), "|" + "|".join("-" * (w + 2) for w in widths) + "|"] + [fmt(l) for l in lines]
+    out = markdown_rows(header, lines)
     out.append(f"\nEvery {step:g} N s from 30 % of each stabilized maximum up to it, stabilizer on; "
                f"'all back up to': the largest impulse up to which every push of the grid is survived "
                f"and its ZMP back within 10 mm within {RECOVERY_TARGET} s (the misses above it are listed "

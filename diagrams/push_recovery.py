@@ -291,18 +291,17 @@ def recovery_sweep(base: str | Scenario, direction: str, impulses, *, progress: 
     if workers > 1 and len(jobs) > 1:
         from concurrent.futures import ProcessPoolExecutor
         with ProcessPoolExecutor(min(workers, len(jobs))) as pool:
-            points = pool.map(_push_point, jobs)
-            rows = []
-            for r in points:
-                rows.append(r)
-                if progress:
-                    _report_point(direction, r)
-            return rows
+            return _collect(pool.map(_push_point, jobs), direction, progress)
+    return _collect(map(_push_point, jobs), direction, progress)
+
+
+def _collect(points, direction: str, progress: bool) -> list[dict]:
+    """The pushes' dicts in order, each reported to stderr as it comes if ``progress``."""
     rows = []
-    for job in jobs:
-        rows.append(_push_point(job))
+    for r in points:
+        rows.append(r)
         if progress:
-            _report_point(direction, rows[-1])
+            _report_point(direction, r)
     return rows
 
 

@@ -688,9 +688,14 @@ def crossed_stance_holds(state: CaptureStepState, com: np.ndarray, com_velocity:
     holds it, and its ankles yield faster (``D_foot_crossed``)."""
     if not (landed(state) and state.crossover and state.follow == 0):
         return False
+    return _in_crossed_stance(state, com, com_velocity)[2] > margin
+
+
+def _in_crossed_stance(state: CaptureStepState, com: np.ndarray, com_velocity: np.ndarray):
+    """(xi, omega, how far xi is inside the hull of both landed soles, m) after a crossover."""
     p_WS, R_WS = landed_soles(state)
-    xi, _ = capture_point(com, com_velocity, z_ground=p_WS[state.swing_side][2])
-    return distance_inside_polygon(xi, soles_hull(p_WS, R_WS)) > margin
+    xi, omega = capture_point(com, com_velocity, z_ground=p_WS[state.swing_side][2])
+    return xi, omega, distance_inside_polygon(xi, soles_hull(p_WS, R_WS))
 
 
 def follow_back_off(side: str, p_start, R_start, crossed: str, p_crossed, R_crossed) -> float:
@@ -729,13 +734,12 @@ def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, 
         p_WS, R_WS = landed_soles(state)
         if fz >= gains.contact_force:
             return
-        xi, omega = capture_point(com, com_velocity, z_ground=p_WS[state.swing_side][2])
-        hull = soles_hull(p_WS, R_WS)
+        xi, omega, inside = _in_crossed_stance(state, com, com_velocity)
         # outside, or within follow_margin of the edge: the crossed stance cannot stop it
         # (with step_trigger, 2 cm outside, the capture point of a 23 N s push hovered
         # 2-8 mm out for 0.3 s while the foot was up, the foot came down lightly loaded,
         # and the robot fell)
-        if distance_inside_polygon(xi, hull) > gains.follow_margin:
+        if inside > gains.follow_margin:
             return
         new.follow_land = _landing_origin(gains, xi, omega, side, _Soles(p_WS, R_WS), gains.step_time, False)
         new.follow_start, new.follow, new.follow_t = np.asarray(state.p_stance, float).copy(), 1, 0.0

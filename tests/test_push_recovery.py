@@ -308,6 +308,8 @@ def _first_step(result):
 
 
 def _with_gains(base, **gains):
+    """``base`` (a scenario, changed in place, or a shipped scenario's name) with these
+    stabilizer gains."""
     scenario = load_scenario(base) if isinstance(base, str) else base
     for name, value in gains.items():
         setattr(scenario.stabilizer, name, value)
@@ -414,9 +416,7 @@ def test_on_the_slope_a_step_uphill_lands_where_it_was_aimed(monkeypatch):
 
 def first_swing_and_recovery(base, direction, impulse, **gains):
     """(time of the first swing tick or None, ZMP recovery time, fell) of one stabilized push."""
-    scenario = push_scenario(base, direction, impulse, stabilizer=True)
-    for name, value in gains.items():
-        setattr(scenario.stabilizer, name, value)
+    scenario = _with_gains(push_scenario(base, direction, impulse, stabilizer=True), **gains)
     result = simulate(MakeHumanoidDiagram(scenario))
     swinging = result.log["capture_step_state"][:, 0] == 1
     first = float(result.log["t"][np.argmax(swinging)]) if np.any(swinging) else None
