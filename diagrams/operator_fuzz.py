@@ -411,8 +411,12 @@ class FuzzLimits:
         joint_tolerance: rad beyond a limit before ``joint_limit``.
         flight_force: N; both soles below it is ``flight``.
         flight_after: s; ``flight`` is checked from this time on (the first contacts settle).
-        force_threshold: N; the supervisor's "loaded" threshold (a sole above it is in
-            contact for ``zmp_outside`` and loaded for ``loaded_foot_lifted``).
+        force_threshold: N; the supervisor's "loaded" threshold (a support sole above it
+            is loaded for ``loaded_foot_lifted``).
+        contact_force: N; a sole above it is in contact for ``zmp_outside``. At the
+            supervisor's 50 N a sole that carries 20-50 N is left out of the hull, so a
+            ZMP near the inner edge of the other sole counts as outside while the robot
+            rocks onto that sole; 5 N counts only a ZMP outside every sole that touches.
         lift_tolerance: m a loaded support sole may rise before ``loaded_foot_lifted``.
         zmp_tolerance: m the ZMP may lie outside the contact soles' hull before ``zmp_outside``.
         min_waist_height: m, the scenario's fall criterion (``fall.min_waist_height``).
@@ -424,6 +428,7 @@ class FuzzLimits:
     flight_force: float = 5.0
     flight_after: float = 0.5
     force_threshold: float = 50.0
+    contact_force: float = 50.0
     lift_tolerance: float = 0.005
     zmp_tolerance: float = 0.005
     min_waist_height: float = 0.45
@@ -521,7 +526,7 @@ def find_failures(log: dict, *, limits: FuzzLimits, fell: bool = False, fall_rea
       the feet). The lowest corner, not the sole origin: a loaded sole rolling onto its
       edge is not lifted (``zmp_outside`` or ``fell`` tell that story).
     * ``zmp_outside``: the measured ZMP farther than ``zmp_tolerance`` outside the convex
-      hull of the soles carrying more than ``force_threshold`` (their polygons from
+      hull of the soles carrying more than ``contact_force`` (their polygons from
       ``sole_corners`` at the logged ``p_*_sole``, ``rpy_*_sole``, projected on the ground).
     * ``joint_limit``: ``q_joints`` beyond ``[q_lower, q_upper]`` by more than ``joint_tolerance``.
     """
@@ -586,7 +591,7 @@ def find_failures(log: dict, *, limits: FuzzLimits, fell: bool = False, fall_rea
 
     # zmp_outside
     for k in range(len(t)):
-        contact = [s for s in FEET if fz[s][k] > limits.force_threshold]
+        contact = [s for s in FEET if fz[s][k] > limits.contact_force]
         if not contact or not np.all(np.isfinite(zmp[k])):
             continue
         hull = convex_hull(np.vstack([corners[s][k, :, :2] for s in contact]))

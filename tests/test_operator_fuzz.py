@@ -1,6 +1,7 @@
 """The operator fuzz library: its log checks on small synthetic logs (each cause must and
 must not trigger), its random timelines (deterministic, within the scenario contract,
 biased toward foot plans), and two seeds in closed loop (slow)."""
+import dataclasses
 import math
 
 import numpy as np
@@ -196,6 +197,8 @@ def test_zmp_between_the_feet_needs_both_soles_loaded(limits):
     log["fz_r"][unloaded] = 30.0                          # below the 50 N contact threshold
     log["fz_l"][unloaded] = WEIGHT - 30.0
     assert check_log(log, limits=limits) == ["zmp_outside"]
+    touching = dataclasses.replace(limits, contact_force=5.0)   # the 30 N sole counts as contact
+    assert check_log(log, limits=touching) == []
 
 
 def test_zmp_checked_against_the_logged_sole_yaw(limits):
