@@ -409,7 +409,7 @@ class FuzzLimits:
     Attributes:
         q_lower, q_upper: (30,) joint position limits (rad), JOINT_NAMES order.
         joint_tolerance: rad beyond a limit before ``joint_limit``.
-        flight_force: N; both soles below it is ``flight``.
+        flight_force: N; both soles (or their sum) below it is ``flight``.
         flight_after: s; ``flight`` is checked from this time on (the first contacts settle).
         force_threshold: N; the supervisor's "loaded" threshold (a support sole above it
             is loaded for ``loaded_foot_lifted``).
@@ -513,9 +513,12 @@ def find_failures(log: dict, *, limits: FuzzLimits, fell: bool = False, fall_rea
 
     * ``fell``: ``fell`` (simulate's flag), or the waist below ``limits.min_waist_height``
       or tilted beyond ``limits.max_tilt_deg`` at any sample.
-    * ``nan``: a NaN in any float signal, except the measured ZMP when neither sole carries
-      ``flight_force`` (no foot on the ground: that is ``flight``).
-    * ``flight``: both sole forces below ``flight_force`` at a sample after ``flight_after``.
+    * ``nan``: a NaN in any float signal, except the measured ZMP when neither sole, or
+      both together, carry ``flight_force`` (no foot on the ground: that is ``flight``;
+      FootSensors' ZMP is NaN when the total normal force is below 1 N, which a contact
+      between the feet, equal and opposite on the two sole wrenches, also gives).
+    * ``flight``: both sole forces, or their sum, below ``flight_force`` at a sample after
+      ``flight_after``.
     * ``loaded_foot_lifted``: a foot that the supervisor says is a support foot
       (``support_state``: both in CS, LBS, RBS; the left in LS, the right in RS), and that
       has carried more than ``force_threshold`` in that support interval, whose sole's
@@ -552,22 +555,23 @@ def find_failures(log: dict, *, limits: FuzzLimits, fell: bool = False, fall_rea
         add("fell", len(t) - 1, fall_reason or "simulate reported a fall")
 
     # nan
-    airborne = (fz["left"] < limits.flight_force) & (fz["right"] < limits.flight_force)
+    unloaded = ((fz["left"] < limits.flight_force) & (fz["right"] < limits.flight_force)) \
+        | (fz["left"] + fz["right"] < limits.flight_force)   # no sole on the ground
     for key, value in log.items():
         a = np.asarray(value)
         if key == "t" or a.dtype.kind != "f":
             continue
         rows = np.isnan(a.reshape(len(a), -1)).any(axis=1) if a.size else np.zeros(0, bool)
         if key == "zmp":
-            rows &= ~airborne
+            rows &= ~unloaded
         if rows.any():
             add("nan", int(np.flatnonzero(rows)[0]), f"NaN in {key}")
 
     # flight
-    bad = np.flatnonzero(airborne & (t > limits.flight_after))
+    bad = np.flatnonzero(unloaded & (t > limits.flight_after))
     if bad.size:
         k = int(bad[0])
-        add("flight", k, f"both soles unloaded ({_at(log, k)})")
+        add("flight", k, f"no sole on the ground ({_at(log, k)})")
 
     # loaded_foot_lifted
     states = np.asarray(log["support_state"]).astype(str)

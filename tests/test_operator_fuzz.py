@@ -86,6 +86,11 @@ def test_zmp_nan_with_the_feet_loaded_is_nan_without_load_is_flight(limits):
     airborne["fz_l"][after(airborne, 1.0)] = 0.0
     airborne["fz_r"][after(airborne, 1.0)] = 0.0
     assert check_log(airborne, limits=limits) == ["flight"]
+    feet_touching = synthetic_log()                       # both feet up, pressing on each other
+    touching = after(feet_touching, 1.0)
+    feet_touching["zmp"][touching] = np.nan
+    feet_touching["fz_l"][touching], feet_touching["fz_r"][touching] = -139.0, 139.0
+    assert check_log(feet_touching, limits=limits) == ["flight"]
 
 
 def test_flight_needs_both_soles_unloaded_after_the_first_half_second(limits):
