@@ -70,6 +70,47 @@ Centroidal momentum matrix
     the waist origin ``Bo`` in W: ``[L_Bo; P] = M[0:6] v``; shifting to the CoM,
     ``L_G = L_Bo + (p_Bo - p_G) x P``. See :meth:`ResolvedMomentumControl.centroidal_momentum_matrix`.
 
+Joint limits (``limit_joints``, default on)
+    Write eq. (2) as ``v = T V_B + u``. T (nv x 6) has E6 in the base rows and
+    ``-J_i^# X_i`` in limb i's rows; u has ``J_i^# V_i_ref`` there (held joints: zero
+    rows). For fixed ``q`` the solve is linear in the target twists. It splits into
+    ``v = v_0 + sum_t v_t``: ``v_0 = T K S h_ref`` is the momentum term alone (all twists
+    zero), and ``v_t`` is target t's part. For the four 6-DOF limbs and the head,
+    ``v_t = u_t - T K S A_G u_t``, with ``u_t`` that limb's ``J_i^# V_i_ref`` rows; for
+    the torso, ``v_t = T (E6 - K S A_bar) V_B_ref``. Here ``K = W^-1 (S A_bar)^T
+    (S A_bar W^-1 (S A_bar)^T)^-1`` (6 x |S|) is eq. (3)'s weighted inverse. Each part
+    keeps ``S A_G v_t = 0`` and ``S A_G v_0 = S h_ref``.
+
+    Each actuated joint j has a rate window ``[lo_j, hi_j]`` (rad/s)::
+
+        hi_j =  vmax_j clamp((q_upper_j - margin - q_j) / band, 0, 1)
+        lo_j = -vmax_j clamp((q_j - q_lower_j - margin) / band, 0, 1)
+
+    with ``vmax_j = joint_speed_fraction * (the plant's velocity limit)`` (rad/s),
+    ``margin = joint_margin`` (rad) and ``band = joint_band`` (rad). The joint may move
+    at full speed until it is ``band`` from the wall at ``margin`` inside the limit.
+    Inside the band its speed toward the wall is at most proportional to the distance
+    left, so it is zero at the wall. The window always contains 0, and a joint past a
+    wall may always move back inward. An explicit step of ``dt`` at the bound leaves
+    ``(1 - dt vmax / band)`` of the distance, so it never crosses the wall while
+    ``dt < band / vmax`` (25 ms with the defaults and 6 rad/s).
+
+    If ``v`` leaves a window, each target's twist is scaled by ``alpha_t`` in [0, 1].
+    Take a set of joints, starting with those the full command takes out of their
+    windows. For each joint j in it, ``alpha_j = clamp((hi_j - v_0j) / sum_{t: v_tj > 0}
+    v_tj, 0, 1)`` (mirrored with ``lo_j`` and the negative parts). Then ``alpha_t =
+    min alpha_j`` over the set's joints that t pushes outward. Any joint that
+    ``v_0 + sum_t alpha_t v_t`` then takes out of its window joins the set, and the
+    scales are computed again (the set only grows, so this ends). The bound is
+    conservative: a joint in the set stays inside its window whatever the other
+    targets' scales, provided ``v_0`` alone is inside it. The solution is
+    ``v = v_0 + sum_t alpha_t v_t`` and ``h = A_G v``. Eq. (2) therefore holds for the
+    scaled twists ``alpha_t V_t_ref``, and eq. (3)'s selected momentum equals
+    ``S h_ref``. The idle_hands ``ride`` rule still reads the unscaled command.
+    If ``v_0`` alone leaves a window (the momentum term drives a joint into its limit),
+    the scaling cannot help there. The clamp in the integration below is the last
+    resort, and it is reported.
+
 Integration (:meth:`ResolvedMomentumControl.step`)
     one explicit step ``dt``: joints ``+= theta_dot dt``, base position ``+= v_B dt``,
     base orientation ``R <- exp([w_B dt]x) R`` (on the quaternion, normalized). Joint
@@ -125,6 +166,10 @@ _NUM_FULL = 4  # the four 6-DOF limbs come first in LIMBS
 IDLE_HANDS = ("hold", "ride")
 
 _TWIST_OFFSET = {name: 6 * k for k, name in enumerate(TARGETS)}
+#: A target's part of a joint rate below this (rad/s) does not count as pushing it.
+_PUSH_TOL = 1e-12
+#: A joint rate beyond its window by less than this (rad/s) counts as inside.
+_RATE_TOL = 1e-12
 
 
 def selection_rows(selection) -> np.ndarray:
@@ -141,6 +186,11 @@ def selection_rows(selection) -> np.ndarray:
         raise ValueError(f"selection: {names!r} is not allowed; must be distinct names among "
                          f"{', '.join(MOMENTUM_COMPONENTS)}" + (f" (unknown: {bad})" if bad else ""))
     return np.array(sorted(MOMENTUM_ROW[s] for s in names), dtype=int)
+
+
+def _is_real(x) -> bool:
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool) \
+        and math.isfinite(float(x))
 
 
 def _vector(value, size: int, name: str) -> np.ndarray:
@@ -182,6 +232,10 @@ class RmcSolution:
     the reference model at ``q``; ``mass`` (kg); ``V_ref``: the end-effector twists used
     per limb (support feet zeroed; the head's is angular, 3); ``sigma_min`` (5): the
     smallest singular value per limb; ``damping_sq`` (5): lambda^2 per limb (0: exact).
+    Joint limits (module docstring): ``twist_scale`` (target name -> alpha_t in [0, 1],
+    1 = unscaled), ``limiting_joint`` (target name -> the JOINT_NAMES name of the joint
+    that set alpha_t, "" if none); ``V_ref`` holds the scaled twists; ``rate_lower``,
+    ``rate_upper`` (30, rad/s): the rate windows (None with ``limit_joints`` off).
     Filled by :meth:`ResolvedMomentumControl.step` only: ``at_limit`` (30 bools,
     JOINT_NAMES order: joint at a position limit after the step), ``v_realized`` (nv,
     (q_next - q) / dt for the joints) and ``h_realized`` (6, A_G v_realized).
@@ -198,6 +252,10 @@ class RmcSolution:
     sigma_min: np.ndarray
     damping_sq: np.ndarray
     A_G: np.ndarray
+    twist_scale: dict = field(default_factory=lambda: dict.fromkeys(TARGETS, 1.0))
+    limiting_joint: dict = field(default_factory=lambda: dict.fromkeys(TARGETS, ""))
+    rate_lower: np.ndarray | None = None
+    rate_upper: np.ndarray | None = None
     at_limit: np.ndarray = field(default_factory=lambda: np.zeros(len(JOINT_NAMES), dtype=bool))
     v_realized: np.ndarray | None = None
     h_realized: np.ndarray | None = None
@@ -215,13 +273,19 @@ class ResolvedMomentumControl:
     floating ``waist`` first in v, joints in JOINT_NAMES order). ``k`` (1/s): eq. (5)'s
     gain; ``selection``: momentum components among Px Py Pz Lx Ly Lz; ``L_ref`` (3,
     N m s); ``damping`` (m): the damped inverse's maximal damping; ``singular_threshold``
-    (m): the smallest singular value below which damping starts. Use
-    :meth:`from_config` for an object with fields k, selection, L_ref, damping.
+    (m): the smallest singular value below which damping starts. Joint limits
+    (module docstring): ``limit_joints`` (False: the paper's method alone, with only
+    the clamp after the step), ``joint_margin`` (rad, the wall's distance inside each
+    position limit), ``joint_band`` (rad, the distance before the wall over which the
+    speed toward it falls to zero) and ``joint_speed_fraction`` (the fraction of the
+    plant's velocity limits allowed). Use :meth:`from_config` for an object with fields
+    k, selection, L_ref, damping (and optionally the others).
     """
 
     def __init__(self, plant: MultibodyPlant, *, k: float = 10.0, selection=DEFAULT_SELECTION,
                  L_ref=(0.0, 0.0, 0.0), damping: float = 0.01, singular_threshold: float = 0.02,
-                 rotation_weight: float = 10.0, idle_hands: str = "hold"):
+                 rotation_weight: float = 10.0, idle_hands: str = "hold", limit_joints: bool = True,
+                 joint_margin: float = 0.05, joint_band: float = 0.15, joint_speed_fraction: float = 1.0):
         if not plant.is_finalized():
             raise ValueError("plant: must be finalized")
         if plant.time_step() != 0.0:
@@ -237,6 +301,14 @@ class ResolvedMomentumControl:
             raise ValueError(f"rotation_weight: must be a positive weight in m^2, got {rotation_weight!r}")
         if idle_hands not in IDLE_HANDS:
             raise ValueError(f"idle_hands: {idle_hands!r} is not one of {', '.join(IDLE_HANDS)}")
+        if not isinstance(limit_joints, (bool, np.bool_)):
+            raise ValueError(f"limit_joints: must be True or False, got {limit_joints!r}")
+        if not (_is_real(joint_margin) and 0.0 <= joint_margin < math.inf):
+            raise ValueError(f"joint_margin: must be a finite angle >= 0 rad, got {joint_margin!r}")
+        if not (_is_real(joint_band) and 0.0 < joint_band < math.inf):
+            raise ValueError(f"joint_band: must be a finite angle > 0 rad, got {joint_band!r}")
+        if not (_is_real(joint_speed_fraction) and 0.0 < joint_speed_fraction <= 1.0):
+            raise ValueError(f"joint_speed_fraction: must be in (0, 1], got {joint_speed_fraction!r}")
         # "hold": a hand without a command keeps its pose in W (the paper's zero target
         # velocity); "ride": its arm joints are held instead, so it moves with the chest.
         self.idle_hands = idle_hands
@@ -288,14 +360,44 @@ class ResolvedMomentumControl:
         self._skew = np.zeros((3, 3))
         self._base_frame = base.body_frame()
         self._eye6 = np.eye(6)
+        # Joint limits: the walls at joint_margin inside the limits and the rate windows'
+        # slope vmax / band (rad/s per rad).
+        self.limit_joints = bool(limit_joints)
+        self.joint_margin = float(joint_margin)
+        self.joint_band = float(joint_band)
+        self.joint_speed_fraction = float(joint_speed_fraction)
+        v_lim = np.minimum(plant.GetVelocityUpperLimits()[6:], -plant.GetVelocityLowerLimits()[6:])
+        if self.limit_joints and not np.all(np.isfinite(v_lim) & (v_lim > 0)):
+            raise ValueError("plant: limit_joints needs finite positive joint velocity limits, got "
+                             f"{dict(zip(JOINT_NAMES, v_lim))}")
+        self.vmax = self.joint_speed_fraction * v_lim
+        self._wall_upper = self.q_upper - self.joint_margin
+        self._wall_lower = self.q_lower + self.joint_margin
+        self._slope = self.vmax / self.joint_band
+        self._sign2 = np.array([[1.0], [-1.0]])
+        self._slope2 = self._sign2 * self._slope
+        self._slope_walls2 = self._slope * np.array([self._wall_upper, -self._wall_lower])
+        # Column (TARGETS index) of each limb's target, and the torso's.
+        self._limb_target = np.array([TARGETS.index(l.target) for l in LIMBS[:_NUM_FULL]])
+        self._head_target = TARGETS.index("head")
+        self._torso_target = TARGETS.index("torso")
+        n_u = len(TARGETS) + 1
+        r0, r1 = int(self.selected_rows[0]), int(self.selected_rows[-1]) + 1
+        self._rows_index = slice(r0, r1) if r1 - r0 == len(self.selected_rows) else self.selected_rows
+        self._U = np.zeros((self.nv, n_u))
+        self._U_limb_index = (self._full_cols * n_u + self._limb_target[:, None]).reshape(-1)
+        self._U_head_index = self._head_cols * n_u + self._head_target
 
     @classmethod
     def from_config(cls, plant: MultibodyPlant, config, **kwargs) -> "ResolvedMomentumControl":
-        """From an object with fields ``k``, ``selection``, ``L_ref``, ``damping`` (e.g. RmcConfig)."""
+        """From an object with fields ``k``, ``selection``, ``L_ref``, ``damping`` (e.g. RmcConfig);
+        its fields rotation_weight, idle_hands, limit_joints, joint_margin, joint_band and
+        joint_speed_fraction are used when present (``kwargs`` take precedence)."""
         for name in ("k", "selection", "L_ref", "damping"):
             if not hasattr(config, name):
                 raise ValueError(f"config: has no field {name!r}; needs k, selection, L_ref, damping")
-        for name in ("rotation_weight", "idle_hands"):
+        for name in ("rotation_weight", "idle_hands", "limit_joints", "joint_margin", "joint_band",
+                     "joint_speed_fraction"):
             if hasattr(config, name):
                 kwargs.setdefault(name, getattr(config, name))
         return cls(plant, k=config.k, selection=config.selection, L_ref=config.L_ref,
@@ -400,9 +502,21 @@ class ResolvedMomentumControl:
         """Eqs. (2), (3), (5) at configuration ``q`` (nq) for the 36 target twists.
 
         ``r_ref`` (3, m): the CoM reference; ``support_left``/``support_right``: support
-        feet, whose commands are replaced by zero. Raises ValueError naming the argument
-        for a wrong shape or a non-finite value.
+        feet, whose commands are replaced by zero. With ``limit_joints`` the twists are
+        scaled to keep the joint rates in their windows (module docstring). Raises
+        ValueError naming the argument for a wrong shape or a non-finite value.
         """
+        return self._solve(q, twists36, r_ref, support_left, support_right, False)
+
+    def target_contributions(self, q, twists36, r_ref, support_left: bool,
+                             support_right: bool) -> tuple[np.ndarray, np.ndarray, dict]:
+        """``(v, v_0, parts)``: the unscaled solve's ``v`` (nv) split as ``v = v_0 + sum_t
+        parts[t]``; ``v_0`` (nv) is the momentum term (all twists zero), ``parts`` maps each
+        TARGETS name to its part (nv). Same arguments as :meth:`solve`."""
+        v, v0, C = self._solve(q, twists36, r_ref, support_left, support_right, True)
+        return v, v0, {t: C[:, k].copy() for k, t in enumerate(TARGETS)}
+
+    def _solve(self, q, twists36, r_ref, support_left: bool, support_right: bool, parts: bool):
         q = self._shaped(q, self.nq, "q")
         twists = self._shaped(twists36, 6 * len(TARGETS), "twists36")
         r_ref = self._shaped(r_ref, 3, "r_ref")
@@ -435,13 +549,15 @@ class ResolvedMomentumControl:
         T, u = self._T, self._u
         T[self._limb_rows] = -np.matmul(Jinv, X).reshape(6 * _NUM_FULL, 6)
         T[self._head_cols] = -(Jinv_head @ X_head)
-        u[self._limb_rows] = np.matmul(Jinv, V_ref[:, :, None]).reshape(6 * _NUM_FULL)
+        u_limbs = np.matmul(Jinv, V_ref[:, :, None])                       # (4, 6, 1)
+        u[self._limb_rows] = u_limbs.reshape(6 * _NUM_FULL)
         if self.idle_hands == "ride":
             for i in (2, 3):                      # right_arm, left_arm
                 if not V_ref[i].any():
                     T[self._full_cols[i]] = 0.0
                     u[self._full_cols[i]] = 0.0
-        u[self._head_cols] = Jinv_head @ w_head_ref
+        u_head = Jinv_head @ w_head_ref
+        u[self._head_cols] = u_head
 
         # Eq. (3): A_bar = A_G T = A_B - sum A_i J_i^# X_i, and sum A_i J_i^# V_i_ref = A_G u.
         A_bar = A_G @ T
@@ -451,14 +567,35 @@ class ResolvedMomentumControl:
         h_ref[3:] = (mass * self.k) * (r_ref - p_G)
         rows = self.selected_rows
         SA = A_bar[rows]
-        r = (h_ref - c)[rows] - SA @ V_B_ref
+        SAV = SA @ V_B_ref
+        r = (h_ref - c)[rows] - SAV
         SW = SA * self._W_inv                       # S A_bar W^-1
+        G = SW @ SA.T
         try:
-            V_B = V_B_ref + self._W_inv * (SA.T @ np.linalg.solve(SW @ SA.T, r))
+            V_B = V_B_ref + self._W_inv * (SA.T @ np.linalg.solve(G, r))
         except np.linalg.LinAlgError:  # rank-deficient S A_bar: least-squares fallback
             sqrt_w = np.sqrt(self._W_inv)
             V_B = V_B_ref + sqrt_w * (np.linalg.pinv(SA * sqrt_w) @ r)
         v = T @ V_B + u
+        if parts:
+            return (v,) + self._contributions(A_G, T, SA, SW, G, SAV, h_ref, u_limbs, u_head, V_B_ref)
+
+        scale = limiting = lo = hi = None
+        if self.limit_joints:
+            bounds = self._signed_bounds(q)                  # (2, 30): [hi; -lo]
+            hi = bounds[0]
+            lo = -bounds[1]
+            signed_v = self._sign2 * v[6:]                   # [v; -v]
+            if np.greater(signed_v, bounds).any():
+                v0, C = self._contributions(A_G, T, SA, SW, G, SAV, h_ref, u_limbs, u_head, V_B_ref)
+                signed_v -= bounds
+                scale, limiting = self._twist_scales(v0[6:], C[6:], signed_v, bounds)
+                alpha = np.array(scale)
+                v = v0 + C @ alpha
+                V_B = v[:6]
+                V_ref *= alpha[self._limb_target][:, None]
+                w_head_ref = w_head_ref * scale[self._head_target]
+                V_B_ref = V_B_ref * scale[self._torso_target]
         theta = v[self._full_cols]
         theta_head = v[self._head_cols]
         if not math.isfinite(float(v.sum())):   # a NaN/inf input propagates here: name it
@@ -468,14 +605,97 @@ class ResolvedMomentumControl:
         sigma, lam = np.empty(len(LIMBS)), np.empty(len(LIMBS))
         sigma[:_NUM_FULL], sigma[_NUM_FULL] = s_min, s_min_h
         lam[:_NUM_FULL], lam[_NUM_FULL] = lam2, lam2_h
-        return RmcSolution(
+        sol = RmcSolution(
             v=v, V_B=V_B,
             theta_dot={"right_leg": theta[0], "left_leg": theta[1], "right_arm": theta[2],
                        "left_arm": theta[3], "head": theta_head},
             h_ref=h_ref, h=h, selected_rows=rows, com=p_G, mass=mass,
             V_ref={"right_leg": V_ref[0], "left_leg": V_ref[1], "right_arm": V_ref[2],
                    "left_arm": V_ref[3], "head": w_head_ref, "torso": V_B_ref},
-            sigma_min=sigma, damping_sq=lam, A_G=A_G)
+            sigma_min=sigma, damping_sq=lam, A_G=A_G, rate_lower=lo, rate_upper=hi)
+        if scale is not None:
+            sol.twist_scale = dict(zip(TARGETS, scale))
+            sol.limiting_joint = {t: JOINT_NAMES[j] if j >= 0 else "" for t, j in zip(TARGETS, limiting)}
+        return sol
+
+    # ------------------------------------------------------------ joint limits
+
+    def rate_window(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """``(lo, hi)`` (30 each, rad/s, JOINT_NAMES order): the joint rate windows at ``q`` (nq).
+
+        ``hi_j = vmax_j clamp((q_upper_j - margin - q_j) / band, 0, 1)``, ``lo_j`` mirrored
+        with the lower limit: ``lo_j <= 0 <= hi_j`` always.
+        """
+        bounds = self._signed_bounds(q)
+        return -bounds[1], bounds[0]
+
+    def _signed_bounds(self, q) -> np.ndarray:
+        """``[hi; -lo]`` (2 x 30): each joint's largest rate toward its upper and its lower wall."""
+        b = self._slope_walls2 - self._slope2 * q[7:]    # slope * (distance to the wall)
+        np.maximum(b, 0.0, out=b)
+        np.minimum(b, self.vmax, out=b)
+        return b
+
+    def _contributions(self, A_G, T, SA, SW, G, SAV, h_ref, u_limbs, u_head, V_B_ref):
+        """``(v_0, C)``: the momentum term v_0 (nv) and the targets' parts C (nv x 6, one
+        column per TARGETS entry) of the solve, ``v = v_0 + C 1`` (module docstring).
+
+        With ``K = W^-1 SA^T G^-1`` (G = SA W^-1 SA^T): the base twist's parts are
+        ``V_B,t = -K S A_G u_t`` (limbs, head), ``V_B_ref - K SA V_B_ref`` (torso) and
+        ``K S h_ref`` (v_0); one solve with G gives them all.
+        """
+        rows = self._rows_index
+        U = self._U                                # nv x 7: u_t per target (torso: 0), then 0
+        U.reshape(-1)[self._U_limb_index] = u_limbs.reshape(-1)      # limb i's rows, its target's column
+        U.reshape(-1)[self._U_head_index] = u_head
+        B = A_G[rows] @ U                          # |S| x 7: [S A_G u_t ...; S h_ref]
+        B[:, self._torso_target] = SAV             # SA V_B_ref
+        B[:, 6] = h_ref[rows]
+        try:
+            Y = SW.T @ np.linalg.solve(G, B)       # K B (6 x 7), SW.T = W^-1 SA^T
+        except np.linalg.LinAlgError:
+            sqrt_w = np.sqrt(self._W_inv)
+            Y = sqrt_w[:, None] * (np.linalg.pinv(SA * sqrt_w) @ B)
+        Y[:, self._torso_target] -= V_B_ref        # -(V_B,t) in the first six columns
+        Z = T @ Y
+        C = U - Z                                  # columns 0-5: the targets' parts
+        return Z[:, 6], C[:, :6]
+
+    def _twist_scales(self, v0, C, excess, bounds) -> tuple[list, list]:
+        """``(alpha, joint)`` (6 each, TARGETS order): the twist scales that keep the joint
+        rates ``v0 + C alpha`` (30, C 30 x 6) within their windows, and the JOINT_NAMES
+        index of the joint that set each scale (-1: none). ``bounds`` (2 x 30): [hi; -lo];
+        ``excess`` (2 x 30): [v - hi; lo - v] of the unscaled rates v. See the module
+        docstring. The few joints involved are handled as floats."""
+        n_t, n_j = C.shape[1], C.shape[0]
+        alpha, joint = [1.0] * n_t, [-1] * n_t
+        moving = [t for t, m in enumerate(C.any(axis=0).tolist()) if m]    # targets with a command
+        active = set()
+        new = np.flatnonzero(excess.reshape(-1) > _RATE_TOL).tolist()   # side * n_j + j
+        for _ in range(2 * n_j):
+            for k in new:
+                active.add(k)
+                side, j = divmod(k, n_j)
+                # the parts pushing j toward the violated wall (> 0), and the room v_0 leaves
+                out = C[j].tolist() if side == 0 else (-C[j]).tolist()
+                room = float(bounds[side, j]) - (float(v0[j]) if side == 0 else -float(v0[j]))
+                push = sum(c for c in out if c > _PUSH_TOL)
+                if push <= 0.0:            # v_0 alone: no target to scale
+                    continue
+                a = min(max(room / push, 0.0), 1.0)
+                for t in range(n_t):
+                    if out[t] > _PUSH_TOL and a < alpha[t]:
+                        alpha[t], joint[t] = a, j
+            if len({alpha[t] for t in moving}) <= 1:
+                # One scale for every command: v = (1 - a) v_0 + a v_full is inside every window
+                # that holds both v_0 and the full command's rates (windows are intervals).
+                break
+            excess = self._sign2 * (v0 + C @ np.array(alpha))
+            excess -= bounds
+            new = [k for k in np.flatnonzero(excess.reshape(-1) > _RATE_TOL).tolist() if k not in active]
+            if not new:
+                break
+        return alpha, joint
 
     @staticmethod
     def _shaped(value, size: int, name: str) -> np.ndarray:

@@ -11,24 +11,40 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.common.value import AbstractValue
-from pydrake.math import RollPitchYaw
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from systems.capture_step import REANCHOR_SIZE
-from systems.humanoid_model import NUM_JOINTS, SOLE_FRAMES, make_reference_plant
-from systems.joystick import TWIST_SIZE
+from systems.humanoid_model import BASE_BODY, HAND_FRAMES, JOINT_NAMES, NUM_JOINTS, SOLE_FRAMES, make_reference_plant
+from systems.joystick import NUM_TARGETS, TARGETS, TWIST_SIZE
 from systems.rmc import GRAVITY, ResolvedMomentumControl, zmp_from_momentum
 
+_SIDES = ("left", "right")
+
+
+def _poses() -> dict:
+    return {side: RigidTransform() for side in _SIDES}
 
 
 @dataclass
 class ReferenceKinematics:
-    """Kinematics of the reference model at the state's q (W, SI units)."""
+    """Kinematics of the reference model at the state's q (W, SI units).
+
+    ``com`` (3, m); ``waist_rpy`` (3, rad); ``sole_poses`` (8): [x, y, z (m), yaw (rad)]
+    of the left, then the right sole; ``zmp`` (2, m); ``X_WB``: the waist's pose;
+    ``X_WHead``: the ``head`` body's pose; ``X_WHands``, ``X_WSoles``: ``{"left",
+    "right"}`` -> the hand (``l_hand``, ``r_hand``) and sole (``l_sole``, ``r_sole``)
+    frames' poses (RigidTransform in W).
+    """
     com: np.ndarray = field(default_factory=lambda: np.zeros(3))
     waist_rpy: np.ndarray = field(default_factory=lambda: np.zeros(3))
     sole_poses: np.ndarray = field(default_factory=lambda: np.zeros(8))
     zmp: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    X_WB: RigidTransform = field(default_factory=RigidTransform)
+    X_WHead: RigidTransform = field(default_factory=RigidTransform)
+    X_WHands: dict = field(default_factory=_poses)
+    X_WSoles: dict = field(default_factory=_poses)
 
 
 class RmcMotionGenerator(LeafSystem):
@@ -39,20 +55,28 @@ class RmcMotionGenerator(LeafSystem):
     eq. (3) gives the base twist ``V_B`` that reproduces the selected components
     ``S h_ref`` with every limb following its target twist through eq. (2),
     ``theta_dot_i = J_i^# (V_i_ref - X_i V_B)``; the reference configuration integrates
-    ``v = [V_B; theta_dot]`` one step (joints clamped to their limits). Support feet get a
-    zero twist whatever the command; the ``torso`` twist is V_B_ref (null-space term).
+    ``v = [V_B; theta_dot]`` one step. Support feet get a zero twist whatever the
+    command; the ``torso`` twist is V_B_ref (null-space term). With ``limit_joints`` (the
+    config's, default on) each target's twist is scaled by ``alpha_t`` in [0, 1] so that
+    every joint rate stays in its window: up to the velocity limit, and falling to zero
+    at ``joint_margin`` inside each position limit over the last ``joint_band``. The
+    clamp to the position limits after the step is then only the last resort (when the
+    momentum term alone drives a joint there).
     It computes on its own reference model, never on the measured state. See
     ``systems/rmc.py`` for conventions, the damped inverse and the CMM.
 
     Parameters: ``config`` has fields ``k`` (1/s), ``selection`` (names among Px Py Pz Lx
-    Ly Lz), ``L_ref`` (3, N m s), ``damping`` (m), e.g. ``diagrams.scenario.RmcConfig``;
+    Ly Lz), ``L_ref`` (3, N m s), ``damping`` (m), and optionally ``rotation_weight``,
+    ``idle_hands``, ``limit_joints``, ``joint_margin`` (rad), ``joint_band`` (rad) and
+    ``joint_speed_fraction``, e.g. ``diagrams.scenario.RmcConfig``;
     ``q0`` (37): initial generalized positions of the reference model
     [qw qx qy qz, x y z, 30 joints]; ``period`` (s).
 
     Discrete state: ``q`` (37, the reference positions after the last tick), ``v`` (36,
     the generalized velocities realized by the last tick, [w_B; v_B; joint rates]; zero
     before the first), ``momentum`` (9: [L; P] (6) realized by the last tick and Pdot (3),
-    the backward difference of P over the last tick, kg m/s^2).
+    the backward difference of P over the last tick, kg m/s^2), ``twist_scale`` (6) and
+    ``limiting_joint`` (6) of the last tick (as the ports of those names).
 
     Input ports:
       - ``target_twists`` (36): target-point twists [w (rad/s); v (m/s)] in W, in
@@ -78,6 +102,15 @@ class RmcMotionGenerator(LeafSystem):
       - ``momentum_ref`` (6): [L (N m s, about the CoM); P (kg m/s)] realized by the
         last tick on the reference model (= the solved one unless a joint was clamped).
       - ``sole_poses_ref`` (8): [x, y, z (m), yaw (rad)] of the left, then the right sole.
+      - ``twist_scale`` (6): the last tick's scale alpha_t in [0, 1] of each target's
+        twist, in TARGETS order (head, right_hand, left_hand, torso, right_foot,
+        left_foot); 1 = unlimited (also before the first tick and after a reanchor).
+      - ``limiting_joint`` (6): for each target, the index into
+        ``systems.humanoid_model.JOINT_NAMES`` of the joint that set its scale; -1 if none.
+      - ``reference_kinematics`` (abstract, :class:`ReferenceKinematics`): com, waist_rpy,
+        sole_poses, zmp as above, and the poses X_WB (waist), X_WHead (head body),
+        X_WHands and X_WSoles (``{"left", "right"}`` -> RigidTransform in W). Read-only:
+        the object is shared with the cache.
     """
 
     def __init__(self, config, q0, period: float = 0.005, *, ground_height: float = 0.0):
@@ -97,13 +130,20 @@ class RmcMotionGenerator(LeafSystem):
         q0[:4] /= np.linalg.norm(q0[:4])
         self._q0 = q0
         self._out_context = plant.CreateDefaultContext()
-        self._soles = [plant.GetFrameByName(SOLE_FRAMES[s]) for s in ("left", "right")]
+        self._soles = [plant.GetFrameByName(SOLE_FRAMES[s]) for s in _SIDES]
+        self._hands = [plant.GetFrameByName(HAND_FRAMES[s]) for s in _SIDES]
+        self._base_frame = plant.GetBodyByName(BASE_BODY).body_frame()
+        self._head_frame = plant.GetBodyByName("head").body_frame()
         self._mass = plant.CalcTotalMass(self._out_context)
 
         self._q_state = self.DeclareDiscreteState(q0)
         self._v_state = self.DeclareDiscreteState(nv)
         self._momentum_state = self.DeclareDiscreteState(9)
         self._reanchor_count = self.DeclareDiscreteState(1)
+        self._twist_scale_state = self.DeclareDiscreteState(np.ones(NUM_TARGETS))
+        self._limiting_joint_state = self.DeclareDiscreteState(np.full(NUM_TARGETS, -1.0))
+        self._joint_index = {name: float(i) for i, name in enumerate(JOINT_NAMES)}
+        self._joint_index[""] = -1.0
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period, offset_sec=0.0, update=self._update)
 
         self._target_twists_port = self.DeclareVectorInputPort("target_twists", TWIST_SIZE)
@@ -141,6 +181,17 @@ class RmcMotionGenerator(LeafSystem):
         self._sole_poses_ref_port = self.DeclareVectorOutputPort(
             "sole_poses_ref", 8, lambda c, o: o.SetFromVector(self._kin(c).sole_poses),
             prerequisites_of_calc={self.xd_ticket()})
+        self._twist_scale_port = self.DeclareVectorOutputPort(
+            "twist_scale", NUM_TARGETS, lambda c, o: o.SetFromVector(
+                c.get_discrete_state(self._twist_scale_state).get_value()),
+            prerequisites_of_calc={self.xd_ticket()})
+        self._limiting_joint_port = self.DeclareVectorOutputPort(
+            "limiting_joint", NUM_TARGETS, lambda c, o: o.SetFromVector(
+                c.get_discrete_state(self._limiting_joint_state).get_value()),
+            prerequisites_of_calc={self.xd_ticket()})
+        self._reference_kinematics_port = self.DeclareAbstractOutputPort(
+            "reference_kinematics", AbstractValue.Make(ReferenceKinematics()).Clone,
+            lambda c, o: o.set_value(self._kin(c)), prerequisites_of_calc={self.xd_ticket()})
 
     # -- the tick ------------------------------------------------------------
 
@@ -154,6 +205,9 @@ class RmcMotionGenerator(LeafSystem):
                 discrete_state.get_mutable_vector(self._v_state).SetZero()
                 discrete_state.get_mutable_vector(self._momentum_state).SetZero()
                 discrete_state.get_mutable_vector(self._reanchor_count).SetFromVector(request[:1])
+                discrete_state.get_mutable_vector(self._twist_scale_state).SetFromVector(np.ones(NUM_TARGETS))
+                discrete_state.get_mutable_vector(self._limiting_joint_state).SetFromVector(
+                    np.full(NUM_TARGETS, -1.0))
                 return
         q = context.get_discrete_state(self._q_state).get_value()
         twists = self._target_twists_port.Eval(context)
@@ -167,6 +221,12 @@ class RmcMotionGenerator(LeafSystem):
         discrete_state.get_mutable_vector(self._q_state).SetFromVector(q_next)
         discrete_state.get_mutable_vector(self._v_state).SetFromVector(sol.v_realized)
         discrete_state.get_mutable_vector(self._momentum_state).SetFromVector(momentum)
+        scale, joint = sol.twist_scale, sol.limiting_joint
+        index = self._joint_index
+        discrete_state.get_mutable_vector(self._twist_scale_state).SetFromVector(
+            np.array([scale[t] for t in TARGETS]))
+        discrete_state.get_mutable_vector(self._limiting_joint_state).SetFromVector(
+            np.array([index[joint[t]] for t in TARGETS]))
 
     # -- outputs -------------------------------------------------------------
 
@@ -192,10 +252,15 @@ class RmcMotionGenerator(LeafSystem):
         out = ReferenceKinematics()
         out.com = plant.CalcCenterOfMassPositionInWorld(pc)
         out.waist_rpy = RollPitchYaw(Quaternion(q[:4] / np.linalg.norm(q[:4]))).vector()
-        for i, frame in enumerate(self._soles):
+        for i, (side, frame) in enumerate(zip(_SIDES, self._soles)):
             X = frame.CalcPoseInWorld(pc)
+            out.X_WSoles[side] = X
             out.sole_poses[4 * i:4 * i + 3] = X.translation()
             out.sole_poses[4 * i + 3] = RollPitchYaw(X.rotation()).yaw_angle()
+        for side, frame in zip(_SIDES, self._hands):
+            out.X_WHands[side] = frame.CalcPoseInWorld(pc)
+        out.X_WB = self._base_frame.CalcPoseInWorld(pc)
+        out.X_WHead = self._head_frame.CalcPoseInWorld(pc)
         P_dot = context.get_discrete_state(self._momentum_state).get_value()[6:9]
         out.zmp = zmp_from_momentum(out.com, P_dot, self._mass, self._ground_height, GRAVITY)
         value.set_value(out)
@@ -240,6 +305,15 @@ class RmcMotionGenerator(LeafSystem):
 
     def get_sole_poses_ref_output_port(self):
         return self._sole_poses_ref_port
+
+    def get_twist_scale_output_port(self):
+        return self._twist_scale_port
+
+    def get_limiting_joint_output_port(self):
+        return self._limiting_joint_port
+
+    def get_reference_kinematics_output_port(self):
+        return self._reference_kinematics_port
 
     @property
     def rmc(self) -> ResolvedMomentumControl:

@@ -5,14 +5,15 @@ import math
 import numpy as np
 import pytest
 from pydrake.common.eigen_geometry import Quaternion
-from pydrake.math import RollPitchYaw
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.analysis import Simulator
 
 from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import RmcConfig, Scenario
-from systems.joystick import twist_slice
+from systems.humanoid_model import JOINT_NAMES
+from systems.joystick import TARGETS, twist_slice
 from systems.rmc import ResolvedMomentumControl, zmp_from_momentum
-from systems.rmc_motion_generator import RmcMotionGenerator
+from systems.rmc_motion_generator import ReferenceKinematics, RmcMotionGenerator
 
 PERIOD = 0.005
 
@@ -50,7 +51,8 @@ def _simulate(gen, ctx, t):
 
 PORT_SIZES_IN = {"target_twists": 36, "r_ref": 3, "support_feet": 2, "reanchor": 41}
 PORT_SIZES_OUT = {"q_ref": 30, "v_ref": 30, "desired_state": 60, "base_pose_ref": 7, "waist_rpy_ref": 3,
-                  "com_ref": 3, "zmp_ref": 2, "momentum_ref": 6, "sole_poses_ref": 8}
+                  "com_ref": 3, "zmp_ref": 2, "momentum_ref": 6, "sole_poses_ref": 8, "twist_scale": 6,
+                  "limiting_joint": 6}
 
 
 def test_ports(gen):
@@ -64,6 +66,10 @@ def test_ports(gen):
         assert name in gen.__doc__
     for name in PORT_SIZES_OUT:
         assert f"``{name}``" in gen.__doc__
+    assert "``reference_kinematics``" in gen.__doc__
+    assert gen.get_reference_kinematics_output_port().get_name() == "reference_kinematics"
+    assert gen.get_twist_scale_output_port().get_name() == "twist_scale"
+    assert gen.get_limiting_joint_output_port().get_name() == "limiting_joint"
 
 
 def test_initial_outputs(gen, plant, q0):
@@ -83,6 +89,8 @@ def test_initial_outputs(gen, plant, q0):
         np.testing.assert_allclose(sp[4 * i:4 * i + 3], X.translation(), atol=1e-12)
         assert sp[4 * i + 3] == pytest.approx(RollPitchYaw(X.rotation()).yaw_angle(), abs=1e-12)
     assert sp[1] > 0 > sp[5]   # left first
+    np.testing.assert_array_equal(gen.get_twist_scale_output_port().Eval(ctx), np.ones(6))
+    np.testing.assert_array_equal(gen.get_limiting_joint_output_port().Eval(ctx), -np.ones(6))
 
 
 def test_one_tick_matches_the_math(gen, plant, q0):
@@ -111,6 +119,10 @@ def test_one_tick_matches_the_math(gen, plant, q0):
     np.testing.assert_allclose(gen.get_zmp_ref_output_port().Eval(ctx),
                                zmp_from_momentum(com1, P_dot, sol.mass), atol=1e-12)
     assert np.linalg.norm(gen.get_zmp_ref_output_port().Eval(ctx) - com1[:2]) > 1e-3
+    np.testing.assert_array_equal(gen.get_twist_scale_output_port().Eval(ctx), [sol.twist_scale[t] for t in TARGETS])
+    np.testing.assert_array_equal(gen.get_limiting_joint_output_port().Eval(ctx),
+                                  [JOINT_NAMES.index(sol.limiting_joint[t]) if sol.limiting_joint[t] else -1
+                                   for t in TARGETS])
 
 
 def test_support_feet_input_holds_the_feet(gen):
@@ -212,3 +224,91 @@ def test_a_reanchor_request_replaces_the_reference_configuration_once(gen, q0):
     # the same count again: the generator integrates from there (r_ref is its CoM: it stays)
     ctx.SetDiscreteState(gen.EvalUniquePeriodicDiscreteUpdate(ctx))
     np.testing.assert_allclose(gen.reference_positions(ctx)[4:7], q_new[4:7], atol=1e-6)
+
+
+def _stretch_right_arm(plant, q0, speed=0.2):
+    """Target twists driving the right hand at ``speed`` (m/s) away from its shoulder (the arm stretches)."""
+    pc = plant.CreateDefaultContext()
+    plant.SetPositions(pc, q0)
+    d = (plant.GetFrameByName("r_hand").CalcPoseInWorld(pc).translation()
+         - plant.GetBodyByName("r_shoulder_pitch_link").EvalPoseInWorld(pc).translation())
+    twists = np.zeros(36)
+    twists[twist_slice("right_hand")][3:] = speed * d / np.linalg.norm(d)
+    return twists
+
+
+def test_twist_scale_and_limiting_joint_report_the_elbow_wall(gen, plant, q0):
+    """The right hand driven toward full stretch for 1 s: its twist scale falls to 0, set by r_elbow,
+    the elbow stops at its wall (limit 0 rad less 0.05 rad); the other targets are not scaled.
+    The ports are state: changing the command changes them only at the next tick."""
+    ctx, _ = _context(gen, _stretch_right_arm(plant, q0))
+    _simulate(gen, ctx, 1.0)
+    scale = gen.get_twist_scale_output_port().Eval(ctx)
+    joint = gen.get_limiting_joint_output_port().Eval(ctx)
+    k = TARGETS.index("right_hand")
+    assert scale[k] < 1e-6 and joint[k] == JOINT_NAMES.index("r_elbow")
+    assert np.all(np.delete(scale, k) == 1.0) and np.all(np.delete(joint, k) == -1)
+    q_elbow = gen.get_q_ref_output_port().Eval(ctx)[JOINT_NAMES.index("r_elbow")]
+    assert q_elbow == pytest.approx(-0.05, abs=1e-6)
+    gen.get_target_twists_input_port().FixValue(ctx, np.zeros(36))
+    np.testing.assert_array_equal(gen.get_twist_scale_output_port().Eval(ctx), scale)
+    _tick(gen, ctx)
+    np.testing.assert_array_equal(gen.get_twist_scale_output_port().Eval(ctx), np.ones(6))
+    np.testing.assert_array_equal(gen.get_limiting_joint_output_port().Eval(ctx), -np.ones(6))
+
+
+def test_limit_joints_off_in_the_config_reaches_the_clamp(plant, q0):
+    """With a config whose limit_joints is False (the paper's method alone) the elbow runs to its
+    limit and is clamped there; the scale port stays at 1."""
+    config = RmcConfig()
+    config.limit_joints = False          # also works before the scenario declares the field
+    gen_off = RmcMotionGenerator(config, q0, PERIOD)
+    assert gen_off.rmc.limit_joints is False
+    ctx, _ = _context(gen_off, _stretch_right_arm(plant, q0))
+    _simulate(gen_off, ctx, 0.5)
+    assert gen_off.get_q_ref_output_port().Eval(ctx)[JOINT_NAMES.index("r_elbow")] == 0.0
+    np.testing.assert_array_equal(gen_off.get_twist_scale_output_port().Eval(ctx), np.ones(6))
+
+
+def test_reference_kinematics_port_holds_the_poses(gen, plant, q0):
+    """The abstract port: the waist, head, hand and sole poses of the reference model at the
+    state's q, and the same com / sole_poses / zmp as the vector ports."""
+    rng = np.random.default_rng(5)
+    ctx, com0 = _context(gen, rng.uniform(-0.1, 0.1, 36), None, (1.0, 0.0))
+    _simulate(gen, ctx, 0.05)
+    kin = gen.get_reference_kinematics_output_port().Eval(ctx)
+    assert isinstance(kin, ReferenceKinematics)
+    q = gen.reference_positions(ctx)
+    pc = plant.CreateDefaultContext()
+    plant.SetPositions(pc, q)
+
+    def same(X, Y):
+        assert isinstance(X, RigidTransform)
+        np.testing.assert_allclose(X.GetAsMatrix4(), Y.GetAsMatrix4(), atol=1e-12)
+
+    same(kin.X_WB, plant.GetBodyByName("waist").EvalPoseInWorld(pc))
+    np.testing.assert_allclose(kin.X_WB.translation(), q[4:7], atol=1e-12)
+    same(kin.X_WHead, plant.GetBodyByName("head").EvalPoseInWorld(pc))
+    for side, s in (("left", "l"), ("right", "r")):
+        same(kin.X_WHands[side], plant.GetFrameByName(f"{s}_hand").CalcPoseInWorld(pc))
+        same(kin.X_WSoles[side], plant.GetFrameByName(f"{s}_sole").CalcPoseInWorld(pc))
+    np.testing.assert_array_equal(kin.com, gen.get_com_ref_output_port().Eval(ctx))
+    np.testing.assert_array_equal(kin.sole_poses, gen.get_sole_poses_ref_output_port().Eval(ctx))
+    np.testing.assert_array_equal(kin.zmp, gen.get_zmp_ref_output_port().Eval(ctx))
+    np.testing.assert_allclose(kin.X_WSoles["right"].translation(), kin.sole_poses[4:7], atol=1e-15)
+    # State only: a new input does not change it until the next tick.
+    gen.get_target_twists_input_port().FixValue(ctx, np.zeros(36))
+    np.testing.assert_array_equal(gen.get_reference_kinematics_output_port().Eval(ctx).X_WHands["right"].translation(),
+                                  kin.X_WHands["right"].translation())
+
+
+def test_a_reanchor_resets_the_twist_scales(gen, plant, q0):
+    ctx, com0 = _context(gen, _stretch_right_arm(plant, q0))
+    _simulate(gen, ctx, 0.5)
+    assert gen.get_twist_scale_output_port().Eval(ctx)[TARGETS.index("right_hand")] < 1.0
+    request = np.zeros(41)
+    request[0], request[1:38], request[38:] = 1.0, q0, com0
+    gen.get_reanchor_input_port().FixValue(ctx, request)
+    _tick(gen, ctx)
+    np.testing.assert_array_equal(gen.get_twist_scale_output_port().Eval(ctx), np.ones(6))
+    np.testing.assert_array_equal(gen.get_limiting_joint_output_port().Eval(ctx), -np.ones(6))
