@@ -26,6 +26,7 @@ from diagrams.scenario import Scenario
 from systems.balance_overlay import BalanceOverlay
 from systems.disturbance_forces import DisturbanceForces
 from systems.foot_state_machine import REASON_TEXT, SupervisorParams, SupervisorReason, SupportState
+from systems.command_governor import CommandGovernor
 from systems.foot_state_supervisor import FootStateSupervisor
 from systems.input_device import InputDevice
 from systems.joystick import TimelineSource
@@ -33,7 +34,7 @@ from systems.meshcat_joystick import MeshcatJoystickSource
 from systems.rmc_motion_generator import RmcMotionGenerator
 from systems.stabilizer import Stabilizer
 from systems.foot_sensors import FootSensors
-from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, NUM_JOINTS, add_humanoid
+from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, NUM_JOINTS, add_humanoid, sole_corners
 from systems.stance import com_target, sole_pose, solve_stance
 from systems.zmp import sole_polygon_in_world
 
@@ -227,7 +228,8 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
                          com_shift_speed=sv.com_shift_speed, max_linear_speed=dev.max_linear_speed,
                          landing_speed=sv.landing_speed, landing_height=sv.landing_height,
                          foot_clearance=sv.foot_clearance),
-        r_ref_initial=com0, initial_state=SupportState[sv.initial_state], period_sec=CONTROL_PERIOD))
+        r_ref_initial=com0, initial_state=SupportState[sv.initial_state], period_sec=CONTROL_PERIOD,
+        governor=_governor(scenario, plant, station.q0)))
     supervisor.set_name("foot_state_supervisor")
     builder.Connect(device.get_target_twists_output_port(), supervisor.get_operator_twists_input_port())
     builder.Connect(device.get_return_to_cs_output_port(), supervisor.get_return_to_cs_input_port())
@@ -240,6 +242,8 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
     builder.Connect(supervisor.get_gated_twists_output_port(), rmc.GetInputPort("target_twists"))
     builder.Connect(supervisor.get_r_ref_output_port(), rmc.GetInputPort("r_ref"))
     builder.Connect(supervisor.get_support_feet_output_port(), rmc.GetInputPort("support_feet"))
+    builder.Connect(rmc.GetOutputPort("reference_kinematics"), supervisor.get_reference_kinematics_input_port())
+    builder.Connect(rmc.GetOutputPort("twist_scale"), supervisor.get_twist_scale_input_port())
     extra_logs = {}
     if scenario.stabilizer.enabled:
         stabilizer = builder.AddSystem(Stabilizer(scenario.stabilizer, station.q0, period=CONTROL_PERIOD))
@@ -287,6 +291,8 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
         "r_ref": supervisor.get_r_ref_output_port(),
         "support_state_code": supervisor.get_support_state_output_port(),
         "supervisor_reason_code": supervisor.get_reason_output_port(),
+        "balance_factor": supervisor.get_balance_factor_output_port(),
+        "twist_scale": rmc.GetOutputPort("twist_scale"),
         "operator_twists": device.get_target_twists_output_port(),
         "lever_raw": device.get_lever_raw_output_port(),
         "bad_input_count": device.get_bad_input_count_output_port(),
@@ -299,6 +305,22 @@ def _select(builder, port, start: int, size: int, name: str):
     selector.set_name(f"select_{name}")
     builder.Connect(port, selector.get_input_port())
     return selector.get_output_port()
+
+
+def _governor(scenario: Scenario, plant: MultibodyPlant, q0: np.ndarray) -> CommandGovernor | None:
+    """The command governor of the scenario (None when ``governor.enabled`` is false); the
+    shoulders' positions in the waist frame are read from the plant at ``q0`` (the chest
+    joints, which carry the shoulders, are held by the RMC)."""
+    if not scenario.governor.enabled:
+        return None
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q0)
+    waist = plant.GetBodyByName(BASE_BODY).body_frame()
+    shoulders = {side: plant.GetJointByName(f"{side[0]}_shoulder_pitch").frame_on_parent()
+                 .CalcPose(context, waist).translation() for side in ("right", "left")}
+    return CommandGovernor(scenario.governor, shoulders_B=shoulders,
+                           sole_corners={side: sole_corners(side) for side in ("left", "right")},
+                           dt=CONTROL_PERIOD)
 
 
 def _com_of(plant: MultibodyPlant, q: np.ndarray) -> np.ndarray:

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
+from systems.command_governor import GovernorLimits
 from systems.humanoid_model import HALF_SITTING, JOINT_GROUPS, JOINT_NAMES
 from systems.joystick import OperatorEntry, TimelineError, validate_timeline
 from systems.stabilizer_laws import StabilizerGains
@@ -85,13 +86,21 @@ class RmcConfig:
     ``damping`` (m) of the limbs' damped least-squares inverse, the weight
     ``rotation_weight`` (m^2) of the waist's rotation against its translation in eq. (3)'s
     generalized inverse, and ``idle_hands``: a hand without a command ``hold``s its pose in W
-    (as printed) or ``ride``s with the chest (its arm joints held)."""
+    (as printed) or ``ride``s with the chest (its arm joints held). ``limit_joints``: the
+    solve scales each target's twist so that no joint comes closer than ``joint_margin``
+    (rad) to a position limit, slowing within ``joint_band`` (rad) before it, nor moves
+    faster than ``joint_speed_fraction`` of its velocity limit (false: the paper's solve,
+    joints only clamped)."""
     k: float = 10.0
     selection: list[str] = field(default_factory=lambda: ["Px", "Py", "Pz", "Lz"])
     L_ref: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     damping: float = 0.01
     rotation_weight: float = 10.0
     idle_hands: str = "ride"
+    limit_joints: bool = True
+    joint_margin: float = 0.05
+    joint_band: float = 0.15
+    joint_speed_fraction: float = 1.0
 
 
 @dataclass
@@ -138,6 +147,7 @@ class Scenario:
     input_device: InputDeviceConfig = field(default_factory=InputDeviceConfig)
     rmc: RmcConfig = field(default_factory=RmcConfig)
     supervisor: SupervisorConfig = field(default_factory=SupervisorConfig)
+    governor: GovernorLimits = field(default_factory=GovernorLimits)
     stabilizer: StabilizerGains = field(default_factory=StabilizerGains)
     fall: FallCriteria = field(default_factory=FallCriteria)
     #: Ground inclination [roll, pitch] (deg) about the world origin; pitch > 0 rises toward +x.
@@ -312,10 +322,15 @@ def validate_scenario(s: Scenario) -> None:
     _require(sv.foot_clearance >= 0, "supervisor.foot_clearance", "a non-negative length in m", sv.foot_clearance)
     _require(sv.initial_state in SUPPORT_STATES, "supervisor.initial_state",
              f"one of {', '.join(SUPPORT_STATES)}", sv.initial_state)
-    try:
-        s.stabilizer.validate()
-    except ValueError as e:
-        raise ScenarioError(str(e)) from None
+    _require(s.rmc.joint_margin >= 0, "rmc.joint_margin", "a non-negative angle in rad", s.rmc.joint_margin)
+    _require(s.rmc.joint_band > 0, "rmc.joint_band", "a positive angle in rad", s.rmc.joint_band)
+    _require(0 < s.rmc.joint_speed_fraction <= 1, "rmc.joint_speed_fraction", "in (0, 1]",
+             s.rmc.joint_speed_fraction)
+    for limits in (s.governor, s.stabilizer):
+        try:
+            limits.validate()
+        except ValueError as e:
+            raise ScenarioError(str(e)) from None
     _require(len(s.ground_tilt_deg) == 2 and _finite(s.ground_tilt_deg) and max(map(abs, s.ground_tilt_deg)) <= 10,
              "ground_tilt_deg", "[roll, pitch] within +-10 deg", s.ground_tilt_deg)
     _require(-0.5 <= s.mass_error <= 0.5, "mass_error", "a fraction in [-0.5, 0.5]", s.mass_error)

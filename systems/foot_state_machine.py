@@ -125,6 +125,17 @@ class SupervisorReason(enum.IntEnum):
     FREE_FOOT_LANDING = 17
     FREE_FOOT_CLEARANCE = 18
     CAPTURE_STEP = 19
+    TORSO_ATTITUDE_LIMIT = 20
+    HEAD_ATTITUDE_LIMIT = 21
+    HAND_REACH_LIMIT = 22
+    HAND_BODY_LIMIT = 23
+    FREE_FOOT_WORKSPACE_LIMIT = 24
+    FREE_FOOT_TILT_LIMIT = 25
+    FREE_FOOT_GROUND_CLEARANCE = 26
+    FREE_FOOT_UNEXPECTED_CONTACT = 27
+    UPPER_BODY_SLOWED_ZMP_NEAR_EDGE = 28
+    JOINT_LIMIT = 29
+    FREE_FOOT_LEVELLED_TO_LAND = 30
 
 
 _R = SupervisorReason
@@ -159,6 +170,23 @@ REASON_TEXT = {
     _R.FREE_FOOT_LANDING: "touchdown: free foot slowed to the landing speed near the ground",
     _R.FREE_FOOT_CLEARANCE: "free foot held off the support foot: closer motion refused",
     _R.CAPTURE_STEP: "capture step: foot commands and r_ref held until the stabilizer hands over the new stance",
+    _R.TORSO_ATTITUDE_LIMIT: "torso command slowed: waist attitude at its range (governor.torso_*)",
+    _R.HEAD_ATTITUDE_LIMIT: "head command slowed: head attitude at its range (governor.head_*)",
+    _R.HAND_REACH_LIMIT: "hand command slowed: hand at the edge of its reach (governor.hand_reach)",
+    _R.HAND_BODY_LIMIT: "hand command slowed: hand near the body (governor.hand_body_clearance)",
+    _R.FREE_FOOT_WORKSPACE_LIMIT:
+        "free foot command slowed: at the edge of its workspace around the support foot (governor.foot_x/y/max_height)",
+    _R.FREE_FOOT_TILT_LIMIT: "free foot rotation slowed: tilt or yaw at its range (governor.foot_tilt/foot_yaw)",
+    _R.FREE_FOOT_GROUND_CLEARANCE:
+        "free foot held above the ground: a sole corner at its clearance; level the sole to land"
+        " (governor.foot_corner_clearance)",
+    _R.FREE_FOOT_UNEXPECTED_CONTACT:
+        "free foot held: it met something without a down command; not a touchdown (governor.contact_force)",
+    _R.UPPER_BODY_SLOWED_ZMP_NEAR_EDGE:
+        "upper-body command slowed: ZMP near the support polygon's edge (governor.zmp_slow_band)",
+    _R.FREE_FOOT_LEVELLED_TO_LAND:
+        "free foot turned level before it lands: its rotation command is replaced (governor.landing_level_rate)",
+    _R.JOINT_LIMIT: "command slowed: a joint nears its position or speed limit (rmc.joint_margin)",
 }
 """Human-readable text of each reason, as stored in logs ("" for NONE)."""
 
@@ -241,6 +269,9 @@ class SupervisorInputs:
         capture_step: True while the stabilizer's capture step moves the feet
             (from its trigger to its hand-over): the machine holds its state and
             r_ref and passes no foot command.
+        capture_swing: the foot a capture step swings now ("left" / "right"), ""
+            when none: the tick's output state then names the foot that carries the
+            robot (RS / LS) while the machine's own state is held.
     """
 
     twists: np.ndarray
@@ -251,6 +282,7 @@ class SupervisorInputs:
     left_sole: np.ndarray
     right_sole: np.ndarray
     capture_step: bool = False
+    capture_swing: str = ""
 
 
 @dataclasses.dataclass
@@ -420,7 +452,8 @@ def step_machine(params: SupervisorParams, machine: MachineState,
             gated[_FOOT_SLICE[foot]] = 0.0
         left_support, right_support = support_feet(machine.state)
         reason = SupervisorReason.CAPTURE_STEP
-        return machine, SupervisorOutputs(state=machine.state, r_ref=np.array(machine.r_ref, float),
+        carrying = {"right": SupportState.LS, "left": SupportState.RS}.get(inputs.capture_swing, machine.state)
+        return machine, SupervisorOutputs(state=carrying, r_ref=np.array(machine.r_ref, float),
                                           gated_twists=gated, left_is_support=left_support,
                                           right_is_support=right_support, reason=reason,
                                           detail=REASON_TEXT[reason])

@@ -3,9 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from systems import capture_step as capture
 from systems.capture_step import REANCHOR_SIZE, CaptureStepState
+from systems.command_governor import CommandGovernor, GovernorInputs, GovernorLimit
+from systems.joystick import TARGETS
+from systems.rmc_motion_generator import ReferenceKinematics
 from systems.foot_state_machine import (
     NUM_TWISTS,
     MachineState,
@@ -13,6 +18,7 @@ from systems.foot_state_machine import (
     SupervisorParams,
     SupportState,
     SupervisorReason,
+    TWIST_SIZE,
     step_machine,
     sole_centre,
     support_feet,
@@ -50,6 +56,11 @@ class FootStateSupervisor(LeafSystem):
         capture_step_state (CaptureStepState.SIZE, optional): the stabilizer's capture step
             (``CaptureStepState.to_vector``); while its phase is not idle the
             machine holds (reason CAPTURE_STEP).
+        reference_kinematics (abstract, optional): the RMC generator's
+            ``ReferenceKinematics`` (the reference model's waist, head, hand and sole
+            poses); needed by the governor.
+        twist_scale (6, optional): the RMC's joint-limit scale of each target's twist
+            (TARGETS order, 1 = unlimited), for the reason.
         reanchor (41, optional): [count, q (37), CoM (3, m)], the stabilizer's
             capture step stance; when the count goes up the machine goes to
             LBS or RBS (the foot nearer that CoM) with r_ref at that CoM,
@@ -63,6 +74,21 @@ class FootStateSupervisor(LeafSystem):
         support_feet (2): [left, right], 1.0 = support foot, 0.0 = free.
         reason (1): SupervisorReason value of the last tick (0 = NONE); its
             text is ``REASON_TEXT``.
+        balance_factor (1): the governor's upper-body speed factor in [0, 1]
+            (1 without a governor).
+
+    Command governor (beyond the paper; ``systems/command_governor.py``): when one is
+    given, every tick's gated twists pass its walls (torso and head attitude, hand
+    reach and body clearance, the free foot's workspace, tilt and ground clearance, an
+    unexpected contact of the free foot, the upper body slowed near the polygon's
+    edge) before they leave on ``gated_twists``; the reason names the wall that held
+    when the machine has none of its own. The RMC's ``twist_scale`` (the joint-limit
+    saturation inside its solve) is reported the same way. A free foot held after an
+    unexpected contact gets no touchdown (Transitions 5, 8 need a down command).
+
+    While a capture step swings a foot, ``support_state`` names the foot that carries
+    the robot (LS / RS); the machine's own state (and ``support_feet``) is held until the
+    stabilizer hands the new stance over, since the stabilizer owns the legs meanwhile.
 
     The tick also runs as a forced discrete update, so
     ``CalcForcedDiscreteVariableUpdate`` steps the machine once (by
@@ -74,7 +100,8 @@ class FootStateSupervisor(LeafSystem):
     """
 
     def __init__(self, params: SupervisorParams, r_ref_initial,
-                 initial_state: SupportState = SupportState.CS, period_sec: float = 0.005):
+                 initial_state: SupportState = SupportState.CS, period_sec: float = 0.005,
+                 governor: CommandGovernor | None = None):
         """
         Args:
             params: thresholds and speeds of the machine.
@@ -82,9 +109,11 @@ class FootStateSupervisor(LeafSystem):
                 are projected onto the sole-centre segment at the first tick.
             initial_state: initial support state.
             period_sec: update period (s).
+            governor: the command governor (None: commands pass as the machine gates them).
         """
         super().__init__()
         self._params = params
+        self._governor = governor
         self._period_sec = float(period_sec)
         initial_state = SupportState(initial_state)
         r_ref_initial = np.asarray(r_ref_initial, dtype=float).reshape(3)
@@ -99,6 +128,9 @@ class FootStateSupervisor(LeafSystem):
         self._reanchor_port = self.DeclareVectorInputPort(name="reanchor", size=REANCHOR_SIZE)
         self._capture_step_port = self.DeclareVectorInputPort(name="capture_step_state",
                                                               size=CaptureStepState.SIZE)
+        self._reference_kinematics_port = self.DeclareAbstractInputPort(
+            name="reference_kinematics", model_value=AbstractValue.Make(ReferenceKinematics()))
+        self._twist_scale_port = self.DeclareVectorInputPort(name="twist_scale", size=len(TARGETS))
 
         left_support, right_support = support_feet(initial_state)
         self._support_state_index = self.DeclareDiscreteState(
@@ -111,6 +143,8 @@ class FootStateSupervisor(LeafSystem):
             BasicVector([float(SupervisorReason.NONE)]))
         self._segment_index = self.DeclareDiscreteState(BasicVector([np.nan, 0.0]))
         self._reanchor_count_index = self.DeclareDiscreteState(1)
+        self._machine_state_index = self.DeclareDiscreteState(BasicVector([float(initial_state)]))
+        self._balance_factor_index = self.DeclareDiscreteState(BasicVector([1.0]))
 
         self._support_state_port = self.DeclareStateOutputPort(
             "support_state", self._support_state_index)
@@ -120,6 +154,8 @@ class FootStateSupervisor(LeafSystem):
         self._support_feet_port = self.DeclareStateOutputPort(
             "support_feet", self._support_feet_index)
         self._reason_port = self.DeclareStateOutputPort("reason", self._reason_index)
+        self._balance_factor_port = self.DeclareStateOutputPort(
+            "balance_factor", self._balance_factor_index)
 
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._period_sec, offset_sec=0.0, update=self._update)
@@ -132,7 +168,7 @@ class FootStateSupervisor(LeafSystem):
         s, initialised = context.get_discrete_state(self._segment_index).value()
         machine = MachineState(
             state=SupportState(int(round(
-                context.get_discrete_state(self._support_state_index).value()[0]))),
+                context.get_discrete_state(self._machine_state_index).value()[0]))),
             s=float(s),
             r_ref=np.array(context.get_discrete_state(self._r_ref_index).value()),
             initialised=bool(initialised > 0.5))
@@ -147,24 +183,53 @@ class FootStateSupervisor(LeafSystem):
                 discrete_state.set_value(self._reanchor_count_index, request[:1])
         sole_poses = self._sole_poses_port.Eval(context)
         forces = self._foot_normal_forces_port.Eval(context)
+        step = (CaptureStepState.from_vector(self._capture_step_port.Eval(context))
+                if self._capture_step_port.HasValue(context) else None)
         inputs = SupervisorInputs(
             twists=self._operator_twists_port.Eval(context),
             return_to_cs=bool(self._return_to_cs_port.Eval(context)[0] > 0.5),
             fz_l=forces[0], fz_r=forces[1],
             zmp=self._zmp_port.Eval(context),
             left_sole=sole_poses[:4], right_sole=sole_poses[4:],
-            capture_step=bool(self._capture_step_port.HasValue(context)
-                              and self._capture_step_port.Eval(context)[0] > 0.5))
+            capture_step=step is not None and step.phase != capture.IDLE,
+            capture_swing=_swinging_foot(step))
         machine, outputs = step_machine(self._params, machine, inputs, self._period_sec)
+        twists, reason = outputs.gated_twists, outputs.reason
+        if self._governor is not None and self._reference_kinematics_port.HasValue(context):
+            governed = self._govern(context, machine.state, inputs, twists)
+            twists = governed.twists
+            discrete_state.set_value(self._balance_factor_index, [governed.balance_factor])
+            if reason == SupervisorReason.NONE:
+                reason = _governor_reason(governed.limits)
+        if reason == SupervisorReason.NONE and self._twist_scale_port.HasValue(context):
+            scale = self._twist_scale_port.Eval(context)
+            if any(scale[i] < 0.999 and twists[TWIST_SIZE * i:TWIST_SIZE * (i + 1)].any()
+                   for i in range(len(scale))):
+                reason = SupervisorReason.JOINT_LIMIT
 
         discrete_state.set_value(self._support_state_index, [float(outputs.state)])
+        discrete_state.set_value(self._machine_state_index, [float(machine.state)])
         discrete_state.set_value(self._r_ref_index, outputs.r_ref)
-        discrete_state.set_value(self._gated_twists_index, outputs.gated_twists)
+        discrete_state.set_value(self._gated_twists_index, twists)
         discrete_state.set_value(
             self._support_feet_index,
             [float(outputs.left_is_support), float(outputs.right_is_support)])
-        discrete_state.set_value(self._reason_index, [float(outputs.reason)])
+        discrete_state.set_value(self._reason_index, [float(reason)])
         discrete_state.set_value(self._segment_index, [machine.s, 1.0])
+
+    def _govern(self, context, state: SupportState, inputs: SupervisorInputs, twists):
+        kin = self._reference_kinematics_port.Eval(context)
+        free = {SupportState.LS: "right", SupportState.RS: "left"}.get(state)
+        support = tuple(side for side in ("left", "right") if side != free)
+        governor_inputs = GovernorInputs(
+            X_WB=kin.X_WB, X_WHead=kin.X_WHead, X_WHand=kin.X_WHands, X_WSole=kin.X_WSoles,
+            free_foot=free, support_feet=support,
+            measured_soles={"left": inputs.left_sole, "right": inputs.right_sole},
+            fz={"left": float(inputs.fz_l), "right": float(inputs.fz_r)}, zmp=inputs.zmp,
+            capture_step=inputs.capture_step, max_linear_speed=self._params.max_linear_speed,
+            zmp_margin=self._params.zmp_margin)
+        previous = float(context.get_discrete_state(self._balance_factor_index).value()[0])
+        return self._governor.apply(twists, governor_inputs, previous)
 
     @staticmethod
     def _nearer_support(com, sole_poses) -> SupportState:
@@ -172,6 +237,18 @@ class FootStateSupervisor(LeafSystem):
         c_r = sole_centre(sole_poses[4:], "right")
         nearer_left = np.hypot(*(com[:2] - c_l)) <= np.hypot(*(com[:2] - c_r))
         return SupportState.LBS if nearer_left else SupportState.RBS
+
+    def get_reference_kinematics_input_port(self):
+        """Input port reference_kinematics (abstract ReferenceKinematics, optional)."""
+        return self._reference_kinematics_port
+
+    def get_twist_scale_input_port(self):
+        """Input port twist_scale (6, optional: the RMC's joint-limit scales)."""
+        return self._twist_scale_port
+
+    def get_balance_factor_output_port(self):
+        """Output port balance_factor (1: the governor's upper-body speed factor)."""
+        return self._balance_factor_port
 
     def get_operator_twists_input_port(self):
         """Input port operator_twists (36; rad/s, m/s)."""
@@ -220,3 +297,38 @@ class FootStateSupervisor(LeafSystem):
     def get_reason_output_port(self):
         """Output port reason (1: SupervisorReason value)."""
         return self._reason_port
+
+
+#: The governor's walls as reasons, strongest first (the first that held is reported).
+_GOVERNOR_REASONS = (
+    (GovernorLimit.FOOT_UNEXPECTED_CONTACT, SupervisorReason.FREE_FOOT_UNEXPECTED_CONTACT),
+    (GovernorLimit.FOOT_CORNER_CLEARANCE, SupervisorReason.FREE_FOOT_GROUND_CLEARANCE),
+    (GovernorLimit.FOOT_LEVELLING, SupervisorReason.FREE_FOOT_LEVELLED_TO_LAND),
+    (GovernorLimit.ZMP_NEAR_EDGE, SupervisorReason.UPPER_BODY_SLOWED_ZMP_NEAR_EDGE),
+    (GovernorLimit.TORSO_ATTITUDE, SupervisorReason.TORSO_ATTITUDE_LIMIT),
+    (GovernorLimit.FOOT_TILT, SupervisorReason.FREE_FOOT_TILT_LIMIT),
+    (GovernorLimit.FOOT_WORKSPACE, SupervisorReason.FREE_FOOT_WORKSPACE_LIMIT),
+    (GovernorLimit.HAND_BODY, SupervisorReason.HAND_BODY_LIMIT),
+    (GovernorLimit.HAND_REACH, SupervisorReason.HAND_REACH_LIMIT),
+    (GovernorLimit.HEAD_ATTITUDE, SupervisorReason.HEAD_ATTITUDE_LIMIT),
+)
+
+
+def _governor_reason(limits) -> SupervisorReason:
+    held = {limit for limit, _, _ in limits}
+    for limit, reason in _GOVERNOR_REASONS:
+        if limit in held:
+            return reason
+    return SupervisorReason.NONE
+
+
+def _swinging_foot(step: CaptureStepState | None) -> str:
+    """The foot a capture step swings now ("" when none): the step's swing foot in its
+    swing phase, the stance foot during a crossover's follow-up swing."""
+    if step is None:
+        return ""
+    if step.phase == capture.SWING:
+        return step.swing_side
+    if step.phase == capture.LANDED and step.follow == 1:
+        return step.stance_side
+    return ""

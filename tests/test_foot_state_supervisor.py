@@ -26,9 +26,10 @@ RIGHT_VX = 6 * 4 + 3
 LEFT_VX = 6 * 5 + 3
 
 INPUT_SIZES = {"operator_twists": 36, "return_to_cs": 1, "foot_normal_forces": 2,
-               "zmp": 2, "sole_poses": 8, "reanchor": 41, "capture_step_state": CaptureStepState.SIZE}
+               "zmp": 2, "sole_poses": 8, "reanchor": 41, "capture_step_state": CaptureStepState.SIZE,
+               "twist_scale": 6}
 OUTPUT_SIZES = {"support_state": 1, "r_ref": 3, "gated_twists": 36, "support_feet": 2,
-                "reason": 1}
+                "reason": 1, "balance_factor": 1}
 
 
 def fix_inputs(system, context, twists, return_to_cs, forces, zmp, soles=SOLES):
@@ -86,7 +87,8 @@ def scripted_step(k):
 
 def test_ports_are_named_sized_and_kept():
     system = FootStateSupervisor(PARAMS, R_REF_INITIAL)
-    assert system.num_input_ports() == len(INPUT_SIZES)
+    assert system.num_input_ports() == len(INPUT_SIZES) + 1   # and the abstract reference_kinematics
+    assert system.get_reference_kinematics_input_port().get_name() == "reference_kinematics"
     assert system.num_output_ports() == len(OUTPUT_SIZES)
     for name, size in INPUT_SIZES.items():
         port = getattr(system, f"get_{name}_input_port")()
@@ -283,3 +285,29 @@ def test_a_reanchor_request_puts_both_feet_down_with_r_ref_at_its_com():
     fix_inputs(system, context, twists, 0.0, [300.0, 270.0], [0.2, 0.09], soles=stepped)
     context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
     assert np.linalg.norm(outputs_of(system, context)["r_ref"][:2] - com[:2]) > 1e-5
+
+
+def test_while_a_capture_step_swings_a_foot_the_support_state_names_the_foot_that_carries():
+    """CS, then a capture step swings the right foot (LS shown, both feet still the machine's
+    support), its crossover's follow-up swings the left foot (RS shown), and once landed the
+    held state (CS) shows again."""
+    from systems import capture_step as capture
+    system = FootStateSupervisor(PARAMS, R_REF_INITIAL, initial_state=SupportState.CS)
+    context = system.CreateDefaultContext()
+    fix_inputs(system, context, np.zeros(36), 0.0, [580.0, 0.0], [0.0, 0.09])
+    system.get_capture_step_state_input_port().FixValue(context, CaptureStepState().to_vector())
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))   # the first tick
+    expected = ((CaptureStepState(phase=capture.SWING, side=1), SupportState.LS),
+                (CaptureStepState(phase=capture.LANDED, side=1, follow=1), SupportState.RS),
+                (CaptureStepState(phase=capture.LANDED, side=1, follow=2), SupportState.CS),
+                (CaptureStepState(phase=capture.SWING, side=0), SupportState.RS))
+    for step, shown in expected:
+        system.get_capture_step_state_input_port().FixValue(context, step.to_vector())
+        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+        out = outputs_of(system, context)
+        assert out["support_state"][0] == float(shown)
+        assert out["reason"][0] == float(SupervisorReason.CAPTURE_STEP)
+        np.testing.assert_array_equal(out["support_feet"], [1.0, 1.0])   # the stabilizer owns the legs
+    system.get_capture_step_state_input_port().FixValue(context, CaptureStepState().to_vector())
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    assert outputs_of(system, context)["support_state"][0] == float(SupportState.CS)

@@ -67,3 +67,19 @@ def test_remote_operator_lifts_the_right_foot_command_through_the_supervisor():
 
 def test_input_device_accepts_the_lcm_source():
     InputDevice(LcmJoystickSource(DrakeLcm("memq://")))
+
+
+def test_a_remote_torso_command_meets_the_same_governor_as_a_timeline():
+    """The station's full torso roll and pitch stops at the governor's range: the governor
+    sits in the diagram, behind every operator source."""
+    lcm = DrakeLcm("memq://")
+    source = LcmJoystickSource(lcm, stale_after=10.0)
+    scenario = load_scenario("standing")
+    station = MakeHumanoidDiagram(scenario, operator_source=source)
+    lcm.Publish(source.channel, encode_reading(reading(target="torso", mode="rotate", lever=(-1.0, 1.0, 0.0))))
+    log = simulate(station, duration=3.0).log
+    roll, pitch = log["rpy_waist_ref"][-1, :2]
+    slack = 0.01   # rad: the RMC's own base rotation (eq. 3 keeps the momentum) beside the wall's share
+    assert scenario.governor.torso_roll[0] - slack <= roll < scenario.governor.torso_roll[0] + slack
+    assert pitch <= scenario.governor.torso_pitch[1] + slack
+    assert log["supervisor_reason"][-1].startswith("torso command slowed")

@@ -2,6 +2,8 @@
 import math
 
 import numpy as np
+
+from systems.humanoid_model import JOINT_NAMES
 import pytest
 
 from diagrams import push_recovery
@@ -588,14 +590,17 @@ def test_after_the_hand_over_the_operator_drives_the_robot_from_its_new_stance()
     log = result.log
     assert log["p_l_sole"][-1][0] - log["p_r_sole"][-1][0] > 0.25, "the left foot ahead"
     states = [s for i, s in enumerate(log["support_state"]) if i == 0 or s != log["support_state"][i - 1]]
-    assert states == ["CS", "LBS", "LS"], states
+    assert states == ["CS", "RS", "CS", "LBS", "LS"], states   # RS: the capture step swings the left foot
     after = log["t"] > 4.0
     p_l = log["p_l_sole"][after]
     assert np.max(np.abs(p_l - p_l[0])) < 0.003, "the support foot did not move"
     before_ls = after & (log["support_state"] == "LBS")
     p_r = log["p_r_sole"][before_ls]
     assert np.max(np.abs(p_r - p_r[0])) < 0.005, "the rear foot waited on the ground for LS"
-    assert log["p_r_sole"][-1][2] > 0.08, "the rear foot is up"
+    # the rear foot, 31 cm behind, rises until its ankle pitch meets the RMC's joint wall
+    assert log["p_r_sole"][-1][2] > 0.04, "the rear foot is up"
+    ankle = JOINT_NAMES.index("r_ankle_pitch")
+    assert log["q_ref"][:, ankle].min() >= -1.2 + 0.05 - 1e-6, "and its ankle stayed inside its margin"
     np.testing.assert_allclose(log["r_ref"][-1][:2], log["com_ref"][-1][:2], atol=0.01)
 
 

@@ -1,0 +1,80 @@
+"""Closed loop: operator commands that toppled the robot before the command governor stand,
+each within the invariants of the operator fuzz campaign (no fall, no flight, no loaded
+foot lifted, the ZMP inside the soles in contact, no NaN, no joint past its limit)."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
+from diagrams.operator_fuzz import find_failures, model_limits, sole_corners_in_world
+from diagrams.scenario import load_scenario
+
+SCENARIOS = Path(__file__).parent / "scenarios"
+
+
+def run(name: str, *, limit_joints: bool = True, **governor):
+    scenario = load_scenario(str(SCENARIOS / f"{name}.yaml"))
+    scenario.rmc.limit_joints = limit_joints
+    for key, value in governor.items():
+        setattr(scenario.governor, key, value)
+    result = simulate(MakeHumanoidDiagram(scenario))
+    return scenario, result
+
+
+def invariants(result) -> list:
+    return find_failures(result.log, limits=model_limits(), fell=result.fell, fall_reason=result.fall_reason)
+
+
+@pytest.fixture(scope="module")
+def torso():
+    return run("torso_roll_pitch")
+
+
+def test_a_full_torso_roll_and_pitch_stops_at_its_range_and_the_robot_stands(torso):
+    scenario, result = torso
+    assert invariants(result) == []
+    rpy = result.log["rpy_waist"]
+    roll_lo, _ = scenario.governor.torso_roll
+    _, pitch_hi = scenario.governor.torso_pitch
+    tracking = 0.01   # rad: the stabilizer's inclination control about the reference
+    assert rpy[:, 0].min() >= roll_lo - tracking and rpy[:, 1].max() <= pitch_hi + tracking
+    assert rpy[:, 0].min() < roll_lo + 0.02, "the torso got to its range: slowed, not refused"
+    fz = np.minimum(result.log["fz_l"], result.log["fz_r"])
+    assert fz.min() > 200.0, "both feet keep their load (no foot unloads, as it did at 3.4 s)"
+    assert any(r.startswith("torso command slowed") for r in result.log["supervisor_reason"])
+
+
+def test_the_paper_method_alone_falls_under_the_same_command():
+    """Without the governor and the RMC's joint limits the waist rolls and pitches past
+    20 deg, one foot unloads and the robot falls."""
+    _, result = run("torso_roll_pitch", enabled=False, limit_joints=False)
+    assert result.fell
+
+
+@pytest.fixture(scope="module")
+def rotated_into_ground():
+    return run("free_foot_rotated_into_ground")
+
+
+def test_a_free_foot_rotated_toward_the_ground_never_touches_it(rotated_into_ground):
+    scenario, result = rotated_into_ground
+    log = result.log
+    assert invariants(result) == []
+    assert np.all(log["support_state"] == "LS"), "no capture step, no touchdown"
+    assert log["fz_r"].max() < 1.0, "the free foot never carries load"
+    assert not log["capture_step_state"][:, 0].any()
+    corners = sole_corners_in_world("right", log["p_r_sole"], log["rpy_r_sole"])[:, :, 2]
+    assert corners.min() > 0.5 * scenario.governor.foot_corner_clearance
+    assert any(r.startswith("free foot held above the ground") for r in log["supervisor_reason"])
+
+
+def test_a_lifted_left_foot_rotated_toward_the_ground_keeps_its_clearance():
+    scenario, result = run("left_foot_lifted_then_rotated")
+    log = result.log
+    assert invariants(result) == []
+    assert "RS" in set(log["support_state"])
+    after_lift = log["t"] > 4.5
+    assert log["fz_l"][after_lift].max() < 1.0
+    corners = sole_corners_in_world("left", log["p_l_sole"][after_lift], log["rpy_l_sole"][after_lift])[:, :, 2]
+    assert corners.min() > 0.5 * scenario.governor.foot_corner_clearance
