@@ -311,3 +311,39 @@ def test_while_a_capture_step_swings_a_foot_the_support_state_names_the_foot_tha
     system.get_capture_step_state_input_port().FixValue(context, CaptureStepState().to_vector())
     context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
     assert outputs_of(system, context)["support_state"][0] == float(SupportState.CS)
+
+
+def test_a_free_foot_that_meets_the_ground_unasked_is_held_and_is_no_touchdown():
+    """LS, the right foot 2 cm up (reference) but carrying 120 N and driven forward and
+    tilted: the governor holds it (no twist passes), the reason says so, the state stays LS;
+    the same load with a down command is the touchdown the operator asked for (LBS)."""
+    from pydrake.common.value import AbstractValue
+    from pydrake.math import RigidTransform
+    from systems.command_governor import CommandGovernor, GovernorLimits
+    from systems.humanoid_model import sole_corners
+    from systems.rmc_motion_generator import ReferenceKinematics
+    governor = CommandGovernor(GovernorLimits(), {"right": [0, -0.21, 0.42], "left": [0, 0.21, 0.42]},
+                               {s: sole_corners(s) for s in ("left", "right")})
+    system = FootStateSupervisor(PARAMS, R_REF_INITIAL, initial_state=SupportState.LS, governor=governor)
+    context = system.CreateDefaultContext()
+    kin = ReferenceKinematics(X_WB=RigidTransform([0.0, 0.0, 0.73]), X_WHead=RigidTransform([0.0, 0.0, 1.23]),
+                              X_WHands={"right": RigidTransform([0.27, -0.29, 0.64]),
+                                        "left": RigidTransform([0.27, 0.29, 0.64])},
+                              X_WSoles={"left": RigidTransform([0.0, 0.095, 0.0]),
+                                        "right": RigidTransform([0.0, -0.095, 0.02])})
+    system.get_reference_kinematics_input_port().FixValue(context, AbstractValue.Make(kin))
+    soles = np.array([0.0, 0.095, 0.0, 0.0, 0.0, -0.095, 0.02, 0.0])
+    twists = np.zeros(NUM_TWISTS)
+    twists[RIGHT_VX] = 0.03
+    twists[6 * 4 + 1] = 0.1          # pitch the right sole
+    for _ in range(3):
+        fix_inputs(system, context, twists, 0.0, [470.0, 120.0], [0.01, 0.105], soles=soles)
+        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    out = outputs_of(system, context)
+    assert out["support_state"][0] == float(SupportState.LS)
+    assert not out["gated_twists"][6 * 4:6 * 5].any()
+    assert out["reason"][0] == float(SupervisorReason.FREE_FOOT_UNEXPECTED_CONTACT)
+    twists[RIGHT_VZ] = -0.01          # now the operator puts it down
+    fix_inputs(system, context, twists, 0.0, [470.0, 120.0], [0.01, 0.105], soles=soles)
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    assert outputs_of(system, context)["support_state"][0] == float(SupportState.LBS)

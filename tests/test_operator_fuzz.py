@@ -1,6 +1,6 @@
 """The operator fuzz library: its log checks on small synthetic logs (each cause must and
 must not trigger), its random timelines (deterministic, within the scenario contract,
-biased toward foot plans), and two seeds in closed loop (slow)."""
+biased toward foot plans), and a handful of campaign seeds in closed loop (slow)."""
 import dataclasses
 import math
 
@@ -353,8 +353,11 @@ def test_short_timeline_ends_within_its_duration():
 # ------------------------------------------------------------------ closed loop
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [0, 1])
-def test_two_seeds_from_standing_run_clean(seed):
-    result = run_one(seed, start="standing", duration=6.0)
-    assert result.sim_time == pytest.approx(6.0, abs=0.01)
+@pytest.mark.parametrize("start, seed", [("standing", 0), ("standing", 1), ("experiment1", 0), ("experiment1", 1)])
+def test_a_handful_of_campaign_timelines_run_clean(start, seed):
+    """The first two seeds of each start of ``benchmarks/fuzz_operator.py``'s campaign, 20 s
+    each: no fall, no flight, no loaded foot lifted, the ZMP inside the soles in contact, no
+    NaN, no joint past its limit."""
+    result = run_one(seed, start=start, duration=20.0)
+    assert result.sim_time == pytest.approx(20.0, abs=0.01)
     assert result.causes == [], "\n".join(f"{f.cause} at {f.t:.2f} s: {f.detail}" for f in result.failures)
