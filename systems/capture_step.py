@@ -4,7 +4,8 @@ The paper's reflexes (section III-A) keep both feet where they are, so no push c
 survived whose capture point leaves the support polygon for good: the ZMP cannot pass
 the polygon's edge (``diagrams/push_recovery.lip_push_bound``). This law, after the
 emergency step of hrpsys-base's AutoBalancer and the capture-point step of Pratt et al.
-2006, puts a foot down where the robot is falling.
+2006, puts a foot down where the robot is falling. The measurements behind its gains are
+in ``docs/design_notes.md``.
 
 Capture point (instantaneous, linear inverted pendulum)::
 
@@ -14,23 +15,22 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
 
 1. Trigger (idle): xi more than ``step_trigger`` m outside the support polygon, or
    (the early trigger) less than ``step_early_margin`` m inside its edge
-   (``step_early_margin_side`` at a side edge in double support, :func:`early_margin`) if the step can
-   catch the robot there (:func:`_step_reaches`: the landed sole reaches
+   (``step_early_margin_side`` at a side edge in double support, :func:`early_margin`)
+   if the step can catch the robot there (:func:`_step_reaches`: the landed sole reaches
    ``MIN_STEP_REACH`` beyond the polygon's edge that xi is at; in single support only a
    crossover reaches beyond the support foot's outer edge, and it starts only once xi is
    less than ``crossover_margin`` m inside that edge; in double support only once xi is
    more than ``step_early_push`` m from the reference ZMP, :func:`pushed`: a push, not
-   the operator's weight shift). Just past the ankle's limit the
-   robot otherwise teeters on its toes for a second or more with xi a few mm in or out,
-   and a lateral push toward the loaded foot is caught only by that foot stepping out
-   while the push still acts: stepping only once xi had left the polygon, the step came
-   0.25 s later at 42 N s in CS, onto the loaded foot, and the robot fell. The swing
-   foot is the free foot in single support; in double support the foot on the side the
-   capture point leaves toward (the foot ahead along the lateral component of xi -
-   centre of the polygon; a forward push swings the less loaded one, the left if both
-   carry the same to within ``SWING_LOAD_TIE``, 1 N: in a symmetric stance rounding
-   chose: stop 17's machine swung the right foot where stop 16's had swung the left,
-   with numpy 2.3 and 2.4 alike), even if it carries the weight: the robot falls toward it.
+   the operator's weight shift). The early trigger steps while the push still acts: just
+   past the ankle's limit the robot otherwise teeters on its toes for a second or more
+   with xi a few mm in or out, and a lateral push toward the loaded foot is caught only
+   by that foot stepping out at once (stepping once xi has left the polygon comes 0.25 s
+   later). The swing foot is the free foot in single support; in double support the foot
+   on the side the capture point leaves toward (the foot ahead along the lateral
+   component of xi - centre of the polygon), even if it carries the weight: the robot
+   falls toward it. A forward push swings the less loaded foot, the left if both carry
+   the same to within ``SWING_LOAD_TIE`` (1 N), so that a symmetric stance does not leave
+   the choice to rounding, which differs between machines and numpy builds.
 2. Landing point: xi predicted at the end of the swing with the ZMP pinned at the
    stance polygon's point p nearest to xi::
 
@@ -40,17 +40,14 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    every tick during the first ``RETARGET_FRACTION`` of the swing. The swing sole's
    centre is put there, its offset from the stance sole's centre kept within the ellipse
    of semi-axes ``max_step_length`` m along that sole and ``max_step_width`` m across it
-   (0.45 and 0.52: until stop 18 a circle of 0.45 m; CS lateral pushes from 63 N s then
-   rolled the body 8-18 deg over the landed foot's outer edge, back after 1.8-2.7 s, and
-   69.4 N s fell; a circle of 0.52 m slowed CS forward 64-74 N s from 1.0-1.3 to 1.4-1.8 s);
-   beside the stance sole its lateral distance is kept at least
+   (a lateral push needs the longer reach across; a long reach along slows the forward
+   steps); beside the stance sole its lateral distance is kept at least
    ``min_step_width`` m on its own side, ahead of or behind it the sole lands clear of
    it and at most in line with it (a tandem step; never crossing over), and, in a step
    from double support, at least ``min_step_width_ahead`` m to its own side: the foot
-   steps forward in its own track instead of toward the capture point between the feet
-   (on a 3 deg lateral slope those narrow forward steps rolled the robot over downhill
-   at 45 and 74 N s; in single support the capture point is in line with the stance
-   foot, and a wide step would miss it).
+   steps forward in its own track instead of toward the capture point between the feet,
+   whose narrow stance rolls over downhill on a lateral slope (in single support the
+   capture point is in line with the stance foot, and a wide step would miss it).
 
    **Crossover** (``crossover``; single support, xi within ``step_early_margin`` of, or
    beyond, the stance sole's outer side edge, beside it: :func:`crosses_over`). No step
@@ -64,19 +61,17 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    (:func:`crossover_reach_scale`: from ``crossover_far`` m across the stance sole, in
    full ``crossover_far_span`` m farther), and its heel lands up to ``crossover_gap_far``
    m farther ahead. The crossed foot lands about 9 cm across whatever it is aimed at,
-   the capture point of a larger push slides out behind its sole, and only the lean
-   brings it forward onto it (LS 19 N s: back in 1.31 s, not 1.63 s; without the
-   follow-up step, rule 4b, 22.5 N s survived, with the fixed lean 21 N s; a fixed 12 or
-   16 cm lean was slower and fell sooner). Aimed far across, the foot also lands short
-   of its plan while the stance sole yaws (by up to 0.14 rad), and with the nominal gap
-   the soles overlapped in plan by up to 10 mm from 22 N s on. The swing
-   lasts ``crossover_step_time`` s and goes ahead first, across only once the sole is
-   clear of the stance toe (rule 3). The hip roll's adduction limit (0.35 rad) bounds how
-   far across the foot reaches: the swing ankle is kept within the roll range
-   (:func:`within_hip_roll`; clamped by law 6 instead, the whole leg rolled and the foot
-   landed on its edge). That bound, the crossed sole's centre about 0.1 m beyond the
-   stance sole's with the body rolled toward the fall, caps what the crossover can catch
-   (tested: 20 N s in LS, where the unstabilized limit is 17.8 N s).
+   and the capture point of a larger push slides out behind its sole: only the lean
+   brings it forward onto it. Aimed far across, the foot also lands short of its plan
+   while the stance sole yaws (by up to 0.14 rad); the farther gap keeps the soles from
+   overlapping in plan. The swing lasts ``crossover_step_time`` s and goes ahead first,
+   across only once the sole is clear of the stance toe (rule 3). The hip roll's
+   adduction limit (0.35 rad) bounds how far across the foot reaches: the swing ankle is
+   kept within the roll range (:func:`within_hip_roll`; clamped by law 6 instead, the
+   whole leg would roll and the foot land on its edge). That bound, the crossed sole's
+   centre about 0.1 m beyond the stance sole's with the body rolled toward the fall,
+   caps what the crossover alone can catch (tested: 20 N s in LS, where the
+   unstabilized limit is 17.8 N s); a larger push needs the follow-up step (rule 4b).
 3. Swing (``step_time`` s, 0.2; a crossover ``crossover_step_time``): the sole origin moves
    on a quintic blend from where it was to the landing point (horizontally done at
    ``HORIZONTAL_FRACTION`` of the swing, so that the foot comes down vertically; in a
@@ -85,24 +80,20 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    keeps 2 cm from the stance sole), raised by an apex * sin(pi s) (:func:`swing_apex`:
    ``step_height`` for a step along the stance sole, ``step_height_side`` across it: a
    lateral push rolls the body over the stance foot's outer edge and lowers the swing
-   hip: at 2 cm, CS 72 N s, the sole touched down on its edge at mid-swing, 14 cm short,
-   and at 3.5 cm after 0.17 s, 2 cm short; uphill the height follows
-   the horizontal blend, not the swing's, so that the sole keeps clear of the rising
-   ground) and ending ``step_press`` m below the stance sole's height, in a step from double support
-   below the ground's height at the landing point (:func:`ground_height`: the plane
-   through both soles' measured heights at the trigger; on the 3 deg lateral slope a foot
-   stepping 47 cm uphill, aimed at the stance sole's height, 2 cm below that ground,
-   touched down at mid-swing 9 cm short of its plan and the robot rocked over it: 64-69
-   N s back in 1.55-2.66 s, now 1.26-1.38 s, the row's limit 72.2 -> 75.9 N s); its
-   orientation is kept. A
+   hip, and a low swing would touch down on its edge at mid-swing, short of its plan;
+   uphill the height follows the horizontal blend, not the swing's, so that the sole
+   keeps clear of the rising ground) and ending ``step_press`` m below the stance sole's
+   height, in a step from double support below the ground's height at the landing point
+   (:func:`ground_height`: the plane through both soles' measured heights at the
+   trigger; a foot stepping uphill on a lateral slope, aimed at the stance sole's height,
+   would strike the ground at mid-swing, short of its plan); its orientation is kept. A
    swing sole loaded past ``contact_force`` after mid-swing lands where it is. Its
    ankle is kept within ``step_reach`` of the leg's length from the measured hip
    (:func:`within_reach`), and the waist comes down by ``step_crouch`` m over the swing
    (:func:`swing_crouch`) so that the leg reaches the landing point; every joint
    command is rate limited (the stabilizer's law 6), and the swing leg's PD gets the
    command's velocity (``swing_feedforward``; without it the leg lags its command by
-   50 ms and a 0.3 s swing was needed, which came down too late for CS lateral pushes
-   from 58 N s on).
+   kd / kp, 50 ms, and lands short).
 4. Landed (at the end of the swing, or earlier once the swing sole carries more than
    ``contact_force``): both soles are taken where the sensors say they are (the stance
    sole may have slid while the body tipped about its edge) and both are support soles
@@ -112,26 +103,20 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    of its measured height above its ground (the lowest its sole has been since the
    trigger, ``ground``) lower, so that it meets the ground as the body rocks back
    instead of striking it (the lowering follows that target with ``step_reach_time``,
-   :func:`smooth_reach`): after a 60 N s CS lateral step the lifted foot was off the
-   ground 0.92 s and came down with 1.75 kN; with it, 0.70 s and 1.0 kN (at 63 N s, with
-   the settle scaled to its path: 0.99 s and 1.54 kN; 0.80 s and 1.05 kN). The map from W to the
-   commanded waist's world (:func:`landed_correction`) starts at the measured body pose,
-   so that no joint command jumps, then rights the body (``step_upright_time``), carries
-   the waist above the CoM's rest point, the capture point at touchdown kept
-   ``step_rest_margin`` inside the new polygon (``step_rest_time``, about 1 / omega:
-   the linear inverted pendulum stops at its capture point with its ZMP held on it),
-   and from there above its settle point (:func:`settle_point`: the point of the line
-   between the two sole centres nearest the rest point, at least ``step_settle_fraction``,
-   0.4, of that line from either end; after a crossover, whose stance is narrow, the
-   middle: at 0.4 LS 19 N s came back 0.2 s later. Until stop 16 every step settled in
-   the middle, and the 90 % pushes came back 0.1-0.2 s later, most 100 % pushes still
-   rocking at the end of a 3 s run; at 0.2 the body stayed on one foot near a long step's
-   front foot and one push fell). That path is a quintic blend that ends at rest
-   ``step_settle_time`` s after touchdown for a path of ``step_settle_distance`` m,
-   scaled by the square root of the path's length, :func:`settle_duration`; with a
-   fixed 1 s a crossover's 7 cm path took as long as a long step's 30 cm, and the ZMP,
-   held off its reference by the ZMP control's hold meanwhile, came back 1.56 s after a
-   17 N s push, not 1.30 s; the blend ends before the hand-over. In the last
+   :func:`smooth_reach`). The map from W to the commanded waist's world
+   (:func:`landed_correction`) starts at the measured body pose, so that no joint
+   command jumps, then rights the body (``step_upright_time``), carries the waist above
+   the CoM's rest point, the capture point at touchdown kept ``step_rest_margin`` inside
+   the new polygon (``step_rest_time``, about 1 / omega: the linear inverted pendulum
+   stops at its capture point with its ZMP held on it), and from there above its settle
+   point (:func:`settle_point`: the point of the line between the two sole centres
+   nearest the rest point, at least ``step_settle_fraction``, 0.4, of that line from
+   either end, so that the body, landed on the stepping foot, is not carried to the
+   middle of a long stance on that one sole; after a crossover, whose stance is narrow,
+   the middle). That path is a quintic blend that ends at rest ``step_settle_time`` s
+   after touchdown for a path of ``step_settle_distance`` m, scaled by the square root of
+   the path's length (:func:`settle_duration`: a short path is not dragged out, a long
+   one does not rock); the blend ends before the hand-over. In the last
    ``step_steer_window`` s before the hand-over, the waist's offset from the CoM is
    steered (time constant ``step_steer_time``) so that the commanded stance's CoM lies
    on the line through the sole centres, where the supervisor's reference will be (no
@@ -140,41 +125,35 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    acceleration over omega^2 (:func:`landed_acceleration`); the ZMP control itself holds
    its waist offset from touchdown until that path is at rest. From then on the ankles
    drive the measured capture point onto it (the stabilizer's law 4, DCM feedback,
-   ``dcm_feedback``): a stance left rocking from foot to foot, each sole rolling on its
-   edge in turn, was damped only by the slow ZMP control, which let it ring for a second
-   (LS toward the support foot, 22.5 N s, back in 1.94 s; with it 1.46 s). After a
-   crossover, while the crossed stance holds the capture point (:func:`crossed_stance_holds`),
-   the ankles yield faster (the stabilizer's ``D_foot_crossed``).
+   ``dcm_feedback``), which damps a stance left rocking from foot to foot, each sole
+   rolling on its edge in turn; the slow ZMP control alone lets it ring for a second.
+   After a crossover, while the crossed stance holds the capture point
+   (:func:`crossed_stance_holds`), the ankles yield faster (the stabilizer's
+   ``D_foot_crossed``).
 4b. Follow-up step (``follow_step``; after a crossover): the crossed foot lands about
    9 cm across whatever it is aimed at, and a push beyond that leaves the capture point
    outside the crossed stance, beside the crossed foot; the body tips over that foot's
    outer edge and the stance foot, behind it, comes off the ground. Once it carries less
    than ``contact_force`` with the capture point outside the hull of both soles
-   (:func:`soles_hull`), or less than ``follow_margin`` inside it (1.5 cm: at 21.5-22 N s
-   it stayed 1-2 cm inside while the body, rolled 4.5 deg over the crossed foot, came
-   back only slowly, the ZMP back after 1.85-2.41 s; stepping, 1.25-1.48 s), it steps
-   out toward the capture point as a step from the
-   crossed foot would (rule 2, ``step_time``; commanded through the measured waist within the
-   landed phase's map, :func:`follow_state`), which uncrosses the legs; at its touchdown
-   it is the step's swing foot, the crossed foot its stance, and the landed phase starts
-   anew (rule 4). The path goes back first (its toe ``FOLLOW_CLEARANCE`` behind the
-   crossed heel, :func:`follow_back_off`, farther back every tick the measured crossed
-   sole, tipped onto its edge, slides and yaws toward it), then across, then ahead, its
-   apex ``follow_step_height`` m up (the body, rolled 14-17 deg toward that foot, brings
-   the ground closer: at 2 cm it touched down early and short from 27 N s), coming down
-   from there on sin^2 (``follow_soft_landing``), with no vertical speed at its end: on
-   sin the sole met the ground at about 0.9 m/s, with 3.2 kN at 25 N s, the body pitched
-   back 4 deg and the crossed foot came down late (22.5-28 N s back within 1.5 s at 3 of
-   12 pushes swept in 0.5 N s steps; now 2.3 kN, 0.4 deg, 11 of 12; sin^2 from lift-off
-   too, the foot passed low over the crossed heel at 23 and 28 N s). LS toward
-   the support foot: without it the limit is 22.5 N s, with it 28.1 N s. Its foot lands
-   under the capture point, the body rolled toward it and the crossed foot in the air,
-   so the landed phase's settle point is kept only ``follow_settle_fraction`` (0.1) of the
-   line between the sole centres from its ends (:func:`settle_point`): carried
-   to the middle, a path planned for two feet asked the one loaded sole for a ZMP beyond
-   its heel, the body rocked over to the crossed foot and back, on one foot for 1.2 s,
-   and the ZMP was back within 10 mm 2.5 s after a 27 N s push (now 0.55 s, 1.62 s;
-   every push swept from 22.75 to 28 N s 1.5-1.75 s, not 1.9-2.5 s).
+   (:func:`soles_hull`), or less than ``follow_margin`` inside it (a capture point just
+   inside, with the body rolled over the crossed foot, comes back only slowly), it steps
+   out toward the capture point as a step from the crossed foot would (rule 2,
+   ``step_time``; commanded through the measured waist within the landed phase's map,
+   :func:`follow_state`), which uncrosses the legs; at its touchdown it is the step's
+   swing foot, the crossed foot its stance, and the landed phase starts anew (rule 4).
+   The path goes back first (its toe ``FOLLOW_CLEARANCE`` behind the crossed heel,
+   :func:`follow_back_off`, farther back every tick the measured crossed sole, tipped
+   onto its edge, slides and yaws toward it), then across, then ahead, its apex
+   ``follow_step_height`` m up (the body, rolled 14-17 deg toward that foot, brings the
+   ground closer), coming down from there on sin^2 (``follow_soft_landing``), with no
+   vertical speed at its end, so that the sole does not strike the ground (on sin^2 from
+   lift-off it would pass low over the crossed heel). LS toward the support foot: without
+   it the limit is 22.5 N s, with it 28.1 N s. Its foot lands under the capture point,
+   the body rolled toward it and the crossed foot in the air, so the landed phase's
+   settle point is kept only ``follow_settle_fraction`` (0.1) of the line between the
+   sole centres from its ends (:func:`settle_point`): a path to the middle, planned for
+   two feet, would ask the one loaded sole for a ZMP beyond its heel and rock the body
+   over to the crossed foot and back.
 5. Re-anchor (``step_reanchor_time`` s after touchdown): the stabilizer publishes the
    commanded stance as a configuration of the reference model in W (``reanchor``: a
    count, q, its CoM); the RMC generator adopts it as its reference configuration and
@@ -410,7 +389,7 @@ def swing_position(state: CaptureStepState, step_time: float, step_height: float
         bump = bump ** 2      # the same rise; comes down with no vertical speed
     rise = state.p_land[2] - state.p_start[2]
     # uphill the height follows the horizontal blend: lagging it, the sole of a wide step
-    # up the 3 deg slope passed below the rising ground and struck it 16 cm short
+    # up the 3 deg slope would pass below the rising ground and strike it 16 cm short
     p[2] = state.p_start[2] + _quintic(h if rise > 0.0 else s) * rise + step_height * bump
     return p
 
@@ -420,8 +399,8 @@ def swing_apex(state: CaptureStepState, step_height: float, step_height_side: fl
     ``step_height_side`` for one across it, in between by the square of the share of the
     step (start to landing) across that sole; a crossover keeps ``step_height``. A push
     to the side rolls the body about the stance sole's outer edge (10-13 deg in CS lateral
-    steps from 60 N s on), which lowers the swing hip: with 2 cm the sole came down on
-    its edge at mid-swing, 14 cm short of its plan (CS 72 N s), or struck the rising
+    steps from 60 N s on), which lowers the swing hip: with 2 cm the sole comes down on
+    its edge at mid-swing, 14 cm short of its plan (CS 72 N s), or strikes the rising
     ground of the 3 deg slope's uphill steps."""
     if state.crossover:
         return step_height
@@ -458,7 +437,7 @@ def within_reach(p_hip: np.ndarray, p_ankle: np.ndarray, reach: float) -> np.nda
     """``p_ankle`` (3, m) moved toward ``p_hip`` along the line between them until it is
     at most ``reach`` m from it; unchanged if it already is. Near full stretch the knee's
     angle is arccos of a quantity near 1, and its rate diverges: a swing aimed beyond the
-    leg's reach commanded the knee at up to 40 rad/s."""
+    leg's reach commands the knee at up to 40 rad/s."""
     d = np.asarray(p_ankle, float) - np.asarray(p_hip, float)
     norm = float(np.linalg.norm(d))
     if norm <= reach:
@@ -470,8 +449,8 @@ def within_hip_roll(p_hip: np.ndarray, R_WB: np.ndarray, p_ankle: np.ndarray, ro
     """``p_ankle`` (3, m) moved sideways, in the waist's axes ``R_WB``, until the leg's roll
     from ``p_hip`` is within ``roll_range`` = (lower, upper) (rad; the hip roll joint's
     range, with the hip yaw at zero). Beyond it law 6 clamps the hip roll and the whole
-    leg, the sole with it, rolls: a crossover foot clamped so landed on its edge (0.2
-    rad) and bounced off."""
+    leg, the sole with it, rolls: a crossover foot clamped so lands on its edge (0.2
+    rad) and bounces off."""
     d = np.asarray(R_WB).T @ (np.asarray(p_ankle, float) - p_hip)
     roll = math.atan2(d[1], -d[2])
     clamped = min(max(roll, roll_range[0]), roll_range[1])
@@ -736,9 +715,9 @@ def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, 
             return
         xi, omega, inside = _in_crossed_stance(state, com, com_velocity)
         # outside, or within follow_margin of the edge: the crossed stance cannot stop it
-        # (with step_trigger, 2 cm outside, the capture point of a 23 N s push hovered
-        # 2-8 mm out for 0.3 s while the foot was up, the foot came down lightly loaded,
-        # and the robot fell)
+        # (with step_trigger, 2 cm outside, the capture point of a 23 N s push hovers
+        # 2-8 mm out for 0.3 s while the foot is up, the foot comes down lightly loaded,
+        # and the robot falls)
         if inside > gains.follow_margin:
             return
         new.follow_land = _landing_origin(gains, xi, omega, side, _Soles(p_WS, R_WS), gains.step_time, False)
@@ -817,8 +796,8 @@ def smooth_reach(previous: float, target: float, dt: float, time_constant: float
     """The lowering (m) of a sole this tick (rule 4): ``previous`` moved toward the
     :func:`reach_down` ``target`` with ``time_constant`` s (first order, ``dt`` s ticks).
     The target is 0 once the sole carries ``contact_force``; a sole touching down on its
-    edge does so with its origin still mm up, and switched at once its command jumped by
-    the full reach every other tick (the knee chattering at its 6 rad/s limit for 0.3 s)."""
+    edge does so with its origin still mm up, and switched at once its command would jump
+    by the full reach every other tick (the knee chattering at its 6 rad/s limit for 0.3 s)."""
     return previous + (target - previous) * min(dt / time_constant, 1.0)
 
 

@@ -76,10 +76,10 @@ class Stabilizer(LeafSystem):
     its command's own velocity, (q_cmd - q_prev) / dt. During a step ``v_ref`` is about
     zero while the swing leg's command moves at up to 6 rad/s, so without it the plant's
     PD, kp (q_cmd - q) + kd (v_cmd - v), pulls the leg toward rest and it lags its
-    command by kd / kp (50 ms with the default leg gains): a CS lateral step at 58 N s
-    rose 1 cm instead of 4 and touched down 0.19 s into its 0.3 s swing, 8 cm short, and
-    the robot fell. With it the foot follows its path, and a 0.2 s, 2 cm swing lands it
-    within 1 cm of its target.
+    command by kd / kp (50 ms with the default leg gains): the foot rises less than
+    planned and touches down early and short (a CS lateral step at 58 N s in a 0.3 s
+    swing: 1 cm up instead of 4, 0.19 s in, 8 cm short), and the robot falls. With it the
+    foot follows its path, and a 0.2 s, 2 cm swing lands it within 1 cm of its target.
 
     Input ports:
       - ``q_ref`` (30, rad), ``v_ref`` (30, rad/s): the motion generator's joints.

@@ -76,18 +76,18 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
 
    so that xi - p_ref decays at (k_dcm - 1) omega. Only while both soles carry more
    than ``contact_force`` and the ZMP is ``zmp_edge_margin`` inside the polygon (a sole
-   rolling on an edge has no torque to give; winding its ankle up there threw the body
+   rolling on an edge has no torque to give; winding its ankle up there throws the body
    over the other way). The ankles then damp the body's rocking from foot to foot,
-   which the slow law 2 (k_zmp = 1 / s through a 4 rad/s filter) let ring for a second:
-   LS toward the support foot 22.5 N s back within 10 mm in 1.46 s, not 1.94 s (since
-   the follow-up step's CoM settles near its foot, capture_step rule 4b: 1.27, not 1.96 s).
+   which the slow law 2 (k_zmp = 1 / s through a 4 rad/s filter) alone lets ring for a
+   second: LS toward the support foot 22.5 N s back within 10 mm in 1.27 s, not 1.96 s.
    The same after a push ridden out in double support (``dcm_push``, no step), against
    the reference ZMP p_ref: from the tick the capture point is ``dcm_push_on`` from it
    until a step starts, a foot is no support, or p_ref moves (the operator;
-   :func:`dcm_push_active`). Experiment 2's teleoperation keeps it within 3.6 cm, and
-   against a moving reference the feedback made r_ref outrun its speed limit there;
-   switched off again once the capture point was back within 1-2 mm it came back no
-   sooner than without (CS lateral 27.8 N s 1.22-1.35 s; latched, 0.97 s).
+   :func:`dcm_push_active`). Experiment 2's teleoperation keeps it within 3.6 cm
+   (against a moving reference the feedback would make r_ref outrun its speed limit
+   there). It stays latched: switched off once the capture point is back within 1-2 mm,
+   it brings it back no sooner than without (CS lateral 27.8 N s 1.22-1.35 s; latched,
+   0.97 s).
 5. Capture step (``step``, ``systems/capture_step.py``; not in the paper): when the
    capture point of the measured CoM leaves the support polygon by ``step_trigger``, or
    comes within ``step_early_margin`` of an edge that a step can reach beyond, a
@@ -104,12 +104,12 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
        q_cmd = q_prev + clip(clip(q_ik, q_min, q_max) - q_prev, -f v_max dt, +f v_max dt)
 
    (:func:`limit_joints`). Teleoperation reaches neither. Without the speed limit a
-   capture step commanded its swing knee at up to 40 rad/s near full stretch and both
-   legs jumped by up to 0.4 rad in one tick at touchdown. Without the position limit a
-   step toward the free foot in LS (56 N s) commanded the swing hip's roll 0.1 rad beyond
-   its limit, and (with both legs' velocity fed forward) a forward step's split stance the
-   rear ankle's pitch 3.4 mrad beyond it: the generator, handed that stance, clamped it in
-   one tick, and the ankle's torque jump threw the ZMP 24 mm off, 2 s after the push.
+   capture step commands its swing knee at up to 40 rad/s near full stretch and both
+   legs jump by up to 0.4 rad in one tick at touchdown. Without the position limit a
+   step toward the free foot in LS (56 N s) commands the swing hip's roll 0.1 rad beyond
+   its limit, and a forward step's split stance can put the rear ankle's pitch 3.4 mrad
+   beyond it: the generator, handed that stance, would clamp it in one tick, and the
+   ankle's torque jump throw the ZMP 24 mm off at the hand-over.
 """
 import functools
 from dataclasses import dataclass, field
@@ -143,22 +143,22 @@ class StabilizerGains:
                                    # ZMP back after LS forward 27-30 N s in 1.25-1.40 s, not 1.69-1.89 s
     zmp_filter_double: float = 4.0 # [rad/s] the same in double support (a wide polygon: a faster return)
     T_zmp: float = 10.0            # [s]
-    max_waist_offset: float = 0.05 # [m] (standing on the 3 deg lateral slope takes 34 mm; at 0.04 a step
-                                   # there needed more and the ZMP stalled just over 10 mm off until the
-                                   # hand-over: 38 and 45 N s lateral back in 2.11 and 1.69 s, at 0.05
-                                   # in 1.10 and 1.19 s)
+    max_waist_offset: float = 0.05 # [m] (standing on the 3 deg lateral slope takes 34 mm; a new stance
+                                   # there may need more, and held at the clamp the ZMP stalls just over
+                                   # 10 mm off until the hand-over: a 38 N s lateral step aimed at the
+                                   # stance sole's height, back in 2.11 s at 0.04, 1.10 s at 0.05)
     zmp_edge_margin: float = 0.015 # [m] laws 1, 2 integrate only with the ZMP this far inside the support polygon
     D_foot: float = 120.0          # [N m s/rad] ankle damping, double support (at 150 soles landing
                                    # toe first on a 3 deg slope yield too slowly and the robot tips
                                    # back; at 100 a foot just put down rocks off the ground again)
     D_foot_single: float = 150.0   # [N m s/rad] ankle damping, single support
     D_foot_crossed: float = 70.0   # [N m s/rad] ... in double support after a crossover's touchdown, no
-                                   # follow-up step (LS +y 21 N s: both ankles wound 30-40 mrad into their
-                                   # soles' edges while the body stood rolled over the crossed foot, then
-                                   # stood both soles on their other edges, back in 1.82 s; at 70 1.40 s;
+                                   # follow-up step (LS +y 21 N s at D_foot: both ankles wind 30-40 mrad into
+                                   # their soles' edges while the body stands rolled over the crossed foot,
+                                   # then stand both soles on their other edges, back in 1.82 s; at 70 1.40 s;
                                    # 60-90 alike at 21, all of them slower after a follow-up step ...)
     D_foot_crossed_margin: float = 0.03  # [m] ... so only while the capture point is this far inside both
-                                         # soles' hull (at 0.015 LS +y 21.5 N s 1.25 -> 1.46 s)
+                                         # soles' hull (at 0.015 LS +y 21.5 N s 1.46 s, not 1.25 s)
     T_foot: float = 10.0           # [s]
     max_ankle_offset: float = 0.2  # [rad]
     k_force: float = 1.0e-4        # [m/(N s)] foot force difference gain
@@ -172,31 +172,30 @@ class StabilizerGains:
     step_trigger: float = 0.02     # [m] capture point this far outside the support polygon: step
     step_early_margin: float = 0.03  # [m] ... or less than this inside its edge, if the step reaches
                                      # beyond that edge (at 0.04 CS forward 78 and LS forward 74 N s come
-                                     # back 0.1 s later; before stop 11, at 0.02 CS lateral 38 N s rode out
-                                     # for 1.8 s and at 0.04 CS lateral 54 N s fell)
+                                     # back 0.1 s later)
     step_early_margin_side: float = 0.06  # [m] ... at a side edge in double support (a lateral push: its
-                                          # moment lifts the far foot; CS lateral 35 N s was ridden out on an
-                                          # edge, back in 1.57 s; stepped, 1.01 s; at 0.04 until stop 18, the
-                                          # slope's 35 N s was ridden out, 1.52 s, stepped 0.94 s). Without
-                                          # step_early_push, from 0.05 on it fired in Experiment 2, whose
+                                          # moment lifts the far foot; at 0.03 CS lateral 35 N s is ridden out
+                                          # on an edge, back in 1.57 s; stepped, 1.01 s; at 0.04 the slope's
+                                          # 35 N s is ridden out, 1.52 s; stepped, 0.94 s). Without
+                                          # step_early_push, from 0.05 on it fires in Experiment 2, whose
                                           # capture point comes within 4.8 cm of the right sole's outer edge
                                           # as r_ref moves onto it
     step_early_push: float = 0.04  # [m] ... in double support only once the capture point is this far from
                                    # the reference ZMP (capture_step.pushed; Experiment 2's weight shifts:
                                    # up to 3.6 cm)
-    step_time: float = 0.2         # [s] swing duration (0.3 before the swing feed-forward: CS lateral
-                                   # pushes from 58 N s then fell, the foot down too late)
+    step_time: float = 0.2         # [s] swing duration (with swing_feedforward; without it the leg lags
+                                   # its command by 50 ms and the foot lands short)
     step_height: float = 0.02      # [m] swing apex above the straight line
     step_height_side: float = 0.035  # [m] ... for a step across the stance sole (capture_step.swing_apex;
-                                     # at 0.02 a CS lateral 72 N s step touched down at mid-swing 14 cm
+                                     # at 0.02 a CS lateral 72 N s step touches down at mid-swing 14 cm
                                      # short; 0.03-0.04 alike, 0.04 slower toward the free foot in LS)
     step_overshoot: float = 0.02   # [m] landing centre beyond the predicted capture point
     max_step_length: float = 0.45  # [m] landing sole centre from the stance sole centre, along that sole
-                                   # (with the swing's crouch; 0.4 m before it; at 0.52, stop 18, CS
-                                   # forward 64-74 N s came back in 1.4-1.8 s, not 1.0-1.3)
+                                   # (reachable with the swing's crouch; at 0.52 CS forward 64-74 N s
+                                   # come back in 1.4-1.8 s, not 1.0-1.3)
     max_step_width: float = 0.52   # [m] ... across it (an ellipse of semi-axes max_step_length and this;
-                                   # until stop 18 0.45, and CS lateral 69.4 N s fell; at 0.56, with a
-                                   # 2 cm apex, CS lateral 68 N s took 2.5 s, at 0.52 1.4 s)
+                                   # at 0.45 CS lateral 72 N s falls; at 0.56, with a 2 cm apex, CS
+                                   # lateral 68 N s takes 2.5 s, at 0.52 1.4 s)
     min_step_width: float = 0.16   # [m] least lateral distance of the landing sole centre (no crossing)
     min_step_width_ahead: float = 0.16  # [m] ... ahead of or behind the stance sole, in a step from double
                                         # support (in line with the LIP target: the slope's
@@ -206,10 +205,9 @@ class StabilizerGains:
     crossover_step_time: float = 0.35  # [s] a crossover's swing (ahead, then across; at 0.3 and 0.4 s
                                        # the LS lateral limit is 22 N s, at 0.35 s 23 N s)
     crossover_margin: float = 0.015  # [m] ... once the capture point is less than this inside the sole's edge
-                                     # (at 0.01 a 17 N s push was ridden out on the edge, back in 1.60 s,
+                                     # (at 0.01 a 17 N s push is ridden out on the edge, back in 1.60 s,
                                      # crossed over 1.30 s; at 0.02 a 15 N s push the ankles ride out in
-                                     # 0.8 s is stepped over, back in 1.27 s; at step_early_margin, 0.03,
-                                     # before the settle scaled with its path, 16 N s was back in 1.9 s)
+                                     # 0.8 s is stepped over, back in 1.27 s)
     crossover_lean: float = 0.08   # [m] ... over its swing the waist moves this far forward, so that
                                    # the capture point follows the crossed foot ahead
     crossover_gap: float = 0.04    # [m] the crossed sole's heel this far ahead of the stance sole's toe
@@ -222,7 +220,7 @@ class StabilizerGains:
     crossover_far_span: float = 0.1  # [m] ... to the full amount this much farther (0.05 alike)
     crossover_gap_far: float = 0.05  # [m] ... and the crossed heel lands up to this much farther ahead
                                      # (the foot lands short of such a plan and the stance sole yaws:
-                                     # with the nominal gap the soles overlapped by up to 10 mm, with
+                                     # with the nominal gap the soles overlap by up to 10 mm, with
                                      # 3 cm by 1-4 mm at 27-28 N s)
     follow_step: bool = True       # after a crossover's touchdown, the stance foot, lifted by the body
                                    # tipping over the crossed foot, steps out if the capture point is
@@ -240,10 +238,10 @@ class StabilizerGains:
                                           # line between the sole centres nearest its rest point, at least
                                           # this fraction of the line from either end (0.5: the middle)
     follow_margin: float = 0.015   # [m] ... once the capture point is outside the hull of both soles or
-                                   # less than this inside it (0.01-0.02 alike; 0.03: 21 N s steps and
-                                   # takes 2.04 s, not 1.82)
+                                   # less than this inside it (0.01-0.02 alike; at 0.03 21 N s, which the
+                                   # crossed stance holds, steps too and takes 2.04 s)
     follow_step_height: float = 0.06  # [m] the follow-up swing's apex (at step_height, 2 cm, it
-                                      # touched down early and short from 27 N s; LS +y limit 26.5)
+                                      # touches down early and short from 27 N s; LS +y limit 26.5)
     follow_soft_landing: bool = True  # ... and from there down on sin^2, with no vertical speed at its end
                                       # (capture_step rule 4b; on sin, 3.2 kN at touchdown at 25 N s, 2.3 kN
                                       # so, and 22.5-28 N s back within 1.5 s at 3, not 11, of 12 pushes)
@@ -256,8 +254,8 @@ class StabilizerGains:
                                        # CoM's rest point, at least this fraction of the line from either end
                                        # (0.5: the middle; after a crossover 0.5, after its follow-up
                                        # follow_settle_fraction, capture_step.settle_fraction; at 0.4 the 90 %
-                                       # pushes come back 0.1-0.2 s sooner than at 0.5 and, at stop 15's
-                                       # maxima, every 100 % push but LS forward's within the run)
+                                       # pushes come back 0.1-0.2 s sooner than at 0.5, and more of the
+                                       # 100 % pushes come back within the run)
     step_settle_distance: float = 0.2  # [m] ... for a path this long; a path of D m takes
                                        # step_settle_time sqrt(D / step_settle_distance) (x 0.5-1.5;
                                        # capture_step.settle_duration; at 0.17 and 0.23 m slower recoveries)
@@ -265,7 +263,7 @@ class StabilizerGains:
                                    # height above its ground lower (0.5-0.85 alike; at 1.3 the largest
                                    # pushes fall; capture_step rule 4)
     step_reach_time: float = 0.02  # [s] ... the lowering follows its target with this time constant
-                                   # (switched at once, a sole touching down on its edge chattered)
+                                   # (switched at once, a sole touching down on its edge chatters)
     step_reanchor_time: float = 2.0  # [s] after touchdown the stance is handed to the generator and
                                      # supervisor, the CoM at rest between the feet
     step_steer_window: float = 1.5 # [s] in this last part before the hand-over the stance's CoM is
@@ -276,8 +274,8 @@ class StabilizerGains:
                                    # (capture_step.crouch_for_reach), only so far that each ankle, the
                                    # waist upright above the path's end, keeps this far from its pitch
                                    # limits (lowered 12 cm after a 40 cm step on the 3 deg slope, the
-                                   # rear ankle stood at its -1.2 rad limit and the ankles' regulation
-                                   # was lost: 70-78 N s back in 1.7-1.8 s, now 1.3-1.45 s)
+                                   # rear ankle stands at its -1.2 rad limit and the ankles' regulation
+                                   # is lost)
     step_reach: float = 0.97       # [-] the swing ankle is kept within this fraction of thigh + shank
                                    # from the measured hip (a stretched knee's speed diverges)
     step_crouch: float = 0.06      # [m] the waist comes down this far during the swing (quintic), so

@@ -827,7 +827,7 @@ def test_a_step_across_the_stance_sole_may_reach_farther_than_one_along_it():
     free = landing_point(c_right + [1.0, 1.0], omega, "left", "right", p_WS, R_WS,
                          **dict(kw, max_length=10.0, max_width=10.0)) - c_right
     assert dx * free[1] - dy * free[0] == pytest.approx(0.0, abs=1e-12)   # scaled along the unclipped plan
-    # without max_width the limit is the circle of max_length, as before
+    # without max_width the limit is the circle of max_length
     kw.pop("max_width")
     np.testing.assert_allclose(landing_point(c_right + [0.0, 2.0], omega, "left", "right", p_WS, R_WS, **kw)
                                - c_right, [0.0, 0.45], atol=1e-9)
@@ -839,7 +839,7 @@ def test_a_step_across_the_stance_sole_may_reach_farther_than_one_along_it():
 def test_uphill_the_swing_height_follows_the_foot_across_the_rising_ground():
     """Landing higher than it started, the sole's height keeps pace with its horizontal
     blend, so that it stays step_height sin(pi s) above the straight line under the foot;
-    level or downhill the height follows the whole swing's blend, as before."""
+    level or downhill the height follows the whole swing's blend."""
     T, h = 0.2, 0.03
     up = CaptureStepState(phase=SWING, p_start=np.array([0.0, 0.09, 0.005]), p_land=np.array([0.0, 0.44, 0.023]))
     down = CaptureStepState(phase=SWING, p_start=np.array([0.0, 0.09, 0.005]), p_land=np.array([0.0, 0.44, -0.013]))

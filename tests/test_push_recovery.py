@@ -297,7 +297,7 @@ def test_after_a_capture_step_the_zmp_is_back_within_10_mm_in_1_5_s():
 
 
 def _stance_sole_height(p_xy, p_WS, z_soles, stance):
-    """``capture_step.ground_height`` as it was before stop 17: the stance sole's height."""
+    """A stand-in for ``capture_step.ground_height``: the stance sole's height (the single-support aim)."""
     return p_WS[stance][2]
 
 
@@ -323,13 +323,14 @@ def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset
     a side edge): standing there takes 34 mm of the ZMP control's waist offset. Aimed at
     the ground where it lands (``capture_step.ground_height``), the step's new stance
     needs less than 4 cm, and without law 4's DCM feedback the ZMP is back within 1.5 s
-    even with the clamp at 4 cm. Aimed at the stance sole's height, as before stop 17, the
-    uphill foot landed short and the new stance needed more: with the clamp at 4 cm the
-    offset saturates and the ZMP stalls just over 10 mm off its reference until the
-    hand-over, back after 2.11 s; at 5 cm it is back within 1.5 s (1.10 s). With the DCM
-    feedback the ankles put the ZMP where the waist offset cannot: back in 0.99 s even at 4 cm.
-    Run with stop 17's steps to the side (4 cm early margin, 2 cm apex, 45 cm reach): with
-    stop 18's the old aim's step lands farther and the clamp does not bind (1.28 s)."""
+    even with the clamp at 4 cm. Aimed at the stance sole's height instead, the uphill
+    foot lands short and the new stance needs more: with the clamp at 4 cm the offset
+    saturates and the ZMP stalls just over 10 mm off its reference until the hand-over,
+    back after 2.11 s; at 5 cm it is back within 1.5 s (1.10 s). With the DCM feedback the
+    ankles put the ZMP where the waist offset cannot: back in 0.99 s even at 4 cm. Run
+    with narrower, lower steps to the side than the defaults (4 cm early margin, 2 cm
+    apex, 45 cm reach): with the defaults the step aimed at the stance sole's height lands
+    farther and the clamp does not bind (1.28 s)."""
     from systems import capture_step
 
     def run(clamp, dcm_feedback):
@@ -394,9 +395,9 @@ def test_on_the_slope_a_step_uphill_lands_where_it_was_aimed(monkeypatch):
     uphill, where the ground is 2 cm above the stance sole. Aimed at the ground there
     (``capture_step.ground_height``: the plane through both soles' measured heights) it
     touches down at y = 0.37 m and the ZMP is back within 1.5 s (1.22 s). Aimed at the
-    stance sole's height, as before stop 17, it strikes the slope at half its swing (0.1
-    s), 7 cm short, and the robot rocks over it: back after 1.68 s (with stop 17's 2 cm
-    apex and 45 cm reach: at y = 0.29 m, 2.05 s)."""
+    stance sole's height instead, it strikes the slope at half its swing (0.1 s), 7 cm
+    short, and the robot rocks over it: back after 1.68 s (with a 2 cm apex and a 45 cm
+    reach: at y = 0.29 m, 2.05 s)."""
     from systems import capture_step
 
     def run():
@@ -427,7 +428,7 @@ def first_swing_and_recovery(base, direction, impulse, **gains):
 
 def test_a_push_ridden_out_in_double_support_is_damped_by_the_ankles():
     """29 N s along +y in CS, ridden out without a step (just inside the side edge's early
-    trigger; 30 N s was, until stop 18 widened it): law 4's DCM feedback, on from when
+    trigger, which 30 N s reaches): law 4's DCM feedback, on from when
     the capture point is 4 cm from the reference ZMP until the stance changes, drives it
     back through the ankles, and the ZMP is back within 10 mm 1.06 s after the push;
     without it (law 2's waist offset alone) 1.46 s."""
@@ -457,8 +458,7 @@ def test_a_lateral_push_toward_the_loaded_foot_is_caught_by_an_early_step():
     """42 N s along +y in CS (the unstabilized robot survives 41.2): the left foot, about
     to carry all the weight, steps out while the push acts, and the robot stands on both
     feet with its ZMP back within 1.5 s (1.25 s). Stepping only once the capture point has
-    left the polygon, the step comes 0.25 s later and the ZMP is back 0.3 s later (with
-    the 0.3 s swing that lagged its command, that late step fell)."""
+    left the polygon, the step comes 0.25 s later and the ZMP is back 0.3 s later."""
     ok, result = survives("standing", "lateral", 42.0, stabilizer=True)
     assert ok, result.fall_reason
     log = result.log
@@ -477,7 +477,7 @@ def test_a_lateral_push_toward_the_loaded_foot_is_caught_by_an_early_step():
 def test_a_mid_sized_lateral_push_is_stepped_out_before_it_lifts_the_far_foot():
     """35 N s along +y in CS (half the stabilized limit; the unstabilized robot survives
     it): the push's moment tips the body onto the left foot's outer edge. With the early
-    trigger 4 cm inside a side edge (``step_early_margin_side``) the left foot steps out
+    trigger's margin at a side edge (``step_early_margin_side``) the left foot steps out
     while the push acts and the ZMP is back within 10 mm 1.01 s after it; with the 3 cm of
     a front or back edge the body rides the push out on the left edge with the right foot
     lifted, rocks back onto the right foot's edge, and is back only after 1.57 s (without
@@ -494,8 +494,8 @@ def test_a_mid_sized_lateral_push_is_stepped_out_before_it_lifts_the_far_foot():
 def test_a_capture_step_keeps_every_joint_within_its_velocity_limit():
     """50 N s forward in LS, a 40 cm step: law 6 commands no joint faster than its declared
     6 rad/s, and no joint really moves more than 10 % faster (6.3 rad/s measured: the swing
-    leg's PD, fed its command's velocity, overshoots it a little; 5.5 rad/s with the
-    lagging 0.3 s swing). Without it, the reach limit and the crouch the swing knee is
+    leg's PD, fed its command's velocity, overshoots it a little; 5.5 rad/s with a 0.3 s
+    swing and no feed-forward). Without it, the reach limit and the crouch the swing knee is
     commanded at 33 rad/s near full stretch and both legs jump at touchdown, and the
     joints move at up to 15 rad/s."""
     limit = 6.0
@@ -517,7 +517,7 @@ def test_a_capture_step_keeps_every_joint_within_its_velocity_limit():
 def test_single_support_ridden_out_on_the_toes_the_zmp_is_back_within_1_5_s():
     """27.2 N s forward in LS (0.9 x the ankle bound, no step): the robot rides it out on
     the support foot's toes. With the single-support ZMP filter at 2.5 rad/s its ZMP is
-    back in 1.25 s; at 2 rad/s it took 1.69 s."""
+    back in 1.25 s; at 2 rad/s in 1.69 s."""
     ok, result = survives("experiment1", "forward", 27.2, stabilizer=True)
     assert ok, result.fall_reason
     assert np.all(result.log["capture_step_state"][:, 0] == 0), "no step"
@@ -609,7 +609,7 @@ def test_the_swing_leg_fed_its_command_velocity_catches_a_cs_lateral_push_of_1_5
     falls at 42 N s): the left foot, fed its command's velocity (``swing_feedforward``),
     lands within 1 cm of its target 28 cm out and the robot stands. Without the
     feed-forward the leg lags its command by 50 ms, touches down short and the robot
-    falls over it, with the 0.2 s swing as with the 0.3 s one it needed before."""
+    falls over it, with the 0.2 s swing as with a 0.3 s one."""
     assert not survives("standing", "lateral", 42.0, stabilizer=False)[0]
     ok, result = survives("standing", "lateral", 62.0, stabilizer=True)
     assert ok, result.fall_reason
@@ -626,7 +626,8 @@ def test_the_swing_leg_fed_its_command_velocity_catches_a_cs_lateral_push_of_1_5
 
 
 def test_a_step_to_the_side_reaches_farther_and_swings_higher_and_catches_72_n_s():
-    """72 N s along +y in CS, beyond stop 17's limit (68.4 N s): the left foot steps across
+    """72 N s along +y in CS, beyond the limit with narrower, lower steps to the side
+    (68.4 N s): the left foot steps across
     the stance sole, which lets it reach 52 cm from the right sole's centre (45 cm along
     it, ``max_step_width``) and swing 3.5 cm high (``step_height_side``). It touches down
     late in its swing, more than 0.5 m from the right foot, and the ZMP is back within
@@ -658,8 +659,8 @@ def test_a_lateral_push_just_past_the_ankles_on_the_slope_is_stepped_out_not_rid
     """35 N s along +y on the 3 deg lateral slope, pushed at t = 4 s: the capture point
     comes within 6 cm of the left sole's outer edge (``step_early_margin_side``) while far
     from the reference ZMP (a push, ``step_early_push``): the left foot steps out and the
-    ZMP is back within 1 s. With stop 17's 4 cm the robot rode it out on the left sole's
-    edge, the right foot up, rocked back onto the right foot and was back after 1.52 s."""
+    ZMP is back within 1 s. With a 4 cm margin the robot rides it out on the left sole's
+    edge, the right foot up, rocks back onto the right foot and is back after 1.52 s."""
     def run(**gains):
         scenario = push_scenario(_with_gains(sloped("standing", 3.0), **gains), "lateral", 35.0,
                                  stabilizer=True, push_start=4.0)
@@ -782,9 +783,9 @@ def test_a_small_crossover_settles_sooner_and_the_zmp_is_back_within_1_5_s(impul
     crossover step, whose stance is narrow, its rest point 7 cm from the soles' midpoint.
     Its waist path settles in about 0.6 s, not the nominal 1 s of a 20 cm path
     (``step_settle_distance``), and the ZMP is back within 10 mm 1.30 s after the push
-    (1.56 s when every settle took 1 s). At 17 N s the capture point stops 1.2 cm inside
+    (1.56 s with a fixed 1 s settle). At 17 N s the capture point stops 1.2 cm inside
     the support sole's outer edge: with the crossover starting 1 cm inside it, the push
-    was ridden out on the edge and the ZMP back in 1.60 s."""
+    is ridden out on the edge and the ZMP back in 1.60 s."""
     scenario = push_scenario("experiment1", "lateral", impulse, stabilizer=True)
     result = simulate(MakeHumanoidDiagram(scenario))
     assert not result.fell, result.fall_reason
@@ -812,7 +813,7 @@ def test_a_far_crossover_leans_farther_ahead_and_the_zmp_is_back_within_1_5_s():
     the waist leans up to ``crossover_lean_far`` farther ahead over the swing
     (``crossover_far``, ``crossover_far_span``), so that the capture point follows the
     crossed foot's sole forward instead of sliding out behind it. Without law 4's DCM
-    feedback (which since brings both back in 1.19-1.23 s) the ZMP is back within 10 mm
+    feedback (with it both are back in 1.19-1.23 s) the ZMP is back within 10 mm
     1.27 s after the push, and with the waist leaning only the fixed ``crossover_lean``,
     1.65 s. At 17 N s the plan passes ``crossover_far`` only while the push acts: the
     waist moves a few mm farther, and the ZMP is back as soon."""
@@ -882,9 +883,9 @@ def test_after_a_crossover_that_holds_the_push_the_ankles_yield_faster_and_the_z
     but the body stands rolled over it for half a second. With the ankles of the crossed
     stance yielding faster (``D_foot_crossed`` 70 instead of ``D_foot`` 120 N m s/rad
     while the capture point is 3 cm inside both soles' hull) the ZMP is back within 1.5 s
-    (1.40 s); at 120, as before stop 18, both ankles wound 30-40 mrad into their soles'
-    edges, stood both soles on their other edges once the body was upright, and the ZMP
-    was back after 1.82 s."""
+    (1.40 s); at 120 both ankles wind 30-40 mrad into their soles' edges, stand both
+    soles on their other edges once the body is upright, and the ZMP is back after
+    1.82 s."""
     def run(**gains):
         scenario = push_scenario(_with_gains("experiment1", **gains), "lateral", 21.0, stabilizer=True)
         result = simulate(MakeHumanoidDiagram(scenario))
@@ -901,8 +902,8 @@ def test_the_follow_up_foot_comes_down_softly_and_the_zmp_is_back_within_1_5_s()
     """LS, 25 N s toward the support foot: a crossover, then a follow-up step. Its swing
     comes down from its 6 cm apex on sin^2 (``follow_soft_landing``), with no vertical
     speed at its end: the foot lands with about 2.3 kN, the body pitches back 0.4 deg, and
-    the ZMP is back within 1.5 s (1.34 s). On sin the sole met the ground at about
-    0.9 m/s, with 3.2 kN, the body pitched back 4 deg, and the ZMP was back only after
+    the ZMP is back within 1.5 s (1.34 s). On sin the sole meets the ground at about
+    0.9 m/s, with 3.2 kN, the body pitches back 4 deg, and the ZMP is back only after
     1.70 s."""
     def run(soft, height):
         scenario = push_scenario("experiment1", "lateral", 25.0, stabilizer=True)
@@ -978,7 +979,7 @@ def test_after_a_follow_up_step_the_com_settles_near_the_foot_it_stands_on():
 def test_a_follow_up_step_uncrosses_the_legs_and_catches_a_push_toward_the_support_foot(impulse):
     """23, 26 and 28 N s toward the support foot in LS (1.29, 1.46 and 1.57 x the
     unstabilized limit, 17.8 N s; at 23 N s the capture point hovers 2-8 mm outside the
-    crossed stance while the support foot is up, and a trigger 2 cm outside never came;
+    crossed stance while the support foot is up, and a trigger 2 cm outside never fires;
     at 28 N s the crossed foot slides toward the follow-up foot's path, whose back-off
     grows with it, and the follow-up swing's apex must be 6 cm): the
     crossed foot lands about 9 cm across and the capture point is still beyond its outer
@@ -1024,8 +1025,7 @@ def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
     stepping foot's outer edge and the other foot is lifted. Reaching down to its ground
     (``step_reach_down``), that foot is off the ground 0.80 s and comes down with 0.91 kN,
     and the ZMP is back within 1.5 s (1.46 s); without, 0.95 s and 1.68 kN (1.54 s). (At
-    63 N s, before stop 18's wider, higher steps to the side, 0.80 s and 1.05 kN against
-    0.99 s and 1.54 kN; now that foot comes up for 0.4 s.)"""
+    63 N s that foot comes up for 0.4 s only.)"""
     ok, result = survives("standing", "lateral", 78.0, stabilizer=True)
     assert ok, result.fall_reason
     off, peak = _rocking(result)
@@ -1054,10 +1054,10 @@ def test_a_lifted_sole_reaching_down_onto_its_edge_does_not_chatter():
     """26 N s toward the support foot in LS, the CoM carried to the middle of the soles
     after the follow-up step (``follow_settle_fraction`` 0.5) and that foot landing hard
     (``follow_soft_landing`` off; by default the CoM settles near the follow-up foot, the
-    foot comes down softly, and the body no longer rocks here): the body rocks and lifts the
+    foot comes down softly, and the body does not rock here): the body rocks and lifts the
     left foot 6-8 mm; reaching down, it touches on its edge with its origin still 6 mm
-    up. Switched off at once when that sole passed ``contact_force``, the lowering (4 mm)
-    came and went every other tick and the knee's command reversed at its 6 rad/s limit
+    up. Switched off at once when that sole passes ``contact_force``, the lowering (4 mm)
+    comes and goes every other tick and the knee's command reverses at its 6 rad/s limit
     38 times in 0.3 s; followed with ``step_reach_time`` (20 ms), once."""
     def run(reach_time):
         scenario = push_scenario("experiment1", "lateral", 26.0, stabilizer=True)

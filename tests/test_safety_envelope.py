@@ -1,4 +1,4 @@
-"""Closed loop: operator commands that toppled the robot before the command governor stand,
+"""Closed loop: operator commands that topple the robot without the command governor stand,
 each within the invariants of the operator fuzz campaign (no fall, no flight, no loaded
 foot lifted, the ZMP inside the soles in contact, no NaN, no joint past its limit)."""
 from pathlib import Path
