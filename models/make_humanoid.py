@@ -5,9 +5,8 @@ HRP-2's own model is not public; this one follows its published numbers
 hands 1+1, chest 2, neck 2, a floating waist) and the paper's support
 polygon. Geometry is primitive (boxes, cylinders, spheres) so nothing is
 downloaded or meshed at run time. Contact geometry: four spheres at each sole's
-corners and a capsule along each thigh and shank (not in design.md, whose model has
-sole contact only: the stabilizer's crossover step crosses the legs, which must not
-pass through each other). Run ``python models/make_humanoid.py``
+corners and a capsule along each thigh and shank (the stabilizer's crossover step
+crosses the legs, which must not pass through each other). Run ``python models/make_humanoid.py``
 after editing the tables below; the generated file is committed.
 
 Frames (SDFormat ``<frame>``): ``waist``/``chest``/``head`` are links;

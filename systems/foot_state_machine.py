@@ -1,8 +1,8 @@
 """Support-state machine of section III-B (foot operation autonomy), plain numpy.
 
 The machine owns the CoM reference ``r_ref`` and gates the operator's foot
-commands. It implements the reading of section III-B recorded in
-``design.md`` ("The supervisor's reading of section III-B"):
+commands. It implements this reading of section III-B (the README's "Reading of the
+paper"):
 
 * States (``SupportState``): CS (both feet support, r_ref at the middle of the
   segment between the sole centres), LBS / RBS (both feet down, the left /

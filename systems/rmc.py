@@ -4,7 +4,7 @@ This module is the math of the RMC motion generator (``systems/rmc_motion_genera
 is the thin LeafSystem around it). It works on a *reference* MultibodyPlant of its own
 (continuous, ``time_step = 0``, the humanoid only) and never on the measured state.
 
-Conventions (``design.md``):
+Conventions:
 
 * Generalized velocities of the floating base: ``v = [w_B; v_B; joint rates]``, the
   waist's angular velocity and its origin's translational velocity, both in W.

@@ -46,7 +46,7 @@ class Stabilizer(LeafSystem):
     the body above the middle of the new stance), and the ZMP control's reference is
     mapped into W the same way. ``step_reanchor_time`` s after touchdown the commanded
     stance is published on ``reanchor`` for the RMC generator and the supervisor to
-    adopt (a departure from design.md, where only the operator moves feet and the
+    adopt (a departure from the paper, where only the operator moves feet and the
     generator integrates its reference alone). During the swing the commanded waist comes
     down by ``step_crouch`` and the swing ankle is kept within ``step_reach`` of the leg's
     length from the measured hip; in a crossover the waist also leans ahead
