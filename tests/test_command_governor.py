@@ -50,6 +50,26 @@ def moved(X: RigidTransform, twist: np.ndarray, dt: float = DT) -> RigidTransfor
     return RigidTransform(R, X.translation() + v * dt)
 
 
+POSE_OF = {"torso": ("X_WB", None), "head": ("X_WHead", None), "right_hand": ("X_WHand", "right"),
+           "left_hand": ("X_WHand", "left"), "right_foot": ("X_WSole", "right"), "left_foot": ("X_WSole", "left")}
+
+
+def drive(g: CommandGovernor, inputs: GovernorInputs, cmd: np.ndarray, target: str, ticks: int, each=None):
+    """Applies the governor ``ticks`` times, moving ``target``'s pose in ``inputs`` by the
+    governed twist each tick; ``each(out)`` sees every tick's result. Returns the last."""
+    attr, key = POSE_OF[target]
+    for _ in range(ticks):
+        out = g.apply(cmd, inputs, 1.0)
+        twist = out.twists[SLICE[target]]
+        if key is None:
+            setattr(inputs, attr, moved(getattr(inputs, attr), twist))
+        else:
+            getattr(inputs, attr)[key] = moved(getattr(inputs, attr)[key], twist)
+        if each is not None and each(out):
+            break
+    return out
+
+
 def test_wall_scale_is_proportional_to_the_distance_left_and_passes_motion_away():
     assert wall_scale(0.0, -1.0, 1.0, 0.5, 0.2) == 1.0
     assert wall_scale(0.9, -1.0, 1.0, 0.5, 0.2) == pytest.approx(0.5)
@@ -64,11 +84,7 @@ def test_a_full_torso_roll_and_pitch_command_stops_inside_its_range_without_a_je
     inputs = standing()
     cmd = command("torso", angular=(-0.18, 0.18, 0.0))
     rates = []
-    for _ in range(4000):
-        out = g.apply(cmd, inputs, 1.0)
-        w = out.twists[SLICE["torso"]][:3]
-        rates.append(w)
-        inputs.X_WB = moved(inputs.X_WB, out.twists[SLICE["torso"]])
+    out = drive(g, inputs, cmd, "torso", 4000, each=lambda o: rates.append(o.twists[SLICE["torso"]][:3]))
     roll, pitch, _ = RollPitchYaw(inputs.X_WB.rotation()).vector()
     assert roll >= g.limits.torso_roll[0] - 1e-9 and pitch <= g.limits.torso_pitch[1] + 1e-9
     assert roll < g.limits.torso_roll[0] + 0.005 and pitch > g.limits.torso_pitch[1] - 0.005   # slowed, not refused
@@ -93,9 +109,7 @@ def test_head_attitude_is_bounded_relative_to_the_waist():
     g = governor()
     inputs = standing()
     cmd = command("head", angular=(0.0, 0.2, 0.2))
-    for _ in range(3000):
-        out = g.apply(cmd, inputs, 1.0)
-        inputs.X_WHead = moved(inputs.X_WHead, out.twists[SLICE["head"]])
+    drive(g, inputs, cmd, "head", 3000)
     roll, pitch, yaw = RollPitchYaw(inputs.X_WHead.rotation()).vector()
     assert pitch <= g.limits.head_pitch[1] + 1e-9 and yaw <= g.limits.head_yaw[1] + 1e-9
     assert pitch > g.limits.head_pitch[1] - 0.02 or yaw > g.limits.head_yaw[1] - 0.02
@@ -105,9 +119,7 @@ def test_a_hand_driven_through_the_torso_stops_at_its_clearance():
     g = governor()
     inputs = standing()
     cmd = command("right_hand", linear=(-0.05, 0.05, 0.0))   # back and across, into the chest
-    for _ in range(4000):
-        out = g.apply(cmd, inputs, 1.0)
-        inputs.X_WHand["right"] = moved(inputs.X_WHand["right"], out.twists[SLICE["right_hand"]])
+    drive(g, inputs, cmd, "right_hand", 4000)
     p_B = inputs.X_WB.inverse() @ inputs.X_WHand["right"].translation()
     d, _ = box_distance(p_B, BODY_BOX)
     assert d >= g.limits.hand_body_clearance - 1e-6
@@ -118,9 +130,7 @@ def test_a_hand_cannot_reach_beyond_its_reach():
     g = governor()
     inputs = standing()
     cmd = command("left_hand", linear=(0.05, 0.02, -0.05))
-    for _ in range(4000):
-        out = g.apply(cmd, inputs, 1.0)
-        inputs.X_WHand["left"] = moved(inputs.X_WHand["left"], out.twists[SLICE["left_hand"]])
+    drive(g, inputs, cmd, "left_hand", 4000)
     p_B = inputs.X_WB.inverse() @ inputs.X_WHand["left"].translation()
     assert np.linalg.norm(p_B - SHOULDERS["left"]) <= g.limits.hand_reach + 1e-5
 
@@ -145,10 +155,8 @@ def test_a_free_foot_rotated_toward_the_ground_keeps_every_corner_above_its_clea
     inputs = single_support()
     cmd = command("right_foot", angular=(-0.02, 0.16, 0.1))
     lowest = []
-    for _ in range(2000):
-        out = g.apply(cmd, inputs, 1.0)
-        inputs.X_WSole["right"] = moved(inputs.X_WSole["right"], out.twists[SLICE["right_foot"]])
-        lowest.append(corner_heights(inputs.X_WSole["right"]).min())
+    out = drive(g, inputs, cmd, "right_foot", 2000,
+                each=lambda o: lowest.append(corner_heights(inputs.X_WSole["right"]).min()))
     assert min(lowest) >= g.limits.foot_corner_clearance - 2e-4
     assert any(limit == GovernorLimit.FOOT_CORNER_CLEARANCE for limit, _, _ in out.limits)
 
@@ -165,9 +173,7 @@ def test_without_levelling_a_tilted_free_foot_is_not_lowered_below_its_clearance
     tilted = RotationMatrix(RollPitchYaw(0.0, 0.2, 0.0))
     inputs = single_support(X_WSole={"left": RigidTransform([0.0, 0.095, 0.0]),
                                      "right": RigidTransform(tilted, [0.0, -0.095, 0.045])})
-    for _ in range(2000):
-        out = g.apply(command("right_foot", linear=(0, 0, -0.05)), inputs, 1.0)
-        inputs.X_WSole["right"] = moved(inputs.X_WSole["right"], out.twists[SLICE["right_foot"]])
+    drive(g, inputs, command("right_foot", linear=(0, 0, -0.05)), "right_foot", 2000)
     assert corner_heights(inputs.X_WSole["right"]).min() >= g.limits.foot_corner_clearance - 2e-4
 
 
@@ -175,9 +181,7 @@ def test_the_free_foot_stays_in_its_workspace():
     g = governor()
     inputs = single_support(lift=0.05)
     cmd = command("right_foot", linear=(0.05, -0.05, 0.05))    # forward, outward, up
-    for _ in range(8000):
-        out = g.apply(cmd, inputs, 1.0)
-        inputs.X_WSole["right"] = moved(inputs.X_WSole["right"], out.twists[SLICE["right_foot"]])
+    drive(g, inputs, cmd, "right_foot", 8000)
     p = inputs.X_WSole["right"].translation() - inputs.X_WSole["left"].translation()
     assert p[0] <= g.limits.foot_x[1] + 1e-6 and -p[1] <= g.limits.foot_y[1] + 1e-6
     assert p[2] <= g.limits.foot_max_height + 1e-6
@@ -252,11 +256,8 @@ def test_a_down_command_levels_a_tilted_free_sole_and_then_lets_it_land():
     inputs = single_support(X_WSole={"left": RigidTransform([0.0, 0.095, 0.0]),
                                      "right": RigidTransform(tilted, [0.0, -0.095, 0.05])})
     cmd = command("right_foot", angular=(0.0, 0.1, 0.0), linear=(0, 0, -0.02))   # still rotating it down
-    for _ in range(1600):   # no ground here: until a corner reaches it
-        out = g.apply(cmd, inputs, 1.0)
-        inputs.X_WSole["right"] = moved(inputs.X_WSole["right"], out.twists[SLICE["right_foot"]])
-        if corner_heights(inputs.X_WSole["right"]).min() <= 0.0:
-            break
+    drive(g, inputs, cmd, "right_foot", 1600,   # no ground here: until a corner reaches it
+          each=lambda o: corner_heights(inputs.X_WSole["right"]).min() <= 0.0)
     roll, pitch, _ = RollPitchYaw(inputs.X_WSole["right"].rotation()).vector()
     assert max(abs(roll), abs(pitch)) < g.limits.foot_level_tilt
     assert corner_heights(inputs.X_WSole["right"]).max() < 0.003, "it reached the ground level, flat"
