@@ -244,6 +244,7 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
     builder.Connect(supervisor.get_support_feet_output_port(), rmc.GetInputPort("support_feet"))
     builder.Connect(rmc.GetOutputPort("reference_kinematics"), supervisor.get_reference_kinematics_input_port())
     builder.Connect(rmc.GetOutputPort("twist_scale"), supervisor.get_twist_scale_input_port())
+    builder.Connect(rmc.GetOutputPort("momentum_at_limit"), supervisor.get_momentum_at_limit_input_port())
     extra_logs = {}
     if scenario.stabilizer.enabled:
         stabilizer = builder.AddSystem(Stabilizer(scenario.stabilizer, station.q0, period=CONTROL_PERIOD))

@@ -136,6 +136,7 @@ class SupervisorReason(enum.IntEnum):
     UPPER_BODY_SLOWED_ZMP_NEAR_EDGE = 28
     JOINT_LIMIT = 29
     FREE_FOOT_LEVELLED_TO_LAND = 30
+    COM_SHIFT_HELD_JOINT_LIMIT = 31
 
 
 _R = SupervisorReason
@@ -186,6 +187,8 @@ REASON_TEXT = {
         "upper-body command slowed: ZMP near the support polygon's edge (governor.zmp_slow_band)",
     _R.FREE_FOOT_LEVELLED_TO_LAND:
         "free foot turned level before it lands: its rotation command is replaced (governor.landing_level_rate)",
+    _R.COM_SHIFT_HELD_JOINT_LIMIT:
+        "CoM shift held: a leg joint is at its limit; turn the torso back toward upright",
     _R.JOINT_LIMIT: "command slowed: a joint nears its position or speed limit (rmc.joint_margin)",
 }
 """Human-readable text of each reason, as stored in logs ("" for NONE)."""
@@ -269,6 +272,9 @@ class SupervisorInputs:
         capture_step: True while the stabilizer's capture step moves the feet
             (from its trigger to its hand-over): the machine holds its state and
             r_ref and passes no foot command.
+        com_shift_held: True while the RMC's momentum term drives a joint into its
+            limit (a support leg's hip roll after a torso roll): in CS and xBS r_ref
+            (s) stays where it is, and the reason says why.
         capture_swing: the foot a capture step swings now ("left" / "right"), ""
             when none: the tick's output state then names the foot that carries the
             robot (RS / LS) while the machine's own state is held.
@@ -283,6 +289,7 @@ class SupervisorInputs:
     right_sole: np.ndarray
     capture_step: bool = False
     capture_swing: str = ""
+    com_shift_held: bool = False
 
 
 @dataclasses.dataclass
@@ -531,6 +538,12 @@ def step_machine(params: SupervisorParams, machine: MachineState,
                       if side.support == "left"
                       else SupervisorReason.RIGHT_SUPPORT_FOOT_COMMAND_REFUSED)
 
+    if inputs.com_shift_held and machine.initialised and machine.state in (
+            SupportState.CS, SupportState.LBS, SupportState.RBS):
+        s = machine.s
+        if reason in (SupervisorReason.NONE, SupervisorReason.LIFT_WAITS_R_REF_NOT_AT_LEFT_CENTRE,
+                      SupervisorReason.LIFT_WAITS_R_REF_NOT_AT_RIGHT_CENTRE):
+            reason, detail = SupervisorReason.COM_SHIFT_HELD_JOINT_LIMIT, ""
     left_support, right_support = support_feet(state)
     gated = twists.copy()
     if left_support:

@@ -59,6 +59,8 @@ class FootStateSupervisor(LeafSystem):
         reference_kinematics (abstract, optional): the RMC generator's
             ``ReferenceKinematics`` (the reference model's waist, head, hand and sole
             poses); needed by the governor.
+        momentum_at_limit (1, optional): the RMC's flag that its momentum term drives a
+            joint into its limit; r_ref's shift is held meanwhile.
         twist_scale (6, optional): the RMC's joint-limit scale of each target's twist
             (TARGETS order, 1 = unlimited), for the reason.
         reanchor (41, optional): [count, q (37), CoM (3, m)], the stabilizer's
@@ -81,7 +83,10 @@ class FootStateSupervisor(LeafSystem):
     given, every tick's gated twists pass its walls (torso and head attitude, hand
     reach and body clearance, the free foot's workspace, tilt and ground clearance, an
     unexpected contact of the free foot, the upper body slowed near the polygon's
-    edge) before they leave on ``gated_twists``; the reason names the wall that held
+    edge) before they leave on ``gated_twists``; and while the RMC reports that its
+    momentum term drives a joint into its limit (``momentum_at_limit``: a support leg's
+    hip roll, after a torso roll, as the CoM shifts onto that foot), r_ref's shift is held
+    in CS and xBS and the reason asks for the torso back; the reason names the wall that held
     when the machine has none of its own. The RMC's ``twist_scale`` (the joint-limit
     saturation inside its solve) is reported the same way. A free foot held after an
     unexpected contact gets no touchdown (Transitions 5, 8 need a down command).
@@ -131,6 +136,7 @@ class FootStateSupervisor(LeafSystem):
         self._reference_kinematics_port = self.DeclareAbstractInputPort(
             name="reference_kinematics", model_value=AbstractValue.Make(ReferenceKinematics()))
         self._twist_scale_port = self.DeclareVectorInputPort(name="twist_scale", size=len(TARGETS))
+        self._momentum_at_limit_port = self.DeclareVectorInputPort(name="momentum_at_limit", size=1)
 
         left_support, right_support = support_feet(initial_state)
         self._support_state_index = self.DeclareDiscreteState(
@@ -192,7 +198,9 @@ class FootStateSupervisor(LeafSystem):
             zmp=self._zmp_port.Eval(context),
             left_sole=sole_poses[:4], right_sole=sole_poses[4:],
             capture_step=step is not None and step.phase != capture.IDLE,
-            capture_swing=_swinging_foot(step))
+            capture_swing=_swinging_foot(step),
+            com_shift_held=bool(self._momentum_at_limit_port.HasValue(context)
+                                and self._momentum_at_limit_port.Eval(context)[0] > 0.5))
         machine, outputs = step_machine(self._params, machine, inputs, self._period_sec)
         twists, reason = outputs.gated_twists, outputs.reason
         if self._governor is not None and self._reference_kinematics_port.HasValue(context):
@@ -241,6 +249,10 @@ class FootStateSupervisor(LeafSystem):
     def get_reference_kinematics_input_port(self):
         """Input port reference_kinematics (abstract ReferenceKinematics, optional)."""
         return self._reference_kinematics_port
+
+    def get_momentum_at_limit_input_port(self):
+        """Input port momentum_at_limit (1, optional: > 0.5 holds r_ref's shift)."""
+        return self._momentum_at_limit_port
 
     def get_twist_scale_input_port(self):
         """Input port twist_scale (6, optional: the RMC's joint-limit scales)."""

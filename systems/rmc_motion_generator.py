@@ -107,6 +107,9 @@ class RmcMotionGenerator(LeafSystem):
         left_foot); 1 = unlimited (also before the first tick and after a reanchor).
       - ``limiting_joint`` (6): for each target, the index into
         ``systems.humanoid_model.JOINT_NAMES`` of the joint that set its scale; -1 if none.
+      - ``momentum_at_limit`` (1): 1.0 when the last tick's momentum term (eq. 5's CoM
+        motion, with every operator twist scaled away) still drove a joint past its rate
+        window or into its position limit; the supervisor then holds the CoM shift.
       - ``reference_kinematics`` (abstract, :class:`ReferenceKinematics`): com, waist_rpy,
         sole_poses, zmp as above, and the poses X_WB (waist), X_WHead (head body),
         X_WHands and X_WSoles (``{"left", "right"}`` -> RigidTransform in W). Read-only:
@@ -142,6 +145,7 @@ class RmcMotionGenerator(LeafSystem):
         self._reanchor_count = self.DeclareDiscreteState(1)
         self._twist_scale_state = self.DeclareDiscreteState(np.ones(NUM_TARGETS))
         self._limiting_joint_state = self.DeclareDiscreteState(np.full(NUM_TARGETS, -1.0))
+        self._momentum_at_limit_state = self.DeclareDiscreteState(1)
         self._joint_index = {name: float(i) for i, name in enumerate(JOINT_NAMES)}
         self._joint_index[""] = -1.0
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period, offset_sec=0.0, update=self._update)
@@ -189,6 +193,10 @@ class RmcMotionGenerator(LeafSystem):
             "limiting_joint", NUM_TARGETS, lambda c, o: o.SetFromVector(
                 c.get_discrete_state(self._limiting_joint_state).get_value()),
             prerequisites_of_calc={self.xd_ticket()})
+        self._momentum_at_limit_port = self.DeclareVectorOutputPort(
+            "momentum_at_limit", 1, lambda c, o: o.SetFromVector(
+                c.get_discrete_state(self._momentum_at_limit_state).get_value()),
+            prerequisites_of_calc={self.xd_ticket()})
         self._reference_kinematics_port = self.DeclareAbstractOutputPort(
             "reference_kinematics", AbstractValue.Make(ReferenceKinematics()).Clone,
             lambda c, o: o.set_value(self._kin(c)), prerequisites_of_calc={self.xd_ticket()})
@@ -227,6 +235,11 @@ class RmcMotionGenerator(LeafSystem):
             np.array([scale[t] for t in TARGETS]))
         discrete_state.get_mutable_vector(self._limiting_joint_state).SetFromVector(
             np.array([index[joint[t]] for t in TARGETS]))
+        rates = sol.v[6:]
+        at_wall = bool(sol.at_limit.any()) or (
+            sol.rate_upper is not None
+            and bool(np.any((rates > sol.rate_upper + 1e-9) | (rates < sol.rate_lower - 1e-9))))
+        discrete_state.get_mutable_vector(self._momentum_at_limit_state).SetFromVector([float(at_wall)])
 
     # -- outputs -------------------------------------------------------------
 

@@ -641,3 +641,19 @@ def test_a_capture_step_holds_the_machine():
     np.testing.assert_array_equal(m.machine.r_ref, r_ref)
     out = m.step(inputs(cmd, fz_r=400.0), DT)
     assert out.state == SupportState.LBS, "the operator's down command lands the loaded foot (T5)"
+
+
+def test_the_com_shift_is_held_while_the_rmc_reports_its_momentum_term_at_a_joint_limit():
+    """LBS, the right foot lifted: r_ref moves toward the left sole; with com_shift_held it
+    stays where it is and the reason names the limit; the flag gone, it moves on."""
+    machine = FootStateMachine(SupervisorParams(), np.array([0.0125, 0.0, 0.78]), SupportState.LBS)
+    twists = np.zeros(36)
+    twists[6 * 4 + 5] = 0.05
+    soles = dict(left_sole=np.array([0.0, 0.095, 0.0, 0.0]), right_sole=np.array([0.0, -0.095, 0.0, 0.0]))
+    inputs = dict(twists=twists, return_to_cs=False, fz_l=400.0, fz_r=170.0, zmp=np.array([0.01, 0.03]), **soles)
+    machine.step(SupervisorInputs(**inputs))
+    s = machine.s
+    out = machine.step(SupervisorInputs(**inputs, com_shift_held=True))
+    assert machine.s == s and out.reason == SupervisorReason.COM_SHIFT_HELD_JOINT_LIMIT
+    machine.step(SupervisorInputs(**inputs))
+    assert machine.s < s

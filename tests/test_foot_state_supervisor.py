@@ -27,7 +27,7 @@ LEFT_VX = 6 * 5 + 3
 
 INPUT_SIZES = {"operator_twists": 36, "return_to_cs": 1, "foot_normal_forces": 2,
                "zmp": 2, "sole_poses": 8, "reanchor": 41, "capture_step_state": CaptureStepState.SIZE,
-               "twist_scale": 6}
+               "twist_scale": 6, "momentum_at_limit": 1}
 OUTPUT_SIZES = {"support_state": 1, "r_ref": 3, "gated_twists": 36, "support_feet": 2,
                 "reason": 1, "balance_factor": 1}
 

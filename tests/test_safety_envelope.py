@@ -78,3 +78,18 @@ def test_a_lifted_left_foot_rotated_toward_the_ground_keeps_its_clearance():
     assert log["fz_l"][after_lift].max() < 1.0
     corners = sole_corners_in_world("left", log["p_l_sole"][after_lift], log["rpy_l_sole"][after_lift])[:, :, 2]
     assert corners.min() > 0.5 * scenario.governor.foot_corner_clearance
+
+
+def test_a_rolled_torso_holds_the_com_shift_at_the_hip_roll_limit_instead_of_dragging_a_foot():
+    """The CoM shift onto the left foot stops where the left hip roll meets its limit (the
+    reason asks the operator to turn the torso back): no foot is dragged, no capture step."""
+    from systems.humanoid_model import JOINT_NAMES
+    scenario, result = run("torso_rolled_then_foot_lifted")
+    log = result.log
+    assert invariants(result) == []
+    assert any(r.startswith("CoM shift held") for r in log["supervisor_reason"])
+    assert not log["capture_step_state"][:, 0].any()
+    assert np.max(np.abs(log["p_r_sole"][:, :2] - log["p_r_sole"][0, :2])) < 0.005, "the right foot did not slide"
+    hip = JOINT_NAMES.index("l_hip_roll")
+    lower, upper = model_limits().q_lower[hip], model_limits().q_upper[hip]
+    assert lower < log["q_ref"][:, hip].min() and log["q_ref"][:, hip].max() < upper, "never clamped at its limit"
