@@ -53,11 +53,10 @@ import math
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-from systems.joystick import TARGETS
+from systems.joystick import TARGETS, TWIST_SIZE, twist_slice
 from systems.scalar import clamp
 
-TWIST_SIZE = 6
-SLICE = {name: slice(TWIST_SIZE * i, TWIST_SIZE * (i + 1)) for i, name in enumerate(TARGETS)}
+SLICE = {name: twist_slice(name) for name in TARGETS}
 UPPER_BODY = ("head", "right_hand", "left_hand", "torso")
 REPORT_TOLERANCE = 1e-4   # rad/s or m/s: a smaller change of a twist is not reported
 
@@ -79,8 +78,7 @@ class GovernorLimit(enum.IntEnum):
     FOOT_CORNER_CLEARANCE = 7
     FOOT_UNEXPECTED_CONTACT = 8
     ZMP_NEAR_EDGE = 9
-    JOINT_LIMIT = 10
-    FOOT_LEVELLING = 11
+    FOOT_LEVELLING = 10
 
 
 @dataclasses.dataclass
@@ -310,7 +308,7 @@ class CommandGovernor:
 
     def apply(self, twists: np.ndarray, inputs: GovernorInputs, balance_factor: float) -> GovernorResult:
         """Governs one tick's twists (36,); ``balance_factor`` is the last tick's (1 at start)."""
-        twists = np.asarray(twists, dtype=float).reshape(len(TARGETS) * TWIST_SIZE)
+        twists = np.asarray(twists, dtype=float).reshape(TWIST_SIZE)
         out = twists.copy()
         if not self.limits.enabled:
             return GovernorResult(out, 1.0, [], None)
@@ -331,7 +329,7 @@ class CommandGovernor:
         # a wall that changed its target's twist by no more than REPORT_TOLERANCE held nothing
         # the operator could notice (the input filter's tail, rounding)
         changed = {name: float(np.abs(out[SLICE[name]] - twists[SLICE[name]]).max()) > REPORT_TOLERANCE
-                   for name in TARGETS}
+                   for name in {h[1] for h in held}}
         held = [h for h in held if changed[h[1]] or h[0] == GovernorLimit.FOOT_UNEXPECTED_CONTACT]
         return GovernorResult(out, factor, held, held_foot)
 
