@@ -30,7 +30,17 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    component of xi - centre of the polygon), even if it carries the weight: the robot
    falls toward it. A forward push swings the less loaded foot, the left if both carry
    the same to within ``SWING_LOAD_TIE`` (1 N), so that a symmetric stance does not leave
-   the choice to rounding, which differs between machines and numpy builds.
+   the choice to rounding, which differs between machines and numpy builds. **Lift gate**
+   (``step_lift_gate``, off by default): a foot lifts only while the other carries
+   ``step_lift_load`` N (:func:`waiting_to_lift`). Until then the swing's clock stays at
+   0, its foot stays a support foot of every law, and the stabilizer presses the stance
+   sole onto its ground pose (``step_press`` below it, through the measured waist: the
+   body tipped about the swing foot's outer edge has lifted it). Without the gate a
+   lateral push's loaded foot steps out while the other is in the air, and both soles
+   leave the ground for 10-30 ms (CS, 30-70 N s along y); with it CS 35-45 N s steps
+   without flight, but the wait (about 25 ms) makes the largest lateral push caught
+   smaller (72 N s falls). A follow-up step (rule 4b) waits for the crossed foot to carry
+   that load too.
 2. Landing point: xi predicted at the end of the swing with the ZMP pinned at the
    stance polygon's point p nearest to xi::
 
@@ -526,6 +536,19 @@ def _step_plan(gains, xi, omega, inp, double: bool) -> tuple[str, bool, np.ndarr
                                             double, crossover)
 
 
+def waiting_to_lift(state: CaptureStepState, gains) -> bool:
+    """Whether a swing has not started yet under the lift gate: its foot is still down,
+    waiting for the stance sole to carry the lift load (the stabilizer presses that sole
+    onto the ground)."""
+    return gains.step_lift_gate and state.phase == SWING and state.t == 0.0
+
+
+def lift_load(gains) -> float:
+    """The least normal force (N) the stance sole must carry for a foot to lift
+    (``step_lift_load`` if ``step_lift_gate``, else 0)."""
+    return gains.step_lift_load if gains.step_lift_gate else 0.0
+
+
 def swing_duration(gains, crossover: bool) -> float:
     """The swing's duration (s): ``crossover_step_time`` for a crossover, else ``step_time``."""
     return gains.crossover_step_time if crossover else gains.step_time
@@ -618,6 +641,8 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         new.reanchor_ticks = state.reanchor_ticks + 1      # the others adopt it this tick
     if state.phase == SWING:
         duration = swing_duration(gains, state.crossover)
+        if waiting_to_lift(state, gains) and float(inp.wrench[state.stance_side][5]) < lift_load(gains):
+            new.t = 0.0     # the stance sole is pressed onto the ground first (waiting_to_lift)
         if new.t < RETARGET_FRACTION * duration:
             xi, omega = capture_point(com, com_velocity, z_ground=inp.p_WS[state.stance_side][2])
             new.p_land = _landing_origin(gains, xi, omega, state.swing_side, inp, duration - new.t,
@@ -711,7 +736,7 @@ def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, 
     fz = float(inp.wrench[side][5])
     if state.follow == 0:
         p_WS, R_WS = landed_soles(state)
-        if fz >= gains.contact_force:
+        if fz >= gains.contact_force or float(inp.wrench[state.swing_side][5]) < lift_load(gains):
             return
         xi, omega, inside = _in_crossed_stance(state, com, com_velocity)
         # outside, or within follow_margin of the edge: the crossed stance cannot stop it

@@ -47,7 +47,11 @@ class Stabilizer(LeafSystem):
     mapped into W the same way. ``step_reanchor_time`` s after touchdown the commanded
     stance is published on ``reanchor`` for the RMC generator and the supervisor to
     adopt (a departure from the paper, where only the operator moves feet and the
-    generator integrates its reference alone). During the swing the commanded waist comes
+    generator integrates its reference alone). A swing waiting to lift
+    (``capture_step.waiting_to_lift``: the stance sole carries less than
+    ``step_lift_load``) leaves the swing sole to the laws, as a support sole, and commands
+    the stance sole ``step_press`` below its ground pose through the measured waist, so
+    that it comes down and takes the load before the other foot lifts. During the swing the commanded waist comes
     down by ``step_crouch`` and the swing ankle is kept within ``step_reach`` of the leg's
     length from the measured hip; in a crossover the waist also leans ahead
     (``crossover_lean``, more as the plan lies beyond the leg's reach:
@@ -196,7 +200,9 @@ class Stabilizer(LeafSystem):
         correction = None
         following = step_state.phase == capture_step.LANDED and step_state.follow == 1
         if swing is not None:
-            inputs.support[swing] = capture_step.landed(step_state)
+            # a swing waiting to lift keeps its foot as a support foot of every law
+            inputs.support[swing] = (capture_step.landed(step_state)
+                                     or capture_step.waiting_to_lift(step_state, self._gains))
             if capture_step.landed(step_state):
                 # the stance foot: after a follow-up step the crossed foot, which the
                 # supervisor does not know as a support foot; during it, in the air
@@ -244,7 +250,16 @@ class Stabilizer(LeafSystem):
             if step_state.crossover:
                 p_ankle = capture_step.within_hip_roll(p_hip, R_meas, p_ankle, self._hip_roll_range[swing])
             p_target = p_ankle - to_ankle
-            soles[swing] = capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas, p_target, R_target)
+            if not capture_step.waiting_to_lift(step_state, self._gains):
+                soles[swing] = capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas, p_target,
+                                                                   R_target)
+            else:
+                # the swing sole stays where the laws put it; the stance sole is pressed onto
+                # its ground pose through the measured waist until it carries the lift load
+                stance = step_state.stance_side
+                p_ground = np.asarray(inputs.p_WS[stance], float) - np.array([0.0, 0.0, g.step_press])
+                soles[stance] = capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas, p_ground,
+                                                                    inputs.R_WS[stance])
         elif correction is not None:
             # through the reference waist (not p_B): the ZMP control's (held) dp still
             # moves the waist against the feet

@@ -200,6 +200,10 @@ class StabilizerGains:
     min_step_width_ahead: float = 0.16  # [m] ... ahead of or behind the stance sole, in a step from double
                                         # support (in line with the LIP target: the slope's
                                         # narrow forward steps rolled the robot over downhill)
+    step_lift_gate: bool = False   # a foot lifts for a step only while the other carries step_lift_load
+                                   # (capture_step rule 1: no flight from lifting the loaded foot; it
+                                   # costs the largest lateral pushes, see the module docstring there)
+    step_lift_load: float = 100.0  # [N] ... that load
     crossover: bool = True         # single support, a push toward the stance foot's outer side:
                                    # the free foot crosses in front of it (capture_step, rule 2)
     crossover_step_time: float = 0.35  # [s] a crossover's swing (ahead, then across; at 0.3 and 0.4 s

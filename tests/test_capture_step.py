@@ -915,3 +915,31 @@ def test_the_crossed_stance_holds_the_capture_point_well_inside_both_soles_only(
     assert not cs.crossed_stance_holds(_crossed(follow=1), com, rest, 0.03)
     assert not cs.crossed_stance_holds(dataclasses.replace(_crossed(), crossover=0), com, rest, 0.03)
     assert not cs.crossed_stance_holds(dataclasses.replace(_crossed(), phase=SWING), com, rest, 0.03)
+
+
+def test_a_swing_waits_at_its_start_until_the_stance_sole_carries_the_lift_load():
+    """A foot lifts only while the other carries ``step_lift_load``: the swing's clock
+    stays at 0 (its foot down, a support foot of every law) until then."""
+    g = StabilizerGains(step_lift_gate=True)
+    start = CaptureStepState(phase=SWING, side=0, t=0.0, p_start=np.array([0.0, 0.095, 0.0]),
+                             p_land=np.array([0.0, 0.35, -g.step_press]), double=1)
+    com, v = np.array([0.0, 0.05, 0.75]), np.array([0.0, 0.5, 0.0])
+    unloaded = inputs({"left": True, "right": True}, fz=(560.0, 0.5 * g.step_lift_load))
+    waiting = cs.update(g, start, unloaded, com, v, 0.005)
+    assert waiting.phase == SWING and waiting.t == 0.0 and cs.waiting_to_lift(waiting, g)
+    loaded = inputs({"left": True, "right": True}, fz=(460.0, g.step_lift_load))
+    lifting = cs.update(g, waiting, loaded, com, v, 0.005)
+    assert lifting.t == pytest.approx(0.005) and not cs.waiting_to_lift(lifting, g)
+    # once lifted, the clock runs whatever the stance carries
+    assert cs.update(g, lifting, unloaded, com, v, 0.005).t == pytest.approx(0.010)
+    g.step_lift_gate = False
+    assert cs.update(g, start, unloaded, com, v, 0.005).t == pytest.approx(0.005)
+
+
+def test_the_follow_up_step_waits_for_the_crossed_foot_to_carry_the_lift_load():
+    g = StabilizerGains(step_lift_gate=True)
+    com, v = _outside_beside_the_crossed_foot()
+    both_light = inputs({"left": True, "right": True}, fz=(0.0, 0.5 * g.step_lift_load))
+    assert cs.update(g, _crossed(), both_light, com, v, 0.005).follow == 0
+    crossed_loaded = inputs({"left": True, "right": True}, fz=(0.0, g.step_lift_load))
+    assert cs.update(g, _crossed(), crossed_loaded, com, v, 0.005).follow == 1

@@ -474,6 +474,35 @@ def test_a_lateral_push_toward_the_loaded_foot_is_caught_by_an_early_step():
     assert fell or late > early + 0.2
 
 
+def _flight(log, after: float = 0.5) -> np.ndarray:
+    """The samples after ``after`` s at which neither sole carries 5 N."""
+    return (log["fz_l"] < 5.0) & (log["fz_r"] < 5.0) & (log["t"] > after)
+
+
+def test_the_loaded_foot_steps_out_only_once_the_other_is_pressed_down_and_loaded():
+    """40 N s along +y in CS tips the body onto the left foot's outer edge and lifts the
+    right foot; the capture step swings the left foot, which carries the weight. It lifts
+    only once the right sole, pressed back onto the ground, carries ``step_lift_load``, so
+    no sample has both soles unloaded. Without the gate the left foot lifts with the right
+    in the air and the robot flies (the gate is off by default: it costs the largest
+    lateral pushes)."""
+    scenario = push_scenario("standing", "lateral", 40.0, stabilizer=True)
+    scenario.stabilizer.step_lift_gate = True
+    result = simulate(MakeHumanoidDiagram(scenario))
+    assert not result.fell, result.fall_reason
+    log = result.log
+    assert stepped_side(log) == 0
+    swing = np.flatnonzero(log["capture_step_state"][:, 0] == 1)
+    z0 = log["p_l_sole"][swing[0], 2]
+    lifted = swing[log["p_l_sole"][swing, 2] > z0 + 0.002][0]
+    assert log["fz_r"][swing[0]] < StabilizerGains().step_lift_load, "the right foot was in the air at the trigger"
+    assert log["fz_r"][lifted] >= StabilizerGains().step_lift_load
+    assert not np.any(_flight(log))
+    scenario.stabilizer.step_lift_gate = False
+    ungated = simulate(MakeHumanoidDiagram(scenario))
+    assert stepped_side(ungated.log) == 0 and np.any(_flight(ungated.log))
+
+
 def test_a_mid_sized_lateral_push_is_stepped_out_before_it_lifts_the_far_foot():
     """35 N s along +y in CS (half the stabilized limit; the unstabilized robot survives
     it): the push's moment tips the body onto the left foot's outer edge. With the early
