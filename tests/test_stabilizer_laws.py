@@ -645,7 +645,9 @@ _NUMERIC = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (fl
 
 
 def test_every_numeric_gain_is_checked():
-    assert len(_NUMERIC) == 66
+    """Every gain is a switch (bool) or one of the numbers checked above: none escapes."""
+    switches = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (bool, "bool")]
+    assert _NUMERIC and sorted(_NUMERIC + switches) == sorted(f.name for f in dataclasses.fields(StabilizerGains))
 
 
 @pytest.mark.parametrize("name", ["step_settle_fraction", "follow_settle_fraction"])
