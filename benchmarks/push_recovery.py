@@ -46,13 +46,13 @@ def markdown_rows(header, lines) -> list[str]:
 
 
 def format_table(rows, resolution) -> str:
-    header = ["case", "direction", "max impulse off (N s)", "on (N s)", "ratio on/off",
+    header = ["case", "direction", "max impulse off (N s)", "paper's method (N s)", "on (N s)", "ratio on/off",
               "target", "met?", "ankle bound (N s)", "target / bound",
               f"ZMP recovery (s) within {RECOVERY_TARGET} s?"]
     lines = []
     for r in rows:
         rec = f"{r['recovery']:.2f}" if math.isfinite(r["recovery"]) else "inf"
-        lines.append([r["case"], r["direction"], f"{r['off']:.1f}", f"{r['on']:.1f}",
+        lines.append([r["case"], r["direction"], f"{r['off']:.1f}", f"{r['paper']:.1f}", f"{r['on']:.1f}",
                       f"{r['ratio']:.2f}", f"{RATIO_TARGET}", "yes" if r["met"] else "NO",
                       f"{r['bound']:.1f}", f"{RATIO_TARGET * r['off'] / r['bound']:.2f}",
                       f"{rec} at {r['recovery_impulse']:.1f} N s: {'yes' if r['recovery_met'] else 'NO'}"])

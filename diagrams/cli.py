@@ -37,6 +37,9 @@ def _parser() -> argparse.ArgumentParser:
                      help="take the operator from a remote station over LCM at URL (channel "
                           "FOOT_TELEOP_JOYSTICK; see systems/lcm_joystick.py), at real time")
     sim.add_argument("--quiet", action="store_true", help="no progress output")
+    sim.add_argument("--method", choices=("full", "paper"),
+                     help="full: every system as the scenario sets it; paper: the paper's method alone "
+                          "(default: the scenario's method field)")
     push = sub.add_parser("push", help="push the waist once, with and without the stabilizer")
     push.add_argument("scenario", help="the stance: standing (CS), experiment1 (LS, its timeline cleared), "
                                        "another shipped name or a YAML file")
@@ -45,6 +48,8 @@ def _parser() -> argparse.ArgumentParser:
     push.add_argument("impulse", type=float, help="N s (force x push duration), > 0")
     push.add_argument("--push-duration", type=float, default=0.1, metavar="S", help="s (default 0.1)")
     push.add_argument("--plot", metavar="FILE.png", help="draw the ZMP error of both runs")
+    push.add_argument("--method", choices=("full", "paper"),
+                      help="the stabilized run's method (default: the scenario's method field)")
     sub.add_parser("scenarios", help="list the shipped scenarios")
     return p
 
@@ -65,6 +70,8 @@ def main(argv: list[str] | None = None) -> int:
         scenario = load_scenario(args.scenario)
     except ScenarioError as e:
         return _fail(str(e))
+    if getattr(args, "method", None):
+        scenario.method = args.method
     if args.command == "push":
         for flag, value in (("impulse", args.impulse), ("--push-duration", args.push_duration)):
             if not (value > 0 and np.isfinite(value)):

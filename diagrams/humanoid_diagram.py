@@ -22,7 +22,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, MatrixGain, VectorLogSink
 
-from diagrams.scenario import Scenario
+from diagrams.scenario import Scenario, effective_scenario
 from systems.balance_overlay import BalanceOverlay
 from systems.disturbance_forces import DisturbanceForces
 from systems.foot_state_machine import REASON_TEXT, SupervisorParams, SupervisorReason, SupportState
@@ -139,6 +139,7 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
     Meshcat keyboard/gamepad, or ``operator_source``: any object with the joystick-source
     interface ``read(t, t_prev) -> SourceReading``, e.g. ``LcmJoystickSource``.
     """
+    scenario = effective_scenario(scenario)
     builder = DiagramBuilder()
     config = MultibodyPlantConfig(time_step=scenario.plant_time_step,
                                   discrete_contact_approximation=scenario.contact_approximation)

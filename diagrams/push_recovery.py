@@ -235,7 +235,9 @@ def push_table(iterations: int = 7, progress: bool = True, *, hi: float = 80.0, 
     LS) x their directions (``CASE_DIRECTIONS``, else ``TABLE_DIRECTIONS``).
 
     Each row: ``case``, ``direction``, ``off``/``on`` (largest impulse survived without /
-    with the stabilizer, N s, resolution ``hi / 2**iterations``), ``bound`` (the
+    with the stabilizer, N s, resolution ``hi / 2**iterations``), ``paper`` (the same
+    with the paper's method alone, ``method: paper``: its three reflexes and force
+    distribution, no capture step), ``bound`` (the
     :func:`ankle_strategy_bound`, N s), ``ratio`` (on / off),
     ``met`` (ratio >= 1.5), ``recovery_impulse`` (80 % of ``on``), ``recovery`` (the
     :func:`zmp_recovery_time` of that push with the stabilizer, s; inf if it fell or
@@ -247,10 +249,12 @@ def push_table(iterations: int = 7, progress: bool = True, *, hi: float = 80.0, 
     for case, base in (CASES if cases is None else cases).items():
         for direction in CASE_DIRECTIONS.get(case, TABLE_DIRECTIONS):
             row = {"case": case, "direction": direction}
-            for key, on in (("off", False), ("on", True)):
+            paper = _base_scenario(base)
+            paper.method = "paper"
+            for key, on, scenario in (("off", False, base), ("paper", True, paper), ("on", True, base)):
                 if progress:
                     print(f"{case} {direction}, stabilizer {key}:", file=sys.stderr, flush=True)
-                row[key] = max_survived_impulse(base, direction, stabilizer=on, hi=hi,
+                row[key] = max_survived_impulse(scenario, direction, stabilizer=on, hi=hi,
                                                 iterations=iterations, progress=progress, **push)
             row["bound"] = ankle_strategy_bound(base, direction, push_duration=push_duration)
             row["ratio"] = row["on"] / row["off"] if row["off"] > 0 else math.inf

@@ -7,6 +7,7 @@ missing or ill-typed field is a :class:`ScenarioError` that names the field
 (its path, e.g. ``disturbances[0].force``) and what is allowed.
 """
 
+import copy
 import dataclasses
 import math
 import types
@@ -109,7 +110,8 @@ class SupervisorConfig:
     ``com_shift_speed`` (m/s at full lever), ``landing_speed`` (m/s, a free foot's
     largest downward speed below ``landing_height`` m above the support sole; 0 m
     switches it off), ``foot_clearance`` (m, the least gap between the free and the
-    support sole that a command may close), ``initial_state`` (CS LBS LS RBS RS)."""
+    support sole that a command may close; 0 switches it off), ``initial_state`` (CS LBS
+    LS RBS RS)."""
     force_threshold: float = 50.0
     zmp_margin: float = 0.01
     com_shift_speed: float = 0.03
@@ -134,9 +136,14 @@ def _default_gains():
 
 @dataclass
 class Scenario:
-    """Everything a run needs. Times in s, lengths in m, forces in N."""
+    """Everything a run needs. Times in s, lengths in m, forces in N.
+
+    ``method``: ``full`` (every system as configured) or ``paper`` (the paper's method
+    alone: :func:`paper_method` switches off everything beyond it when the diagram is
+    built, whatever the other fields say)."""
     base: str = ""
     description: str = ""
+    method: str = "full"
     duration: float = 10.0
     plant_time_step: float = 0.005
     contact_approximation: str = "lagged"
@@ -272,8 +279,38 @@ def _finite(x) -> bool:
     return all(math.isfinite(v) for v in x)
 
 
+METHODS = ("full", "paper")
+
+
+def paper_method(s: Scenario) -> Scenario:
+    """A copy of ``s`` running the paper's method alone: the stabilizer's three reflexes
+    (inclination, ZMP, foot adjustment) with force distribution, the printed RMC solve
+    (eq. 3's pseudo-inverse, idle hands held in W, no joint windows) and the supervisor's
+    five states; without the capture step, the DCM feedback, the laws' edge freeze and
+    joint limits, the command governor, the landing-speed limit and the foot clearance.
+    The stabilizer's subsystem switches (``enabled``, ``inclination``, ``zmp``, ``foot``,
+    ``force_distribution``) are kept as set."""
+    p = copy.deepcopy(s)
+    p.method = "paper"
+    st = p.stabilizer
+    st.step = st.dcm_feedback = st.dcm_push = st.edge_freeze = st.joint_limits = False
+    p.rmc.limit_joints = False
+    p.rmc.idle_hands = "hold"
+    p.rmc.rotation_weight = 1.0
+    p.governor.enabled = False
+    p.supervisor.landing_height = 0.0
+    p.supervisor.foot_clearance = 0.0
+    return p
+
+
+def effective_scenario(s: Scenario) -> Scenario:
+    """What the diagram runs: ``s`` itself (``method: full``) or :func:`paper_method` of it."""
+    return paper_method(s) if s.method == "paper" else s
+
+
 def validate_scenario(s: Scenario) -> None:
     """Range checks that types alone do not catch."""
+    _require(s.method in METHODS, "method", f"one of {', '.join(METHODS)}", s.method)
     _require(s.duration > 0 and math.isfinite(s.duration), "duration", "a positive number of seconds", s.duration)
     _require(0 < s.plant_time_step <= 0.005, "plant_time_step", "in (0, 0.005] s", s.plant_time_step)
     _require(s.contact_approximation in CONTACT_APPROXIMATIONS, "contact_approximation",

@@ -39,8 +39,8 @@ paper"):
 * Foot clearance (not in the paper): in LS / RS the component of the free foot's
   horizontal velocity that would bring its sole polygon closer than
   ``foot_clearance`` to the support sole's is removed (the motion along and away
-  from the support foot passes). The model's feet collide only with the ground, and
-  a real free foot would kick the support foot.
+  from the support foot passes; 0 switches it off). The model's feet collide only
+  with the ground, and a real free foot would kick the support foot.
 * Transition 10: ``return_to_cs`` takes xBS to CS at once, after which r_ref
   moves back to ``s = 0.5`` at ``com_shift_speed``; while it is requested,
   foot commands are ignored. From LS / RS it is refused until touchdown.
@@ -215,8 +215,9 @@ class SupervisorParams:
             than ``landing_height`` above the support sole.
         landing_height: height (m, >= 0; 0 switches the limit off) of the free
             sole above the support sole below which ``landing_speed`` applies.
-        foot_clearance: least horizontal distance (m, >= 0) between the free and
-            the support sole polygons that an operator command may reduce.
+        foot_clearance: least horizontal distance (m, >= 0; 0 switches the limit
+            off) between the free and the support sole polygons that an operator
+            command may reduce.
 
     Raises:
         ValueError: naming the field and its allowed range.
@@ -558,7 +559,7 @@ def step_machine(params: SupervisorParams, machine: MachineState,
             approach = float(free[3:5] @ away)
         else:
             gap, approach = math.inf, 0.0
-        if gap < params.foot_clearance and approach < -deadband:
+        if params.foot_clearance > 0 and gap < params.foot_clearance and approach < -deadband:
             free[3:5] -= approach * away
             if reason == SupervisorReason.NONE:
                 reason = SupervisorReason.FREE_FOOT_CLEARANCE

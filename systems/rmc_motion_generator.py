@@ -109,7 +109,8 @@ class RmcMotionGenerator(LeafSystem):
         ``systems.humanoid_model.JOINT_NAMES`` of the joint that set its scale; -1 if none.
       - ``momentum_at_limit`` (1): 1.0 when the last tick's momentum term (eq. 5's CoM
         motion, with every operator twist scaled away) still drove a joint past its rate
-        window or into its position limit; the supervisor then holds the CoM shift.
+        window or into its position limit; the supervisor then holds the CoM shift
+        (always 0.0 with ``limit_joints`` off: the paper's solve has no joint windows).
       - ``reference_kinematics`` (abstract, :class:`ReferenceKinematics`): com, waist_rpy,
         sole_poses, zmp as above, and the poses X_WB (waist), X_WHead (head body),
         X_WHands and X_WSoles (``{"left", "right"}`` -> RigidTransform in W). Read-only:
@@ -236,9 +237,9 @@ class RmcMotionGenerator(LeafSystem):
         discrete_state.get_mutable_vector(self._limiting_joint_state).SetFromVector(
             np.array([index[joint[t]] for t in TARGETS]))
         rates = sol.v[6:]
-        at_wall = bool(sol.at_limit.any()) or (
+        at_wall = self._rmc.limit_joints and (bool(sol.at_limit.any()) or (
             sol.rate_upper is not None
-            and bool(np.any((rates > sol.rate_upper + 1e-9) | (rates < sol.rate_lower - 1e-9))))
+            and bool(np.any((rates > sol.rate_upper + 1e-9) | (rates < sol.rate_lower - 1e-9)))))
         discrete_state.get_mutable_vector(self._momentum_at_limit_state).SetFromVector([float(at_wall)])
 
     # -- outputs -------------------------------------------------------------

@@ -301,7 +301,9 @@ class Stabilizer(LeafSystem):
         for s in SIDES:
             q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
         q_previous = context.get_discrete_state(self._command_state).get_value()[:NUM_JOINTS]
-        q_cmd = limit_joints(q_previous, q_cmd, self._q_lower, self._q_upper, self._max_joint_rate, self._period)
+        if self._gains.joint_limits:
+            q_cmd = limit_joints(q_previous, q_cmd, self._q_lower, self._q_upper, self._max_joint_rate,
+                                 self._period)
         discrete_state.get_mutable_value(self._laws_state)[:] = new.to_vector()
         discrete_state.get_mutable_value(self._step_state)[:] = step_state.to_vector()
         v_cmd = u["v_ref"].copy()

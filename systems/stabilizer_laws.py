@@ -15,7 +15,8 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
 
    phi (roll, pitch) rotates the commanded waist about its origin relative to the feet,
    so the support leg(s) carry the correction. Like law 2 it holds (leaks only) while the
-   ZMP is within ``zmp_edge_margin`` of the support polygon's edge: the soles are tipping.
+   ZMP is within ``zmp_edge_margin`` of the support polygon's edge: the soles are tipping
+   (``edge_freeze``; not in the paper).
 2. ZMP control (``zmp``): with the measured ZMP p low-passed at ``zmp_filter`` rad/s
    (``zmp_filter_double`` in double support, whose wide polygon allows a faster return;
    in single support the faster filter lets the operator's foot motion, through the
@@ -50,7 +51,7 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
        d(z)/dt = f / D_z - z / T_free      (soft touchdown: the foot gives way)
 
    and out of contact every offset returns to zero with T_free.
-4. Force distribution (double support): the reference ZMP splits the weight between
+4. Force distribution (``force_distribution``, with ``foot``; double support): the reference ZMP splits the weight between
    the sole centres c_l, c_r by its position along the segment between them,
    alpha = clamp(<p_ref - c_l, c_r - c_l> / |c_r - c_l|^2, 0, 1),
    f_l_d = (1 - alpha) f_total, f_r_d = alpha f_total, each at least min_support_force
@@ -96,7 +97,7 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    side edge is caught by the free foot crossing in front of it (``crossover``). Laws
    1-4 cannot survive such a push: the ZMP cannot leave the polygon. The Stabilizer applies it (it owns the sole poses) and hands the new stance
    to the RMC generator and the supervisor ``step_reanchor_time`` s after touchdown.
-6. Joint limits (safety clamps after hrpsys-base's SoftErrorLimiter): every joint
+6. Joint limits (``joint_limits``; safety clamps after hrpsys-base's SoftErrorLimiter): every joint
    command stays within that joint's declared position limits and moves no faster than
    ``joint_speed_fraction`` of its declared velocity limit (the model's ``<velocity>``,
    6 rad/s), per tick::
@@ -130,7 +131,13 @@ class StabilizerGains:
     enabled: bool = True           # False: no stabilizer in the diagram (RMC drives the PDs)
     inclination: bool = True
     zmp: bool = True
-    foot: bool = True
+    foot: bool = True              # law 3, foot adjustment (ankle damping control)
+    force_distribution: bool = True  # law 4, the double-support CoP targets and the force difference
+                                     # control (off: each ankle complies toward zero torque)
+    edge_freeze: bool = True       # laws 1, 2 and 4 integrate only with the ZMP zmp_edge_margin inside
+                                   # the support polygon (beyond the paper)
+    joint_limits: bool = True      # law 6, every joint command within its position and velocity
+                                   # limits (beyond the paper)
     step: bool = True              # the capture step (systems/capture_step.py), beyond the paper
     k_incl: float = 4.0            # [1/s] inclination error -> waist correction rate
     d_incl: float = 0.3            # [-] inclination rate -> waist correction rate
@@ -500,7 +507,7 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
     # Anti-windup for laws 1, 2 and 4: a ZMP at the support polygon's edge means the soles
     # are tipping (a push); the errors then say nothing about a static offset, and
     # integrating them pumps the rocking instead of damping it.
-    settled = zmp_valid and support_margin(np.asarray(inp.zmp), inp) > g.zmp_edge_margin
+    settled = zmp_valid and (not g.edge_freeze or support_margin(np.asarray(inp.zmp), inp) > g.zmp_edge_margin)
 
     # 1. body inclination
     if g.inclination:
@@ -535,7 +542,8 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
             tau_S = inp.R_WS[s].T @ np.asarray(inp.wrench[s][:3])
             f = fz[s]
             # target torque about the sole origin for a CoP at cop_d: tau_x = y f, tau_y = -x f
-            tau_d = np.array([cop_d[s][1] * f, -cop_d[s][0] * f]) if inp.support[s] else np.zeros(2)
+            targeted = inp.support[s] and (g.force_distribution or not double)
+            tau_d = np.array([cop_d[s][1] * f, -cop_d[s][0] * f]) if targeted else np.zeros(2)
             rate = (tau_S[:2] - tau_d) / (g.D_foot if double else g.D_foot_single) - state.ankle[s] / g.T_foot
             new.ankle[s] = _clip(state.ankle[s] + dt * rate, g.max_ankle_offset)
         else:
@@ -546,7 +554,7 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
                           0.0, g.max_z_offset)
         else:
             new.z[s] = state.z[s] * max(0.0, 1.0 - dt / g.T_free)
-    if g.foot and double:
+    if g.foot and g.force_distribution and double:
         # held, like laws 1 and 2, while the soles tip over an edge of the support polygon
         error = ((force_d["left"] - force_d["right"]) - (fz["left"] - fz["right"])) if settled else 0.0
         new.dz = clamp(state.dz + dt * (g.k_force * error - state.dz / g.T_force),

@@ -120,3 +120,15 @@ def test_push_directions_are_the_push_recovery_ones():
     from diagrams.cli import PUSH_DIRECTIONS
     from diagrams.push_recovery import DIRECTIONS
     assert set(PUSH_DIRECTIONS) == set(DIRECTIONS)
+
+
+def test_push_with_the_paper_method_has_no_capture_step_and_falls(capsys):
+    """The push the full stack catches with a step (above) fells the paper's method alone."""
+    assert main(["push", "experiment1", "forward", "50", "--method", "paper"]) == 1
+    on = next(l for l in capsys.readouterr().out.splitlines() if "stabilizer on" in l)
+    assert "fell at t =" in on and "capture step" not in on, on
+
+
+def test_an_unknown_method_is_refused_by_the_parser():
+    r = run_cli("simulate", "standing", "--method", "hrpsys")
+    assert r.returncode == 2 and "--method" in r.stderr and "paper" in r.stderr

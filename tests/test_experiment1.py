@@ -8,9 +8,11 @@ from diagrams.scenario import load_scenario
 MOTION_START = 1.0  # s, the first operator segment of the scenario
 
 
-@pytest.fixture(scope="module")
-def run():
+@pytest.fixture(scope="module", params=["full", "paper"])
+def run(request):
+    """The experiment with every system (``full``) and with the paper's method alone."""
     scenario = load_scenario("experiment1")
+    scenario.method = request.param
     assert scenario.rmc.k == 10.0 and scenario.rmc.selection == ["Px", "Py", "Pz", "Lz"]
     assert scenario.input_device.filter_cutoff == 200.0
     return simulate(MakeHumanoidDiagram(scenario))

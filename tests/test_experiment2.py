@@ -10,9 +10,11 @@ from systems.zmp import distance_inside_polygon, sole_polygon_in_world
 THRESHOLD = 50.0
 
 
-@pytest.fixture(scope="module")
-def log():
+@pytest.fixture(scope="module", params=["full", "paper"])
+def log(request):
+    """The experiment's log with every system (``full``) and with the paper's method alone."""
     scenario = load_scenario("experiment2")
+    scenario.method = request.param
     assert scenario.supervisor.initial_state == "LBS"
     assert scenario.supervisor.force_threshold == THRESHOLD
     result = simulate(MakeHumanoidDiagram(scenario))
@@ -80,14 +82,20 @@ def test_zmp_inside_left_sole_polygon_from_the_transition_on(log):
         assert distance_inside_polygon(log["zmp"][i], poly) > 0.0, log["t"][i]
 
 
-def test_touchdown_past_the_force_threshold_then_return_to_cs(log):
+def test_touchdown_past_the_force_threshold_then_return_to_cs(log, request):
     (t5, _, _, i5), = [(t, a, b, i) for t, a, b, i in transitions(log) if (a, b) == ("LS", "LBS")]
     assert log["fz_r"][i5] >= THRESHOLD               # the tick the supervisor saw it
     ls = log["support_state"] == "LS"
     assert np.all(log["fz_r"][ls] < THRESHOLD)        # never past it while still in LS
     assert log["operator_twists"][i5, 4 * 6 + 5] < 0.0  # while commanded down
     after = log["t"] > t5
-    assert np.min(log["fz_r"][after]) > 5.0           # and the foot stays down from then on
+    if request.node.callspec.params["log"] == "full":
+        assert np.min(log["fz_r"][after]) > 5.0       # and the foot stays down from then on
+    else:
+        # without the landing-speed limit the foot, put down at the operator's speed,
+        # bounces off the stiff ground once after Transition 5, then stays down
+        assert np.min(log["fz_r"][after]) < 5.0
+        assert np.min(log["fz_r"][log["t"] > t5 + 1.0]) > 5.0
     (t10, *_), = [x for x in transitions(log) if (x[1], x[2]) == ("LBS", "CS")]
     assert 27.0 <= t10 <= 27.1
     assert log["t"][-1] >= 31.9

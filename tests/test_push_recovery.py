@@ -218,7 +218,7 @@ def test_push_table_takes_its_cases_and_a_slope(monkeypatch):
     seen = []
 
     def fake_max(base, direction, *, stabilizer, **kw):
-        seen.append((getattr(base, "ground_tilt_deg", base), direction, stabilizer))
+        seen.append((getattr(base, "ground_tilt_deg", base), direction, stabilizer, base.method))
         return 30.0 if stabilizer else 20.0
 
     result = SimulationResult(log={"t": np.array([0.0])}, fell=True, fall_reason="x", wall_time=0.0)
@@ -230,7 +230,10 @@ def test_push_table_takes_its_cases_and_a_slope(monkeypatch):
     rows = push_table(iterations=1, progress=False, cases={"CS slope": slope})
     assert [(r["case"], r["direction"]) for r in rows] == [("CS slope", "forward"), ("CS slope", "lateral")]
     assert all(r["ratio"] == pytest.approx(1.5) and r["met"] for r in rows)
-    assert all(tilt == [3.0, 0.0] for tilt, _, _ in seen)
+    assert all(tilt == [3.0, 0.0] for tilt, *_ in seen)
+    # each row: without the stabilizer, the paper's method alone, every system
+    assert [(on, method) for _, _, on, method in seen[:3]] == [(False, "full"), (True, "paper"), (True, "full")]
+    assert all(r["paper"] == 30.0 for r in rows)
 
 
 def test_ankle_strategy_bound_on_a_slope_counts_both_soles():

@@ -3,7 +3,7 @@ from pathlib import Path
 
 import pytest
 
-from diagrams.scenario import ScenarioError, load_scenario, shipped_scenarios
+from diagrams.scenario import ScenarioError, effective_scenario, load_scenario, paper_method, shipped_scenarios
 
 HERE = Path(__file__).parent / "scenarios"
 
@@ -58,6 +58,7 @@ def test_negative_duration_names_the_field():
     ("supervisor: {landing_speed: 0.0}", "supervisor.landing_speed: 0.0 is not allowed; must be a positive speed"),
     ("supervisor: {landing_height: -0.01}", "supervisor.landing_height"),
     ("supervisor: {foot_clearance: -0.01}", "supervisor.foot_clearance"),
+    ("method: hrpsys", "method: 'hrpsys' is not allowed; must be one of full, paper"),
 ])
 def test_bad_fields_are_named(tmp_path, text, field):
     with pytest.raises(ScenarioError) as e:
@@ -68,3 +69,24 @@ def test_bad_fields_are_named(tmp_path, text, field):
 def test_unknown_scenario_lists_the_shipped_ones():
     with pytest.raises(ScenarioError, match="standing"):
         load_scenario("no_such_scenario")
+
+
+def test_the_paper_method_switches_off_everything_beyond_the_paper(tmp_path):
+    """``method: paper`` keeps the paper's three reflexes and force distribution, the
+    supervisor's states and the RMC's printed solve, and switches off every addition,
+    whatever the scenario sets; the scenario itself is not changed."""
+    full = load_scenario(write(tmp_path, "base: experiment2\nmethod: paper\nstabilizer: {foot: false}\n"))
+    assert full.method == "paper" and full.stabilizer.step and full.governor.enabled
+    paper = effective_scenario(full)
+    assert paper is not full and full.stabilizer.step, "the loaded scenario is left as it was"
+    st = paper.stabilizer
+    assert st.enabled and st.inclination and st.zmp and st.force_distribution
+    assert not st.foot, "the subsystem switches are kept as set"
+    assert not (st.step or st.dcm_feedback or st.dcm_push or st.edge_freeze or st.joint_limits)
+    assert not paper.governor.enabled and not paper.rmc.limit_joints
+    assert paper.rmc.idle_hands == "hold" and paper.rmc.rotation_weight == 1.0
+    assert paper.supervisor.landing_height == 0.0 and paper.supervisor.foot_clearance == 0.0
+    assert paper.supervisor.initial_state == "LBS" and paper.operator == full.operator
+    assert effective_scenario(paper_method(full)).stabilizer.step is False
+    standing = load_scenario("standing")
+    assert effective_scenario(standing) is standing

@@ -316,6 +316,22 @@ def test_a_jump_of_the_reference_reaches_the_joints_at_their_velocity_limit(stab
     assert commanded[10] == commanded[11] == pytest.approx(0.3, abs=1e-12)
 
 
+def test_without_law_6_a_jump_of_the_reference_is_commanded_at_once(q0, reference):
+    """``joint_limits`` off (the paper's method): the same 0.3 rad jump of an arm's
+    reference reaches its command in one tick."""
+    stabilizer = Stabilizer(StabilizerGains(joint_limits=False), q0, PERIOD)
+    values = consistent_inputs(q0, reference)
+    context = fixed_context(stabilizer, values)
+    tick(stabilizer, context)
+    arm = JOINT_NAMES.index("r_shoulder_pitch")
+    start = desired(stabilizer, context)[arm]
+    q_ref = np.array(values["q_ref"], float)
+    q_ref[arm] += 0.3
+    stabilizer.GetInputPort("q_ref").FixValue(context, q_ref)
+    tick(stabilizer, context)
+    assert desired(stabilizer, context)[arm] - start == pytest.approx(0.3, abs=1e-12)
+
+
 def plant_sole_in_waist(plant, q0, q_cmd, side):
     """``side``'s sole origin in the waist frame for the commanded joints."""
     context = plant.CreateDefaultContext()

@@ -746,3 +746,34 @@ def test_limit_joints_keeps_each_command_within_its_position_limits_then_limits_
     for _ in range(100):
         out = limit_joints(out, np.array([-5.0, 5.0, 5.0]), lower, upper, rate, 0.005)
     np.testing.assert_allclose(out, [-1.2, 0.35, 2.4])
+
+
+# ---------------------------------------------------------------------------------------------
+# the switches beyond the three reflexes
+
+def test_without_force_distribution_each_ankle_complies_toward_zero_torque():
+    """``force_distribution`` off (law 4): in double support a sole pressed at its toe
+    turns by its whole torque over D (no CoP target), and the force difference control
+    does not act even with the reference at the left sole's centre."""
+    g = gains(force_distribution=False)
+    f = WEIGHT / 2
+    cop_l = sole_center("left") + [0.08, 0.0]
+    new = step(g, zero_state(), inputs(cop={"left": cop_l}), DT)
+    tau_l = wrench("left", cop_l, f)[:2]
+    np.testing.assert_allclose(new.ankle["left"], DT * tau_l / g.D_foot, rtol=1e-9, atol=1e-15)
+    assert step(g, zero_state(), inputs(zmp_ref=CENTRE["left"]), DT).dz == 0.0
+    # single support keeps its target (the measured CoP inside the margins): no change
+    single = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, zmp_ref=CENTRE["left"])
+    np.testing.assert_array_equal(step(g, zero_state(), single, DT).ankle["left"],
+                                  step(G, zero_state(), single, DT).ankle["left"])
+
+
+@pytest.mark.parametrize("zmp", [[SOLE_X[1] - 0.005, 0.05], [0.0, SOLE_Y["left"][1] + 0.095 - 0.01]])
+def test_without_the_edge_freeze_laws_1_and_2_integrate_at_the_polygon_edge(zmp):
+    inp = inputs(zmp=zmp, waist_rpy=(0.05, 0.08, 0.0))
+    frozen = step(G, zero_state(), inp, DT)
+    np.testing.assert_array_equal(frozen.phi, 0.0)
+    np.testing.assert_array_equal(frozen.dp, 0.0)
+    free = step(gains(edge_freeze=False), zero_state(), inp, DT)
+    assert np.all(free.phi < 0.0), "the waist is turned back against its tilt"
+    assert np.all(free.dp != 0.0)
