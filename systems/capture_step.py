@@ -22,11 +22,10 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    less than ``crossover_margin`` m inside that edge; in double support only once xi is
    more than ``step_early_push`` m from the reference ZMP, :func:`pushed`: a push, not
    the operator's weight shift). The early trigger steps while the push still acts: just
-   past the ankle's limit the robot otherwise teeters on its toes for a second or more
-   with xi a few mm in or out, and a lateral push toward the loaded foot is caught only
-   by that foot stepping out at once (stepping once xi has left the polygon comes 0.25 s
-   later). The swing foot is the free foot in single support; in double support the foot
-   on the side the capture point leaves toward (the foot ahead along the lateral
+   past the ankle's limit the robot otherwise teeters on its toes with xi a few mm in or
+   out, and a lateral push toward the loaded foot is caught only by that foot stepping
+   out at once. The swing foot is the free foot in single support; in double support the
+   foot on the side the capture point leaves toward (the foot ahead along the lateral
    component of xi - centre of the polygon), even if it carries the weight: the robot
    falls toward it. A forward push swings the less loaded foot, the left if both carry
    the same to within ``SWING_LOAD_TIE`` (1 N), so that a symmetric stance does not leave
@@ -36,11 +35,9 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    0, its foot stays a support foot of every law, and the stabilizer presses the stance
    sole onto its ground pose (``step_press`` below it, through the measured waist: the
    body tipped about the swing foot's outer edge has lifted it). Without the gate a
-   lateral push's loaded foot steps out while the other is in the air, and both soles
-   leave the ground for 10-30 ms (CS, 30-70 N s along y); with it CS 35-45 N s steps
-   without flight, but the wait (about 25 ms) makes the largest lateral push caught
-   smaller (72 N s falls). A follow-up step (rule 4b) waits for the crossed foot to carry
-   that load too.
+   lateral push's loaded foot can step out while the other is in the air, and both soles
+   leave the ground; the gate's wait costs the largest lateral pushes. A follow-up step
+   (rule 4b) waits for the crossed foot to carry that load too.
 2. Landing point: xi predicted at the end of the swing with the ZMP pinned at the
    stance polygon's point p nearest to xi::
 
@@ -80,8 +77,8 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    kept within the roll range (:func:`within_hip_roll`; clamped by law 6 instead, the
    whole leg would roll and the foot land on its edge). That bound, the crossed sole's
    centre about 0.1 m beyond the stance sole's with the body rolled toward the fall,
-   caps what the crossover alone can catch (tested: 20 N s in LS, where the
-   unstabilized limit is 17.8 N s); a larger push needs the follow-up step (rule 4b).
+   caps what the crossover alone can catch; a larger push needs the follow-up step
+   (rule 4b).
 3. Swing (``step_time`` s, 0.2; a crossover ``crossover_step_time``): the sole origin moves
    on a quintic blend from where it was to the landing point (horizontally done at
    ``HORIZONTAL_FRACTION`` of the swing, so that the foot comes down vertically; in a
@@ -154,11 +151,10 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    The path goes back first (its toe ``FOLLOW_CLEARANCE`` behind the crossed heel,
    :func:`follow_back_off`, farther back every tick the measured crossed sole, tipped
    onto its edge, slides and yaws toward it), then across, then ahead, its apex
-   ``follow_step_height`` m up (the body, rolled 14-17 deg toward that foot, brings the
-   ground closer), coming down from there on sin^2 (``follow_soft_landing``), with no
-   vertical speed at its end, so that the sole does not strike the ground (on sin^2 from
-   lift-off it would pass low over the crossed heel). LS toward the support foot: without
-   it the limit is 22.5 N s, with it 28.1 N s. Its foot lands under the capture point,
+   ``follow_step_height`` m up (the body, rolled toward that foot, brings the ground
+   closer), coming down from there on sin^2 (``follow_soft_landing``), with no vertical
+   speed at its end, so that the sole does not strike the ground (on sin^2 from lift-off
+   it would pass low over the crossed heel). Its foot lands under the capture point,
    the body rolled toward it and the crossed foot in the air, so the landed phase's
    settle point is kept only ``follow_settle_fraction`` (0.1) of the line between the
    sole centres from its ends (:func:`settle_point`): a path to the middle, planned for
@@ -399,7 +395,7 @@ def swing_position(state: CaptureStepState, step_time: float, step_height: float
         bump = bump ** 2      # the same rise; comes down with no vertical speed
     rise = state.p_land[2] - state.p_start[2]
     # uphill the height follows the horizontal blend: lagging it, the sole of a wide step
-    # up the 3 deg slope would pass below the rising ground and strike it 16 cm short
+    # up a slope would pass below the rising ground and strike it short
     p[2] = state.p_start[2] + _quintic(h if rise > 0.0 else s) * rise + step_height * bump
     return p
 
@@ -408,10 +404,9 @@ def swing_apex(state: CaptureStepState, step_height: float, step_height_side: fl
     """A swing's apex (m, rule 3): ``step_height`` for a step along the stance sole,
     ``step_height_side`` for one across it, in between by the square of the share of the
     step (start to landing) across that sole; a crossover keeps ``step_height``. A push
-    to the side rolls the body about the stance sole's outer edge (10-13 deg in CS lateral
-    steps from 60 N s on), which lowers the swing hip: with 2 cm the sole comes down on
-    its edge at mid-swing, 14 cm short of its plan (CS 72 N s), or strikes the rising
-    ground of the 3 deg slope's uphill steps."""
+    to the side rolls the body about the stance sole's outer edge, which lowers the swing
+    hip: a low swing comes down on its edge at mid-swing, short of its plan, or strikes
+    the rising ground of a slope's uphill steps."""
     if state.crossover:
         return step_height
     d = np.asarray(state.p_land[:2], float) - np.asarray(state.p_start[:2], float)
@@ -574,8 +569,8 @@ def early_margin(gains, xi: np.ndarray, inp, double: bool) -> float:
     y axis: a lateral push) ``step_early_margin_side``. A lateral push's moment tips the
     body onto the outer edge of the foot it goes toward and lifts the other foot; once
     that is off the ground the loaded foot cannot step, and the body rides the push out
-    on the edge and rocks back onto the other foot's edge (CS 35 N s: the ZMP back in
-    1.57 s; stepping out with a 4 cm margin, 1.01 s). A forward push lifts no foot."""
+    on the edge and rocks back onto the other foot's edge, slower than a step would catch
+    it. A forward push lifts no foot."""
     if not double:
         return gains.step_early_margin
     _, normal_in, _ = nearest_edge(xi, support_hull(inp))
@@ -588,8 +583,8 @@ def early_margin(gains, xi: np.ndarray, inp, double: bool) -> float:
 def pushed(gains, xi: np.ndarray, inp) -> bool:
     """Whether the capture point ``xi`` (m, W) is more than ``step_early_push`` m from the
     reference ZMP: a push, not the operator's weight shift onto one foot, which carries
-    xi within 5 cm of that sole's outer edge with the reference (Experiment 2: at most
-    3.6 cm from it). In double support the early trigger waits for it."""
+    xi near that sole's outer edge along with the reference. In double support the early
+    trigger waits for it."""
     return float(np.hypot(*(np.asarray(xi, float) - np.asarray(inp.zmp_ref, float)))) > gains.step_early_push
 
 
@@ -740,9 +735,7 @@ def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, 
             return
         xi, omega, inside = _in_crossed_stance(state, com, com_velocity)
         # outside, or within follow_margin of the edge: the crossed stance cannot stop it
-        # (with step_trigger, 2 cm outside, the capture point of a 23 N s push hovers
-        # 2-8 mm out for 0.3 s while the foot is up, the foot comes down lightly loaded,
-        # and the robot falls)
+        # (a capture point just outside can hover there while the foot is up)
         if inside > gains.follow_margin:
             return
         new.follow_land = _landing_origin(gains, xi, omega, side, _Soles(p_WS, R_WS), gains.step_time, False)

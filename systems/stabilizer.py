@@ -51,20 +51,20 @@ class Stabilizer(LeafSystem):
     (``capture_step.waiting_to_lift``: the stance sole carries less than
     ``step_lift_load``) leaves the swing sole to the laws, as a support sole, and commands
     the stance sole ``step_press`` below its ground pose through the measured waist, so
-    that it comes down and takes the load before the other foot lifts. During the swing the commanded waist comes
-    down by ``step_crouch`` and the swing ankle is kept within ``step_reach`` of the leg's
-    length from the measured hip; in a crossover the waist also leans ahead
-    (``crossover_lean``, more as the plan lies beyond the leg's reach:
+    that it comes down and takes the load before the other foot lifts. During the swing
+    the commanded waist comes down by ``step_crouch`` and the swing ankle is kept within
+    ``step_reach`` of the leg's length from the measured hip; in a crossover the waist
+    also leans ahead (``crossover_lean``, more as the plan lies beyond the leg's reach:
     ``crossover_lean_far``, ``capture_step.crossover_reach_scale``) and the swing ankle
-    is kept within its hip roll's range, ``HIP_ROLL_MARGIN`` inside the limits (``capture_step.within_hip_roll``). A
-    crossover's follow-up step (``follow_step``, capture_step rule 4b) swings the stance
-    foot within the landed phase: that sole is commanded through the measured waist and
-    is no support foot until it lands, when the landed phase is recorded anew with the
-    crossed foot as the stance (which the supervisor, still in LS or RS, does not know
-    as a support foot: after touchdown both feet are support for every law). After
-    touchdown a sole lifted by the body's rocking is commanded ``step_reach_down`` of its
-    measured height above its ground lower (``capture_step.reach_down``, followed with
-    ``step_reach_time``). Once the step's
+    is kept within its hip roll's range, ``HIP_ROLL_MARGIN`` inside the limits
+    (``capture_step.within_hip_roll``). A crossover's follow-up step (``follow_step``,
+    capture_step rule 4b) swings the stance foot within the landed phase: that sole is
+    commanded through the measured waist and is no support foot until it lands, when the
+    landed phase is recorded anew with the crossed foot as the stance (which the
+    supervisor, still in LS or RS, does not know as a support foot: after touchdown both
+    feet are support for every law). After touchdown a sole lifted by the body's rocking
+    is commanded ``step_reach_down`` of its measured height above its ground lower
+    (``capture_step.reach_down``, followed with ``step_reach_time``). Once the step's
     planned path is at rest, the soles' CoPs in double support add up to the ZMP that
     drives the measured capture point onto that path's ZMP (``dcm_feedback``, law 4's DCM
     feedback, ``stabilizer_laws.dcm_zmp_target``); after a push ridden out in double
@@ -81,9 +81,8 @@ class Stabilizer(LeafSystem):
     zero while the swing leg's command moves at up to 6 rad/s, so without it the plant's
     PD, kp (q_cmd - q) + kd (v_cmd - v), pulls the leg toward rest and it lags its
     command by kd / kp (50 ms with the default leg gains): the foot rises less than
-    planned and touches down early and short (a CS lateral step at 58 N s in a 0.3 s
-    swing: 1 cm up instead of 4, 0.19 s in, 8 cm short), and the robot falls. With it the
-    foot follows its path, and a 0.2 s, 2 cm swing lands it within 1 cm of its target.
+    planned and touches down early and short, and the robot falls. With it the foot
+    follows its path.
 
     Input ports:
       - ``q_ref`` (30, rad), ``v_ref`` (30, rad/s): the motion generator's joints.

@@ -27,12 +27,12 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    dp (x, y) moves the waist, hence the CoM, relative to the feet: moving the CoM toward
    p_ref moves the static ZMP there. After a capture step's touchdown dp is held (neither
    integrated nor leaked) until the step's planned CoM path is at rest
-   (``step_settle_time``, scaled by the path's length): that path brings the ZMP back, and integrating its transient
-   (the ZMP at a toe while the CoM stops) winds dp up to its clamp, which then takes
-   seconds to leak out. From then on law 2 removes what is left, e.g. on a slope the
-   static offset of the new stance. (The ZMP's immediate response to a CoM
-   acceleration has the opposite sign; the filter and a small k_zmp keep the loop well
-   below the pendulum's frequency.)
+   (``step_settle_time``, scaled by the path's length): that path brings the ZMP back,
+   and integrating its transient (the ZMP at a toe while the CoM stops) winds dp up to
+   its clamp, which then takes seconds to leak out. From then on law 2 removes what is
+   left, e.g. on a slope the static offset of the new stance. (The ZMP's immediate
+   response to a CoM acceleration has the opposite sign; the filter and a small k_zmp
+   keep the loop well below the pendulum's frequency.)
 3. Foot adjustment (``foot``), per foot in contact, ankle damping control of the roll
    and pitch torques tau toward their targets tau_d::
 
@@ -51,8 +51,9 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
        d(z)/dt = f / D_z - z / T_free      (soft touchdown: the foot gives way)
 
    and out of contact every offset returns to zero with T_free.
-4. Force distribution (``force_distribution``, with ``foot``; double support): the reference ZMP splits the weight between
-   the sole centres c_l, c_r by its position along the segment between them,
+4. Force distribution (``force_distribution``, with ``foot``; double support): the
+   reference ZMP splits the weight between the sole centres c_l, c_r by its position
+   along the segment between them,
    alpha = clamp(<p_ref - c_l, c_r - c_l> / |c_r - c_l|^2, 0, 1),
    f_l_d = (1 - alpha) f_total, f_r_d = alpha f_total, each at least min_support_force
    (a support sole is never lifted by this law); each sole's target CoP is its centre
@@ -80,37 +81,28 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    rolling on an edge has no torque to give; winding its ankle up there throws the body
    over the other way). The ankles then damp the body's rocking from foot to foot,
    which the slow law 2 (k_zmp = 1 / s through a 4 rad/s filter) alone lets ring for a
-   second: LS toward the support foot 22.5 N s back within 10 mm in 1.27 s, not 1.96 s.
-   The same after a push ridden out in double support (``dcm_push``, no step), against
-   the reference ZMP p_ref: from the tick the capture point is ``dcm_push_on`` from it
-   until a step starts, a foot is no support, or p_ref moves (the operator;
-   :func:`dcm_push_active`). Experiment 2's teleoperation keeps it within 3.6 cm
-   (against a moving reference the feedback would make r_ref outrun its speed limit
-   there). It stays latched: switched off once the capture point is back within 1-2 mm,
-   it brings it back no sooner than without (CS lateral 27.8 N s 1.22-1.35 s; latched,
-   0.97 s).
+   second. The same after a push ridden out in double support (``dcm_push``, no step),
+   against the reference ZMP p_ref: latched from the tick the capture point is
+   ``dcm_push_on`` from it until a step starts, a foot is no support, or p_ref moves
+   (the operator; :func:`dcm_push_active`).
 5. Capture step (``step``, ``systems/capture_step.py``; not in the paper): when the
    capture point of the measured CoM leaves the support polygon by ``step_trigger``, or
    comes within ``step_early_margin`` of an edge that a step can reach beyond, a
    foot is put down where the linear inverted pendulum predicts it at the end of a
    ``step_time`` swing; in single support, a capture point at the stance foot's outer
    side edge is caught by the free foot crossing in front of it (``crossover``). Laws
-   1-4 cannot survive such a push: the ZMP cannot leave the polygon. The Stabilizer applies it (it owns the sole poses) and hands the new stance
-   to the RMC generator and the supervisor ``step_reanchor_time`` s after touchdown.
-6. Joint limits (``joint_limits``; safety clamps after hrpsys-base's SoftErrorLimiter): every joint
-   command stays within that joint's declared position limits and moves no faster than
-   ``joint_speed_fraction`` of its declared velocity limit (the model's ``<velocity>``,
-   6 rad/s), per tick::
+   1-4 cannot survive such a push: the ZMP cannot leave the polygon. The Stabilizer
+   applies it (it owns the sole poses) and hands the new stance to the RMC generator and
+   the supervisor ``step_reanchor_time`` s after touchdown.
+6. Joint limits (``joint_limits``; safety clamps after hrpsys-base's SoftErrorLimiter):
+   every joint command stays within that joint's declared position limits and moves no
+   faster than ``joint_speed_fraction`` of its declared velocity limit (the model's
+   ``<velocity>``, 6 rad/s), per tick::
 
        q_cmd = q_prev + clip(clip(q_ik, q_min, q_max) - q_prev, -f v_max dt, +f v_max dt)
 
-   (:func:`limit_joints`). Teleoperation reaches neither. Without the speed limit a
-   capture step commands its swing knee at up to 40 rad/s near full stretch and both
-   legs jump by up to 0.4 rad in one tick at touchdown. Without the position limit a
-   step toward the free foot in LS (56 N s) commands the swing hip's roll 0.1 rad beyond
-   its limit, and a forward step's split stance can put the rear ankle's pitch 3.4 mrad
-   beyond it: the generator, handed that stance, would clamp it in one tick, and the
-   ankle's torque jump throw the ZMP 24 mm off at the hand-over.
+   (:func:`limit_joints`). Teleoperation reaches neither limit; a capture step reaches
+   both (``docs/design_notes.md``).
 """
 import functools
 from dataclasses import dataclass, field
@@ -129,176 +121,87 @@ SIDES = ("left", "right")
 class StabilizerGains:
     """Gains (units in brackets) and clamps; each subsystem can be switched off."""
     enabled: bool = True           # False: no stabilizer in the diagram (RMC drives the PDs)
-    inclination: bool = True
-    zmp: bool = True
+    inclination: bool = True       # law 1, body inclination control
+    zmp: bool = True               # law 2, ZMP control
     foot: bool = True              # law 3, foot adjustment (ankle damping control)
-    force_distribution: bool = True  # law 4, the double-support CoP targets and the force difference
-                                     # control (off: each ankle complies toward zero torque)
-    edge_freeze: bool = True       # laws 1, 2 and 4 integrate only with the ZMP zmp_edge_margin inside
-                                   # the support polygon (beyond the paper)
-    joint_limits: bool = True      # law 6, every joint command within its position and velocity
-                                   # limits (beyond the paper)
+    force_distribution: bool = True  # law 4, double-support CoP targets and force difference (off: ankles to 0 torque)
+    edge_freeze: bool = True       # laws 1, 2, 4 integrate only with the ZMP zmp_edge_margin inside (beyond the paper)
+    joint_limits: bool = True      # law 6, joint commands within position and velocity limits (beyond the paper)
     step: bool = True              # the capture step (systems/capture_step.py), beyond the paper
     k_incl: float = 4.0            # [1/s] inclination error -> waist correction rate
     d_incl: float = 0.3            # [-] inclination rate -> waist correction rate
     T_incl: float = 2.0            # [s] leak of the correction
-    max_incl: float = 0.15         # [rad]
-    k_zmp: float = 1.0             # [1/s]
-    zmp_filter: float = 2.5        # [rad/s] low-pass of the measured ZMP (k_zmp * zmp_filter << g / z_c);
-                                   # single support: Experiment 1's ZMP deviation 7.7 / 9.2 / 10.9 mm
-                                   # at 2 / 2.5 / 3 (12.9 mm at 2.5 with masses 10 % off, band 15), the
-                                   # ZMP back after LS forward 27-30 N s in 1.25-1.40 s, not 1.69-1.89 s
+    max_incl: float = 0.15         # [rad] clamp of the waist correction phi
+    k_zmp: float = 1.0             # [1/s] ZMP error -> waist offset rate
+    zmp_filter: float = 2.5        # [rad/s] measured ZMP low-pass, single support (k_zmp * zmp_filter << g / z_c)
     zmp_filter_double: float = 4.0 # [rad/s] the same in double support (a wide polygon: a faster return)
-    T_zmp: float = 10.0            # [s]
-    max_waist_offset: float = 0.05 # [m] (standing on the 3 deg lateral slope takes 34 mm; a new stance
-                                   # there may need more, and held at the clamp the ZMP stalls just over
-                                   # 10 mm off until the hand-over: a 38 N s lateral step aimed at the
-                                   # stance sole's height, back in 2.11 s at 0.04, 1.10 s at 0.05)
-    zmp_edge_margin: float = 0.015 # [m] laws 1, 2 integrate only with the ZMP this far inside the support polygon
-    D_foot: float = 120.0          # [N m s/rad] ankle damping, double support (at 150 soles landing
-                                   # toe first on a 3 deg slope yield too slowly and the robot tips
-                                   # back; at 100 a foot just put down rocks off the ground again)
+    T_zmp: float = 10.0            # [s] leak of the waist offset dp
+    max_waist_offset: float = 0.05 # [m] clamp of the waist offset dp
+    zmp_edge_margin: float = 0.015 # [m] laws 1, 2 and 4 integrate only with the ZMP this far inside the support polygon
+    D_foot: float = 120.0          # [N m s/rad] ankle damping, double support
     D_foot_single: float = 150.0   # [N m s/rad] ankle damping, single support
-    D_foot_crossed: float = 70.0   # [N m s/rad] ... in double support after a crossover's touchdown, no
-                                   # follow-up step (LS +y 21 N s at D_foot: both ankles wind 30-40 mrad into
-                                   # their soles' edges while the body stands rolled over the crossed foot,
-                                   # then stand both soles on their other edges, back in 1.82 s; at 70 1.40 s;
-                                   # 60-90 alike at 21, all of them slower after a follow-up step ...)
-    D_foot_crossed_margin: float = 0.03  # [m] ... so only while the capture point is this far inside both
-                                         # soles' hull (at 0.015 LS +y 21.5 N s 1.46 s, not 1.25 s)
-    T_foot: float = 10.0           # [s]
-    max_ankle_offset: float = 0.2  # [rad]
+    D_foot_crossed: float = 70.0   # [N m s/rad] ... double support, while a crossed stance holds the capture point
+    D_foot_crossed_margin: float = 0.03  # [m] ... holds: the capture point this far inside both soles' hull
+    T_foot: float = 10.0           # [s] leak of the ankle offsets
+    max_ankle_offset: float = 0.2  # [rad] clamp of the ankle offsets
     k_force: float = 1.0e-4        # [m/(N s)] foot force difference gain
-    T_force: float = 10.0          # [s]
-    max_z_offset: float = 0.03     # [m]
+    T_force: float = 10.0          # [s] leak of the force difference offset dz
+    max_z_offset: float = 0.03     # [m] clamp of dz and of a free foot's yield z
     D_z: float = 3000.0            # [N s/m] free-foot vertical damping
     T_free: float = 0.3            # [s] return of a free foot's offsets
     contact_force: float = 20.0    # [N] a foot below this is out of contact
     edge_margin: float = 0.02      # [m] single support: how far inside its edges a sole's CoP is kept
     min_support_force: float = 30.0  # [N] double support: least normal force targeted on each sole
     step_trigger: float = 0.02     # [m] capture point this far outside the support polygon: step
-    step_early_margin: float = 0.03  # [m] ... or less than this inside its edge, if the step reaches
-                                     # beyond that edge (at 0.04 CS forward 78 and LS forward 74 N s come
-                                     # back 0.1 s later)
-    step_early_margin_side: float = 0.06  # [m] ... at a side edge in double support (a lateral push: its
-                                          # moment lifts the far foot; at 0.03 CS lateral 35 N s is ridden out
-                                          # on an edge, back in 1.57 s; stepped, 1.01 s; at 0.04 the slope's
-                                          # 35 N s is ridden out, 1.52 s; stepped, 0.94 s). Without
-                                          # step_early_push, from 0.05 on it fires in Experiment 2, whose
-                                          # capture point comes within 4.8 cm of the right sole's outer edge
-                                          # as r_ref moves onto it
-    step_early_push: float = 0.04  # [m] ... in double support only once the capture point is this far from
-                                   # the reference ZMP (capture_step.pushed; Experiment 2's weight shifts:
-                                   # up to 3.6 cm)
-    step_time: float = 0.2         # [s] swing duration (with swing_feedforward; without it the leg lags
-                                   # its command by 50 ms and the foot lands short)
+    step_early_margin: float = 0.03  # [m] ... or less than this inside its edge, if the step reaches beyond that edge
+    step_early_margin_side: float = 0.06  # [m] ... at a side edge in double support (a lateral push lifts the far foot)
+    step_early_push: float = 0.04  # [m] ... in double support only once xi is this far from the reference ZMP
+    step_time: float = 0.2         # [s] swing duration (with swing_feedforward)
     step_height: float = 0.02      # [m] swing apex above the straight line
-    step_height_side: float = 0.035  # [m] ... for a step across the stance sole (capture_step.swing_apex;
-                                     # at 0.02 a CS lateral 72 N s step touches down at mid-swing 14 cm
-                                     # short; 0.03-0.04 alike, 0.04 slower toward the free foot in LS)
+    step_height_side: float = 0.035  # [m] ... for a step across the stance sole (capture_step.swing_apex)
     step_overshoot: float = 0.02   # [m] landing centre beyond the predicted capture point
     max_step_length: float = 0.45  # [m] landing sole centre from the stance sole centre, along that sole
-                                   # (reachable with the swing's crouch; at 0.52 CS forward 64-74 N s
-                                   # come back in 1.4-1.8 s, not 1.0-1.3)
-    max_step_width: float = 0.52   # [m] ... across it (an ellipse of semi-axes max_step_length and this;
-                                   # at 0.45 CS lateral 72 N s falls; at 0.56, with a 2 cm apex, CS
-                                   # lateral 68 N s takes 2.5 s, at 0.52 1.4 s)
+    max_step_width: float = 0.52   # [m] ... across it (an ellipse of semi-axes max_step_length and this)
     min_step_width: float = 0.16   # [m] least lateral distance of the landing sole centre (no crossing)
-    min_step_width_ahead: float = 0.16  # [m] ... ahead of or behind the stance sole, in a step from double
-                                        # support (in line with the LIP target: the slope's
-                                        # narrow forward steps rolled the robot over downhill)
-    step_lift_gate: bool = False   # a foot lifts for a step only while the other carries step_lift_load
-                                   # (capture_step rule 1: no flight from lifting the loaded foot; it
-                                   # costs the largest lateral pushes, see the module docstring there)
+    min_step_width_ahead: float = 0.16  # [m] ... ahead of or behind the stance sole, in a step from double support
+    step_lift_gate: bool = False   # a foot lifts only while the other carries step_lift_load (capture_step rule 1)
     step_lift_load: float = 100.0  # [N] ... that load
-    crossover: bool = True         # single support, a push toward the stance foot's outer side:
-                                   # the free foot crosses in front of it (capture_step, rule 2)
-    crossover_step_time: float = 0.35  # [s] a crossover's swing (ahead, then across; at 0.3 and 0.4 s
-                                       # the LS lateral limit is 22 N s, at 0.35 s 23 N s)
+    crossover: bool = True         # single support, a push to the stance foot's outside: the free foot crosses in front
+    crossover_step_time: float = 0.35  # [s] a crossover's swing (ahead, then across)
     crossover_margin: float = 0.015  # [m] ... once the capture point is less than this inside the sole's edge
-                                     # (at 0.01 a 17 N s push is ridden out on the edge, back in 1.60 s,
-                                     # crossed over 1.30 s; at 0.02 a 15 N s push the ankles ride out in
-                                     # 0.8 s is stepped over, back in 1.27 s)
-    crossover_lean: float = 0.08   # [m] ... over its swing the waist moves this far forward, so that
-                                   # the capture point follows the crossed foot ahead
+    crossover_lean: float = 0.08   # [m] ... over its swing the waist leans this far ahead (xi follows the crossed foot)
     crossover_gap: float = 0.04    # [m] the crossed sole's heel this far ahead of the stance sole's toe
-    crossover_lean_far: float = 0.08  # [m] ... and up to this much farther as the plan lies beyond the
-                                      # crossing leg's reach (0.1-0.12 alike; LS +y 19 N s back in 1.31 s,
-                                      # without 1.63 s; a fixed 0.12-0.16 m lean: slower, falls sooner)
-    crossover_far: float = 0.12    # [m] ... from 0 when the plan's landing lies this far across the
-                                   # stance sole (the crossed foot lands about 9 cm across; at 0.15
-                                   # slower from 20 N s, 23 N s falls) ...
-    crossover_far_span: float = 0.1  # [m] ... to the full amount this much farther (0.05 alike)
+    crossover_lean_far: float = 0.08  # [m] ... and up to this much farther as the plan lies beyond the leg's reach
+    crossover_far: float = 0.12    # [m] ... from 0 when the plan's landing lies this far across the stance sole ...
+    crossover_far_span: float = 0.1  # [m] ... to the full amount this much farther
     crossover_gap_far: float = 0.05  # [m] ... and the crossed heel lands up to this much farther ahead
-                                     # (the foot lands short of such a plan and the stance sole yaws:
-                                     # with the nominal gap the soles overlap by up to 10 mm, with
-                                     # 3 cm by 1-4 mm at 27-28 N s)
-    follow_step: bool = True       # after a crossover's touchdown, the stance foot, lifted by the body
-                                   # tipping over the crossed foot, steps out if the capture point is
-                                   # still outside (capture_step, rule 4b; LS +y limit 22.5 N s
-                                   # without, 28.1 N s with)
-    dcm_feedback: bool = True      # after a capture step's settle the double-support CoPs drive the
-                                   # capture point onto the reference (law 4, :func:`dcm_zmp_target`)
+    follow_step: bool = True       # after a crossover, a follow-up step by the lifted stance foot (capture_step 4b)
+    dcm_feedback: bool = True      # after a capture step's settle the double-support CoPs drive xi onto the reference
     k_dcm: float = 3.0             # [-] ... p_d = p_ref + k_dcm (xi - p_ref): xi converges at (k_dcm - 1) omega
-                                   # (1.5-4 alike at 80 % of the maxima; 3 is 0.02-0.08 s faster than 2 on the slope)
     max_dcm_offset: float = 0.05   # [m] ... |p_d - p_ref| at most this
     dcm_push: bool = True          # ... and after a push ridden out in double support (no step)
     dcm_push_on: float = 0.04      # [m] ... from when the capture point is this far from the reference ZMP
-                                   # (Experiment 2's weight shifts: up to 3.6 cm)
-    follow_settle_fraction: float = 0.1   # [-] after a follow-up step the CoM settles at the point of the
-                                          # line between the sole centres nearest its rest point, at least
-                                          # this fraction of the line from either end (0.5: the middle)
-    follow_margin: float = 0.015   # [m] ... once the capture point is outside the hull of both soles or
-                                   # less than this inside it (0.01-0.02 alike; at 0.03 21 N s, which the
-                                   # crossed stance holds, steps too and takes 2.04 s)
-    follow_step_height: float = 0.06  # [m] the follow-up swing's apex (at step_height, 2 cm, it
-                                      # touches down early and short from 27 N s; LS +y limit 26.5)
+    follow_settle_fraction: float = 0.1   # [-] step_settle_fraction after a follow-up step
+    follow_margin: float = 0.015   # [m] ... once xi is outside the hull of both soles or less than this inside it
+    follow_step_height: float = 0.06  # [m] the follow-up swing's apex
     follow_soft_landing: bool = True  # ... and from there down on sin^2, with no vertical speed at its end
-                                      # (capture_step rule 4b; on sin, 3.2 kN at touchdown at 25 N s, 2.3 kN
-                                      # so, and 22.5-28 N s back within 1.5 s at 3, not 11, of 12 pushes)
     step_press: float = 0.005      # [m] the swing ends this far below the stance sole
     step_upright_time: float = 0.3 # [s] after touchdown the body's tilt is righted with this time constant
     step_rest_time: float = 0.28   # [s] ... and the waist carried to its rest point (about 1 / omega)
     step_rest_margin: float = 0.03 # [m] the CoM's rest point after a step: the capture point this far inside
     step_settle_time: float = 1.0  # [s] ... from there to its settle point (next), at rest after this
-    step_settle_fraction: float = 0.4  # [-] ... the point of the line between the sole centres nearest the
-                                       # CoM's rest point, at least this fraction of the line from either end
-                                       # (0.5: the middle; after a crossover 0.5, after its follow-up
-                                       # follow_settle_fraction, capture_step.settle_fraction; at 0.4 the 90 %
-                                       # pushes come back 0.1-0.2 s sooner than at 0.5, and more of the
-                                       # 100 % pushes come back within the run)
-    step_settle_distance: float = 0.2  # [m] ... for a path this long; a path of D m takes
-                                       # step_settle_time sqrt(D / step_settle_distance) (x 0.5-1.5;
-                                       # capture_step.settle_duration; at 0.17 and 0.23 m slower recoveries)
-    step_reach_down: float = 0.7   # [-] after touchdown an unloaded sole is commanded this fraction of its
-                                   # height above its ground lower (0.5-0.85 alike; at 1.3 the largest
-                                   # pushes fall; capture_step rule 4)
+    step_settle_fraction: float = 0.4  # [-] the settle point: on the soles' line, at least this fraction from its ends
+    step_settle_distance: float = 0.2  # [m] ... for a path this long; D m take step_settle_time sqrt(D / this)
+    step_reach_down: float = 0.7   # [-] after touchdown an unloaded sole drops this fraction of its height above ground
     step_reach_time: float = 0.02  # [s] ... the lowering follows its target with this time constant
-                                   # (switched at once, a sole touching down on its edge chatters)
-    step_reanchor_time: float = 2.0  # [s] after touchdown the stance is handed to the generator and
-                                     # supervisor, the CoM at rest between the feet
-    step_steer_window: float = 1.5 # [s] in this last part before the hand-over the stance's CoM is
-                                   # steered onto the line through the sole centres (< step_reanchor_time)
-    step_steer_time: float = 0.4   # [s] ... with this time constant (at 0.28 s over the last 1 s the
-                                   # steering's start rocks the ZMP by 2 cm across the feet)
-    step_ankle_margin: float = 0.1 # [rad] after touchdown the waist comes down for reach
-                                   # (capture_step.crouch_for_reach), only so far that each ankle, the
-                                   # waist upright above the path's end, keeps this far from its pitch
-                                   # limits (lowered 12 cm after a 40 cm step on the 3 deg slope, the
-                                   # rear ankle stands at its -1.2 rad limit and the ankles' regulation
-                                   # is lost)
-    step_reach: float = 0.97       # [-] the swing ankle is kept within this fraction of thigh + shank
-                                   # from the measured hip (a stretched knee's speed diverges)
-    step_crouch: float = 0.06      # [m] the waist comes down this far during the swing (quintic), so
-                                   # that the swing leg reaches the landing point (at 0.09 m the
-                                   # recoveries are slower, LS forward 65 N s falls)
-    joint_speed_fraction: float = 1.0  # [-] joint commands move at most this fraction of each joint's
-                                       # declared velocity limit (law 6; the swing leg then peaks at
-                                       # 6.3 of 6 rad/s; at 0.9 under 6, but the slope's forward
-                                       # steps from 62 N s never settle and its lateral limit drops)
-    swing_feedforward: bool = True   # the swing leg's PD gets its command's velocity (off: the
-                                     # generator's v_ref, about 0 during a step: the leg lags its
-                                     # command by kd / kp, 50 ms; see the Stabilizer's docstring)
+    step_reanchor_time: float = 2.0  # [s] after touchdown the stance is handed to the generator and supervisor
+    step_steer_window: float = 1.5 # [s] in this last part before the hand-over the CoM is steered onto the soles' line
+    step_steer_time: float = 0.4   # [s] ... with this time constant
+    step_ankle_margin: float = 0.1 # [rad] the crouch after touchdown keeps each ankle this far from its pitch limits
+    step_reach: float = 0.97       # [-] the swing ankle within this fraction of thigh + shank from the measured hip
+    step_crouch: float = 0.06      # [m] the waist comes down this far over the swing, so the leg reaches the landing
+    joint_speed_fraction: float = 1.0  # [-] joint commands move at most this fraction of each velocity limit (law 6)
+    swing_feedforward: bool = True   # the swing leg's PD gets its command's velocity (off: v_ref, about 0 in a step)
 
     def validate(self) -> None:
         for name, value in vars(self).items():
