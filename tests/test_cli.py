@@ -68,6 +68,7 @@ def test_lcm_refused_url_is_bad_input(capsys):
     assert "--lcm" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_push_reports_both_runs_and_plots(tmp_path, capsys):
     plot = tmp_path / "push.png"
     assert main(["push", "standing", "forward", "20", "--plot", str(plot)]) == 0
@@ -79,6 +80,7 @@ def test_push_reports_both_runs_and_plots(tmp_path, capsys):
     assert plot.stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_push_that_fells_the_stabilized_robot_exits_1(capsys):
     assert main(["push", "standing", "forward", "100"]) == 1
     out = capsys.readouterr().out
@@ -99,6 +101,7 @@ def test_push_bad_direction_is_refused_by_the_parser():
     assert r.returncode == 2 and "invalid choice: 'up'" in r.stderr and "Traceback" not in r.stderr
 
 
+@pytest.mark.slow
 def test_push_reports_a_capture_step(capsys):
     assert main(["push", "experiment1", "forward", "50"]) == 0
     out = capsys.readouterr().out
@@ -108,6 +111,7 @@ def test_push_reports_a_capture_step(capsys):
     assert "stood" in on and "a capture step with the right foot" in on, out
 
 
+@pytest.mark.slow
 def test_push_reports_a_crossover_step(capsys):
     assert main(["push", "experiment1", "lateral", "20"]) == 0
     out = capsys.readouterr().out
@@ -122,6 +126,7 @@ def test_push_directions_are_the_push_recovery_ones():
     assert set(PUSH_DIRECTIONS) == set(DIRECTIONS)
 
 
+@pytest.mark.slow
 def test_push_with_the_paper_method_has_no_capture_step_and_falls(capsys):
     """The push the full stack catches with a step (above) fells the paper's method alone."""
     assert main(["push", "experiment1", "forward", "50", "--method", "paper"]) == 1

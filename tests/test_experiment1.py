@@ -5,6 +5,8 @@ import pytest
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import load_scenario
 
+pytestmark = pytest.mark.slow   # every test reads the module's 14 s closed-loop runs
+
 MOTION_START = 1.0  # s, the first operator segment of the scenario
 
 

@@ -7,6 +7,8 @@ from diagrams.scenario import load_scenario
 from systems.humanoid_model import sole_center
 from systems.zmp import distance_inside_polygon, sole_polygon_in_world
 
+pytestmark = pytest.mark.slow   # every test reads the module's 32 s closed-loop runs
+
 THRESHOLD = 50.0
 
 

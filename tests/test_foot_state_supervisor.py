@@ -200,6 +200,7 @@ def touchdowns():
             "stiff": _full_lever_touchdown(PARAMS.landing_height, foot_adjustment=False)}
 
 
+@pytest.mark.slow
 def test_full_lever_touchdown_is_soft_and_stays_down(touchdowns):
     log, contact = touchdowns["limited"]
     fz = log["fz_r"][contact:]
@@ -213,6 +214,7 @@ def test_full_lever_touchdown_is_soft_and_stays_down(touchdowns):
     assert any(r.startswith("touchdown: free foot slowed") for r in slowed)
 
 
+@pytest.mark.slow
 def test_without_foot_adjustment_the_slow_foot_still_bounces(touchdowns):
     """The stabilizer's free-foot yield (foot adjustment) is what keeps the load growing
     slowly after contact; a stiff foot landing at the same speed loads faster, peaks
@@ -224,6 +226,7 @@ def test_without_foot_adjustment_the_slow_foot_still_bounces(touchdowns):
     assert np.min(stiff["fz_r"][stiff_contact:]) < 1.0
 
 
+@pytest.mark.slow
 def test_without_the_landing_speed_the_foot_hits_and_bounces(touchdowns):
     log, contact = touchdowns["unlimited"]
     fz = log["fz_r"][contact:]
@@ -244,6 +247,7 @@ def _drive_right_foot_inward(foot_clearance: float):
     return result, gaps
 
 
+@pytest.mark.slow
 def test_the_free_foot_stops_short_of_the_support_foot():
     result, gaps = _drive_right_foot_inward(PARAMS.foot_clearance)
     assert not result.fell
@@ -256,6 +260,7 @@ def test_the_free_foot_stops_short_of_the_support_foot():
     assert np.all(result.log["support_state"] == "LS")
 
 
+@pytest.mark.slow
 def test_without_clearance_the_free_sole_is_driven_over_the_support_sole():
     result, gaps = _drive_right_foot_inward(0.0)
     assert np.min(gaps) < 0.0                                 # the soles overlap in plan view

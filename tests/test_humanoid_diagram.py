@@ -27,6 +27,7 @@ def support_hull(log, i):
     return convex_hull(pts)
 
 
+@pytest.mark.slow
 def test_log_is_sampled_every_5_ms_with_the_documented_keys(standing_log):
     log = standing_log
     n = len(log["t"])
@@ -40,11 +41,13 @@ def test_log_is_sampled_every_5_ms_with_the_documented_keys(standing_log):
     np.testing.assert_array_equal(log["fz_l"], log["wrench_l"][:, 5])
 
 
+@pytest.mark.slow
 def test_waist_height_drift_under_5_mm_after_first_second(standing_log):
     z = standing_log["p_waist"][standing_log["t"] >= 1.0, 2]
     assert np.ptp(z) < 0.005
 
 
+@pytest.mark.slow
 def test_total_normal_force_within_2_percent_of_weight(standing_log):
     log = standing_log
     fz = (log["fz_l"] + log["fz_r"])[log["t"] >= 1.0]
@@ -53,6 +56,7 @@ def test_total_normal_force_within_2_percent_of_weight(standing_log):
     assert np.all(np.abs(log["fz_l"][log["t"] >= 1.0] - 0.5 * MASS * G) < 0.05 * MASS * G)
 
 
+@pytest.mark.slow
 def test_zmp_inside_support_polygon_throughout(standing_log):
     log = standing_log
     assert np.all(np.isfinite(log["zmp"]))
@@ -60,18 +64,21 @@ def test_zmp_inside_support_polygon_throughout(standing_log):
         assert distance_inside_polygon(log["zmp"][i], support_hull(log, i)) > 0.0, log["t"][i]
 
 
+@pytest.mark.slow
 def test_zmp_within_1_cm_of_com_projection_after_2_s(standing_log):
     log = standing_log
     late = log["t"] >= 2.0
     assert np.max(np.linalg.norm(log["zmp"][late] - log["com"][late, :2], axis=1)) < 0.01
 
 
+@pytest.mark.slow
 def test_soles_do_not_move(standing_log):
     log = standing_log
     for key in ("p_l_sole", "p_r_sole"):
         assert np.max(np.abs(log[key] - log[key][0])) < 1e-3
 
 
+@pytest.mark.slow
 def test_forward_push_moves_zmp_and_robot_stays_up():
     scenario = load_scenario(str(Path(__file__).parent / "scenarios" / "push_forward.yaml"))
     pushed = simulate(MakeHumanoidDiagram(scenario))
@@ -108,6 +115,7 @@ def test_live_operation_needs_meshcat():
         MakeHumanoidDiagram(load_scenario("standing"), live=True)
 
 
+@pytest.mark.slow
 def test_supervisor_status_for_the_live_display():
     from pydrake.systems.analysis import Simulator
     from diagrams.humanoid_diagram import supervisor_status

@@ -69,6 +69,7 @@ def test_input_device_accepts_the_lcm_source():
     InputDevice(LcmJoystickSource(DrakeLcm("memq://")))
 
 
+@pytest.mark.slow
 def test_a_remote_torso_command_meets_the_same_governor_as_a_timeline():
     """The station's full torso roll and pitch stops at the governor's range: the governor
     sits in the diagram, behind every operator source."""

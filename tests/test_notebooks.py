@@ -79,6 +79,7 @@ def test_notebook_is_committed_without_outputs(name):
             assert cell.outputs == [] and cell.execution_count is None
 
 
+@pytest.mark.slow
 def test_experiment1_notebook(logs, tmp_path, monkeypatch):
     out = execute("experiment1", tmp_path, monkeypatch, logs / "e1.npz")
     assert f"loaded {logs / 'e1.npz'}" in out
@@ -87,6 +88,7 @@ def test_experiment1_notebook(logs, tmp_path, monkeypatch):
         assert needle in out, out
 
 
+@pytest.mark.slow
 def test_experiment2_notebook(logs, tmp_path, monkeypatch):
     out = execute("experiment2", tmp_path, monkeypatch, logs / "e2.npz")
     assert f"loaded {logs / 'e2.npz'}" in out
@@ -96,6 +98,7 @@ def test_experiment2_notebook(logs, tmp_path, monkeypatch):
         assert needle in out, out
 
 
+@pytest.mark.slow
 def test_notebook_simulates_when_the_log_is_missing(tmp_path, monkeypatch):
     """No FOOT_TELEOP_LOG, no log in the working dir: the notebook runs the scenario
     (shortened) and saves ``experiment1.npz`` there."""
@@ -105,6 +108,7 @@ def test_notebook_simulates_when_the_log_is_missing(tmp_path, monkeypatch):
     assert "max ZMP deviation:" in out
 
 
+@pytest.mark.slow
 def test_push_recovery_notebook(tmp_path, monkeypatch):
     out = execute("push_recovery", tmp_path, monkeypatch, FOOT_TELEOP_PUSH="CS,forward,20")
     assert "ankle bounds (N s):" in out and "CS forward" in out

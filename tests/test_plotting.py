@@ -142,6 +142,7 @@ def test_plot_log_writes_pngs(tmp_path, scenario, extra):
     assert plt.get_fignums() == []   # plot_log closes what it made
 
 
+@pytest.mark.slow
 def test_capture_step_figure(tmp_path):
     from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
     from diagrams.push_recovery import push_scenario

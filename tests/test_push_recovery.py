@@ -44,6 +44,7 @@ def test_push_scenario_builds_one_waist_push_and_clears_the_operator():
         push_scenario("standing", "up", 5.0, stabilizer=True)
 
 
+@pytest.mark.slow
 def test_small_push_is_survived_and_the_zmp_recovers():
     ok, result = survives("standing", "forward", 5.0, stabilizer=True, push_start=0.5, settle=2.0)
     assert ok, result.fall_reason
@@ -138,6 +139,7 @@ def test_sweep_impulses_is_every_step_from_30_percent_up_to_the_maximum():
         sweep_impulses(60.0, 0.0)
 
 
+@pytest.mark.slow
 def test_a_sweep_in_two_processes_gives_the_same_pushes_as_one():
     """Each push is its own simulation: run in worker processes, the sweep's falls, steps
     and recoveries are those of the serial run, in the order of the impulses; a forward
@@ -202,6 +204,7 @@ def test_ankle_strategy_bound_uses_the_soles_on_the_ground():
         ankle_strategy_bound("standing", "up")
 
 
+@pytest.mark.slow
 def test_the_unstabilized_robot_reaches_the_ankle_strategy_bound():
     """Stiff position control makes the robot one rigid body: it rides a push out on its
     toes up to about the linear inverted pendulum's bound, and a push well beyond it
@@ -248,6 +251,7 @@ def stepped_side(log) -> int:
     return int(log["capture_step_state"][landed][-1][1])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["standing", "experiment1"])
 def test_a_capture_step_survives_a_forward_push_beyond_the_ankle_strategy(case):
     """1.7 times the ankle-strategy bound is more than 1.5 times the largest forward push
@@ -276,6 +280,7 @@ def test_a_capture_step_survives_a_forward_push_beyond_the_ankle_strategy(case):
     assert np.all(np.abs(log["rpy_waist"][late][:, :2]) < np.radians(5.0)), "upright"
 
 
+@pytest.mark.slow
 def test_after_a_capture_step_the_zmp_is_back_within_10_mm_in_1_5_s():
     """Issue 4's recovery target after a stepped push (50 N s forward in CS, 1.5 times
     the unstabilized limit): the ZMP is within 10 mm of its reference 1.5 s after the push
@@ -321,6 +326,7 @@ def _with_gains(base, **gains):
     return scenario
 
 
+@pytest.mark.slow
 def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset_clamp(monkeypatch):
     """38 N s along +y on the 3 deg lateral slope, pushed at t = 4 s (stepped out early, at
     a side edge): standing there takes 34 mm of the ZMP control's waist offset. Aimed at
@@ -357,6 +363,7 @@ def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset
     assert zmp_recovery_time(run(0.04, True), 4.1) < RECOVERY_TARGET
 
 
+@pytest.mark.slow
 def test_on_the_slope_a_long_step_is_not_lowered_onto_its_rear_ankles_limit(monkeypatch):
     """74 N s forward on the 3 deg lateral slope, pushed at t = 4 s: a 40 cm step, after
     which the waist comes down for reach (``crouch_for_reach``: 12 cm, its most). Lowered
@@ -393,6 +400,7 @@ def test_on_the_slope_a_long_step_is_not_lowered_onto_its_rear_ankles_limit(monk
     assert zmp_recovery_time(lowered, 4.1) > 1.6   # inf if it fell
 
 
+@pytest.mark.slow
 def test_on_the_slope_a_step_uphill_lands_where_it_was_aimed(monkeypatch):
     """66 N s along +y on the 3 deg lateral slope, pushed at t = 4 s: the left foot steps
     uphill, where the ground is 2 cm above the stance sole. Aimed at the ground there
@@ -429,6 +437,7 @@ def first_swing_and_recovery(base, direction, impulse, **gains):
     return first, zmp_recovery_time(result, 1.6), result.fell
 
 
+@pytest.mark.slow
 def test_a_push_ridden_out_in_double_support_is_damped_by_the_ankles():
     """29 N s along +y in CS, ridden out without a step (just inside the side edge's early
     trigger, which 30 N s reaches): law 4's DCM feedback, on from when
@@ -446,6 +455,7 @@ def test_a_push_ridden_out_in_double_support_is_damped_by_the_ankles():
     assert run(True) < 1.2 and run(False) > 1.35
 
 
+@pytest.mark.slow
 def test_just_past_the_ankle_limit_the_robot_steps_at_once():
     """33.75 N s forward in CS (the unstabilized robot survives 33.8): the capture point
     stays a few mm inside the toes. With the early trigger (2 cm inside the edge) the robot
@@ -457,6 +467,7 @@ def test_just_past_the_ankle_limit_the_robot_steps_at_once():
     assert not fell and first is None and recovery > 2.0, (first, recovery)
 
 
+@pytest.mark.slow
 def test_a_lateral_push_toward_the_loaded_foot_is_caught_by_an_early_step():
     """42 N s along +y in CS (the unstabilized robot survives 41.2): the left foot, about
     to carry all the weight, steps out while the push acts, and the robot stands on both
@@ -482,6 +493,7 @@ def _flight(log, after: float = 0.5) -> np.ndarray:
     return (log["fz_l"] < 5.0) & (log["fz_r"] < 5.0) & (log["t"] > after)
 
 
+@pytest.mark.slow
 def test_the_loaded_foot_steps_out_only_once_the_other_is_pressed_down_and_loaded():
     """40 N s along +y in CS tips the body onto the left foot's outer edge and lifts the
     right foot; the capture step swings the left foot, which carries the weight. It lifts
@@ -506,6 +518,7 @@ def test_the_loaded_foot_steps_out_only_once_the_other_is_pressed_down_and_loade
     assert stepped_side(ungated.log) == 0 and np.any(_flight(ungated.log))
 
 
+@pytest.mark.slow
 def test_a_mid_sized_lateral_push_is_stepped_out_before_it_lifts_the_far_foot():
     """35 N s along +y in CS (half the stabilized limit; the unstabilized robot survives
     it): the push's moment tips the body onto the left foot's outer edge. With the early
@@ -523,6 +536,7 @@ def test_a_mid_sized_lateral_push_is_stepped_out_before_it_lifts_the_far_foot():
     assert recovery > RECOVERY_TARGET, recovery
 
 
+@pytest.mark.slow
 def test_a_capture_step_keeps_every_joint_within_its_velocity_limit():
     """50 N s forward in LS, a 40 cm step: law 6 commands no joint faster than its declared
     6 rad/s, and no joint really moves more than 10 % faster (6.3 rad/s measured: the swing
@@ -546,6 +560,7 @@ def test_a_capture_step_keeps_every_joint_within_its_velocity_limit():
     assert np.abs(unlimited.log["v_joints"]).max() > 1.5 * limit
 
 
+@pytest.mark.slow
 def test_single_support_ridden_out_on_the_toes_the_zmp_is_back_within_1_5_s():
     """27.2 N s forward in LS (0.9 x the ankle bound, no step): the robot rides it out on
     the support foot's toes. With the single-support ZMP filter at 2.5 rad/s its ZMP is
@@ -556,6 +571,7 @@ def test_single_support_ridden_out_on_the_toes_the_zmp_is_back_within_1_5_s():
     assert zmp_recovery_time(result, 1.6) < RECOVERY_TARGET
 
 
+@pytest.mark.slow
 def test_a_capture_step_catches_a_single_support_push_toward_the_free_foot():
     """In LS a lateral push toward the free (right) foot: the unstabilized robot falls at
     30 N s (by the sweep in issue 4's note; its limit is below 1.5 x 20 N s), the
@@ -571,6 +587,7 @@ def test_a_capture_step_catches_a_single_support_push_toward_the_free_foot():
     assert abs(p_r[2]) < 0.005
 
 
+@pytest.mark.slow
 def test_after_a_capture_step_the_stance_is_handed_to_the_generator_and_the_supervisor():
     """Three seconds after touchdown the reflex is idle again: the RMC generator's
     reference model stands where the robot stands, the supervisor has both feet down
@@ -593,6 +610,7 @@ def test_after_a_capture_step_the_stance_is_handed_to_the_generator_and_the_supe
     assert np.max(err) < 0.010
 
 
+@pytest.mark.slow
 def test_after_the_hand_over_the_reflex_is_armed_again():
     """The reflex is idle after the hand-over, and a second push whose capture point leaves
     the new polygon starts a second capture step (one from the split stance rarely saves
@@ -606,6 +624,7 @@ def test_after_the_hand_over_the_reflex_is_armed_again():
     assert phase[(t > 3.9) & (t < 5.0)].max() == 0, "idle between the two pushes"
 
 
+@pytest.mark.slow
 def test_after_the_hand_over_the_operator_drives_the_robot_from_its_new_stance():
     """A capture step in CS puts the left foot 31 cm ahead; the CoM settles 40 % of the
     way from the front foot (``step_settle_fraction``), and after the hand-over (LBS, the
@@ -636,6 +655,7 @@ def test_after_the_hand_over_the_operator_drives_the_robot_from_its_new_stance()
     np.testing.assert_allclose(log["r_ref"][-1][:2], log["com_ref"][-1][:2], atol=0.01)
 
 
+@pytest.mark.slow
 def test_the_swing_leg_fed_its_command_velocity_catches_a_cs_lateral_push_of_1_5_times_the_unstabilized_limit():
     """62 N s along +y in CS, 1.5 x the 41.2 N s the unstabilized robot survives (it
     falls at 42 N s): the left foot, fed its command's velocity (``swing_feedforward``),
@@ -657,6 +677,7 @@ def test_the_swing_leg_fed_its_command_velocity_catches_a_cs_lateral_push_of_1_5
         assert fell, swing
 
 
+@pytest.mark.slow
 def test_a_step_to_the_side_reaches_farther_and_swings_higher_and_catches_72_n_s():
     """72 N s along +y in CS, beyond the limit with narrower, lower steps to the side
     (68.4 N s): the left foot steps across
@@ -687,6 +708,7 @@ def test_a_step_to_the_side_reaches_farther_and_swings_higher_and_catches_72_n_s
     assert zmp_recovery_time(low, 1.6) > 2.0
 
 
+@pytest.mark.slow
 def test_a_lateral_push_just_past_the_ankles_on_the_slope_is_stepped_out_not_ridden_out():
     """35 N s along +y on the 3 deg lateral slope, pushed at t = 4 s: the capture point
     comes within 6 cm of the left sole's outer edge (``step_early_margin_side``) while far
@@ -708,6 +730,7 @@ def test_a_lateral_push_just_past_the_ankles_on_the_slope_is_stepped_out_not_rid
     assert zmp_recovery_time(ridden, 4.1) > 1.4
 
 
+@pytest.mark.slow
 def test_a_capture_step_never_commands_a_joint_beyond_its_position_limits():
     """56 N s toward the free foot in LS: the swing hip's roll, commanded up to 0.096 rad
     beyond its limit without law 6's position limit, stays within it, and so does every
@@ -775,6 +798,7 @@ def _right_support():
     return base
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("support", ["left", "right"])
 def test_a_crossover_step_catches_a_single_support_push_toward_the_support_foot(support):
     """20 N s toward the support foot in single support (+y on the left foot, -y on the
@@ -809,6 +833,7 @@ def test_a_crossover_step_catches_a_single_support_push_toward_the_support_foot(
     assert np.all(log["q_cmd"] >= lower - 1e-12) and np.all(log["q_cmd"] <= upper + 1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("impulse", [17.0, 17.25])
 def test_a_small_crossover_settles_sooner_and_the_zmp_is_back_within_1_5_s(impulse):
     """17-17.25 N s toward the support foot in LS (80 % of the stabilized limit): a
@@ -839,6 +864,7 @@ def _far_lean_off(scenario):
     return scenario
 
 
+@pytest.mark.slow
 def test_a_far_crossover_leans_farther_ahead_and_the_zmp_is_back_within_1_5_s():
     """19 N s toward the support foot in LS: the crossover's plan lies about 16 cm across
     the support sole, where the crossed foot cannot go (it lands about 9 cm across), and
@@ -869,6 +895,7 @@ def _no_follow_up(scenario):
     return scenario
 
 
+@pytest.mark.slow
 def test_a_far_crossover_catches_22_n_s_toward_the_support_foot():
     """22 N s toward the support foot in LS, without the follow-up step: the crossover
     whose waist leans only the fixed ``crossover_lean`` falls; with the lean growing with
@@ -882,6 +909,7 @@ def test_a_far_crossover_catches_22_n_s_toward_the_support_foot():
         push_scenario("experiment1", "lateral", 22.0, stabilizer=True))))).fell
 
 
+@pytest.mark.slow
 def test_after_a_follow_up_step_the_dcm_feedback_stops_the_rocking_within_1_5_s():
     """22.5 N s toward the support foot in LS (80 % of the stabilized limit, 28.1 N s): a
     crossover and its follow-up step leave a wide diagonal stance, on which the body
@@ -910,6 +938,7 @@ def _one_foot_after_the_follow_up(result):
     return float(np.sum(after & one) * (t[1] - t[0]))
 
 
+@pytest.mark.slow
 def test_after_a_crossover_that_holds_the_push_the_ankles_yield_faster_and_the_zmp_is_back_within_1_5_s():
     """21 N s along +y in LS: the crossed foot holds the capture point (no follow-up step),
     but the body stands rolled over it for half a second. With the ankles of the crossed
@@ -930,6 +959,7 @@ def test_after_a_crossover_that_holds_the_push_the_ankles_yield_faster_and_the_z
     assert run(D_foot_crossed=StabilizerGains().D_foot) > 1.7
 
 
+@pytest.mark.slow
 def test_the_follow_up_foot_comes_down_softly_and_the_zmp_is_back_within_1_5_s():
     """LS, 25 N s toward the support foot: a crossover, then a follow-up step. Its swing
     comes down from its 6 cm apex on sin^2 (``follow_soft_landing``), with no vertical
@@ -960,6 +990,7 @@ def test_the_follow_up_foot_comes_down_softly_and_the_zmp_is_back_within_1_5_s()
     assert impact > 2800.0 and pitched_back > 3.5 and recovery > 1.6
 
 
+@pytest.mark.slow
 def test_a_follow_up_step_starts_with_the_capture_point_just_inside_the_crossed_stance():
     """LS, 21.5 N s toward the support foot: after the crossover the capture point stays
     1-2 cm inside the hull of both soles while the support foot is off the ground and the
@@ -979,6 +1010,7 @@ def test_a_follow_up_step_starts_with_the_capture_point_just_inside_the_crossed_
     assert not followed and recovery > 1.7
 
 
+@pytest.mark.slow
 def test_after_a_follow_up_step_the_com_settles_near_the_foot_it_stands_on():
     """27 N s toward the support foot in LS: the follow-up foot lands under the capture
     point, the body rolled 17 deg toward it and the crossed foot in the air. Carrying the
@@ -1007,6 +1039,7 @@ def test_after_a_follow_up_step_the_com_settles_near_the_foot_it_stands_on():
     assert min(log["fz_l"][-1], log["fz_r"][-1]) > 100.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("impulse", [23.0, 26.0, 28.0])
 def test_a_follow_up_step_uncrosses_the_legs_and_catches_a_push_toward_the_support_foot(impulse):
     """23, 26 and 28 N s toward the support foot in LS (1.29, 1.46 and 1.57 x the
@@ -1052,6 +1085,7 @@ def _rocking(result):
     return float(np.sum(after & (fz < 20.0)) * (t[1] - t[0])), float(fz[after & (t > t[touchdown] + 0.1)].max())
 
 
+@pytest.mark.slow
 def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
     """78 N s along +y in CS (94 % of the stabilized limit): the body lands rolled on the
     stepping foot's outer edge and the other foot is lifted. Reaching down to its ground
@@ -1082,6 +1116,7 @@ def _leg_command_reversals(result):
     return int(reversing[landed].sum())
 
 
+@pytest.mark.slow
 def test_a_lifted_sole_reaching_down_onto_its_edge_does_not_chatter():
     """26 N s toward the support foot in LS, the CoM carried to the middle of the soles
     after the follow-up step (``follow_settle_fraction`` 0.5) and that foot landing hard
@@ -1105,6 +1140,7 @@ def test_a_lifted_sole_reaching_down_onto_its_edge_does_not_chatter():
     assert _leg_command_reversals(switched) > 20
 
 
+@pytest.mark.slow
 def test_a_crossover_catches_a_push_while_the_operator_drives_the_free_foot():
     """Experiment 1 as the operator runs it, pushed 20 N s along +y at t = 8 s while the
     right foot is driven back behind the support foot: the crossover brings it ahead and

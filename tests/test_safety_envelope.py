@@ -10,6 +10,8 @@ from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.operator_fuzz import find_failures, model_limits, sole_corners_in_world
 from diagrams.scenario import load_scenario
 
+pytestmark = pytest.mark.slow   # every test is a closed-loop run of seconds
+
 SCENARIOS = Path(__file__).parent / "scenarios"
 
 

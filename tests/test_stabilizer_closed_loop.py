@@ -9,6 +9,8 @@ from diagrams.scenario import load_scenario
 from systems.humanoid_model import sole_center
 from systems.zmp import shift_wrench
 
+pytestmark = pytest.mark.slow   # every test is a closed-loop run of seconds
+
 HERE = Path(__file__).parent / "scenarios"
 G = 9.81
 
