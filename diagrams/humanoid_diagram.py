@@ -172,7 +172,8 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
     log_ports["q_joints"] = _select(builder, plant.get_state_output_port(instance), 7, NUM_JOINTS, "joint_positions")
     log_ports["v_joints"] = _select(builder, plant.get_state_output_port(instance),
                                     plant.num_positions(instance) + 6, NUM_JOINTS, "joint_velocities")
-    log_ports.update(_add_controllers(builder, station, live=live, operator_source=operator_source))
+    log_ports.update(_add_controllers(builder, station, live=live, operator_source=operator_source,
+                                      joint_positions=log_ports["q_joints"]))
     for name, port in log_ports.items():
         logger = LogVectorOutput(port, builder, publish_period=CONTROL_PERIOD)
         logger.set_name(f"log_{name}")
@@ -200,8 +201,9 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
 
 
 def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live: bool,
-                     operator_source=None) -> dict:
+                     operator_source=None, joint_positions=None) -> dict:
     """The control chain: InputDevice -> FootStateSupervisor -> RMC generator -> plant PD actuators.
+    ``joint_positions``: the plant's measured joint positions (the stabilizer's landing yield).
 
     Returns the extra ports to log, by log key.
     """
@@ -267,6 +269,8 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
             builder.Connect(sensors.GetOutputPort(sensor_port), stabilizer.GetInputPort(stabilizer_port))
         builder.Connect(stabilizer.get_desired_state_output_port(),
                         plant.get_desired_state_input_port(station.instance))
+        if joint_positions is not None:
+            builder.Connect(joint_positions, stabilizer.GetInputPort("joint_positions"))
         extra_logs["q_cmd"] = _select(builder, stabilizer.get_desired_state_output_port(), 0, NUM_JOINTS, "q_cmd")
         # after a capture step the stabilizer hands the new stance to the generator and the supervisor
         builder.Connect(stabilizer.get_reanchor_output_port(), rmc.get_reanchor_input_port())

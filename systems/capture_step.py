@@ -819,6 +819,28 @@ def smooth_reach(previous: float, target: float, dt: float, time_constant: float
     return previous + (target - previous) * min(dt / time_constant, 1.0)
 
 
+def landing_yield(state: CaptureStepState, fraction: float, duration: float) -> float:
+    """How far (a fraction in [0, 1)) the landing leg's joint commands are moved from their
+    IK targets toward the measured joints this tick (rule 4, the impact): ``fraction``
+    for ``duration`` s after the swing foot's touchdown, then linearly back to 0 over as
+    long again; 0 before touchdown, in a follow-up swing and with ``fraction`` 0.
+
+    The plant's PD then pulls the leg with ``1 - fraction`` of its stiffness toward where
+    it already is, and with its full damping: the touchdown's impulse (2-4 kN for 10-20 ms
+    after a push above the ankle's limit) bends the stiff leg by up to 0.1 rad, and without
+    the yield its PD springs back, throwing the body up until neither sole carries it."""
+    if fraction <= 0.0 or state.phase != LANDED or state.follow != 0:
+        return 0.0
+    if state.t <= duration:
+        return fraction
+    return fraction * max(0.0, 1.0 - (state.t - duration) / duration)
+
+
+def yielded(q_cmd: np.ndarray, q_measured: np.ndarray, fraction: float) -> np.ndarray:
+    """``q_cmd`` moved ``fraction`` of the way to ``q_measured`` (:func:`landing_yield`)."""
+    return q_cmd + fraction * (np.asarray(q_measured, float) - q_cmd)
+
+
 def lowest_soles(previous: CaptureStepState, state: CaptureStepState, z_measured) -> np.ndarray:
     """``state.ground``: the lowest measured z (m) of each sole since the trigger (the
     measured z on the trigger's tick, then the running minimum)."""

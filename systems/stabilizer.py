@@ -64,7 +64,10 @@ class Stabilizer(LeafSystem):
     supervisor, still in LS or RS, does not know as a support foot: after touchdown both
     feet are support for every law). After touchdown a sole lifted by the body's rocking
     is commanded ``step_reach_down`` of its measured height above its ground lower
-    (``capture_step.reach_down``, followed with ``step_reach_time``). Once the step's
+    (``capture_step.reach_down``, followed with ``step_reach_time``), and for
+    ``landing_yield_time`` s the landing leg's joint commands are moved ``landing_yield``
+    of the way toward the measured joints (``capture_step.landing_yield``): the leg
+    bent by the impact is not sprung back, which would throw the body off both feet. Once the step's
     planned path is at rest, the soles' CoPs in double support add up to the ZMP that
     drives the measured capture point onto that path's ZMP (``dcm_feedback``, law 4's DCM
     feedback, ``stabilizer_laws.dcm_zmp_target``); after a push ridden out in double
@@ -98,6 +101,8 @@ class Stabilizer(LeafSystem):
       - ``com`` (3, m), ``com_velocity`` (3, m/s): the measured CoM (capture step).
       - ``sole_poses`` (8): measured [x, y, z (m), yaw (rad)] of the left, then the right
         sole (capture step: where the swing foot really landed).
+      - ``joint_positions`` (30, rad, optional): the measured joints; without it the
+        landing leg does not yield (``landing_yield``).
     Output ports:
       - ``desired_state`` (60): [q_cmd; v_cmd] for the plant's PD actuators.
       - ``stabilizer_state`` (13): the laws' integrators (see StabilizerState.to_vector).
@@ -140,6 +145,8 @@ class Stabilizer(LeafSystem):
                            ("zmp", 2), ("waist_rpy", 3), ("waist_angular_velocity", 3),
                            ("p_waist", 3), ("com", 3), ("com_velocity", 3), ("sole_poses", 8)):
             self._ports[name] = self.DeclareVectorInputPort(name, size)
+        # optional: without it the landing leg does not yield (landing_yield)
+        self._joint_positions_port = self.DeclareVectorInputPort("joint_positions", n)
         self._laws_state = self.DeclareDiscreteState(StabilizerState().to_vector())
         self._step_state = self.DeclareDiscreteState(CaptureStepState().to_vector())
         self._plant.SetPositions(self._plant_context, q0)
@@ -299,6 +306,12 @@ class Stabilizer(LeafSystem):
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
             q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
+        yield_fraction = capture_step.landing_yield(step_state, self._gains.landing_yield,
+                                                    self._gains.landing_yield_time)
+        if yield_fraction > 0.0 and self._joint_positions_port.HasValue(context):
+            leg = LEG_SLICES[step_state.swing_side]
+            q_cmd[leg] = capture_step.yielded(q_cmd[leg], self._joint_positions_port.Eval(context)[leg],
+                                              yield_fraction)
         q_previous = context.get_discrete_state(self._command_state).get_value()[:NUM_JOINTS]
         if self._gains.joint_limits:
             q_cmd = limit_joints(q_previous, q_cmd, self._q_lower, self._q_upper, self._max_joint_rate,

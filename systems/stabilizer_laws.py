@@ -117,6 +117,10 @@ from systems.zmp import convex_hull, distance_inside_polygon, sole_centre, sole_
 SIDES = ("left", "right")
 
 
+#: gains that are fractions in [0, 1), 0 switching their mechanism off
+FRACTIONS_FROM_ZERO = ("landing_yield",)
+
+
 @dataclass
 class StabilizerGains:
     """Gains (units in brackets) and clamps; each subsystem can be switched off."""
@@ -200,18 +204,24 @@ class StabilizerGains:
     step_ankle_margin: float = 0.1 # [rad] the crouch after touchdown keeps each ankle this far from its pitch limits
     step_reach: float = 0.97       # [-] the swing ankle within this fraction of thigh + shank from the measured hip
     step_crouch: float = 0.06      # [m] the waist comes down this far over the swing, so the leg reaches the landing
+    landing_yield: float = 0.7     # [-] after touchdown the landing leg's command moves this fraction toward its measured joints (0 off)
+    landing_yield_time: float = 0.06  # [s] ... for this long, then back to none over as long again
     joint_speed_fraction: float = 1.0  # [-] joint commands move at most this fraction of each velocity limit (law 6)
     swing_feedforward: bool = True   # the swing leg's PD gets its command's velocity (off: v_ref, about 0 in a step)
 
     def validate(self) -> None:
         for name, value in vars(self).items():
-            if isinstance(value, bool):
+            if isinstance(value, bool) or name in FRACTIONS_FROM_ZERO:
                 continue
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"stabilizer.{name}: {value!r} is not allowed; must be a positive number")
         if self.step_steer_window >= self.step_reanchor_time:
             raise ValueError(f"stabilizer.step_steer_window: {self.step_steer_window!r} is not allowed; "
                              f"must be less than stabilizer.step_reanchor_time ({self.step_reanchor_time!r} s)")
+        for name in FRACTIONS_FROM_ZERO:
+            value = getattr(self, name)
+            if not (np.isfinite(value) and 0.0 <= value < 1.0):
+                raise ValueError(f"stabilizer.{name}: {value!r} is not allowed; must be in [0, 1) (0: off)")
         for name in ("step_settle_fraction", "follow_settle_fraction"):
             if getattr(self, name) > 0.5:
                 raise ValueError(f"stabilizer.{name}: {getattr(self, name)!r} is not allowed; "

@@ -943,3 +943,26 @@ def test_the_follow_up_step_waits_for_the_crossed_foot_to_carry_the_lift_load():
     assert cs.update(g, _crossed(), both_light, com, v, 0.005).follow == 0
     crossed_loaded = inputs({"left": True, "right": True}, fz=(0.0, g.step_lift_load))
     assert cs.update(g, _crossed(), crossed_loaded, com, v, 0.005).follow == 1
+
+
+@pytest.mark.parametrize("phase, follow, t, expected", [
+    (SWING, 0, 0.10, 0.0),      # in the air: no yield
+    (LANDED, 0, 0.0, 0.7),      # at touchdown: the full fraction ...
+    (LANDED, 0, 0.06, 0.7),     # ... for landing_yield_time
+    (LANDED, 0, 0.09, 0.35),    # then linearly back ...
+    (LANDED, 0, 0.12, 0.0),     # ... to none over as long again
+    (LANDED, 1, 0.01, 0.0),     # not while a follow-up step swings
+    (IDLE, 0, 0.01, 0.0),
+])
+def test_the_landing_leg_yields_for_a_while_after_touchdown(phase, follow, t, expected):
+    state = CaptureStepState(phase=phase, follow=follow, t=t)
+    assert cs.landing_yield(state, 0.7, 0.06) == pytest.approx(expected, abs=1e-12)
+    assert cs.landing_yield(state, 0.0, 0.06) == 0.0
+
+
+def test_a_yielding_leg_is_commanded_between_its_target_and_where_it_is():
+    target, measured = np.array([0.1, -0.2, 0.3]), np.array([0.2, -0.1, 0.0])
+    np.testing.assert_allclose(cs.yielded(target, measured, 0.0), target)
+    np.testing.assert_allclose(cs.yielded(target, measured, 0.7), target + 0.7 * (measured - target))
+    # the PD's spring, kp (q_cmd - q), keeps 1 - fraction of its pull toward the target
+    np.testing.assert_allclose(cs.yielded(target, measured, 0.7) - measured, 0.3 * (target - measured))

@@ -519,6 +519,27 @@ def test_the_loaded_foot_steps_out_only_once_the_other_is_pressed_down_and_loade
 
 
 @pytest.mark.slow
+def test_the_landing_leg_yields_so_that_the_touchdown_does_not_throw_the_body_off_both_feet():
+    """80 N s toward the free foot in LS: the capture step lands the right foot with a
+    2-3 kN impact that bends the landing leg past its command. With ``landing_yield`` its
+    command follows the bent leg for a while, and no sample after touchdown has both soles
+    unloaded; with the yield off the PD springs the leg back and the body leaves the
+    ground."""
+    def touchdown_flight(landing_yield):
+        scenario = _with_gains(push_scenario("experiment1", "lateral_right", 80.0, stabilizer=True),
+                               landing_yield=landing_yield)
+        result = simulate(MakeHumanoidDiagram(scenario))
+        assert not result.fell, result.fall_reason
+        log = result.log
+        landed = np.flatnonzero(log["capture_step_state"][:, 0] == LANDED)
+        assert landed.size, "no capture step landed"
+        return np.any(_flight(log) & (log["t"] >= log["t"][landed[0]]))
+
+    assert not touchdown_flight(StabilizerGains().landing_yield)
+    assert touchdown_flight(0.0)
+
+
+@pytest.mark.slow
 def test_a_mid_sized_lateral_push_is_stepped_out_before_it_lifts_the_far_foot():
     """35 N s along +y in CS (half the stabilized limit; the unstabilized robot survives
     it): the push's moment tips the body onto the left foot's outer edge. With the early

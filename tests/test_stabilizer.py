@@ -24,7 +24,7 @@ from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerState
 PERIOD = 0.005
 INPUTS = {"q_ref": 30, "v_ref": 30, "base_pose_ref": 7, "waist_rpy_ref": 3, "zmp_ref": 2, "support_feet": 2,
           "wrench_l": 6, "wrench_r": 6, "zmp": 2, "waist_rpy": 3, "waist_angular_velocity": 3,
-          "p_waist": 3, "com": 3, "com_velocity": 3, "sole_poses": 8}
+          "p_waist": 3, "com": 3, "com_velocity": 3, "sole_poses": 8, "joint_positions": 30}
 LEGS = slice(0, 12)
 
 
