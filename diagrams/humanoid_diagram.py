@@ -25,7 +25,7 @@ from pydrake.systems.primitives import LogVectorOutput, MatrixGain, VectorLogSin
 from diagrams.scenario import Scenario, effective_scenario
 from systems.balance_overlay import BalanceOverlay
 from systems.disturbance_forces import DisturbanceForces
-from systems.foot_state_machine import REASON_TEXT, SupervisorParams, SupervisorReason, SupportState
+from systems.foot_state_machine import REASON_TEXT, SupervisorReason, SupportState
 from systems.command_governor import CommandGovernor
 from systems.foot_state_supervisor import FootStateSupervisor
 from systems.input_device import InputDevice
@@ -224,15 +224,10 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
                                            filter_cutoff=dev.filter_cutoff, period=CONTROL_PERIOD))
     device.set_name("input_device")
 
-    sv = scenario.supervisor
     com0 = _com_of(plant, station.q0)
     supervisor = builder.AddSystem(FootStateSupervisor(
-        SupervisorParams(force_threshold=sv.force_threshold, zmp_margin=sv.zmp_margin,
-                         com_shift_speed=sv.com_shift_speed, max_linear_speed=dev.max_linear_speed,
-                         landing_speed=sv.landing_speed, landing_height=sv.landing_height,
-                         foot_clearance=sv.foot_clearance),
-        r_ref_initial=com0, initial_state=SupportState[sv.initial_state], period_sec=CONTROL_PERIOD,
-        governor=_governor(scenario, plant, station.q0)))
+        scenario.supervisor, r_ref_initial=com0, period_sec=CONTROL_PERIOD,
+        governor=_governor(scenario, plant, station.q0), max_linear_speed=dev.max_linear_speed))
     supervisor.set_name("foot_state_supervisor")
     builder.Connect(device.get_target_twists_output_port(), supervisor.get_operator_twists_input_port())
     builder.Connect(device.get_return_to_cs_output_port(), supervisor.get_return_to_cs_input_port())

@@ -18,13 +18,13 @@ from pathlib import Path
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from systems.command_governor import GovernorLimits
+from systems.foot_state_machine import SupervisorParams
 from systems.humanoid_model import HALF_SITTING, JOINT_GROUPS, JOINT_NAMES
 from systems.joystick import OperatorEntry, TimelineError, validate_timeline
 from systems.stabilizer_laws import StabilizerGains
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 CONTACT_APPROXIMATIONS = ("lagged", "sap", "similar")
-SUPPORT_STATES = ("CS", "LBS", "LS", "RBS", "RS")
 MOMENTUM_COMPONENTS = ("Px", "Py", "Pz", "Lx", "Ly", "Lz")
 _UNION_TYPES = (typing.Union, types.UnionType)  # Optional[x] and x | None
 
@@ -105,23 +105,6 @@ class RmcConfig:
 
 
 @dataclass
-class SupervisorConfig:
-    """Foot-state supervisor: ``force_threshold`` (N), ``zmp_margin`` (m),
-    ``com_shift_speed`` (m/s at full lever), ``landing_speed`` (m/s, a free foot's
-    largest downward speed below ``landing_height`` m above the support sole; 0 m
-    switches it off), ``foot_clearance`` (m, the least gap between the free and the
-    support sole that a command may close; 0 switches it off), ``initial_state`` (CS LBS
-    LS RBS RS)."""
-    force_threshold: float = 50.0
-    zmp_margin: float = 0.01
-    com_shift_speed: float = 0.03
-    landing_speed: float = 0.005
-    landing_height: float = 0.005
-    foot_clearance: float = 0.01
-    initial_state: str = "CS"
-
-
-@dataclass
 class FallCriteria:
     """The robot has fallen when the waist is below ``min_waist_height`` (m), tilted
     more than ``max_tilt_deg`` (deg) from upright, or any state is NaN."""
@@ -153,7 +136,7 @@ class Scenario:
     operator: list[OperatorEntry] = field(default_factory=list)
     input_device: InputDeviceConfig = field(default_factory=InputDeviceConfig)
     rmc: RmcConfig = field(default_factory=RmcConfig)
-    supervisor: SupervisorConfig = field(default_factory=SupervisorConfig)
+    supervisor: SupervisorParams = field(default_factory=SupervisorParams)
     governor: GovernorLimits = field(default_factory=GovernorLimits)
     stabilizer: StabilizerGains = field(default_factory=StabilizerGains)
     fall: FallCriteria = field(default_factory=FallCriteria)
@@ -350,20 +333,11 @@ def validate_scenario(s: Scenario) -> None:
     _require(s.rmc.damping >= 0, "rmc.damping", "a non-negative length in m", s.rmc.damping)
     _require(s.rmc.idle_hands in ("hold", "ride"), "rmc.idle_hands", "one of hold, ride", s.rmc.idle_hands)
     _require(s.rmc.rotation_weight > 0, "rmc.rotation_weight", "a positive weight in m^2", s.rmc.rotation_weight)
-    sv = s.supervisor
-    _require(sv.force_threshold > 0, "supervisor.force_threshold", "a positive force in N", sv.force_threshold)
-    _require(sv.zmp_margin >= 0, "supervisor.zmp_margin", "a non-negative length in m", sv.zmp_margin)
-    _require(sv.com_shift_speed > 0, "supervisor.com_shift_speed", "a positive speed in m/s", sv.com_shift_speed)
-    _require(sv.landing_speed > 0, "supervisor.landing_speed", "a positive speed in m/s", sv.landing_speed)
-    _require(sv.landing_height >= 0, "supervisor.landing_height", "a non-negative height in m", sv.landing_height)
-    _require(sv.foot_clearance >= 0, "supervisor.foot_clearance", "a non-negative length in m", sv.foot_clearance)
-    _require(sv.initial_state in SUPPORT_STATES, "supervisor.initial_state",
-             f"one of {', '.join(SUPPORT_STATES)}", sv.initial_state)
     _require(s.rmc.joint_margin >= 0, "rmc.joint_margin", "a non-negative angle in rad", s.rmc.joint_margin)
     _require(s.rmc.joint_band > 0, "rmc.joint_band", "a positive angle in rad", s.rmc.joint_band)
     _require(0 < s.rmc.joint_speed_fraction <= 1, "rmc.joint_speed_fraction", "in (0, 1]",
              s.rmc.joint_speed_fraction)
-    for limits in (s.governor, s.stabilizer):
+    for limits in (s.supervisor, s.governor, s.stabilizer):
         try:
             limits.validate()
         except ValueError as e:

@@ -223,15 +223,16 @@ class CaptureStepState:
     follow_back: float = 0.0    # how far (m, <= 0) it first moves along the crossed sole's x axis
     reach: np.ndarray = field(default_factory=lambda: np.zeros(2))  # [left, right] how far each sole is lowered now (m, rule 4)
     settle_fraction: float = 0.5  # where on the line between the sole centres the CoM settles (:func:`settle_point`)
+    contact_t: float = -1.0  # s since the landing sole first carried contact_force after the swing (-1: not yet)
 
-    SIZE = 43
+    SIZE = 44
 
     def to_vector(self) -> np.ndarray:
         return np.concatenate(((self.phase, self.side, self.t), self.p_start, self.p_land,
                                self.p_waist_land, self.tilt_land, self.com_rest, self.waist_offset,
                                self.p_stance, self.yaw_land, (self.reanchor_ticks, self.crouch, self.double, self.crossover), self.ground,
                                (self.settle_time, self.follow, self.follow_t), self.follow_start, self.follow_land,
-                               (self.follow_back,), self.reach, (self.settle_fraction,)))
+                               (self.follow_back,), self.reach, (self.settle_fraction, self.contact_t)))
 
     @staticmethod
     def from_vector(x: np.ndarray) -> "CaptureStepState":  # noqa: D102
@@ -245,7 +246,7 @@ class CaptureStepState:
                                 settle_time=float(x[30]), follow=int(round(x[31])), follow_t=float(x[32]),
                                 follow_start=np.array(x[33:36], float), follow_land=np.array(x[36:39], float),
                                 follow_back=float(x[39]), reach=np.array(x[40:42], float),
-                                settle_fraction=float(x[42]))
+                                settle_fraction=float(x[42]), contact_t=float(x[43]))
 
     @property
     def swing_side(self) -> str:
@@ -628,6 +629,11 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         _follow_up(gains, state, new, inp, com, com_velocity, dt)
         if new.follow == 1 or new.follow != state.follow:
             return new
+    if state.phase == LANDED:
+        if state.contact_t >= 0.0:
+            new.contact_t = state.contact_t + dt
+        elif float(inp.wrench[state.swing_side][5]) > gains.contact_force:
+            new.contact_t = 0.0
     if state.phase == LANDED and new.t >= gains.step_reanchor_time:
         new.phase, new.reanchor_ticks = REANCHOR, 0       # this tick publishes the request
     elif state.phase == REANCHOR:
@@ -819,21 +825,24 @@ def smooth_reach(previous: float, target: float, dt: float, time_constant: float
     return previous + (target - previous) * min(dt / time_constant, 1.0)
 
 
-def landing_yield(state: CaptureStepState, fraction: float, duration: float) -> float:
+def landing_yield(state: CaptureStepState, fraction: float, duration: float, on_ground: bool) -> float:
     """How far (a fraction in [0, 1)) the landing leg's joint commands are moved from their
     IK targets toward the measured joints this tick (rule 4, the impact): ``fraction``
-    for ``duration`` s after the swing foot's touchdown, then linearly back to 0 over as
-    long again; 0 before touchdown, in a follow-up swing and with ``fraction`` 0.
+    for ``duration`` s after the landing sole's first contact (``state.contact_t``), then
+    linearly back to 0 over as long again, while the sole is ``on_ground`` (carries
+    ``contact_force``); 0 before that contact, in a follow-up swing, with ``fraction`` 0
+    and while the sole is in the air (a swing that ends above the ground keeps reaching
+    down at full stiffness).
 
     The plant's PD then pulls the leg with ``1 - fraction`` of its stiffness toward where
     it already is, and with its full damping: the touchdown's impulse (2-4 kN for 10-20 ms
     after a push above the ankle's limit) bends the stiff leg by up to 0.1 rad, and without
     the yield its PD springs back, throwing the body up until neither sole carries it."""
-    if fraction <= 0.0 or state.phase != LANDED or state.follow != 0:
+    if fraction <= 0.0 or not on_ground or state.phase != LANDED or state.follow != 0 or state.contact_t < 0.0:
         return 0.0
-    if state.t <= duration:
+    if state.contact_t <= duration:
         return fraction
-    return fraction * max(0.0, 1.0 - (state.t - duration) / duration)
+    return fraction * max(0.0, 1.0 - (state.contact_t - duration) / duration)
 
 
 def yielded(q_cmd: np.ndarray, q_measured: np.ndarray, fraction: float) -> np.ndarray:

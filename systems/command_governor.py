@@ -44,7 +44,6 @@ target, ``systems/rmc.py``); the governor reports them with the others.
 Twists are ``[wx, wy, wz, vx, vy, vz]`` (rad/s, m/s) in W, stacked in
 ``systems.joystick.TARGETS`` order. Poses are Drake ``RigidTransform`` in W.
 """
-from __future__ import annotations
 
 import dataclasses
 import enum

@@ -66,7 +66,6 @@ in the order of ``TARGETS`` into a 36-vector. Sole poses are 4-vectors
 surface below the ankle, x forward, y left); soles are assumed flat.
 """
 
-from __future__ import annotations
 
 import dataclasses
 import enum
@@ -196,21 +195,19 @@ REASON_TEXT = {
 
 @dataclasses.dataclass
 class SupervisorParams:
-    """Thresholds and speeds of the supervisor.
+    """Thresholds and speeds of the supervisor (the scenario's ``supervisor`` fields).
 
     Attributes:
         force_threshold: normal force (N, > 0) from which a foot counts as
             loaded; a lift needs the lifted foot below it, a touchdown reaches it.
-        zmp_margin: distance (m, in [0, 0.07)) the measured ZMP must keep inside
-            the support sole's polygon before the other foot may lift.
+        zmp_margin: distance (m, in [0, half the sole's width)) the measured ZMP must
+            keep inside the support sole's polygon before the other foot may lift.
         com_shift_speed: speed (m/s, > 0) of r_ref along the segment at a full
             foot z command (Transition 9) and when returning to CS.
-        max_linear_speed: linear speed (m/s, > 0) of a full lever deflection; a
-            z command is normalised by it (and saturated at 1).
         centre_tolerance: distance (m, > 0) within which r_ref is "at" a sole
             centre.
-        command_deadband: magnitude (m/s or rad/s, in [0, max_linear_speed))
-            at or below which a twist component counts as no command.
+        command_deadband: magnitude (m/s or rad/s, in [0, 0.01)) at or below which
+            a twist component counts as no command.
         landing_speed: largest downward speed (m/s, > 0) of a free foot less
             than ``landing_height`` above the support sole.
         landing_height: height (m, >= 0; 0 switches the limit off) of the free
@@ -218,43 +215,46 @@ class SupervisorParams:
         foot_clearance: least horizontal distance (m, >= 0; 0 switches the limit
             off) between the free and the support sole polygons that an operator
             command may reduce.
+        initial_state: the support state at t = 0, a :class:`SupportState` name.
 
     Raises:
-        ValueError: naming the field and its allowed range.
+        ValueError: naming the field and its allowed range (:meth:`validate`).
     """
 
     force_threshold: float = 50.0
     zmp_margin: float = 0.01
     com_shift_speed: float = 0.03
-    max_linear_speed: float = 0.05
     centre_tolerance: float = 0.002
     command_deadband: float = 1e-4
     landing_speed: float = 0.005
     landing_height: float = 0.005
     foot_clearance: float = 0.01
+    initial_state: str = "CS"
 
     def __post_init__(self):
+        self.validate()
+
+    def validate(self, prefix: str = "supervisor") -> None:
+        """Raises ValueError naming the field and what is allowed."""
         half_sole_width = 0.5 * (SOLE_Y_RANGE["left"][1] - SOLE_Y_RANGE["left"][0])
-        _require("force_threshold", self.force_threshold, 0.0, math.inf, "N")
-        _require("zmp_margin", self.zmp_margin, 0.0, half_sole_width, "m", low_inclusive=True)
-        _require("com_shift_speed", self.com_shift_speed, 0.0, math.inf, "m/s")
-        _require("max_linear_speed", self.max_linear_speed, 0.0, math.inf, "m/s")
-        _require("centre_tolerance", self.centre_tolerance, 0.0, math.inf, "m")
-        _require("command_deadband", self.command_deadband, 0.0, self.max_linear_speed, "m/s",
-                 low_inclusive=True)
-        _require("landing_speed", self.landing_speed, 0.0, math.inf, "m/s")
-        _require("landing_height", self.landing_height, 0.0, math.inf, "m", low_inclusive=True)
-        _require("foot_clearance", self.foot_clearance, 0.0, math.inf, "m", low_inclusive=True)
-
-
-def _require(name, value, low, high, unit, low_inclusive=False):
-    """Raises ValueError unless low < value < high (or low <= value if low_inclusive)."""
-    value = float(value)
-    ok_low = value >= low if low_inclusive else value > low
-    if not (ok_low and value < high and math.isfinite(value)):
-        bracket = "[" if low_inclusive else "("
-        raise ValueError(
-            f"SupervisorParams.{name} must be in {bracket}{low}, {high}) {unit}, got {value}")
+        for name, low, high, unit, low_inclusive in (
+                ("force_threshold", 0.0, math.inf, "N", False),
+                ("zmp_margin", 0.0, half_sole_width, "m", True),
+                ("com_shift_speed", 0.0, math.inf, "m/s", False),
+                ("centre_tolerance", 0.0, math.inf, "m", False),
+                ("command_deadband", 0.0, 0.01, "m/s", True),
+                ("landing_speed", 0.0, math.inf, "m/s", False),
+                ("landing_height", 0.0, math.inf, "m", True),
+                ("foot_clearance", 0.0, math.inf, "m", True)):
+            value = float(getattr(self, name))
+            ok_low = value >= low if low_inclusive else value > low
+            if not (ok_low and value < high and math.isfinite(value)):
+                bracket = "[" if low_inclusive else "("
+                raise ValueError(f"{prefix}.{name}: {value!r} is not allowed; must be in "
+                                 f"{bracket}{low:g}, {high:g}) {unit}")
+        if self.initial_state not in SupportState.__members__:
+            raise ValueError(f"{prefix}.initial_state: {self.initial_state!r} is not allowed; must be one of "
+                             f"{', '.join(SupportState.__members__)}")
 
 
 @dataclasses.dataclass
@@ -448,8 +448,10 @@ def _initial_s(state, r_xy, c_l, segment, length) -> float:
 
 
 def step_machine(params: SupervisorParams, machine: MachineState,
-                 inputs: SupervisorInputs, dt: float) -> tuple[MachineState, SupervisorOutputs]:
-    """Advances the machine one tick of dt seconds.
+                 inputs: SupervisorInputs, dt: float, *,
+                 max_linear_speed: float) -> tuple[MachineState, SupervisorOutputs]:
+    """Advances the machine one tick of dt seconds; ``max_linear_speed`` (m/s) is a full
+    lever's linear speed (the input device's), which normalises a foot's z command.
 
     Returns the new state and this tick's outputs; ``machine`` is not modified.
     """
@@ -484,7 +486,7 @@ def step_machine(params: SupervisorParams, machine: MachineState,
     sole = {"left": inputs.left_sole, "right": inputs.right_sole}
     # Transition 9: signed speed of r_ref toward the right sole centre, as a
     # fraction of com_shift_speed.
-    shift = clamp((z_cmd["left"] - z_cmd["right"]) / params.max_linear_speed, -1.0, 1.0)
+    shift = clamp((z_cmd["left"] - z_cmd["right"]) / max_linear_speed, -1.0, 1.0)
 
     state = machine.state
     reason = SupervisorReason.NONE
@@ -622,13 +624,17 @@ class FootStateMachine:
         r_ref_initial: (3,) initial CoM reference (m) in W; its z is held for
             good, its xy is projected onto the sole-centre segment at the first
             tick (in LS / RS r_ref starts at the support sole centre).
-        initial_state: initial support state.
+        initial_state: initial support state (None: ``params.initial_state``).
+        max_linear_speed: m/s of a full lever (the input device's).
     """
 
     def __init__(self, params: SupervisorParams, r_ref_initial,
-                 initial_state: SupportState = SupportState.CS):
+                 initial_state: SupportState | None = None, *, max_linear_speed: float = 0.05):
         r_ref_initial = np.asarray(r_ref_initial, dtype=float).reshape(3)
         self.params = params
+        self.max_linear_speed = float(max_linear_speed)
+        if initial_state is None:
+            initial_state = SupportState[params.initial_state]
         self.machine = MachineState(state=SupportState(initial_state), s=math.nan,
                                     r_ref=r_ref_initial.copy(), initialised=False)
 
@@ -649,5 +655,6 @@ class FootStateMachine:
 
     def step(self, inputs: SupervisorInputs, dt: float = 0.005) -> SupervisorOutputs:
         """Advances one tick of dt seconds and returns its outputs."""
-        self.machine, outputs = step_machine(self.params, self.machine, inputs, dt)
+        self.machine, outputs = step_machine(self.params, self.machine, inputs, dt,
+                                             max_linear_speed=self.max_linear_speed)
         return outputs

@@ -105,19 +105,24 @@ class FootStateSupervisor(LeafSystem):
     """
 
     def __init__(self, params: SupervisorParams, r_ref_initial,
-                 initial_state: SupportState = SupportState.CS, period_sec: float = 0.005,
-                 governor: CommandGovernor | None = None):
+                 initial_state: SupportState | None = None, period_sec: float = 0.005,
+                 governor: CommandGovernor | None = None, *, max_linear_speed: float = 0.05):
         """
         Args:
             params: thresholds and speeds of the machine.
             r_ref_initial: (3,) initial CoM reference (m) in W; z is held, xy
                 are projected onto the sole-centre segment at the first tick.
-            initial_state: initial support state.
+            initial_state: initial support state (None: ``params.initial_state``).
             period_sec: update period (s).
             governor: the command governor (None: commands pass as the machine gates them).
+            max_linear_speed: m/s of a full lever (the input device's): it normalises a
+                foot's z command (Transition 9) and is the governor's walls' full speed.
         """
         super().__init__()
         self._params = params
+        self._max_linear_speed = float(max_linear_speed)
+        if initial_state is None:
+            initial_state = SupportState[params.initial_state]
         self._governor = governor
         self._period_sec = float(period_sec)
         initial_state = SupportState(initial_state)
@@ -201,7 +206,8 @@ class FootStateSupervisor(LeafSystem):
             capture_swing=_swinging_foot(step),
             com_shift_held=bool(self._momentum_at_limit_port.HasValue(context)
                                 and self._momentum_at_limit_port.Eval(context)[0] > 0.5))
-        machine, outputs = step_machine(self._params, machine, inputs, self._period_sec)
+        machine, outputs = step_machine(self._params, machine, inputs, self._period_sec,
+                                        max_linear_speed=self._max_linear_speed)
         twists, reason = outputs.gated_twists, outputs.reason
         if self._governor is not None and self._reference_kinematics_port.HasValue(context):
             governed = self._govern(context, machine.state, inputs, twists)
@@ -234,7 +240,7 @@ class FootStateSupervisor(LeafSystem):
             free_foot=free, support_feet=support,
             measured_soles={"left": inputs.left_sole, "right": inputs.right_sole},
             fz={"left": float(inputs.fz_l), "right": float(inputs.fz_r)}, zmp=inputs.zmp,
-            capture_step=inputs.capture_step, max_linear_speed=self._params.max_linear_speed,
+            capture_step=inputs.capture_step, max_linear_speed=self._max_linear_speed,
             zmp_margin=self._params.zmp_margin)
         previous = float(context.get_discrete_state(self._balance_factor_index).value()[0])
         return self._governor.apply(twists, governor_inputs, previous)

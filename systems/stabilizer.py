@@ -66,7 +66,8 @@ class Stabilizer(LeafSystem):
     is commanded ``step_reach_down`` of its measured height above its ground lower
     (``capture_step.reach_down``, followed with ``step_reach_time``), and for
     ``landing_yield_time`` s the landing leg's joint commands are moved ``landing_yield``
-    of the way toward the measured joints (``capture_step.landing_yield``): the leg
+    of the way toward the measured joints while its sole is on the ground
+    (``capture_step.landing_yield``): the leg
     bent by the impact is not sprung back, which would throw the body off both feet. Once the step's
     planned path is at rest, the soles' CoPs in double support add up to the ZMP that
     drives the measured capture point onto that path's ZMP (``dcm_feedback``, law 4's DCM
@@ -106,7 +107,7 @@ class Stabilizer(LeafSystem):
     Output ports:
       - ``desired_state`` (60): [q_cmd; v_cmd] for the plant's PD actuators.
       - ``stabilizer_state`` (13): the laws' integrators (see StabilizerState.to_vector).
-      - ``capture_step_state`` (43, ``CaptureStepState.SIZE``): the capture step (``CaptureStepState.to_vector``):
+      - ``capture_step_state`` (44, ``CaptureStepState.SIZE``): the capture step (``CaptureStepState.to_vector``):
         phase (0 idle, 1 swing, 2 landed, 3 re-anchor), side (0 left, 1 right), time in
         phase (s), swing start and landing sole origins (m), and the touchdown's records.
       - ``zmp_reference`` (2, m): the ZMP reference the ZMP control regulates to, in W:
@@ -306,8 +307,10 @@ class Stabilizer(LeafSystem):
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
             q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
+        landing_force = float(u[f"wrench_{step_state.swing_side[0]}"][5])
         yield_fraction = capture_step.landing_yield(step_state, self._gains.landing_yield,
-                                                    self._gains.landing_yield_time)
+                                                    self._gains.landing_yield_time,
+                                                    on_ground=landing_force > self._gains.contact_force)
         if yield_fraction > 0.0 and self._joint_positions_port.HasValue(context):
             leg = LEG_SLICES[step_state.swing_side]
             q_cmd[leg] = capture_step.yielded(q_cmd[leg], self._joint_positions_port.Eval(context)[leg],

@@ -955,9 +955,12 @@ def test_the_follow_up_step_waits_for_the_crossed_foot_to_carry_the_lift_load():
     (IDLE, 0, 0.01, 0.0),
 ])
 def test_the_landing_leg_yields_for_a_while_after_touchdown(phase, follow, t, expected):
-    state = CaptureStepState(phase=phase, follow=follow, t=t)
-    assert cs.landing_yield(state, 0.7, 0.06) == pytest.approx(expected, abs=1e-12)
-    assert cs.landing_yield(state, 0.0, 0.06) == 0.0
+    state = CaptureStepState(phase=phase, follow=follow, t=t + 0.2, contact_t=t)
+    assert cs.landing_yield(state, 0.7, 0.06, on_ground=True) == pytest.approx(expected, abs=1e-12)
+    assert cs.landing_yield(state, 0.0, 0.06, on_ground=True) == 0.0
+    # a swing that ended above the ground: the leg reaches down at full stiffness
+    assert cs.landing_yield(state, 0.7, 0.06, on_ground=False) == 0.0
+    assert cs.landing_yield(dataclasses.replace(state, contact_t=-1.0), 0.7, 0.06, on_ground=True) == 0.0
 
 
 def test_a_yielding_leg_is_commanded_between_its_target_and_where_it_is():
@@ -966,3 +969,20 @@ def test_a_yielding_leg_is_commanded_between_its_target_and_where_it_is():
     np.testing.assert_allclose(cs.yielded(target, measured, 0.7), target + 0.7 * (measured - target))
     # the PD's spring, kp (q_cmd - q), keeps 1 - fraction of its pull toward the target
     np.testing.assert_allclose(cs.yielded(target, measured, 0.7) - measured, 0.3 * (target - measured))
+
+
+def test_the_landing_contact_clock_starts_when_the_landed_sole_first_carries_contact_force():
+    """After the swing's end the landing sole may still be in the air (the ground was
+    lower than planned): ``contact_t`` stays -1 until it carries ``contact_force``, then
+    counts up whatever the sole carries afterwards."""
+    g = StabilizerGains()
+    landed = CaptureStepState(phase=LANDED, side=0, t=0.0, p_start=np.array([0.0, 0.095, 0.0]),
+                              p_land=np.array([0.0, 0.3, 0.0]))
+    com, v = np.array([0.0, 0.15, 0.75]), np.zeros(3)
+    in_air = inputs({"left": True, "right": True}, fz=(0.5 * g.contact_force, 560.0))
+    on_ground = inputs({"left": True, "right": True}, fz=(2.0 * g.contact_force, 500.0))
+    still = cs.update(g, landed, in_air, com, v, 0.005)
+    assert still.contact_t == -1.0 and still.t == pytest.approx(0.005)
+    touched = cs.update(g, still, on_ground, com, v, 0.005)
+    assert touched.contact_t == 0.0
+    assert cs.update(g, touched, in_air, com, v, 0.005).contact_t == pytest.approx(0.005)

@@ -32,7 +32,7 @@ MIDDLE = 0.5 * (C_L + C_R)
 LENGTH = 0.17
 LOADED = 290.0  # N, a foot carrying about half the robot
 UNLOADED = 0.0
-FULL = PARAMS.max_linear_speed  # m/s, a full lever deflection
+FULL = 0.05  # m/s, a full lever deflection (FootStateMachine's default max_linear_speed)
 STEP_FULL = PARAMS.com_shift_speed * DT  # m of r_ref per tick at a full command
 FOOT_SIDE = {"left": 5, "right": 4}  # index of the foot in TARGETS
 
@@ -77,14 +77,16 @@ def assert_feet_zero(out):
 
 # --- parameters and geometry -------------------------------------------------
 
-@pytest.mark.parametrize("field, value", [
-    ("force_threshold", 0.0), ("force_threshold", -5.0), ("force_threshold", math.inf),
-    ("zmp_margin", -0.001), ("zmp_margin", 0.07), ("com_shift_speed", 0.0),
-    ("max_linear_speed", -0.05), ("centre_tolerance", 0.0), ("command_deadband", -1e-6),
-    ("command_deadband", 0.05), ("force_threshold", math.nan), ("landing_speed", 0.0),
-    ("landing_height", -0.001)])
-def test_params_rejected_with_field_name(field, value):
-    with pytest.raises(ValueError, match=rf"SupervisorParams\.{field} must be in"):
+@pytest.mark.parametrize("field, value, allowed", [
+    ("force_threshold", 0.0, r"\(0, inf\) N"), ("force_threshold", -5.0, r"\(0, inf\) N"),
+    ("force_threshold", math.inf, r"\(0, inf\) N"), ("force_threshold", math.nan, r"\(0, inf\) N"),
+    ("zmp_margin", -0.001, r"\[0, 0.07\) m"), ("zmp_margin", 0.07, r"\[0, 0.07\) m"),
+    ("com_shift_speed", 0.0, r"\(0, inf\) m/s"), ("centre_tolerance", 0.0, r"\(0, inf\) m"),
+    ("command_deadband", -1e-6, r"\[0, 0.01\) m/s"), ("command_deadband", 0.05, r"\[0, 0.01\) m/s"),
+    ("landing_speed", 0.0, r"\(0, inf\) m/s"), ("landing_height", -0.001, r"\[0, inf\) m"),
+    ("initial_state", "LLS", "one of CS, LBS, LS, RBS, RS")])
+def test_params_rejected_with_field_name_and_what_is_allowed(field, value, allowed):
+    with pytest.raises(ValueError, match=rf"^supervisor\.{field}: .* is not allowed; must be (in )?{allowed}"):
         SupervisorParams(**{field: value})
 
 

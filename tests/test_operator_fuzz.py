@@ -12,6 +12,7 @@ from diagrams.operator_fuzz import (CAUSES, FuzzLimits, MAX_SEGMENT, MIN_SEGMENT
                                     distance_outside, find_failures, model_limits, random_timeline,
                                     rotation_matrices, run_one, scenario_yaml, sole_corners_in_world)
 from diagrams.scenario import load_scenario
+from systems.capture_step import CaptureStepState
 from systems.humanoid_model import HALF_SITTING, JOINT_NAMES, joint_vector, sole_corners
 from systems.joystick import TARGETS
 
@@ -42,7 +43,7 @@ def synthetic_log(duration: float = 2.0, *, state: str = "CS") -> dict:
             "p_waist": np.tile([0.0, 0.0, 0.7275], (n, 1)), "rpy_waist": np.zeros((n, 3)),
             "support_state": np.array([state] * n),
             "q_joints": np.tile(joint_vector(HALF_SITTING), (n, 1)),
-            "capture_step_state": np.zeros((n, 43))}
+            "capture_step_state": np.zeros((n, CaptureStepState.SIZE))}
 
 
 def after(log: dict, t: float) -> np.ndarray:

@@ -55,7 +55,8 @@ def test_negative_duration_names_the_field():
      "operator[0].target"),
     ("pd_gains: {legs: {kp: -1.0, kd: 1.0}}", "pd_gains"),
     ("base: nonexistent", "shipped"),
-    ("supervisor: {landing_speed: 0.0}", "supervisor.landing_speed: 0.0 is not allowed; must be a positive speed"),
+    ("supervisor: {landing_speed: 0.0}", r"supervisor.landing_speed: 0.0 is not allowed; must be in (0, inf) m/s"),
+    ("supervisor: {initial_state: LLS}", "supervisor.initial_state: 'LLS' is not allowed; must be one of CS, LBS, LS, RBS, RS"),
     ("supervisor: {landing_height: -0.01}", "supervisor.landing_height"),
     ("supervisor: {foot_clearance: -0.01}", "supervisor.foot_clearance"),
     ("method: hrpsys", "method: 'hrpsys' is not allowed; must be one of full, paper"),
@@ -90,3 +91,20 @@ def test_the_paper_method_switches_off_everything_beyond_the_paper(tmp_path):
     assert effective_scenario(paper_method(full)).stabilizer.step is False
     standing = load_scenario("standing")
     assert effective_scenario(standing) is standing
+
+
+
+def test_every_field_of_every_section_can_be_set_from_yaml(tmp_path):
+    """A scenario file that sets every field of every section (to its default) is read
+    back field by field as written."""
+    import dataclasses
+    from pydrake.common.yaml import yaml_dump
+    from diagrams.scenario import Scenario
+    defaults = Scenario()
+    sections = {s.name: dataclasses.asdict(getattr(defaults, s.name)) for s in dataclasses.fields(Scenario)
+                if dataclasses.is_dataclass(getattr(defaults, s.name))}
+    assert {"stance", "supervisor", "governor", "stabilizer", "rmc"} <= set(sections)
+    loaded = load_scenario(write(tmp_path, yaml_dump({"base": "standing", **sections})))
+    wrong = [f"{section}.{name}" for section, values in sections.items() for name, value in values.items()
+             if getattr(getattr(loaded, section), name) != value]
+    assert not wrong
