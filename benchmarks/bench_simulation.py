@@ -20,12 +20,10 @@ from diagrams.scenario import load_scenario, shipped_scenarios
 def plant_alone_rate(scenario, duration):
     """Real-time factor of the scenario's plant with constant PD targets and nothing else."""
     from diagrams import humanoid_diagram as hd
-    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.multibody.plant import AddMultibodyPlant
     from systems.humanoid_model import add_humanoid
     builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(
-        time_step=scenario.plant_time_step, discrete_contact_approximation=scenario.contact_approximation),
-        builder)
+    plant, _ = AddMultibodyPlant(scenario.plant, builder)
     instance = add_humanoid(plant)
     hd._add_ground(plant, scenario.ground_tilt_deg)
     hd._set_pd_gains(plant, scenario)

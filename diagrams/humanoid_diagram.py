@@ -15,8 +15,7 @@ import numpy as np
 from pydrake.geometry import Box, ProximityProperties, SceneGraph
 from pydrake.geometry import AddContactMaterial
 from pydrake.math import RigidTransform, RotationMatrix, RollPitchYaw
-from pydrake.multibody.plant import (AddMultibodyPlant, CoulombFriction, MultibodyPlant,
-                                     MultibodyPlantConfig)
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
@@ -141,9 +140,7 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
     """
     scenario = effective_scenario(scenario)
     builder = DiagramBuilder()
-    config = MultibodyPlantConfig(time_step=scenario.plant_time_step,
-                                  discrete_contact_approximation=scenario.contact_approximation)
-    plant, scene_graph = AddMultibodyPlant(config, builder)
+    plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
     plant.set_name("plant")
     instance = add_humanoid(plant)
     _add_ground(plant, scenario.ground_tilt_deg)

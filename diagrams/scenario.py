@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from pydrake.common.yaml import yaml_load, yaml_load_typed
+from pydrake.multibody.plant import MultibodyPlantConfig
 
 from systems.command_governor import GovernorLimits
 from systems.foot_state_machine import SupervisorParams
@@ -25,6 +26,7 @@ from systems.stabilizer_laws import StabilizerGains
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 CONTACT_APPROXIMATIONS = ("lagged", "sap", "similar")
+CONTACT_MODELS = ("point", "hydroelastic", "hydroelastic_with_fallback")
 MOMENTUM_COMPONENTS = ("Px", "Py", "Pz", "Lx", "Ly", "Lz")
 _UNION_TYPES = (typing.Union, types.UnionType)  # Optional[x] and x | None
 
@@ -123,13 +125,14 @@ class Scenario:
 
     ``method``: ``full`` (every system as configured) or ``paper`` (the paper's method
     alone: :func:`paper_method` switches off everything beyond it when the diagram is
-    built, whatever the other fields say)."""
+    built, whatever the other fields say). ``plant``: Drake's ``MultibodyPlantConfig``
+    (``time_step`` s, ``discrete_contact_approximation``, ``contact_model``, ...)."""
     base: str = ""
     description: str = ""
     method: str = "full"
     duration: float = 10.0
-    plant_time_step: float = 0.005
-    contact_approximation: str = "lagged"
+    plant: MultibodyPlantConfig = field(default_factory=lambda: MultibodyPlantConfig(
+        time_step=0.005, discrete_contact_approximation="lagged"))
     stance: Stance = field(default_factory=Stance)
     pd_gains: dict[str, PdGains] = field(default_factory=_default_gains)
     disturbances: list[Disturbance] = field(default_factory=list)
@@ -192,10 +195,20 @@ def load_scenario(name_or_path: str, *, _seen: tuple[Path, ...] = ()) -> Scenari
     return scenario
 
 
+def _config_fields(tp) -> dict | None:
+    """Field name -> type of a dataclass or of a Drake config struct (``__fields__``), else None."""
+    if dataclasses.is_dataclass(tp):
+        return typing.get_type_hints(tp)
+    if isinstance(tp, type) and isinstance(getattr(tp, "__fields__", None), tuple):
+        return {f.name: f.type for f in tp.__fields__}
+    return None
+
+
 def _type_name(tp) -> str:
     origin = typing.get_origin(tp)
-    if dataclasses.is_dataclass(tp):
-        return f"a map with fields {', '.join(f.name for f in dataclasses.fields(tp) if f.name != 'base')}"
+    fields = _config_fields(tp)
+    if fields is not None:
+        return f"a map with fields {', '.join(name for name in fields if name != 'base')}"
     if origin is list:
         return f"a list of {_type_name(typing.get_args(tp)[0])}"
     if origin is dict:
@@ -214,11 +227,11 @@ def check_fields(value, tp, path: str) -> None:
         if value is None:
             return
         return check_fields(value, args[0], path)
-    if dataclasses.is_dataclass(tp):
+    hints = _config_fields(tp)
+    if hints is not None:
         if not isinstance(value, dict):
             raise ScenarioError(f"{name}: expected {_type_name(tp)}, got {value!r}")
-        hints = typing.get_type_hints(tp)
-        known = [f.name for f in dataclasses.fields(tp)]
+        known = list(hints)
         for key in value:
             if key not in known:
                 raise ScenarioError(f"{name}: unknown field {key!r}; allowed: {', '.join(known)}")
@@ -295,9 +308,14 @@ def validate_scenario(s: Scenario) -> None:
     """Range checks that types alone do not catch."""
     _require(s.method in METHODS, "method", f"one of {', '.join(METHODS)}", s.method)
     _require(s.duration > 0 and math.isfinite(s.duration), "duration", "a positive number of seconds", s.duration)
-    _require(0 < s.plant_time_step <= 0.005, "plant_time_step", "in (0, 0.005] s", s.plant_time_step)
-    _require(s.contact_approximation in CONTACT_APPROXIMATIONS, "contact_approximation",
-             f"one of {', '.join(CONTACT_APPROXIMATIONS)}", s.contact_approximation)
+    pc = s.plant
+    _require(0 < pc.time_step <= 0.005, "plant.time_step", "in (0, 0.005] s (a discrete plant)", pc.time_step)
+    _require(pc.discrete_contact_approximation in CONTACT_APPROXIMATIONS, "plant.discrete_contact_approximation",
+             f"one of {', '.join(CONTACT_APPROXIMATIONS)}", pc.discrete_contact_approximation)
+    _require(pc.contact_model in CONTACT_MODELS, "plant.contact_model", f"one of {', '.join(CONTACT_MODELS)}",
+             pc.contact_model)
+    for name in ("penetration_allowance", "stiction_tolerance"):
+        _require(getattr(pc, name) > 0, f"plant.{name}", "a positive number", getattr(pc, name))
     st = s.stance
     for side in ("left_foot", "right_foot"):
         v = getattr(st, side)

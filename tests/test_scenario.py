@@ -17,7 +17,7 @@ def write(tmp_path, text):
 def test_standing_is_shipped_with_the_defaults():
     assert "standing" in shipped_scenarios()
     s = load_scenario("standing")
-    assert s.duration == 10.0 and s.plant_time_step == 0.005 and s.operator == []
+    assert s.duration == 10.0 and s.plant.time_step == 0.005 and s.operator == []
     assert s.rmc.k == 10.0 and s.rmc.selection == ["Px", "Py", "Pz", "Lz"]
 
 
@@ -48,7 +48,11 @@ def test_negative_duration_names_the_field():
     ("duration: fast", "duration: expected a number"),
     ("disturbances: [{start: 0.0, end: 1.0, body: waist}]", "disturbances[0]: missing field 'force'"),
     ("disturbances: [{start: 1.0, end: 0.5, body: waist, force: [1, 0, 0]}]", "disturbances[0].start/end"),
-    ("contact_approximation: tamsi", "contact_approximation: 'tamsi' is not allowed; must be one of lagged"),
+    ("plant: {discrete_contact_approximation: tamsi}",
+     "plant.discrete_contact_approximation: 'tamsi' is not allowed; must be one of lagged"),
+    ("plant: {time_step: 0.01}", "plant.time_step: 0.01 is not allowed; must be in (0, 0.005] s"),
+    ("plant: {time_stp: 0.001}", "plant: unknown field 'time_stp'; allowed: time_step"),
+    ("plant: {contact_model: soft}", "plant.contact_model: 'soft' is not allowed; must be one of point"),
     ("rmc: {selection: [Px, Qz]}", "rmc.selection"),
     ("stance: {joints: {l_knee: 0.3}}", "stance.joints.l_knee"),
     ("operator: [{start: 0.0, end: 1.0, target: rigth_foot, mode: translate, lever: [0, 0, 1]}]",
@@ -99,11 +103,14 @@ def test_every_field_of_every_section_can_be_set_from_yaml(tmp_path):
     back field by field as written."""
     import dataclasses
     from pydrake.common.yaml import yaml_dump
-    from diagrams.scenario import Scenario
+    from diagrams.scenario import Scenario, _config_fields
     defaults = Scenario()
-    sections = {s.name: dataclasses.asdict(getattr(defaults, s.name)) for s in dataclasses.fields(Scenario)
-                if dataclasses.is_dataclass(getattr(defaults, s.name))}
-    assert {"stance", "supervisor", "governor", "stabilizer", "rmc"} <= set(sections)
+    sections = {}
+    for section in dataclasses.fields(Scenario):
+        fields = _config_fields(type(getattr(defaults, section.name)))
+        if fields is not None:
+            sections[section.name] = {name: getattr(getattr(defaults, section.name), name) for name in fields}
+    assert {"plant", "stance", "supervisor", "governor", "stabilizer", "rmc"} <= set(sections)
     loaded = load_scenario(write(tmp_path, yaml_dump({"base": "standing", **sections})))
     wrong = [f"{section}.{name}" for section, values in sections.items() for name, value in values.items()
              if getattr(getattr(loaded, section), name) != value]

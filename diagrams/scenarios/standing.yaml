@@ -2,5 +2,4 @@
 description: >
   Half-sitting, both soles flat, CoM above the centre of the feet; no operator input.
 duration: 10.0
-plant_time_step: 0.005
-contact_approximation: lagged
+plant: {time_step: 0.005, discrete_contact_approximation: lagged}
