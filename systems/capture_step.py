@@ -825,20 +825,21 @@ def smooth_reach(previous: float, target: float, dt: float, time_constant: float
     return previous + (target - previous) * min(dt / time_constant, 1.0)
 
 
-def landing_yield(state: CaptureStepState, fraction: float, duration: float, on_ground: bool) -> float:
+def landing_yield(state: CaptureStepState, fraction: float, duration: float) -> float:
     """How far (a fraction in [0, 1)) the landing leg's joint commands are moved from their
     IK targets toward the measured joints this tick (rule 4, the impact): ``fraction``
     for ``duration`` s after the landing sole's first contact (``state.contact_t``), then
-    linearly back to 0 over as long again, while the sole is ``on_ground`` (carries
-    ``contact_force``); 0 before that contact, in a follow-up swing, with ``fraction`` 0
-    and while the sole is in the air (a swing that ends above the ground keeps reaching
-    down at full stiffness).
+    linearly back to 0 over as long again; 0 before that contact (a swing that ends above
+    the ground keeps reaching down at full stiffness), after a crossover and its follow-up
+    step (the crossed leg must take the body back from over the stance foot at once:
+    yielded, the follow-up step comes late or not at all, and the crossover's flight is no
+    shorter) and with ``fraction`` 0.
 
     The plant's PD then pulls the leg with ``1 - fraction`` of its stiffness toward where
     it already is, and with its full damping: the touchdown's impulse (2-4 kN for 10-20 ms
     after a push above the ankle's limit) bends the stiff leg by up to 0.1 rad, and without
     the yield its PD springs back, throwing the body up until neither sole carries it."""
-    if fraction <= 0.0 or not on_ground or state.phase != LANDED or state.follow != 0 or state.contact_t < 0.0:
+    if fraction <= 0.0 or state.phase != LANDED or state.crossover or state.follow or state.contact_t < 0.0:
         return 0.0
     if state.contact_t <= duration:
         return fraction

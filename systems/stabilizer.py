@@ -66,7 +66,7 @@ class Stabilizer(LeafSystem):
     is commanded ``step_reach_down`` of its measured height above its ground lower
     (``capture_step.reach_down``, followed with ``step_reach_time``), and for
     ``landing_yield_time`` s the landing leg's joint commands are moved ``landing_yield``
-    of the way toward the measured joints while its sole is on the ground
+    of the way toward the measured joints from its sole's first contact
     (``capture_step.landing_yield``): the leg
     bent by the impact is not sprung back, which would throw the body off both feet. Once the step's
     planned path is at rest, the soles' CoPs in double support add up to the ZMP that
@@ -307,10 +307,8 @@ class Stabilizer(LeafSystem):
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
             q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
-        landing_force = float(u[f"wrench_{step_state.swing_side[0]}"][5])
         yield_fraction = capture_step.landing_yield(step_state, self._gains.landing_yield,
-                                                    self._gains.landing_yield_time,
-                                                    on_ground=landing_force > self._gains.contact_force)
+                                                    self._gains.landing_yield_time)
         if yield_fraction > 0.0 and self._joint_positions_port.HasValue(context):
             leg = LEG_SLICES[step_state.swing_side]
             q_cmd[leg] = capture_step.yielded(q_cmd[leg], self._joint_positions_port.Eval(context)[leg],

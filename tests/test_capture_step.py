@@ -945,22 +945,24 @@ def test_the_follow_up_step_waits_for_the_crossed_foot_to_carry_the_lift_load():
     assert cs.update(g, _crossed(), crossed_loaded, com, v, 0.005).follow == 1
 
 
-@pytest.mark.parametrize("phase, follow, t, expected", [
+@pytest.mark.parametrize("phase, crossover, t, expected", [
     (SWING, 0, 0.10, 0.0),      # in the air: no yield
     (LANDED, 0, 0.0, 0.7),      # at touchdown: the full fraction ...
     (LANDED, 0, 0.06, 0.7),     # ... for landing_yield_time
     (LANDED, 0, 0.09, 0.35),    # then linearly back ...
     (LANDED, 0, 0.12, 0.0),     # ... to none over as long again
-    (LANDED, 1, 0.01, 0.0),     # not while a follow-up step swings
+    (LANDED, 1, 0.01, 0.0),     # not after a crossover
     (IDLE, 0, 0.01, 0.0),
 ])
-def test_the_landing_leg_yields_for_a_while_after_touchdown(phase, follow, t, expected):
-    state = CaptureStepState(phase=phase, follow=follow, t=t + 0.2, contact_t=t)
-    assert cs.landing_yield(state, 0.7, 0.06, on_ground=True) == pytest.approx(expected, abs=1e-12)
-    assert cs.landing_yield(state, 0.0, 0.06, on_ground=True) == 0.0
+def test_the_landing_leg_yields_for_a_while_after_touchdown(phase, crossover, t, expected):
+    state = CaptureStepState(phase=phase, crossover=crossover, t=t + 0.2, contact_t=t)
+    assert cs.landing_yield(state, 0.7, 0.06) == pytest.approx(expected, abs=1e-12)
+    assert cs.landing_yield(state, 0.0, 0.06) == 0.0
     # a swing that ended above the ground: the leg reaches down at full stiffness
-    assert cs.landing_yield(state, 0.7, 0.06, on_ground=False) == 0.0
-    assert cs.landing_yield(dataclasses.replace(state, contact_t=-1.0), 0.7, 0.06, on_ground=True) == 0.0
+    assert cs.landing_yield(dataclasses.replace(state, contact_t=-1.0), 0.7, 0.06) == 0.0
+    # a crossover's follow-up step, swinging or landed
+    for follow in (1, 2):
+        assert cs.landing_yield(dataclasses.replace(state, crossover=0, follow=follow), 0.7, 0.06) == 0.0
 
 
 def test_a_yielding_leg_is_commanded_between_its_target_and_where_it_is():
