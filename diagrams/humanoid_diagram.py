@@ -33,7 +33,7 @@ from systems.meshcat_joystick import MeshcatJoystickSource
 from systems.rmc_motion_generator import RmcMotionGenerator
 from systems.stabilizer import Stabilizer
 from systems.foot_sensors import FootSensors
-from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, NUM_JOINTS, add_humanoid, sole_corners
+from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, MODEL_MASS, NUM_JOINTS, add_humanoid, sole_corners
 from systems.stance import com_target, sole_pose, solve_stance
 from systems.zmp import sole_polygon_in_world
 
@@ -42,7 +42,7 @@ GROUND_STIFFNESS = 1.0e6  # N/m, point-contact stiffness of the ground (the sole
 #: Soles start this far (m) into the ground: the static deflection of the eight
 #: sole contacts (series stiffness k/2 each) under the robot's weight, so that the
 #: first sample already carries the weight and the ZMP is defined from t = 0.
-INITIAL_SOLE_PENETRATION = 58.0 * 9.81 / (8 * GROUND_STIFFNESS / 2)
+INITIAL_SOLE_PENETRATION = MODEL_MASS * 9.81 / (8 * GROUND_STIFFNESS / 2)
 
 
 @dataclass

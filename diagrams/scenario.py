@@ -20,7 +20,7 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 
 from systems.command_governor import GovernorLimits
 from systems.foot_state_machine import SupervisorParams
-from systems.humanoid_model import HALF_SITTING, JOINT_GROUPS, JOINT_NAMES
+from systems.humanoid_model import HALF_SITTING, JOINT_GROUPS, JOINT_NAMES, ROBOT
 from systems.joystick import OperatorEntry, TimelineError, validate_timeline
 from systems.stabilizer_laws import StabilizerGains
 
@@ -321,7 +321,8 @@ def validate_scenario(s: Scenario) -> None:
         v = getattr(st, side)
         _require(len(v) == 3 and _finite(v), f"stance.{side}", "[x (m), y (m), yaw (rad)]", v)
     _require(st.com_over in ("center", "left", "right"), "stance.com_over", "one of center, left, right", st.com_over)
-    _require(0.5 < st.waist_height < 0.78, "stance.waist_height", "in (0.5, 0.78) m", st.waist_height)
+    lo, hi = ROBOT.waist_height_range
+    _require(lo < st.waist_height < hi, "stance.waist_height", f"in ({lo:g}, {hi:g}) m", st.waist_height)
     for side in ("left_foot_lift", "right_foot_lift"):
         _require(0.0 <= getattr(st, side) <= 0.2, f"stance.{side}", "in [0, 0.2] m", getattr(st, side))
     for joint in st.joints:

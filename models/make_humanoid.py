@@ -17,17 +17,21 @@ Joint axes at zero angle: yaw about z, roll about x, pitch about y
 """
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-HIP_Y = 0.095          # m, lateral hip offset: leaves a 3 cm gap between soles
-HIP_Z = -0.07          # m, hip point below the waist origin
-THIGH = 0.30           # m
-SHANK = 0.30           # m
-ANKLE_HEIGHT = 0.105   # m, ankle axis above the sole surface
-SOLE_X = (-0.11, 0.135)        # m, about the ankle (paper's support polygon)
-SOLE_Y_LEFT = (-0.08, 0.06)    # m, about the left ankle; mirrored for the right
-SOLE_Y = {"left": SOLE_Y_LEFT, "right": (-SOLE_Y_LEFT[1], -SOLE_Y_LEFT[0])}
+if __package__ in (None, ""):      # run as a script: python models/make_humanoid.py
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from models.robot_description import HUMANOID  # noqa: E402  the numbers the controllers know
+
+HIP_Y = HUMANOID.leg.hip_y                  # m, lateral hip offset: leaves a 3 cm gap between soles
+HIP_Z = HUMANOID.leg.hip_z                  # m, hip point below the waist origin
+THIGH = HUMANOID.leg.thigh                  # m
+SHANK = HUMANOID.leg.shank                  # m
+ANKLE_HEIGHT = HUMANOID.leg.ankle_height    # m, ankle axis above the sole surface
+SOLE_X = HUMANOID.sole_x                    # m, about the ankle (paper's support polygon)
+SOLE_Y = HUMANOID.sole_y                    # m, about each ankle
 CONTACT_SPHERE_RADIUS = 0.004  # m
 CHEST_Z = 0.10         # m, chest joints above the waist origin
 SHOULDER = (0.0, 0.21, 0.32)   # m, shoulder point in the chest frame (left)

@@ -180,6 +180,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from models.robot_description import HUMANOID
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
 from systems.leg_ik import leg_ik, rot_z
 from systems.rmc import GRAVITY
@@ -922,13 +923,13 @@ def crouch_for_reach(p_WS: dict, R_WS: dict, waist_height: float, *, reach: floa
     leg reaches its sole with the waist above the *other* sole's centre, its hip-to-ankle
     distance at most ``reach`` of thigh plus shank: after a long step the operator may
     move the CoM onto either foot and lift the other (at most ``max_crouch``)."""
-    from models.make_humanoid import ANKLE_HEIGHT, HIP_Y, HIP_Z, SHANK, THIGH
-    longest = reach * (THIGH + SHANK)
-    h = waist_height + HIP_Z - ANKLE_HEIGHT
+    leg = HUMANOID.leg
+    longest = reach * (leg.thigh + leg.shank)
+    h = waist_height + leg.hip_z - leg.ankle_height
     need = 0.0
     for side, other in (("left", "right"), ("right", "left")):
         sign = 1.0 if side == "left" else -1.0
-        hip = sole_centre(other, p_WS[other], R_WS[other]) + R_WS[other][:2, :2] @ np.array([0.0, sign * HIP_Y])
+        hip = sole_centre(other, p_WS[other], R_WS[other]) + R_WS[other][:2, :2] @ np.array([0.0, sign * leg.hip_y])
         d = float(np.hypot(*(np.asarray(p_WS[side][:2]) - hip)))
         if d >= longest:
             return max_crouch

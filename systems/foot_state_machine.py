@@ -73,7 +73,7 @@ import math
 
 import numpy as np
 
-from models.make_humanoid import SOLE_X, SOLE_Y
+from models.robot_description import HUMANOID
 from systems.joystick import TARGETS  # target points in the order of the stacked twist vector
 from systems.zmp import sole_polygon_in_world
 from systems.scalar import clamp
@@ -85,9 +85,9 @@ NUM_TWISTS = TWIST_SIZE * len(TARGETS)
 VZ = 5
 """Index of the linear z velocity inside one twist [wx, wy, wz, vx, vy, vz]."""
 
-SOLE_X_RANGE = SOLE_X
+SOLE_X_RANGE = HUMANOID.sole_x
 """Sole polygon x range about the ankle in the sole frame (m), both feet (the model's)."""
-SOLE_Y_RANGE = SOLE_Y
+SOLE_Y_RANGE = HUMANOID.sole_y
 """Sole polygon y range about the ankle in the sole frame (m), per foot (the model's)."""
 
 

@@ -9,7 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.make_humanoid import ANKLE_HEIGHT, HIP_Y, HIP_Z, SHANK, THIGH
+from models.robot_description import HUMANOID
+
+_LEG = HUMANOID.leg
+ANKLE_HEIGHT, HIP_Y, HIP_Z, SHANK, THIGH = _LEG.ankle_height, _LEG.hip_y, _LEG.hip_z, _LEG.shank, _LEG.thigh
 
 
 def rot_x(a: float) -> np.ndarray:

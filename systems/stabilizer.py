@@ -9,7 +9,7 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
-from models.make_humanoid import SHANK, THIGH
+from models.robot_description import HUMANOID
 from systems import capture_step
 from systems.capture_step import REANCHOR_SIZE, CaptureStepState
 from systems.humanoid_model import (ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, joint_position_limits,
@@ -253,7 +253,7 @@ class Stabilizer(LeafSystem):
             p_target = capture_step.swing_position(step_state, duration, apex)
             p_hip = hip_point(swing, u["p_waist"], R_meas)
             to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
-            p_ankle = capture_step.within_reach(p_hip, p_target + to_ankle, g.step_reach * (THIGH + SHANK))
+            p_ankle = capture_step.within_reach(p_hip, p_target + to_ankle, g.step_reach * (HUMANOID.leg.thigh + HUMANOID.leg.shank))
             if step_state.crossover:
                 p_ankle = capture_step.within_hip_roll(p_hip, R_meas, p_ankle, self._hip_roll_range[swing])
             p_target = p_ankle - to_ankle
@@ -418,7 +418,7 @@ class Stabilizer(LeafSystem):
                                                g.follow_step_height, soft=g.follow_soft_landing)
         to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
         p_ankle = capture_step.within_reach(hip_point(side, u["p_waist"], R_meas), p_target + to_ankle,
-                                            g.step_reach * (THIGH + SHANK))
+                                            g.step_reach * (HUMANOID.leg.thigh + HUMANOID.leg.shank))
         return capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas, p_ankle - to_ankle, R_target)
 
     def _reach_down(self, step_state: CaptureStepState, u: dict, correction, soles: dict, skip=None) -> dict:
