@@ -1,10 +1,10 @@
-"""The notebooks run top to bottom (kernel ``python3``) and print the paper's criteria.
+"""The notebooks run top to bottom (kernel ``python3``) and print the paper's criteria,
+which the tests read back and check against the paper's numbers.
 
 Logs are made here through the library, in a tmp dir that is also the notebooks'
-working dir. Experiment 2 is 32 simulated seconds: it runs in full only if the
-measured speed of Experiment 1 says it takes under 20 s of wall time; otherwise the
-notebook gets a synthetic log (``test_plotting.synthetic_log``) saved with save_log.
+working dir.
 """
+import re
 import time
 from pathlib import Path
 
@@ -18,7 +18,6 @@ from diagrams.humanoid_diagram import MakeHumanoidDiagram, save_log, simulate  #
 from diagrams.scenario import load_scenario  # noqa: E402
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
-EXP2_MAX_WALL = 20.0
 
 
 def run_scenario(name: str, path: Path, duration: float | None = None) -> float:
@@ -33,15 +32,16 @@ def run_scenario(name: str, path: Path, duration: float | None = None) -> float:
 @pytest.fixture(scope="module")
 def logs(tmp_path_factory):
     d = tmp_path_factory.mktemp("logs")
-    wall1 = run_scenario("experiment1", d / "e1.npz")
-    exp1_duration = load_scenario("experiment1").duration
-    exp2_duration = load_scenario("experiment2").duration
-    if wall1 * exp2_duration / exp1_duration < EXP2_MAX_WALL:
-        run_scenario("experiment2", d / "e2.npz")
-    else:
-        from test_plotting import synthetic_log
-        save_log(synthetic_log(), str(d / "e2.npz"))
+    run_scenario("experiment1", d / "e1.npz")
+    run_scenario("experiment2", d / "e2.npz")
     return d
+
+
+def number(pattern: str, text: str) -> float:
+    """The number the notebook printed where ``pattern``'s group is (fails if absent)."""
+    m = re.search(pattern, text)
+    assert m, f"{pattern!r} not in the notebook's output:\n{text}"
+    return float(m.group(1))
 
 
 def execute(name: str, workdir: Path, monkeypatch, log_path: Path | None = None, **env):
@@ -81,21 +81,28 @@ def test_notebook_is_committed_without_outputs(name):
 
 @pytest.mark.slow
 def test_experiment1_notebook(logs, tmp_path, monkeypatch):
+    """Experiment 1's numbers as the notebook prints them: the right foot travels at
+    least 10 cm each way along x in LS, the ZMP stays within 15 mm of its start."""
     out = execute("experiment1", tmp_path, monkeypatch, logs / "e1.npz")
     assert f"loaded {logs / 'e1.npz'}" in out
-    for needle in ("foot motion starts at t =", "foot x travel:", "max ZMP deviation:",
-                   "within the ±15 mm band:"):
-        assert needle in out, out
+    lo = number(r"foot x travel: [\d.]+ cm \(([+-][\d.]+) \.\.", out)
+    hi = number(r"foot x travel: [\d.]+ cm \([+-][\d.]+ \.\. ([+-][\d.]+) cm", out)
+    assert lo <= -10.0 and hi >= 10.0, (lo, hi)
+    assert number(r"max ZMP deviation: ([\d.]+) mm", out) < 15.0
+    assert "within the ±15 mm band: yes" in out
 
 
 @pytest.mark.slow
 def test_experiment2_notebook(logs, tmp_path, monkeypatch):
+    """Experiment 2's numbers as the notebook prints them: LBS->LS at 16 +- 1.5 s, a lift
+    of at least 3 cm with the ZMP inside the left sole, touchdown and back to CS."""
     out = execute("experiment2", tmp_path, monkeypatch, logs / "e2.npz")
     assert f"loaded {logs / 'e2.npz'}" in out
-    assert "LBS->LS at t =" in out or "LBS->LS: not in this log" in out, out
-    for needle in ("max right-foot lift:", "ZMP inside the left sole's polygon after LBS->LS:",
-                   "support state changes:"):
-        assert needle in out, out
+    assert number(r"LBS->LS at t = ([\d.]+) s", out) == pytest.approx(16.0, abs=1.5)
+    assert number(r"max right-foot lift: ([\d.]+) mm", out) >= 30.0
+    assert "ZMP inside the left sole's polygon after LBS->LS: yes" in out
+    changes = out[out.index("support state changes:"):].splitlines()[0]
+    assert re.search(r"LS->LBS at [\d.]+ s", changes) and changes.rstrip().split(", ")[-1].startswith("LBS->CS"), changes
 
 
 @pytest.mark.slow
