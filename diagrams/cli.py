@@ -150,7 +150,7 @@ def _push(args, scenario) -> int:
             back = f"back within 10 mm after {rec:.2f} s" if math.isfinite(rec) else "not back within 10 mm"
             line = f"stood; ZMP error up to {1e3 * np.nanmax(err):.0f} mm, {back}"
             step = result.log.get("capture_step_state")
-            landed = [] if step is None else np.flatnonzero(step[:, 0] == LANDED)
+            landed = [] if step is None else np.flatnonzero(step[:, CaptureStepState.column("phase")] == LANDED)
             if len(landed):
                 last = CaptureStepState.from_vector(step[landed[-1]])
                 moved = np.hypot(*(last.p_land[:2] - last.p_start[:2]))

@@ -70,6 +70,7 @@ from typing import Callable, Iterable
 
 import numpy as np
 
+from systems.capture_step import CaptureStepState
 from systems.humanoid_model import JOINT_NAMES, sole_center, sole_corners
 from systems.joystick import MODES, TARGETS
 from systems.zmp import convex_hull
@@ -575,7 +576,7 @@ def find_failures(log: dict, *, limits: FuzzLimits, fell: bool = False, fall_rea
 
     # loaded_foot_lifted
     states = np.asarray(log["support_state"]).astype(str)
-    stepping = (np.asarray(log["capture_step_state"])[:, 0] != 0) if "capture_step_state" in log \
+    stepping = (np.asarray(log["capture_step_state"])[:, CaptureStepState.column("phase")] != 0) if "capture_step_state" in log \
         else np.zeros(len(t), bool)
     pose = {"left": ("p_l_sole", "rpy_l_sole"), "right": ("p_r_sole", "rpy_r_sole")}
     corners = {side: sole_corners_in_world(side, log[p], log[r]) for side, (p, r) in pose.items()}

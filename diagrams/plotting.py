@@ -286,10 +286,10 @@ def capture_step_figure(log: dict, title: str = ""):
     from systems.zmp import sole_polygon_in_world
 
     step = log.get("capture_step_state")
-    if step is None or not np.any(step[:, 0] == SWING):
+    if step is None or not np.any(step[:, CaptureStepState.column("phase")] == SWING):
         raise ValueError("capture_step_figure: the log has no capture step (capture_step_state never swings)")
     t = np.asarray(log["t"], float)
-    phase = step[:, 0]
+    phase = step[:, CaptureStepState.column("phase")]
     first = int(np.flatnonzero(phase == SWING)[0])
     start = max(first - int(0.2 / max(t[1] - t[0], 1e-9)), 0)
     swing_side = CaptureStepState.from_vector(step[first]).swing_side

@@ -176,7 +176,7 @@ stabilizer therefore commands the sole through the *measured* waist pose (see
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -226,28 +226,36 @@ class CaptureStepState:
     settle_fraction: float = 0.5  # where on the line between the sole centres the CoM settles (:func:`settle_point`)
     contact_t: float = -1.0  # s since the landing sole first carried contact_force after the swing (-1: not yet)
 
-    SIZE = 44
-
     def to_vector(self) -> np.ndarray:
-        return np.concatenate(((self.phase, self.side, self.t), self.p_start, self.p_land,
-                               self.p_waist_land, self.tilt_land, self.com_rest, self.waist_offset,
-                               self.p_stance, self.yaw_land, (self.reanchor_ticks, self.crouch, self.double, self.crossover), self.ground,
-                               (self.settle_time, self.follow, self.follow_t), self.follow_start, self.follow_land,
-                               (self.follow_back,), self.reach, (self.settle_fraction, self.contact_t)))
+        """The fields, flat, in their declaration order (:meth:`columns` names them)."""
+        return np.concatenate([np.atleast_1d(getattr(self, name)) for name, _, _ in _LAYOUT]).astype(float)
 
     @staticmethod
-    def from_vector(x: np.ndarray) -> "CaptureStepState":  # noqa: D102
-        return CaptureStepState(phase=int(round(x[0])), side=int(round(x[1])), t=float(x[2]),
-                                p_start=np.array(x[3:6], float), p_land=np.array(x[6:9], float),
-                                p_waist_land=np.array(x[9:12], float), tilt_land=np.array(x[12:15], float),
-                                com_rest=np.array(x[15:17], float), waist_offset=np.array(x[17:19], float),
-                                p_stance=np.array(x[19:22], float), yaw_land=np.array(x[22:24], float),
-                                reanchor_ticks=int(round(x[24])), crouch=float(x[25]), double=int(round(x[26])),
-                                crossover=int(round(x[27])), ground=np.array(x[28:30], float),
-                                settle_time=float(x[30]), follow=int(round(x[31])), follow_t=float(x[32]),
-                                follow_start=np.array(x[33:36], float), follow_land=np.array(x[36:39], float),
-                                follow_back=float(x[39]), reach=np.array(x[40:42], float),
-                                settle_fraction=float(x[42]), contact_t=float(x[43]))
+    def from_vector(x: np.ndarray) -> "CaptureStepState":
+        """The state :meth:`to_vector` wrote (int fields rounded)."""
+        values = {}
+        for name, cols, kind in _LAYOUT:
+            if kind is int:
+                values[name] = int(round(x[cols.start]))
+            elif kind is float:
+                values[name] = float(x[cols.start])
+            else:
+                values[name] = np.array(x[cols], float)
+        return CaptureStepState(**values)
+
+    @staticmethod
+    def columns() -> dict:
+        """Field name -> its columns (a slice) in :meth:`to_vector` and in the log's
+        ``capture_step_state``."""
+        return {name: cols for name, cols, _ in _LAYOUT}
+
+    @staticmethod
+    def column(name: str) -> int:
+        """The column of a one-column field (``phase``, ``follow``, ``contact_t``, ...)."""
+        cols = CaptureStepState.columns()[name]
+        if cols.stop - cols.start != 1:
+            raise ValueError(f"{name} spans columns {cols.start}-{cols.stop - 1}; use columns()[{name!r}]")
+        return cols.start
 
     @property
     def swing_side(self) -> str:
@@ -256,6 +264,22 @@ class CaptureStepState:
     @property
     def stance_side(self) -> str:
         return other_side(self.swing_side)
+
+
+def _layout(cls) -> tuple:
+    """(name, columns, int | float | np.ndarray) of each field, in declaration order."""
+    out, start, default = [], 0, cls()
+    for f in fields(cls):
+        value = getattr(default, f.name)
+        kind = np.ndarray if isinstance(value, np.ndarray) else (int if f.type in (int, "int") else float)
+        width = value.size if kind is np.ndarray else 1
+        out.append((f.name, slice(start, start + width), kind))
+        start += width
+    return tuple(out)
+
+
+_LAYOUT = _layout(CaptureStepState)
+CaptureStepState.SIZE = _LAYOUT[-1][1].stop
 
 
 def other_side(side: str) -> str:

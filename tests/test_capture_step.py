@@ -988,3 +988,21 @@ def test_the_landing_contact_clock_starts_when_the_landed_sole_first_carries_con
     touched = cs.update(g, still, on_ground, com, v, 0.005)
     assert touched.contact_t == 0.0
     assert cs.update(g, touched, in_air, com, v, 0.005).contact_t == pytest.approx(0.005)
+
+
+def test_the_state_vector_has_one_named_column_range_per_field_and_round_trips():
+    names = [f.name for f in dataclasses.fields(CaptureStepState)]
+    cols = CaptureStepState.columns()
+    assert list(cols) == names
+    assert cols["phase"].start == 0 and max(c.stop for c in cols.values()) == CaptureStepState.SIZE
+    state = CaptureStepState(phase=LANDED, side=1, t=0.25, p_land=np.array([0.3, -0.1, -0.005]), follow=2,
+                             reach=np.array([0.0, 0.004]), contact_t=0.015)
+    x = state.to_vector()
+    assert x.shape == (CaptureStepState.SIZE,)
+    assert x[CaptureStepState.column("follow")] == 2 and x[CaptureStepState.column("contact_t")] == 0.015
+    np.testing.assert_array_equal(x[cols["p_land"]], state.p_land)
+    back = CaptureStepState.from_vector(x)
+    np.testing.assert_array_equal(back.to_vector(), x)
+    assert isinstance(back.phase, int) and isinstance(back.follow, int)
+    with pytest.raises(ValueError, match="p_land spans columns"):
+        CaptureStepState.column("p_land")

@@ -4,6 +4,7 @@ import pytest
 
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import load_scenario
+from systems.capture_step import CaptureStepState
 
 pytestmark = pytest.mark.slow   # every test reads the module's 14 s closed-loop runs
 
@@ -30,7 +31,7 @@ def test_no_fall_and_the_right_foot_stays_in_the_air(run):
     assert set(log["support_state"]) == {"LS"}
     assert np.all(log["fz_r"] == 0.0)
     assert np.all(log["p_r_sole"][:, 2] > 0.02)
-    assert np.all(log["capture_step_state"][:, 0] == 0), "no capture step while the operator drives the foot"
+    assert np.all(log["capture_step_state"][:, CaptureStepState.column("phase")] == 0), "no capture step while the operator drives the foot"
 
 
 def test_right_foot_travels_at_least_10_cm_each_way(run):

@@ -6,6 +6,7 @@ from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import load_scenario
 from systems.humanoid_model import sole_center
 from systems.zmp import distance_inside_polygon, sole_polygon_in_world
+from systems.capture_step import CaptureStepState
 
 pytestmark = pytest.mark.slow   # every test reads the module's 32 s closed-loop runs
 
@@ -111,7 +112,7 @@ def test_support_foot_never_moved(log):
 
 def test_no_capture_step_in_the_operators_step(log):
     # the operator's slow step never throws the capture point out of the polygon
-    assert np.all(log["capture_step_state"][:, 0] == 0)
+    assert np.all(log["capture_step_state"][:, CaptureStepState.column("phase")] == 0)
 
 
 def test_without_the_force_distribution_the_loaded_foot_never_lifts():

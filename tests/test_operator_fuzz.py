@@ -172,7 +172,7 @@ def test_support_foot_rolled_onto_its_edge_is_not_lifted(limits):
 def test_foot_lift_during_a_capture_step_is_the_stabilizer_s(limits):
     log = synthetic_log()
     stepping = after(log, 1.0)
-    log["capture_step_state"][stepping, 0] = 1.0        # swing phase
+    log["capture_step_state"][stepping, CaptureStepState.column("phase")] = 1.0        # swing phase
     log["p_r_sole"][stepping, 2] = 0.02
     log["fz_r"][stepping] = 0.0
     log["fz_l"][stepping] = WEIGHT

@@ -114,7 +114,7 @@ def test_recovery_profile_pushes_at_each_fraction_and_summarizes_the_survived(mo
         back = 1.6 + 0.02 * impulse
         result = _result(t, np.where((t > 1.5) & (t < back), 0.05, 0.0), fell=impulse > 70.0)
         result.log["capture_step_state"] = np.zeros((len(t), CaptureStepState.SIZE))
-        result.log["capture_step_state"][t > 1.7, 0] = 1.0 if impulse > 40.0 else 0.0
+        result.log["capture_step_state"][t > 1.7, CaptureStepState.column("phase")] = 1.0 if impulse > 40.0 else 0.0
         return not result.fell, result
 
     monkeypatch.setattr(push_recovery, "survives", fake_survives)
@@ -246,7 +246,7 @@ def test_ankle_strategy_bound_on_a_slope_counts_both_soles():
 
 def stepped_side(log) -> int:
     """The side (0 left, 1 right) of the run's capture step; fails if there was none."""
-    landed = log["capture_step_state"][:, 0] == LANDED
+    landed = log["capture_step_state"][:, CaptureStepState.column("phase")] == LANDED
     assert np.any(landed), "no capture step"
     return int(log["capture_step_state"][landed][-1][1])
 
@@ -350,7 +350,7 @@ def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset
         scenario.stabilizer.dcm_feedback = dcm_feedback
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
-        assert np.any(result.log["capture_step_state"][:, 0] == LANDED), "a capture step"
+        assert np.any(result.log["capture_step_state"][:, CaptureStepState.column("phase")] == LANDED), "a capture step"
         return result
     aimed = run(0.04, False)
     assert zmp_recovery_time(aimed, 4.1) < RECOVERY_TARGET
@@ -432,7 +432,7 @@ def first_swing_and_recovery(base, direction, impulse, **gains):
     """(time of the first swing tick or None, ZMP recovery time, fell) of one stabilized push."""
     scenario = _with_gains(push_scenario(base, direction, impulse, stabilizer=True), **gains)
     result = simulate(MakeHumanoidDiagram(scenario))
-    swinging = result.log["capture_step_state"][:, 0] == 1
+    swinging = result.log["capture_step_state"][:, CaptureStepState.column("phase")] == 1
     first = float(result.log["t"][np.argmax(swinging)]) if np.any(swinging) else None
     return first, zmp_recovery_time(result, 1.6), result.fell
 
@@ -449,7 +449,7 @@ def test_a_push_ridden_out_in_double_support_is_damped_by_the_ankles():
         scenario.stabilizer.dcm_push = push_feedback
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
-        assert not np.any(result.log["capture_step_state"][:, 0] > 0), "no step"
+        assert not np.any(result.log["capture_step_state"][:, CaptureStepState.column("phase")] > 0), "no step"
         assert np.any(result.log["dcm_feedback"] == 2) == push_feedback
         return zmp_recovery_time(result, 1.6)
     assert run(True) < 1.2 and run(False) > 1.35
@@ -507,7 +507,7 @@ def test_the_loaded_foot_steps_out_only_once_the_other_is_pressed_down_and_loade
     assert not result.fell, result.fall_reason
     log = result.log
     assert stepped_side(log) == 0
-    swing = np.flatnonzero(log["capture_step_state"][:, 0] == 1)
+    swing = np.flatnonzero(log["capture_step_state"][:, CaptureStepState.column("phase")] == 1)
     z0 = log["p_l_sole"][swing[0], 2]
     lifted = swing[log["p_l_sole"][swing, 2] > z0 + 0.002][0]
     assert log["fz_r"][swing[0]] < StabilizerGains().step_lift_load, "the right foot was in the air at the trigger"
@@ -531,7 +531,7 @@ def test_the_landing_leg_yields_so_that_the_touchdown_does_not_throw_the_body_of
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
         log = result.log
-        landed = np.flatnonzero(log["capture_step_state"][:, 0] == LANDED)
+        landed = np.flatnonzero(log["capture_step_state"][:, CaptureStepState.column("phase")] == LANDED)
         assert landed.size, "no capture step landed"
         return np.any(_flight(log) & (log["t"] >= log["t"][landed[0]]))
 
@@ -588,7 +588,7 @@ def test_single_support_ridden_out_on_the_toes_the_zmp_is_back_within_1_5_s():
     back in 1.25 s; at 2 rad/s in 1.69 s."""
     ok, result = survives("experiment1", "forward", 27.2, stabilizer=True)
     assert ok, result.fall_reason
-    assert np.all(result.log["capture_step_state"][:, 0] == 0), "no step"
+    assert np.all(result.log["capture_step_state"][:, CaptureStepState.column("phase")] == 0), "no step"
     assert zmp_recovery_time(result, 1.6) < RECOVERY_TARGET
 
 
@@ -616,7 +616,7 @@ def test_after_a_capture_step_the_stance_is_handed_to_the_generator_and_the_supe
     ok, result = survives("experiment1", "forward", 50.0, stabilizer=True, settle=5.5)
     assert ok, result.fall_reason
     log = result.log
-    phases = log["capture_step_state"][:, 0]
+    phases = log["capture_step_state"][:, CaptureStepState.column("phase")]
     assert LANDED in phases and phases[-1] == 0, "stepped, then idle"
     # meanwhile the supervisor held the operator's foot commands, and said why
     assert all(r.startswith("capture step") for r in log["supervisor_reason"][phases == LANDED][1:])
@@ -639,7 +639,7 @@ def test_after_the_hand_over_the_reflex_is_armed_again():
     scenario = push_scenario("standing", "forward", 50.0, stabilizer=True, settle=4.0)
     scenario.disturbances.append(Disturbance(start=5.0, end=5.1, body="waist", force=[1000.0, 0.0, 0.0]))
     result = simulate(MakeHumanoidDiagram(scenario))
-    t, phase = result.log["t"], result.log["capture_step_state"][:, 0]
+    t, phase = result.log["t"], result.log["capture_step_state"][:, CaptureStepState.column("phase")]
     swings = t[1:][np.diff((phase == 1).astype(int)) == 1]
     assert len(swings) == 2 and swings[0] < 1.7 and 5.0 < swings[1] < 6.0, swings
     assert phase[(t > 3.9) & (t < 5.0)].max() == 0, "idle between the two pushes"
@@ -688,7 +688,7 @@ def test_the_swing_leg_fed_its_command_velocity_catches_a_cs_lateral_push_of_1_5
     assert ok, result.fall_reason
     log = result.log
     assert stepped_side(log) == 0
-    landed = np.argmax(log["capture_step_state"][:, 0] == LANDED)
+    landed = np.argmax(log["capture_step_state"][:, CaptureStepState.column("phase")] == LANDED)
     target = log["capture_step_state"][landed, 6:8]
     np.testing.assert_allclose(log["p_l_sole"][landed][:2], target, atol=0.01)
     assert log["p_l_sole"][-1][1] - log["p_l_sole"][0][1] > 0.26
@@ -741,7 +741,7 @@ def test_a_lateral_push_just_past_the_ankles_on_the_slope_is_stepped_out_not_rid
                                  stabilizer=True, push_start=4.0)
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
-        return result, bool(np.any(result.log["capture_step_state"][:, 0] != 0))
+        return result, bool(np.any(result.log["capture_step_state"][:, CaptureStepState.column("phase")] != 0))
 
     stepped, took_step = run()
     assert took_step and zmp_recovery_time(stepped, 4.1) < 1.0
@@ -842,7 +842,7 @@ def test_a_crossover_step_catches_a_single_support_push_toward_the_support_foot(
     log = result.log
     free = "right" if support == "left" else "left"
     assert stepped_side(log) == (1 if free == "right" else 0)
-    assert np.any(log["capture_step_state"][:, 27] == 1), "a crossover"
+    assert np.any(log["capture_step_state"][:, CaptureStepState.column("crossover")] == 1), "a crossover"
     p_support, p_free = log[f"p_{support[0]}_sole"][-1], log[f"p_{free[0]}_sole"][-1]
     outward = 1.0 if support == "left" else -1.0
     assert outward * (p_free[1] - p_support[1]) > 0.05, "the free foot stands beyond the support foot"
@@ -902,7 +902,7 @@ def test_a_far_crossover_leans_farther_ahead_and_the_zmp_is_back_within_1_5_s():
         "experiment1", "lateral", 19.0, stabilizer=True)))))
     for result in (leaning, plain):
         assert not result.fell, result.fall_reason
-        assert np.any(result.log["capture_step_state"][:, 27] == 1), "a crossover"
+        assert np.any(result.log["capture_step_state"][:, CaptureStepState.column("crossover")] == 1), "a crossover"
     assert zmp_recovery_time(leaning, 1.6) < RECOVERY_TARGET < zmp_recovery_time(plain, 1.6)
     small = [simulate(MakeHumanoidDiagram(s))
              for s in (push_scenario("experiment1", "lateral", 17.0, stabilizer=True),
@@ -924,8 +924,8 @@ def test_a_far_crossover_catches_22_n_s_toward_the_support_foot():
     result = simulate(MakeHumanoidDiagram(_no_follow_up(push_scenario("experiment1", "lateral", 22.0,
                                                                       stabilizer=True))))
     assert not result.fell, result.fall_reason
-    assert np.any(result.log["capture_step_state"][:, 27] == 1), "a crossover"
-    assert not np.any(result.log["capture_step_state"][:, 31] > 0), "no follow-up step"
+    assert np.any(result.log["capture_step_state"][:, CaptureStepState.column("crossover")] == 1), "a crossover"
+    assert not np.any(result.log["capture_step_state"][:, CaptureStepState.column("follow")] > 0), "no follow-up step"
     assert simulate(MakeHumanoidDiagram(_far_lean_off(_no_follow_up(
         push_scenario("experiment1", "lateral", 22.0, stabilizer=True))))).fell
 
@@ -945,7 +945,7 @@ def test_after_a_follow_up_step_the_dcm_feedback_stops_the_rocking_within_1_5_s(
                                                                           stabilizer=True))))
     for result in (with_feedback, without):
         assert not result.fell, result.fall_reason
-        assert np.any(result.log["capture_step_state"][:, 31] == 2), "a follow-up step"
+        assert np.any(result.log["capture_step_state"][:, CaptureStepState.column("follow")] == 2), "a follow-up step"
     assert np.any(with_feedback.log["dcm_feedback"] == 1) and not np.any(without.log["dcm_feedback"] == 1)
     assert zmp_recovery_time(with_feedback, 1.6) < RECOVERY_TARGET < zmp_recovery_time(without, 1.6)
 
@@ -1023,7 +1023,7 @@ def test_a_follow_up_step_starts_with_the_capture_point_just_inside_the_crossed_
         scenario.stabilizer.follow_margin = margin
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
-        return bool(np.any(result.log["capture_step_state"][:, 31] == 2)), zmp_recovery_time(result, 1.6)
+        return bool(np.any(result.log["capture_step_state"][:, CaptureStepState.column("follow")] == 2)), zmp_recovery_time(result, 1.6)
 
     followed, recovery = run(StabilizerGains().follow_margin)
     assert followed and recovery < RECOVERY_TARGET
@@ -1046,7 +1046,7 @@ def test_after_a_follow_up_step_the_com_settles_near_the_foot_it_stands_on():
         scenario.stabilizer.follow_settle_fraction = fraction
         results[fraction] = result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
-        assert np.any(result.log["capture_step_state"][:, 31] == 2), "a follow-up step"
+        assert np.any(result.log["capture_step_state"][:, CaptureStepState.column("follow")] == 2), "a follow-up step"
     near, middle = results[0.1], results[0.5]
     assert _one_foot_after_the_follow_up(near) < 0.7 < 0.9 < _one_foot_after_the_follow_up(middle)
     assert zmp_recovery_time(near, 1.6) < 1.75 and zmp_recovery_time(middle, 1.6) > 2.2
@@ -1133,7 +1133,7 @@ def _leg_command_reversals(result):
     log = result.log
     dq = np.diff(log["q_cmd"][:, :12], axis=0) / np.diff(log["t"])[:, None]
     reversing = (np.sign(dq[1:]) != np.sign(dq[:-1])) & (np.abs(dq[1:]) > 3.0) & (np.abs(dq[:-1]) > 3.0)
-    landed = log["capture_step_state"][2:, 0] >= LANDED
+    landed = log["capture_step_state"][2:, CaptureStepState.column("phase")] >= LANDED
     return int(reversing[landed].sum())
 
 
@@ -1174,6 +1174,6 @@ def test_a_crossover_catches_a_push_while_the_operator_drives_the_free_foot():
     log = result.log
     at_push = np.searchsorted(log["t"], 8.0)
     assert log["p_r_sole"][at_push][0] < log["p_l_sole"][at_push][0], "the right foot was behind"
-    assert np.any(log["capture_step_state"][:, 27] == 1)
+    assert np.any(log["capture_step_state"][:, CaptureStepState.column("crossover")] == 1)
     assert log["p_r_sole"][-1][1] > log["p_l_sole"][-1][1] + 0.05
     assert log["support_state"][-1] == "LBS"

@@ -9,6 +9,7 @@ import pytest
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.operator_fuzz import find_failures, model_limits, sole_corners_in_world
 from diagrams.scenario import load_scenario
+from systems.capture_step import CaptureStepState
 
 pytestmark = pytest.mark.slow   # every test is a closed-loop run of seconds
 
@@ -65,7 +66,7 @@ def test_a_free_foot_rotated_toward_the_ground_never_touches_it(rotated_into_gro
     assert invariants(result) == []
     assert np.all(log["support_state"] == "LS"), "no capture step, no touchdown"
     assert log["fz_r"].max() < 1.0, "the free foot never carries load"
-    assert not log["capture_step_state"][:, 0].any()
+    assert not log["capture_step_state"][:, CaptureStepState.column("phase")].any()
     corners = sole_corners_in_world("right", log["p_r_sole"], log["rpy_r_sole"])[:, :, 2]
     assert corners.min() > 0.5 * scenario.governor.foot_corner_clearance
     assert any(r.startswith("free foot held above the ground") for r in log["supervisor_reason"])
@@ -90,7 +91,7 @@ def test_a_rolled_torso_holds_the_com_shift_at_the_hip_roll_limit_instead_of_dra
     log = result.log
     assert invariants(result) == []
     assert any(r.startswith("CoM shift held") for r in log["supervisor_reason"])
-    assert not log["capture_step_state"][:, 0].any()
+    assert not log["capture_step_state"][:, CaptureStepState.column("phase")].any()
     assert np.max(np.abs(log["p_r_sole"][:, :2] - log["p_r_sole"][0, :2])) < 0.005, "the right foot did not slide"
     hip = JOINT_NAMES.index("l_hip_roll")
     lower, upper = model_limits().q_lower[hip], model_limits().q_upper[hip]

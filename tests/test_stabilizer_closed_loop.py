@@ -8,6 +8,7 @@ from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import load_scenario
 from systems.humanoid_model import sole_center
 from systems.zmp import shift_wrench
+from systems.capture_step import CaptureStepState
 
 pytestmark = pytest.mark.slow   # every test is a closed-loop run of seconds
 
@@ -81,7 +82,7 @@ def test_model_error_standing_meets_its_numbers(bodies):
     assert np.all(np.abs(fz - plant_mass * G) < 0.02 * plant_mass * G)
     assert np.ptp(log["p_waist"][t >= 1.0, 2]) < 0.005
     assert np.max(np.linalg.norm(log["zmp"][t >= 2.0] - log["com"][t >= 2.0, :2], axis=1)) < 0.01
-    assert np.all(log["capture_step_state"][:, 0] == 0), "the model error is no reason to step"
+    assert np.all(log["capture_step_state"][:, CaptureStepState.column("phase")] == 0), "the model error is no reason to step"
 
 
 @pytest.mark.parametrize("bodies", [[], ["chest", "head"]], ids=["all_links", "upper_body"])
@@ -96,7 +97,7 @@ def test_model_error_experiment1_meets_its_numbers(bodies):
     dx = log["p_r_sole"][:, 0] - log["p_r_sole"][i0, 0]
     assert dx.max() >= 0.10 and dx.min() <= -0.10
     assert np.max(np.linalg.norm(log["zmp"][motion] - log["zmp"][i0], axis=1)) < 0.015
-    assert np.all(log["capture_step_state"][:, 0] == 0), "the model error is no reason to step"
+    assert np.all(log["capture_step_state"][:, CaptureStepState.column("phase")] == 0), "the model error is no reason to step"
 
 
 @pytest.fixture(scope="module")
