@@ -176,11 +176,12 @@ stabilizer therefore commands the sole through the *measured* waist pose (see
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from models.robot_description import HUMANOID
+from systems.flat_record import FlatRecord, flat_record
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
 from systems.leg_ik import leg_ik, rot_z
 from systems.rmc import GRAVITY
@@ -190,16 +191,17 @@ from systems.zmp import convex_hull, distance_inside_polygon, nearest_edge, sole
 
 IDLE, SWING, LANDED, REANCHOR = 0, 1, 2, 3
 PHASE_NAMES = {IDLE: "idle", SWING: "swing", LANDED: "landed", REANCHOR: "re-anchor"}
-#: The re-anchor request: [count, q (37: the reference model's positions in W), CoM (3, m)].
-REANCHOR_SIZE = 41
 SIDE_INDEX = {"left": 0, "right": 1}
 #: Soles loaded within this (N) of each other in double support: a forward push swings the left foot.
 SWING_LOAD_TIE = 1.0
 
 
+@flat_record
 @dataclass
-class CaptureStepState:
-    """The reflex's state: phase, swing side, time in phase, swing start and landing point."""
+class CaptureStepState(FlatRecord):
+    """The reflex's state: phase, swing side, time in phase, swing start and landing point
+    (a :class:`~systems.flat_record.FlatRecord`: ``to_vector``, ``from_vector``,
+    ``columns()``, ``column(name)``, ``SIZE``)."""
     phase: int = IDLE
     side: int = 0
     t: float = 0.0              # time in the phase (s)
@@ -226,37 +228,6 @@ class CaptureStepState:
     settle_fraction: float = 0.5  # where on the line between the sole centres the CoM settles (:func:`settle_point`)
     contact_t: float = -1.0  # s since the landing sole first carried contact_force after the swing (-1: not yet)
 
-    def to_vector(self) -> np.ndarray:
-        """The fields, flat, in their declaration order (:meth:`columns` names them)."""
-        return np.concatenate([np.atleast_1d(getattr(self, name)) for name, _, _ in _LAYOUT]).astype(float)
-
-    @staticmethod
-    def from_vector(x: np.ndarray) -> "CaptureStepState":
-        """The state :meth:`to_vector` wrote (int fields rounded)."""
-        values = {}
-        for name, cols, kind in _LAYOUT:
-            if kind is int:
-                values[name] = int(round(x[cols.start]))
-            elif kind is float:
-                values[name] = float(x[cols.start])
-            else:
-                values[name] = np.array(x[cols], float)
-        return CaptureStepState(**values)
-
-    @staticmethod
-    def columns() -> dict:
-        """Field name -> its columns (a slice) in :meth:`to_vector` and in the log's
-        ``capture_step_state``."""
-        return {name: cols for name, cols, _ in _LAYOUT}
-
-    @staticmethod
-    def column(name: str) -> int:
-        """The column of a one-column field (``phase``, ``follow``, ``contact_t``, ...)."""
-        cols = CaptureStepState.columns()[name]
-        if cols.stop - cols.start != 1:
-            raise ValueError(f"{name} spans columns {cols.start}-{cols.stop - 1}; use columns()[{name!r}]")
-        return cols.start
-
     @property
     def swing_side(self) -> str:
         return SIDES[self.side]
@@ -266,20 +237,18 @@ class CaptureStepState:
         return other_side(self.swing_side)
 
 
-def _layout(cls) -> tuple:
-    """(name, columns, int | float | np.ndarray) of each field, in declaration order."""
-    out, start, default = [], 0, cls()
-    for f in fields(cls):
-        value = getattr(default, f.name)
-        kind = np.ndarray if isinstance(value, np.ndarray) else (int if f.type in (int, "int") else float)
-        width = value.size if kind is np.ndarray else 1
-        out.append((f.name, slice(start, start + width), kind))
-        start += width
-    return tuple(out)
+@flat_record
+@dataclass
+class ReanchorRequest(FlatRecord):
+    """The stance a capture step hands over (the stabilizer's ``reanchor`` port): ``count``
+    goes up by one with each request; ``q``, the reference model's positions in W
+    (floating base quaternion and position, then the joints); ``com`` (m, W)."""
+    count: int = 0
+    q: np.ndarray = field(default_factory=lambda: np.r_[1.0, np.zeros(6 + HUMANOID.num_joints)])
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
-_LAYOUT = _layout(CaptureStepState)
-CaptureStepState.SIZE = _LAYOUT[-1][1].stop
+REANCHOR_SIZE = ReanchorRequest.SIZE
 
 
 def other_side(side: str) -> str:

@@ -7,7 +7,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from systems import capture_step as capture
-from systems.capture_step import REANCHOR_SIZE, CaptureStepState
+from systems.capture_step import REANCHOR_SIZE, CaptureStepState, ReanchorRequest
 from systems.command_governor import CommandGovernor, GovernorInputs, GovernorLimit
 from systems.joystick import TARGETS
 from systems.rmc_motion_generator import ReferenceKinematics
@@ -63,7 +63,7 @@ class FootStateSupervisor(LeafSystem):
             joint into its limit; r_ref's shift is held meanwhile.
         twist_scale (6, optional): the RMC's joint-limit scale of each target's twist
             (TARGETS order, 1 = unlimited), for the reason.
-        reanchor (41, optional): [count, q (37), CoM (3, m)], the stabilizer's
+        reanchor (``ReanchorRequest.SIZE``, optional): a ``capture_step.ReanchorRequest``, the stabilizer's
             capture step stance; when the count goes up the machine goes to
             LBS or RBS (the foot nearer that CoM) with r_ref at that CoM,
             projected onto the new sole segment (both feet are down).
@@ -184,14 +184,14 @@ class FootStateSupervisor(LeafSystem):
             r_ref=np.array(context.get_discrete_state(self._r_ref_index).value()),
             initialised=bool(initialised > 0.5))
         if self._reanchor_port.HasValue(context):
-            request = self._reanchor_port.Eval(context)
-            if request[0] > context.get_discrete_state(self._reanchor_count_index).value()[0]:
+            request = ReanchorRequest.from_vector(self._reanchor_port.Eval(context))
+            if request.count > context.get_discrete_state(self._reanchor_count_index).value()[0]:
                 # a capture step moved the feet: both are down; r_ref stays where the CoM is
                 # (xBS holds it anywhere on the segment, CS would move it to the middle), the
                 # designated support being the nearer foot
-                machine = MachineState(state=self._nearer_support(request[-3:], self._sole_poses_port.Eval(context)),
-                                       s=np.nan, r_ref=np.array(request[-3:]), initialised=False)
-                discrete_state.set_value(self._reanchor_count_index, request[:1])
+                machine = MachineState(state=self._nearer_support(request.com, self._sole_poses_port.Eval(context)),
+                                       s=np.nan, r_ref=request.com.copy(), initialised=False)
+                discrete_state.set_value(self._reanchor_count_index, [float(request.count)])
         sole_poses = self._sole_poses_port.Eval(context)
         forces = self._foot_normal_forces_port.Eval(context)
         step = (CaptureStepState.from_vector(self._capture_step_port.Eval(context))
@@ -293,7 +293,7 @@ class FootStateSupervisor(LeafSystem):
         return self._capture_step_port
 
     def get_reanchor_input_port(self):
-        """Input port reanchor (41, optional: [count, q (37), CoM (3)])."""
+        """Input port reanchor (optional: a ``capture_step.ReanchorRequest`` vector)."""
         return self._reanchor_port
 
     def get_support_state_output_port(self):

@@ -15,7 +15,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from systems.capture_step import REANCHOR_SIZE
+from systems.capture_step import REANCHOR_SIZE, ReanchorRequest
 from systems.humanoid_model import BASE_BODY, HAND_FRAMES, JOINT_NAMES, NUM_JOINTS, SOLE_FRAMES, make_reference_plant
 from systems.joystick import NUM_TARGETS, TARGETS, TWIST_SIZE
 from systems.rmc import GRAVITY, ResolvedMomentumControl, zmp_from_momentum
@@ -85,7 +85,7 @@ class RmcMotionGenerator(LeafSystem):
       - ``r_ref`` (3, m): CoM reference in W.
       - ``support_feet`` (2): [left, right], 1.0 = support foot (held still), 0.0 = free
         (values > 0.5 count as support).
-      - ``reanchor`` (41, optional): [count, q (37), CoM (3)], the stabilizer's capture
+      - ``reanchor`` (``ReanchorRequest.SIZE``, optional): a ``capture_step.ReanchorRequest`` (count, q, CoM), the stabilizer's capture
         step stance; when the count goes up, the tick adopts q as the reference
         configuration (velocities and momentum zero) instead of integrating.
     Output ports (all from the state; kinematics from one cache entry):
@@ -206,14 +206,14 @@ class RmcMotionGenerator(LeafSystem):
 
     def _update(self, context, discrete_state) -> None:
         if self._reanchor_port.HasValue(context):
-            request = self._reanchor_port.Eval(context)
-            if request[0] > context.get_discrete_state(self._reanchor_count).get_value()[0]:
-                q = np.array(request[1:1 + self._q0.size])
+            request = ReanchorRequest.from_vector(self._reanchor_port.Eval(context))
+            if request.count > context.get_discrete_state(self._reanchor_count).get_value()[0]:
+                q = request.q.copy()
                 q[:4] /= np.linalg.norm(q[:4])
                 discrete_state.get_mutable_vector(self._q_state).SetFromVector(q)
                 discrete_state.get_mutable_vector(self._v_state).SetZero()
                 discrete_state.get_mutable_vector(self._momentum_state).SetZero()
-                discrete_state.get_mutable_vector(self._reanchor_count).SetFromVector(request[:1])
+                discrete_state.get_mutable_vector(self._reanchor_count).SetFromVector([float(request.count)])
                 discrete_state.get_mutable_vector(self._twist_scale_state).SetFromVector(np.ones(NUM_TARGETS))
                 discrete_state.get_mutable_vector(self._limiting_joint_state).SetFromVector(
                     np.full(NUM_TARGETS, -1.0))

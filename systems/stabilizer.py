@@ -11,7 +11,7 @@ from pydrake.systems.framework import LeafSystem
 
 from models.robot_description import HUMANOID
 from systems import capture_step
-from systems.capture_step import REANCHOR_SIZE, CaptureStepState
+from systems.capture_step import REANCHOR_SIZE, CaptureStepState, ReanchorRequest
 from systems.humanoid_model import (ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, joint_position_limits,
                                     joint_velocity_limits, make_reference_plant)
 from systems.leg_ik import hip_point, leg_ik, rot_x, rot_y, rot_z
@@ -112,7 +112,7 @@ class Stabilizer(LeafSystem):
         phase (s), swing start and landing sole origins (m), and the touchdown's records.
       - ``zmp_reference`` (2, m): the ZMP reference the ZMP control regulates to, in W:
         ``zmp_ref``, mapped into W after a capture step's touchdown.
-      - ``reanchor`` (41): [count, q (37), CoM (3, m)]: the count goes up by one when a
+      - ``reanchor`` (``ReanchorRequest.SIZE``): a ``capture_step.ReanchorRequest`` (count, q, CoM in m): the count goes up by one when a
         capture step's stance is published as the reference model's configuration q in
         W (``systems.capture_step`` rule 5); zero before the first.
       - ``dcm_feedback`` (1): law 4's DCM feedback this tick, ``DCM_OFF`` (0),
@@ -295,8 +295,9 @@ class Stabilizer(LeafSystem):
                 error = capture_step.off_segment(com_W[:2], inputs.p_WS, inputs.R_WS)
                 step_state.waist_offset = step_state.waist_offset + (self._period / g.step_steer_time) * error
             if publishing:
-                count = context.get_discrete_state(self._reanchor_state).get_value()[0] + 1.0
-                discrete_state.get_mutable_value(self._reanchor_state)[:] = np.concatenate(([count], q_W, com_W))
+                previous_request = ReanchorRequest.from_vector(context.get_discrete_state(self._reanchor_state).get_value())
+                discrete_state.get_mutable_value(self._reanchor_state)[:] = ReanchorRequest(
+                    count=previous_request.count + 1, q=q_W, com=com_W).to_vector()
         discrete_state.get_mutable_value(self._zmp_reference_state)[:] = inputs.zmp_ref
         step_state.ground = capture_step.lowest_soles(previous, step_state, u["sole_poses"][[2, 6]])
         if correction is not None:

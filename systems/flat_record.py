@@ -1,0 +1,61 @@
+"""Dataclasses that cross a vector port as one flat vector, their columns named by their fields.
+
+A Drake vector port and a logged array carry floats; a record carries names. Decorate a
+dataclass whose fields are ints, floats or fixed-size numpy arrays (their defaults give
+the sizes) with :func:`flat_record` and derive it from :class:`FlatRecord`: its
+``to_vector`` lays the fields out in declaration order, ``from_vector`` reads them back
+(ints rounded), ``columns()`` maps each field to its columns and ``SIZE`` is the length.
+"""
+from dataclasses import fields
+
+import numpy as np
+
+
+class FlatRecord:
+    """The packing of a :func:`flat_record` dataclass."""
+    LAYOUT: tuple = ()
+    SIZE: int = 0
+
+    def to_vector(self) -> np.ndarray:
+        """The fields, flat, in their declaration order (:meth:`columns` names them)."""
+        return np.concatenate([np.atleast_1d(getattr(self, name)) for name, _, _ in self.LAYOUT]).astype(float)
+
+    @classmethod
+    def from_vector(cls, x: np.ndarray):
+        """The record :meth:`to_vector` wrote (int fields rounded)."""
+        values = {}
+        for name, cols, kind in cls.LAYOUT:
+            if kind is int:
+                values[name] = int(round(x[cols.start]))
+            elif kind is float:
+                values[name] = float(x[cols.start])
+            else:
+                values[name] = np.array(x[cols], float)
+        return cls(**values)
+
+    @classmethod
+    def columns(cls) -> dict:
+        """Field name -> its columns (a slice) in :meth:`to_vector` (and in a log of it)."""
+        return {name: cols for name, cols, _ in cls.LAYOUT}
+
+    @classmethod
+    def column(cls, name: str) -> int:
+        """The column of a one-column field."""
+        cols = cls.columns()[name]
+        if cols.stop - cols.start != 1:
+            raise ValueError(f"{name} spans columns {cols.start}-{cols.stop - 1}; use columns()[{name!r}]")
+        return cols.start
+
+
+def flat_record(cls):
+    """Class decorator, above ``@dataclass``: computes ``cls.LAYOUT`` ((name, columns,
+    int | float | np.ndarray) per field) and ``cls.SIZE`` from the fields' defaults."""
+    layout, start, default = [], 0, cls()
+    for f in fields(cls):
+        value = getattr(default, f.name)
+        kind = np.ndarray if isinstance(value, np.ndarray) else (int if f.type in (int, "int") else float)
+        width = value.size if kind is np.ndarray else 1
+        layout.append((f.name, slice(start, start + width), kind))
+        start += width
+    cls.LAYOUT, cls.SIZE = tuple(layout), start
+    return cls
