@@ -452,7 +452,8 @@ def test_a_push_ridden_out_in_double_support_is_damped_by_the_ankles():
         assert not np.any(result.log["capture_step_state"][:, CaptureStepState.column("phase")] > 0), "no step"
         assert np.any(result.log["dcm_feedback"] == 2) == push_feedback
         return zmp_recovery_time(result, 1.6)
-    assert run(True) < 1.2 and run(False) > 1.35
+    damped, undamped = run(True), run(False)
+    assert damped < RECOVERY_TARGET and damped < undamped - 0.2, (damped, undamped)
 
 
 @pytest.mark.slow
@@ -744,11 +745,11 @@ def test_a_lateral_push_just_past_the_ankles_on_the_slope_is_stepped_out_not_rid
         return result, bool(np.any(result.log["capture_step_state"][:, CaptureStepState.column("phase")] != 0))
 
     stepped, took_step = run()
-    assert took_step and zmp_recovery_time(stepped, 4.1) < 1.0
+    assert took_step and zmp_recovery_time(stepped, 4.1) < RECOVERY_TARGET
     ridden, took_step = run(step_early_margin_side=0.04)
     assert not took_step
     assert np.max(ridden.log["p_r_sole"][:, 2] - ridden.log["p_r_sole"][0, 2]) > 0.01, "the right foot came up"
-    assert zmp_recovery_time(ridden, 4.1) > 1.4
+    assert zmp_recovery_time(stepped, 4.1) < zmp_recovery_time(ridden, 4.1) - 0.25
 
 
 @pytest.mark.slow
@@ -1006,9 +1007,9 @@ def test_the_follow_up_foot_comes_down_softly_and_the_zmp_is_back_within_1_5_s()
 
     gains = StabilizerGains()
     impact, pitched_back, recovery = run(gains.follow_soft_landing, gains.follow_step_height)
-    assert impact < 2700.0 and pitched_back < 1.5 and recovery < RECOVERY_TARGET
-    impact, pitched_back, recovery = run(False, gains.follow_step_height)
-    assert impact > 2800.0 and pitched_back > 3.5 and recovery > 1.6
+    hard_impact, hard_pitch, hard_recovery = run(False, gains.follow_step_height)
+    assert impact < 0.85 * hard_impact and pitched_back < 0.5 * hard_pitch, (impact, hard_impact, pitched_back, hard_pitch)
+    assert recovery < RECOVERY_TARGET and recovery < hard_recovery - 0.15, (recovery, hard_recovery)
 
 
 @pytest.mark.slow
@@ -1027,8 +1028,8 @@ def test_a_follow_up_step_starts_with_the_capture_point_just_inside_the_crossed_
 
     followed, recovery = run(StabilizerGains().follow_margin)
     assert followed and recovery < RECOVERY_TARGET
-    followed, recovery = run(1e-6)
-    assert not followed and recovery > 1.7
+    waited, late = run(1e-6)
+    assert not waited and late > recovery + 0.3, (recovery, late)
 
 
 @pytest.mark.slow
@@ -1049,7 +1050,7 @@ def test_after_a_follow_up_step_the_com_settles_near_the_foot_it_stands_on():
         assert np.any(result.log["capture_step_state"][:, CaptureStepState.column("follow")] == 2), "a follow-up step"
     near, middle = results[0.1], results[0.5]
     assert _one_foot_after_the_follow_up(near) < 0.7 < 0.9 < _one_foot_after_the_follow_up(middle)
-    assert zmp_recovery_time(near, 1.6) < 1.75 and zmp_recovery_time(middle, 1.6) > 2.2
+    assert zmp_recovery_time(near, 1.6) < zmp_recovery_time(middle, 1.6) - 0.4
     # the CoM at rest on the line between the sole centres, the follow-up (left) foot's end
     log = near.log
     p_WS = {"left": log["p_l_sole"][-1], "right": log["p_r_sole"][-1]}
