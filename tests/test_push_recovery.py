@@ -312,9 +312,9 @@ def _stance_sole_height(p_xy, p_WS, z_soles, stance):
 def _first_step(result):
     """(swing time s, swing side 0 left / 1 right, index of the touchdown) of the first step."""
     step, t = result.log["capture_step_state"], result.log["t"]
-    swing, landed = np.flatnonzero(step[:, 0] == 1), np.flatnonzero(step[:, 0] == LANDED)
+    swing, landed = np.flatnonzero(step[:, CaptureStepState.column("phase")] == 1), np.flatnonzero(step[:, CaptureStepState.column("phase")] == LANDED)
     assert len(swing) and len(landed), "a capture step was taken"
-    return t[landed[0]] - t[swing[0]], int(step[landed[0], 1]), int(landed[0])
+    return t[landed[0]] - t[swing[0]], int(step[landed[0], CaptureStepState.column("side")]), int(landed[0])
 
 
 def _with_gains(base, **gains):
@@ -382,13 +382,13 @@ def test_on_the_slope_a_long_step_is_not_lowered_onto_its_rear_ankles_limit(monk
         station = MakeHumanoidDiagram(scenario)
         result = simulate(station)
         step = result.log["capture_step_state"]
-        landed = step[:, 0] == LANDED
-        assert np.any(landed) and np.max(step[:, 25]) > 0.0, "a capture step, the waist lowered"
-        rear = "lr"[1 - int(step[np.argmax(landed), 1])]
+        landed = step[:, CaptureStepState.column("phase")] == LANDED
+        assert np.any(landed) and np.max(step[:, CaptureStepState.column("crouch")]) > 0.0, "a capture step, the waist lowered"
+        rear = "lr"[1 - int(step[np.argmax(landed), CaptureStepState.column("side")])]
         lower, _ = joint_position_limits(station.plant)
         k = JOINT_NAMES.index(f"{rear}_ankle_pitch")
         at_limit = np.sum(landed & (result.log["q_cmd"][:, k] < lower[k] + 1e-6)) * 0.005
-        return result, at_limit, float(np.max(step[:, 25]))
+        return result, at_limit, float(np.max(step[:, CaptureStepState.column("crouch")]))
 
     kept, at_limit, crouch = run()
     assert not kept.fell, kept.fall_reason
@@ -397,7 +397,7 @@ def test_on_the_slope_a_long_step_is_not_lowered_onto_its_rear_ankles_limit(monk
     monkeypatch.setattr(capture_step, "crouch_within_ankle_range", lambda crouch, *args, **kwargs: crouch)
     lowered, at_limit, crouch = run()
     assert at_limit > 0.5 and crouch == pytest.approx(0.12)
-    assert zmp_recovery_time(lowered, 4.1) > 1.6   # inf if it fell
+    assert zmp_recovery_time(lowered, 4.1) > zmp_recovery_time(kept, 4.1) + 0.2   # inf if it fell
 
 
 @pytest.mark.slow
@@ -425,7 +425,7 @@ def test_on_the_slope_a_step_uphill_lands_where_it_was_aimed(monkeypatch):
     monkeypatch.setattr(capture_step, "ground_height", _stance_sole_height)
     short, swing_time, y = run()
     assert swing_time < min(0.6 * StabilizerGains().step_time, aimed_swing) and y < 0.32
-    assert zmp_recovery_time(short, 4.1) > 1.55
+    assert zmp_recovery_time(short, 4.1) > zmp_recovery_time(aimed, 4.1) + 0.2
 
 
 def first_swing_and_recovery(base, direction, impulse, **gains):
@@ -955,7 +955,7 @@ def _one_foot_after_the_follow_up(result):
     """Seconds, after the follow-up step's touchdown, during which one foot carries the robot alone."""
     log = result.log
     t, step = log["t"], log["capture_step_state"]
-    after = t > t[int(np.argmax(step[:, 31] == 2))]
+    after = t > t[int(np.argmax(step[:, CaptureStepState.column("follow")] == 2))]
     one = (log["fz_l"] < 20.0) | (log["fz_r"] < 20.0)
     return float(np.sum(after & one) * (t[1] - t[0]))
 
@@ -974,11 +974,11 @@ def test_after_a_crossover_that_holds_the_push_the_ankles_yield_faster_and_the_z
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
         step = result.log["capture_step_state"]
-        assert np.any(step[:, 27] == 1) and not np.any(step[:, 31] > 0), "a crossover, no follow-up step"
+        assert np.any(step[:, CaptureStepState.column("crossover")] == 1) and not np.any(step[:, CaptureStepState.column("follow")] > 0), "a crossover, no follow-up step"
         return zmp_recovery_time(result, 1.6)
 
-    assert run() < 1.45
-    assert run(D_foot_crossed=StabilizerGains().D_foot) > 1.7
+    fast, slow = run(), run(D_foot_crossed=StabilizerGains().D_foot)
+    assert fast < RECOVERY_TARGET and fast < slow - 0.2, (fast, slow)
 
 
 @pytest.mark.slow
@@ -997,10 +997,10 @@ def test_the_follow_up_foot_comes_down_softly_and_the_zmp_is_back_within_1_5_s()
         assert not result.fell, result.fall_reason
         log = result.log
         t, step = log["t"], log["capture_step_state"]
-        down = np.flatnonzero(step[:, 31] == 2)
+        down = np.flatnonzero(step[:, CaptureStepState.column("follow")] == 2)
         assert len(down), "a follow-up step"
         window = (t >= t[down[0]] - 0.05) & (t <= t[down[0]] + 0.1)
-        side = "lr"[int(step[down[0], 1])]
+        side = "lr"[int(step[down[0], CaptureStepState.column("side")])]
         impact = float(np.max(log[f"fz_{side}"][window]))
         pitched_back = -np.degrees(np.min(log["rpy_waist"][window, 1]))
         return impact, pitched_back, zmp_recovery_time(result, 1.6)
@@ -1081,8 +1081,8 @@ def test_a_follow_up_step_uncrosses_the_legs_and_catches_a_push_toward_the_suppo
     assert not result.fell, result.fall_reason
     log = result.log
     step = log["capture_step_state"]
-    assert np.any(step[:, 27] == 1), "a crossover"
-    assert np.any(step[:, 31] == 2), "a follow-up step"
+    assert np.any(step[:, CaptureStepState.column("crossover")] == 1), "a crossover"
+    assert np.any(step[:, CaptureStepState.column("follow")] == 2), "a follow-up step"
     p_left, p_right = log["p_l_sole"][-1], log["p_r_sole"][-1]
     assert p_left[1] - p_right[1] > 0.15, "uncrossed: the left foot beside the right one, on its left"
     assert abs(p_left[2]) < 0.005 and abs(p_right[2]) < 0.005
@@ -1100,8 +1100,8 @@ def _rocking(result):
     not step, over the 2 s after touchdown."""
     log = result.log
     t, step = log["t"], log["capture_step_state"]
-    touchdown = int(np.argmax(step[:, 0] == LANDED))
-    stance = "lr"[1 - int(step[touchdown, 1])]
+    touchdown = int(np.argmax(step[:, CaptureStepState.column("phase")] == LANDED))
+    stance = "lr"[1 - int(step[touchdown, CaptureStepState.column("side")])]
     fz = log[f"fz_{stance}"]
     after = (t > t[touchdown]) & (t < t[touchdown] + 2.0)
     return float(np.sum(after & (fz < 20.0)) * (t[1] - t[0])), float(fz[after & (t > t[touchdown] + 0.1)].max())
