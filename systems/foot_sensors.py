@@ -14,7 +14,8 @@ from pydrake.math import RollPitchYaw
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from systems.humanoid_model import BASE_BODY, SOLE_FRAMES
+from models.robot_description import RobotDescription
+from systems.humanoid_model import ROBOT
 from systems.zmp import shift_wrench, zmp_from_wrenches
 
 _NO_TORQUE = np.zeros(3)
@@ -56,13 +57,14 @@ class FootSensors(LeafSystem):
     inputs only, so one plant-kinematics pass serves every port.
     """
 
-    def __init__(self, plant: MultibodyPlant, *, ground_height: float = 0.0):
+    def __init__(self, plant: MultibodyPlant, *, ground_height: float = 0.0, robot: RobotDescription = ROBOT):
+        """``robot``: the description whose base body and sole frames are measured."""
         super().__init__()
         self._plant = plant
         self._plant_context = plant.CreateDefaultContext()
         self._ground_height = ground_height
-        self._waist = plant.GetBodyByName(BASE_BODY)
-        self._soles = {side: plant.GetFrameByName(name) for side, name in SOLE_FRAMES.items()}
+        self._waist = plant.GetBodyByName(robot.base_body)
+        self._soles = {side: plant.GetFrameByName(name) for side, name in robot.sole_frames.items()}
         self._foot_bodies = {side: f.body().index() for side, f in self._soles.items()}
         nx = plant.num_positions() + plant.num_velocities()
         self._state_port = self.DeclareVectorInputPort("state", nx)

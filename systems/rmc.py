@@ -129,7 +129,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from systems.humanoid_model import ARM_JOINTS, BASE_BODY, HAND_FRAMES, JOINT_NAMES, LEG_JOINTS, SOLE_FRAMES
+from systems.humanoid_model import BASE_BODY, JOINT_NAMES, ROBOT
 from systems.joystick import TARGETS
 
 #: Momentum component names (same set as the scenario's ``rmc.selection``).
@@ -152,12 +152,13 @@ class Limb:
     is_body: bool = False
 
 
+#: The limbs eq. (2) solves, from the robot description's chains and frames.
 LIMBS: tuple[Limb, ...] = (
-    Limb("right_leg", "right_foot", SOLE_FRAMES["right"], tuple(f"r_{j}" for j in LEG_JOINTS)),
-    Limb("left_leg", "left_foot", SOLE_FRAMES["left"], tuple(f"l_{j}" for j in LEG_JOINTS)),
-    Limb("right_arm", "right_hand", HAND_FRAMES["right"], tuple(f"r_{j}" for j in ARM_JOINTS)),
-    Limb("left_arm", "left_hand", HAND_FRAMES["left"], tuple(f"l_{j}" for j in ARM_JOINTS)),
-    Limb("head", "head", "head", ("neck_yaw", "neck_pitch"), angular_only=True, is_body=True),
+    Limb("right_leg", "right_foot", ROBOT.sole_frames["right"], ROBOT.limbs["right_leg"]),
+    Limb("left_leg", "left_foot", ROBOT.sole_frames["left"], ROBOT.limbs["left_leg"]),
+    Limb("right_arm", "right_hand", ROBOT.hand_frames["right"], ROBOT.limbs["right_arm"]),
+    Limb("left_arm", "left_hand", ROBOT.hand_frames["left"], ROBOT.limbs["left_arm"]),
+    Limb("head", "head", ROBOT.head_frame, ROBOT.limbs["neck"], angular_only=True, is_body=True),
 )
 LIMB_NAMES: tuple[str, ...] = tuple(limb.name for limb in LIMBS)
 #: Joints that RMC holds at zero rate.
