@@ -1,0 +1,355 @@
+"""The step reflex: the capture step's commands within the Stabilizer's tick (law 5, beyond
+the paper).
+
+``systems/capture_step.py`` holds the step's math (trigger, landing plan, swing path,
+landed map, follow-up, crouch); this module turns it into sole and waist commands on top
+of the paper's laws. :class:`StepReflex` is a plain class, tested through the Stabilizer
+(``tests/test_stabilizer.py``) and the closed-loop push tests: the Stabilizer calls its
+methods in the order its tick lists them (``Stabilizer._update``).
+
+The reflex runs inside the Stabilizer's tick rather than as a LeafSystem of its own
+because its swing and landed commands are computed from the laws' modified waist and
+soles of the same tick (``stabilizer_laws.modified_poses``), and the laws in turn take
+their support feet, soles and ZMP reference from the step's phase of that tick. As a
+separate system one of the two would act one 5 ms tick late.
+
+What it commands, by phase (``capture_step.IDLE``, ``SWING``, ``LANDED``, ``REANCHOR``):
+
+- **Swing.** The swing sole is commanded through the measured waist pose, so that it lands
+  at its target in W although the body tips about the stance foot; the commanded waist
+  comes down by ``step_crouch`` and the swing ankle is kept within ``step_reach`` of the
+  leg's length from the measured hip. In a crossover the waist also leans ahead
+  (``crossover_lean``, more as the plan lies beyond the leg's reach: ``crossover_lean_far``,
+  ``capture_step.crossover_reach_scale``) and the swing ankle is kept within its hip roll's
+  range, ``HIP_ROLL_MARGIN`` inside the limits (``capture_step.within_hip_roll``). A swing
+  waiting to lift (``capture_step.waiting_to_lift``: the stance sole carries less than
+  ``step_lift_load``) leaves the swing sole to the laws, as a support sole, and commands the
+  stance sole ``step_press`` below its ground pose through the measured waist, so that it
+  comes down and takes the load before the other foot lifts.
+- **Touchdown.** Both soles are recorded where they really are, the commanded waist
+  against the measured one, and the CoM's rest point (:meth:`StepReflex.record`).
+- **Landed.** Every sole goes through ``capture_step.landed_correction`` (continuous at
+  touchdown, then righting the body above the middle of the new stance), and the ZMP
+  control's reference is mapped into W the same way, then becomes the static ZMP of the
+  commanded stance moved by the planned CoM acceleration. A crossover's follow-up step
+  (``follow_step``, capture_step rule 4b) swings the stance foot within the landed phase:
+  that sole is commanded through the measured waist and is no support foot until it lands,
+  when the landed phase is recorded anew with the crossed foot as the stance. A sole lifted
+  by the body's rocking is commanded ``step_reach_down`` of its measured height above its
+  ground lower (``capture_step.reach_down``, followed with ``step_reach_time``), and for
+  ``landing_yield_time`` s from its sole's first contact the landing leg's joint commands
+  are moved ``landing_yield`` of the way toward the measured joints
+  (``capture_step.landing_yield``): the leg bent by the impact is not sprung back, which
+  would throw the body off both feet.
+- **Re-anchor.** ``step_reanchor_time`` s after touchdown the commanded stance is
+  published as a configuration of the reference model in W (the Stabilizer's ``reanchor``
+  port) for the RMC generator and the supervisor to adopt (a departure from the paper,
+  where only the operator moves feet); in the ``step_steer_window`` before, the CoM of the
+  handed-over stance is steered onto the line through the sole centres.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RollPitchYaw, RotationMatrix
+
+from models.robot_description import HUMANOID
+from systems import capture_step
+from systems.capture_step import CaptureStepState
+from systems.humanoid_model import ANKLE_HEIGHT, LEG_SLICES
+from systems.leg_ik import hip_point, leg_ik, rot_z
+from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs
+
+#: A sole carrying more than this (N) after a capture step stands where it is measured.
+LOADED_SOLE = 100.0
+
+#: rad: a crossover's swing leg is kept this far inside its hip roll limits
+HIP_ROLL_MARGIN = 0.02
+
+
+class StepReflex:
+    """The capture step's commands, one method per step of the Stabilizer's tick.
+
+    ``plant`` and ``plant_context`` are the Stabilizer's reference model (shared: the
+    stance configurations are evaluated on it); ``q_lower``, ``q_upper`` (rad) its joint
+    position limits; ``period`` (s) the tick.
+    """
+
+    def __init__(self, gains: StabilizerGains, plant, plant_context, q_lower: np.ndarray, q_upper: np.ndarray,
+                 period: float):
+        self._gains = gains
+        self._plant = plant
+        self._plant_context = plant_context
+        self._period = float(period)
+        self._q_lower, self._q_upper = q_lower, q_upper
+        self._leg_reach = gains.step_reach * (HUMANOID.leg.thigh + HUMANOID.leg.shank)
+        #: each hip roll's range (rad), HIP_ROLL_MARGIN inside its limits
+        self._hip_roll_range = {s: (q_lower[LEG_SLICES[s]][1] + HIP_ROLL_MARGIN,
+                                    q_upper[LEG_SLICES[s]][1] - HIP_ROLL_MARGIN) for s in SIDES}
+        #: each ankle pitch's limits (rad)
+        self._ankle_pitch_range = {s: (q_lower[LEG_SLICES[s]][4], q_upper[LEG_SLICES[s]][4]) for s in SIDES}
+
+    # -- phase and records --------------------------------------------------------------------
+
+    def advance(self, previous: CaptureStepState, inputs: StabilizerInputs, u: dict, R_B) -> CaptureStepState:
+        """This tick's step state (``capture_step.update``); sets the support feet of every
+        law in ``inputs`` and, once landed, the landed soles; at touchdown records it
+        (:meth:`record`, ``R_B`` the commanded waist attitude with the laws' tilt)."""
+        step_state = capture_step.update(self._gains, previous, inputs, u["com"], u["com_velocity"], self._period)
+        if step_state.phase == capture_step.IDLE:
+            return step_state
+        swing = step_state.swing_side
+        landed = capture_step.landed(step_state)
+        # a swing waiting to lift keeps its foot as a support foot of every law
+        inputs.support[swing] = landed or capture_step.waiting_to_lift(step_state, self._gains)
+        if landed:
+            # the stance foot: after a follow-up step the crossed foot, which the supervisor
+            # does not know as a support foot; during it, in the air
+            inputs.support[step_state.stance_side] = not self.following(step_state)
+            if previous.phase == capture_step.SWING or (previous.follow == 1 and step_state.follow == 2):
+                self.record(step_state, u, inputs, R_B)
+            else:
+                self._follow_loaded_soles(step_state, u)
+                self._landed_soles(step_state, inputs)
+        return step_state
+
+    @staticmethod
+    def following(step_state: CaptureStepState) -> bool:
+        """A crossover's follow-up step swings the stance foot (within the landed phase)."""
+        return step_state.phase == capture_step.LANDED and step_state.follow == 1
+
+    def record(self, step_state: CaptureStepState, u: dict, inputs: StabilizerInputs, R_B) -> None:
+        """Records the touchdown: both soles where they really are (the stance sole may have
+        slid while the body tipped about its edge), the commanded waist against the measured
+        one, and the CoM's rest point; the landed soles go into ``inputs``."""
+        g = self._gains
+        swing, stance = step_state.swing_side, step_state.stance_side
+        i, j = 4 * capture_step.SIDE_INDEX[swing], 4 * capture_step.SIDE_INDEX[stance]
+        step_state.p_land[:2] = u["sole_poses"][i:i + 2]
+        # after a follow-up step the stance is the crossed foot, already landed (not the
+        # reference model's lifted free foot)
+        z_stance = step_state.p_stance[2] if step_state.follow == 2 else inputs.p_WS[stance][2]
+        step_state.p_stance = np.r_[u["sole_poses"][j:j + 2], z_stance]
+        step_state.yaw_land = np.array([u["sole_poses"][i + 3], u["sole_poses"][j + 3]])
+        self._landed_soles(step_state, inputs)
+        R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
+        step_state.p_waist_land = np.asarray(u["p_waist"], float).copy()
+        step_state.tilt_land = capture_step.rotation_vector(R_B @ R_meas.T)
+        xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_land[2])
+        step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS, g.step_rest_margin)
+        step_state.settle_fraction = capture_step.settle_fraction(step_state, g)
+        step_state.settle_time = capture_step.settle_duration(
+            step_state.com_rest, inputs.p_WS, inputs.R_WS, g.step_settle_time,
+            g.step_settle_distance, step_state.settle_fraction)
+        step_state.waist_offset = u["p_waist"][:2] - u["com"][:2]
+        step_state.crouch = capture_step.crouch_for_reach(
+            inputs.p_WS, inputs.R_WS, float(u["p_waist"][2]) - min(p[2] for p in inputs.p_WS.values()))
+        # ... but not so far that an ankle, with the waist upright at the end of its path,
+        # stands at its pitch limit (the rear ankle of a long split stance)
+        p_waist = np.r_[capture_step.settle_point(step_state.com_rest, inputs.p_WS, inputs.R_WS,
+                                                  step_state.settle_fraction) + step_state.waist_offset,
+                        u["p_waist"][2]]
+        step_state.crouch = capture_step.crouch_within_ankle_range(
+            step_state.crouch, p_waist, rot_z(math.atan2(R_B[1, 0], R_B[0, 0])), inputs.p_WS, inputs.R_WS,
+            self._ankle_pitch_range, g.step_ankle_margin)
+
+    def _follow_loaded_soles(self, step_state: CaptureStepState, u: dict) -> None:
+        """A loaded sole's recorded pose follows the measured one (time constant
+        ``step_rest_time``): the legs do not push against where a foot really stands, and
+        at the hand-over the stance is the one the supervisor measures."""
+        a = self._period / self._gains.step_rest_time
+        for side, p, k in ((step_state.swing_side, step_state.p_land, 0),
+                           (step_state.stance_side, step_state.p_stance, 1)):
+            if float(u[f"wrench_{side[0]}"][5]) > LOADED_SOLE:
+                i = 4 * capture_step.SIDE_INDEX[side]
+                p[:2] += a * (u["sole_poses"][i:i + 2] - p[:2])
+                step_state.yaw_land[k] += a * (u["sole_poses"][i + 3] - step_state.yaw_land[k])
+
+    @staticmethod
+    def _landed_soles(step_state: CaptureStepState, inputs: StabilizerInputs) -> None:
+        p_WS, R_WS = capture_step.landed_soles(step_state)
+        inputs.p_WS.update(p_WS)
+        inputs.R_WS.update(R_WS)
+
+    def correction(self, step_state: CaptureStepState, p_WB_ref, inputs: StabilizerInputs):
+        """The landed map (R_c, p_c) from the reference world into the commanded one
+        (``capture_step.landed_correction``)."""
+        g = self._gains
+        return capture_step.landed_correction(step_state, p_WB_ref, g.step_upright_time, g.step_rest_time,
+                                              step_state.settle_time, inputs.p_WS, inputs.R_WS)
+
+    @staticmethod
+    def landed_zmp_reference(previous: CaptureStepState, correction, zmp_ref, last_reference) -> np.ndarray:
+        """The ZMP reference (W, m) the laws regulate to once landed: at touchdown the
+        generator's ``zmp_ref`` mapped into W, then ``last_reference``, the static ZMP of the
+        commanded stance computed last tick (:meth:`landed_command`)."""
+        if previous.phase == capture_step.SWING:
+            return capture_step.to_world(correction, np.r_[zmp_ref, 0.0])[:2]
+        return last_reference.copy()
+
+    # -- commands -----------------------------------------------------------------------------
+
+    def swing_command(self, step_state: CaptureStepState, u: dict, inputs: StabilizerInputs, p_B, R_B,
+                      soles: dict):
+        """(p_B, soles) during the swing: the waist crouched (and leaning, in a crossover),
+        the swing sole on its path through the measured waist, its ankle within reach; or,
+        waiting to lift, the stance sole pressed onto its ground."""
+        g = self._gains
+        swing = step_state.swing_side
+        duration = capture_step.swing_duration(g, step_state.crossover)
+        p_B = p_B - np.array([0.0, 0.0, capture_step.swing_crouch(step_state, duration, g.step_crouch)])
+        if step_state.crossover:
+            stance = step_state.stance_side
+            far = capture_step.crossover_reach_scale(step_state.p_land, inputs.p_WS[stance], inputs.R_WS[stance],
+                                                     g.crossover_far, g.crossover_far_span)
+            lean = g.crossover_lean + far * g.crossover_lean_far
+            p_B = p_B + capture_step.crossover_lean(step_state, duration, lean)
+        R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
+        R_target = soles[swing][1]
+        apex = capture_step.swing_apex(step_state, g.step_height, g.step_height_side)
+        p_target = capture_step.swing_position(step_state, duration, apex)
+        p_hip = hip_point(swing, u["p_waist"], R_meas)
+        to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
+        p_ankle = capture_step.within_reach(p_hip, p_target + to_ankle, self._leg_reach)
+        if step_state.crossover:
+            p_ankle = capture_step.within_hip_roll(p_hip, R_meas, p_ankle, self._hip_roll_range[swing])
+        p_target = p_ankle - to_ankle
+        if not capture_step.waiting_to_lift(step_state, g):
+            soles[swing] = capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas, p_target, R_target)
+        else:
+            # the swing sole stays where the laws put it; the stance sole is pressed onto
+            # its ground pose through the measured waist until it carries the lift load
+            stance = step_state.stance_side
+            p_ground = np.asarray(inputs.p_WS[stance], float) - np.array([0.0, 0.0, g.step_press])
+            soles[stance] = capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas, p_ground,
+                                                                inputs.R_WS[stance])
+        return p_B, soles
+
+    def landed_command(self, step_state: CaptureStepState, u: dict, inputs: StabilizerInputs, q, p_B, R_B,
+                       soles: dict, correction):
+        """(soles, ZMP reference, hand-over) once landed: every sole through the landed map
+        (the follow-up step's on its swing); the ZMP reference is the static ZMP of the
+        commanded stance moved by the planned CoM acceleration; steers the handed-over
+        stance's CoM (``step_state.waist_offset``). The hand-over is (q, CoM) in W on the
+        tick it is published, else None."""
+        g = self._gains
+        # through the reference waist (not p_B): the ZMP control's (held) dp still moves
+        # the waist against the feet
+        R_c, p_c = correction
+        soles = {s: (p_c + R_c @ p, R_c @ R) for s, (p, R) in soles.items()}
+        if self.following(step_state):
+            soles[step_state.stance_side] = self._follow_sole(step_state, u, p_B, R_B)
+        # the split stance's legs move the CoM against the reference model's: the static
+        # ZMP reference is the CoM of the commanded stance without the ZMP control's dp
+        q_static = self._stance_configuration(q, R_B, soles)
+        com = capture_step.to_world(correction, self._plant.CalcCenterOfMassPositionInWorld(self._plant_context))
+        # ... moved by the planned CoM acceleration: the ZMP of the planned path
+        accel = capture_step.landed_acceleration(step_state, g.step_rest_time, step_state.settle_time,
+                                                 inputs.p_WS, inputs.R_WS)
+        omega2 = capture_step.GRAVITY / max(com[2] - step_state.p_stance[2], 0.1)
+        zmp_reference = com[:2] - accel / omega2
+        steering = step_state.t > g.step_reanchor_time - g.step_steer_window
+        publishing = step_state.phase == capture_step.REANCHOR and step_state.reanchor_ticks == 0
+        handover = None
+        if steering or publishing:
+            handover = self._anchor_configuration(q_static, correction, inputs)
+        if steering:
+            # bring the handed-over stance's CoM onto the line through the sole centres,
+            # where the supervisor's reference will be: no r_ref against CoM error for the
+            # generator to correct at once
+            error = capture_step.off_segment(handover[1][:2], inputs.p_WS, inputs.R_WS)
+            step_state.waist_offset = step_state.waist_offset + (self._period / g.step_steer_time) * error
+        return soles, zmp_reference, handover if publishing else None
+
+    def _follow_sole(self, step_state: CaptureStepState, u: dict, p_B, R_B):
+        """The follow-up step's sole (commanded world) on its swing (capture_step, rule 4b),
+        commanded through the measured waist, its ankle within reach of the measured hip;
+        its back-off grows as the measured crossed sole slides toward it."""
+        g = self._gains
+        side = step_state.stance_side
+        R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
+        R_target = rot_z(step_state.yaw_land[1])
+        crossed = step_state.swing_side
+        k = 4 * capture_step.SIDE_INDEX[crossed]
+        step_state.follow_back = min(step_state.follow_back, capture_step.follow_back_off(
+            side, step_state.follow_start, R_target,
+            crossed, u["sole_poses"][k:k + 3], rot_z(u["sole_poses"][k + 3])))
+        p_target = capture_step.swing_position(capture_step.follow_state(step_state), g.step_time,
+                                               g.follow_step_height, soft=g.follow_soft_landing)
+        to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
+        p_ankle = capture_step.within_reach(hip_point(side, u["p_waist"], R_meas), p_target + to_ankle,
+                                            self._leg_reach)
+        return capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas, p_ankle - to_ankle, R_target)
+
+    def _stance_configuration(self, q, R_B, soles) -> np.ndarray:
+        """The reference model's q with the legs reaching ``soles`` from the reference waist
+        (the commanded world); left in the reference plant's context."""
+        q_static = q.copy()
+        for s in SIDES:
+            q_static[7:][LEG_SLICES[s]] = leg_ik(s, q[4:7], R_B, *soles[s])
+        self._plant.SetPositions(self._plant_context, q_static)
+        return q_static
+
+    def _anchor_configuration(self, q_static, correction, inputs):
+        """(q, CoM): the commanded stance as a configuration of the reference model in W,
+        the waist mapped into W, the legs reaching the landed soles (without the laws'
+        offsets, which go on acting on top of it)."""
+        R_c, _ = correction
+        p_W = capture_step.to_world(correction, q_static[4:7])
+        R_W = R_c.T @ RotationMatrix(Quaternion(q_static[:4] / np.linalg.norm(q_static[:4]))).matrix()
+        q_W = q_static.copy()
+        q_W[:4] = RotationMatrix(R_W).ToQuaternion().wxyz()
+        q_W[4:7] = p_W
+        for s in SIDES:
+            q_W[7:][LEG_SLICES[s]] = leg_ik(s, p_W, R_W, inputs.p_WS[s], inputs.R_WS[s])
+        q_W[7:] = np.clip(q_W[7:], self._q_lower, self._q_upper)  # as the generator would, at once
+        self._plant.SetPositions(self._plant_context, q_W)
+        return q_W, self._plant.CalcCenterOfMassPositionInWorld(self._plant_context)
+
+    def lower_lifted_soles(self, previous: CaptureStepState, step_state: CaptureStepState, u: dict, correction,
+                           soles: dict) -> dict:
+        """``soles`` (commanded world) with each sole the body's rocking has lifted lowered
+        toward its ground along the commanded world's vertical (capture_step, rule 4); not
+        the follow-up swing's. Records each sole's lowest height (``step_state.ground``)."""
+        step_state.ground = capture_step.lowest_soles(previous, step_state, u["sole_poses"][[2, 6]])
+        if correction is None:
+            step_state.reach = np.zeros(2)
+            return soles
+        skip = step_state.stance_side if self.following(step_state) else None
+        down = correction[0] @ np.array([0.0, 0.0, 1.0])
+        lowered = {}
+        for s, (p, R) in soles.items():
+            k = capture_step.SIDE_INDEX[s]
+            if s == skip:
+                step_state.reach[k] = 0.0
+                lowered[s] = (p, R)
+                continue
+            z = float(u["sole_poses"][4 * k + 2])
+            target = capture_step.reach_down(step_state, s, z, float(u[f"wrench_{s[0]}"][5]),
+                                             self._gains.contact_force, self._gains.step_reach_down)
+            step_state.reach[k] = capture_step.smooth_reach(step_state.reach[k], target, self._period,
+                                                            self._gains.step_reach_time)
+            lowered[s] = (p - step_state.reach[k] * down, R)
+        return lowered
+
+    def yield_landing_leg(self, step_state: CaptureStepState, q_cmd: np.ndarray, measured_joints) -> None:
+        """The landing leg's joint commands (in ``q_cmd``) moved toward its measured joints
+        (``capture_step.landing_yield``). ``measured_joints()`` returns them (rad), or None
+        when they are not measured; it is called only while the leg yields."""
+        fraction = capture_step.landing_yield(step_state, self._gains.landing_yield, self._gains.landing_yield_time)
+        if fraction <= 0.0:
+            return
+        q_measured = measured_joints()
+        if q_measured is not None:
+            leg = LEG_SLICES[step_state.swing_side]
+            q_cmd[leg] = capture_step.yielded(q_cmd[leg], q_measured[leg], fraction)
+
+    def swing_velocity(self, step_state: CaptureStepState, q_cmd, q_previous, v_cmd: np.ndarray) -> None:
+        """With ``swing_feedforward``, the swinging leg's velocity command (in ``v_cmd``) is
+        its command's own, (q_cmd - q_previous) / dt."""
+        following = self.following(step_state)
+        if self._gains.swing_feedforward and (step_state.phase == capture_step.SWING or following):
+            leg = LEG_SLICES[step_state.stance_side if following else step_state.swing_side]
+            v_cmd[leg] = (q_cmd[leg] - q_previous[leg]) / self._period

@@ -1,0 +1,147 @@
+"""The step reflex's commands (systems/step_reflex.py), without a diagram."""
+import numpy as np
+import pytest
+
+from models.robot_description import HUMANOID
+from systems import capture_step as cs
+from systems.capture_step import LANDED, SWING, CaptureStepState
+from systems.humanoid_model import LEG_SLICES, NUM_JOINTS, joint_position_limits, make_reference_plant
+from systems.leg_ik import hip_point
+from systems.stabilizer_laws import StabilizerGains, StabilizerInputs
+from systems.step_reflex import StepReflex
+
+DT = 0.005
+
+
+@pytest.fixture(scope="module")
+def reflex():
+    plant = make_reference_plant()
+    lower, upper = joint_position_limits(plant)
+    return StepReflex(StabilizerGains(), plant, plant.CreateDefaultContext(), lower, upper, DT)
+
+
+def _soles():
+    p = {"left": np.array([0.0, 0.095, 0.0]), "right": np.array([0.0, -0.095, 0.0])}
+    return p, {"left": np.eye(3), "right": np.eye(3)}
+
+
+def _inputs(fz=(300.0, 0.0)):
+    p_WS, R_WS = _soles()
+    return StabilizerInputs(
+        zmp_ref=np.zeros(2), waist_rpy_ref=np.zeros(3), support={"left": True, "right": False},
+        wrench={"left": np.r_[0, 0, 0, 0, 0, fz[0]], "right": np.r_[0, 0, 0, 0, 0, fz[1]]},
+        zmp=np.zeros(2), waist_rpy=np.zeros(3), waist_rate=np.zeros(3), R_WS=R_WS, p_WS=p_WS)
+
+
+def _measured(p_waist=(0.0, 0.0, 0.70), sole_z=(0.0, 0.0), fz=(300.0, 0.0)):
+    return {"waist_rpy": np.zeros(3), "p_waist": np.array(p_waist),
+            "sole_poses": np.array([0.0, 0.095, sole_z[0], 0.0, 0.0, -0.095, sole_z[1], 0.0]),
+            "wrench_l": np.r_[0, 0, 0, 0, 0, fz[0]], "wrench_r": np.r_[0, 0, 0, 0, 0, fz[1]]}
+
+
+def _swing(t, p_land=(0.30, -0.12, 0.0)):
+    return CaptureStepState(phase=SWING, side=1, t=t, p_start=np.array([0.0, -0.095, 0.0]),
+                            p_land=np.array(p_land), p_stance=np.array([0.0, 0.095, 0.0]))
+
+
+def test_the_swing_crouches_the_waist_and_keeps_the_swing_ankle_within_the_legs_reach(reflex):
+    g = StabilizerGains()
+    p_B, R_B = np.array([0.0, 0.0, 0.70]), np.eye(3)
+    p_WS, R_WS = _soles()
+    for t in (0.05, 0.1, 0.2):
+        state = _swing(t, p_land=(0.60, -0.12, 0.0))  # beyond the leg's reach
+        soles = {s: (p_WS[s].copy(), R_WS[s].copy()) for s in p_WS}
+        p_cmd, soles = reflex.swing_command(state, _measured(), _inputs(), p_B, R_B, soles)
+        assert p_B[2] - p_cmd[2] == pytest.approx(cs.swing_crouch(state, g.step_time, g.step_crouch))
+        p_ankle = soles["right"][0] + np.array([0.0, 0.0, HUMANOID.leg.ankle_height])
+        # commanded through the measured waist: it is the commanded one lowered by the crouch
+        reach = np.linalg.norm(p_ankle - hip_point("right", p_cmd, R_B))
+        assert reach <= g.step_reach * (HUMANOID.leg.thigh + HUMANOID.leg.shank) + 1e-9
+        np.testing.assert_array_equal(soles["left"][0], p_WS["left"]), "the stance sole is left to the laws"
+
+
+def test_the_stance_sole_is_pressed_onto_its_ground_while_the_swing_waits_to_lift(reflex):
+    g = StabilizerGains(step_lift_gate=True)
+    plant = make_reference_plant()
+    lower, upper = joint_position_limits(plant)
+    gated = StepReflex(g, plant, plant.CreateDefaultContext(), lower, upper, DT)
+    state = _swing(0.0)
+    assert cs.waiting_to_lift(state, g)
+    p_WS, R_WS = _soles()
+    soles = {s: (p_WS[s].copy(), R_WS[s].copy()) for s in p_WS}
+    p_B = np.array([0.0, 0.0, 0.70])
+    _, soles = gated.swing_command(state, _measured(), _inputs(), p_B, np.eye(3), soles)
+    assert soles["left"][0][2] == pytest.approx(-g.step_press)
+    np.testing.assert_array_equal(soles["right"][0], p_WS["right"])
+
+
+def test_a_lifted_unloaded_sole_is_lowered_and_a_follow_up_swing_is_not(reflex):
+    g = StabilizerGains()
+    p_WS, R_WS = _soles()
+    correction = (np.eye(3), np.zeros(3))
+    for follow, lowered_sides in ((0, {"left", "right"}), (1, {"right"})):
+        state = CaptureStepState(phase=LANDED, side=1, t=0.5, follow=follow, ground=np.zeros(2),
+                                 p_land=np.array([0.3, -0.12, 0.0]), p_stance=np.array([0.0, 0.095, 0.0]))
+        previous = CaptureStepState(**{k: getattr(state, k) for k in ("phase", "side", "t", "follow", "ground")})
+        soles = {s: (p_WS[s].copy(), R_WS[s].copy()) for s in p_WS}
+        out = state
+        lowered = reflex.lower_lifted_soles(previous, out, _measured(sole_z=(0.02, 0.02), fz=(0.0, 0.0)),
+                                            correction, soles)
+        for s in ("left", "right"):
+            drop = p_WS[s][2] - lowered[s][0][2]
+            if s in lowered_sides:
+                k = cs.SIDE_INDEX[s]
+                expected = cs.smooth_reach(0.0, cs.reach_down(state, s, 0.02, 0.0, g.contact_force,
+                                                              g.step_reach_down), DT, g.step_reach_time)
+                assert drop == pytest.approx(expected) and drop > 0.0
+                assert state.reach[k] == pytest.approx(drop)
+            else:
+                assert drop == 0.0, "the follow-up step's swing sole is on its own path"
+
+
+def test_without_a_landed_map_nothing_is_lowered_and_the_lowering_is_reset(reflex):
+    state = _swing(0.1)
+    state.reach = np.array([0.01, 0.01])
+    p_WS, R_WS = _soles()
+    soles = {s: (p_WS[s], R_WS[s]) for s in p_WS}
+    assert reflex.lower_lifted_soles(_swing(0.095), state, _measured(), None, soles) is soles
+    np.testing.assert_array_equal(state.reach, 0.0)
+
+
+def test_the_measured_joints_are_read_only_while_the_landing_leg_yields(reflex):
+    g = StabilizerGains()
+    q_cmd, q_meas = np.zeros(NUM_JOINTS), np.full(NUM_JOINTS, 0.1)
+    reads = []
+
+    def measured():
+        reads.append(1)
+        return q_meas
+
+    before_contact = CaptureStepState(phase=LANDED, side=1, t=0.01, contact_t=-1.0)
+    assert cs.landing_yield(before_contact, g.landing_yield, g.landing_yield_time) == 0.0
+    reflex.yield_landing_leg(before_contact, q_cmd, measured)
+    assert not reads and np.all(q_cmd == 0.0)
+    landing = CaptureStepState(phase=LANDED, side=1, t=0.02, contact_t=0.0)
+    fraction = cs.landing_yield(landing, g.landing_yield, g.landing_yield_time)
+    assert fraction > 0.0
+    reflex.yield_landing_leg(landing, q_cmd, measured)
+    assert reads
+    leg = LEG_SLICES["right"]
+    np.testing.assert_allclose(q_cmd[leg], fraction * 0.1)
+    other = np.ones(NUM_JOINTS, bool)
+    other[leg] = False
+    assert np.all(q_cmd[other] == 0.0), "only the landing leg yields"
+    reflex.yield_landing_leg(landing, np.zeros(NUM_JOINTS), lambda: None)  # not measured: no yield, no error
+
+
+def test_the_swing_leg_alone_gets_its_commands_velocity(reflex):
+    q_prev, q_cmd = np.zeros(NUM_JOINTS), np.linspace(0.0, 0.029, NUM_JOINTS)
+    v = np.zeros(NUM_JOINTS)
+    reflex.swing_velocity(_swing(0.1), q_cmd, q_prev, v)
+    leg = LEG_SLICES["right"]
+    np.testing.assert_allclose(v[leg], q_cmd[leg] / DT)
+    v[leg] = 0.0
+    assert np.all(v == 0.0)
+    idle = np.zeros(NUM_JOINTS)
+    reflex.swing_velocity(CaptureStepState(), q_cmd, q_prev, idle)
+    assert np.all(idle == 0.0)
