@@ -9,6 +9,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 
 from systems.capture_step import capture_point
+from systems.sole_poses import SolePoses
 from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_world
 
 SIDES = ("left", "right")
@@ -44,9 +45,9 @@ def overlay_geometry(zmp, com, r_ref, sole_poses, support_feet, com_velocity=(0.
     [x, y, z, yaw] of the left, then the right sole), ``support_feet`` (2: left,
     right, 1.0 = support). The support polygon is the hull of the support soles.
     """
-    poses = np.asarray(sole_poses, float).reshape(2, 4)
-    ground = float(min(poses[:, 2])) + MARK_HEIGHT
-    corners = [sole_polygon_in_world(side, poses[i, :3], poses[i, 3])
+    poses = SolePoses.from_vector(np.asarray(sole_poses, float))
+    ground = float(min(poses.heights())) + MARK_HEIGHT
+    corners = [sole_polygon_in_world(side, poses.position(side), poses.yaw(side))
                for i, side in enumerate(SIDES) if support_feet[i] > 0.5]
     if not corners:
         corners = [sole_polygon_in_world(side, poses[i, :3], poses[i, 3]) for i, side in enumerate(SIDES)]
@@ -96,7 +97,7 @@ class BalanceOverlay(LeafSystem):
         self._com_port = self.DeclareVectorInputPort("com", 3)
         self._r_ref_port = self.DeclareVectorInputPort("r_ref", 3)
         self._com_velocity_port = self.DeclareVectorInputPort("com_velocity", 3)
-        self._sole_poses_port = self.DeclareVectorInputPort("sole_poses", 8)
+        self._sole_poses_port = self.DeclareVectorInputPort("sole_poses", SolePoses.SIZE)
         self._support_feet_port = self.DeclareVectorInputPort("support_feet", 2)
         self.DeclarePeriodicPublishEvent(period_sec=publish_period, offset_sec=0.0, publish=self._draw)
         self.DeclareForcedPublishEvent(self._draw)

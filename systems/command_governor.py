@@ -50,7 +50,7 @@ import enum
 import math
 
 import numpy as np
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.math import RigidTransform, RollPitchYaw
 
 from systems.joystick import TARGETS, TWIST_SIZE, twist_slice
 from systems.scalar import clamp

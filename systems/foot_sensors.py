@@ -16,6 +16,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from models.robot_description import RobotDescription
 from systems.humanoid_model import ROBOT
+from systems.sole_poses import SolePoses
 from systems.zmp import shift_wrench, zmp_from_wrenches
 
 _NO_TORQUE = np.zeros(3)
@@ -48,7 +49,7 @@ class FootSensors(LeafSystem):
       - ``zmp`` (2): measured ZMP (m) on the ground plane z = ``ground_height``,
         from both feet's wrenches; NaN when the robot carries less than 1 N.
       - ``com`` (3): CoM position (m); ``com_velocity`` (3): its velocity (m/s).
-      - ``sole_poses`` (8): [x, y, z (m), yaw (rad)] of the left, then the right sole.
+      - ``sole_poses`` (8, a ``SolePoses``): [x, y, z (m), yaw (rad)] of the left, then the right sole.
       - ``p_l_sole``, ``p_r_sole``, ``p_waist`` (3, m) and ``rpy_l_sole``,
         ``rpy_r_sole``, ``rpy_waist`` (3, rad roll-pitch-yaw).
       - ``waist_angular_velocity`` (3, rad/s): the IMU's gyro, in world axes.
@@ -84,8 +85,9 @@ class FootSensors(LeafSystem):
         self.DeclareVectorOutputPort("zmp", 2, lambda c, o: o.SetFromVector(m(c).zmp))
         self.DeclareVectorOutputPort("com", 3, lambda c, o: o.SetFromVector(m(c).com))
         self.DeclareVectorOutputPort("com_velocity", 3, lambda c, o: o.SetFromVector(m(c).com_velocity))
-        self.DeclareVectorOutputPort("sole_poses", 8, lambda c, o: o.SetFromVector(np.r_[
-            m(c).p_sole["left"], m(c).rpy_sole["left"][2], m(c).p_sole["right"], m(c).rpy_sole["right"][2]]))
+        self.DeclareVectorOutputPort("sole_poses", SolePoses.SIZE, lambda c, o: o.SetFromVector(SolePoses(
+            left_position=m(c).p_sole["left"], left_yaw=m(c).rpy_sole["left"][2],
+            right_position=m(c).p_sole["right"], right_yaw=m(c).rpy_sole["right"][2]).to_vector()))
         self.DeclareVectorOutputPort("p_l_sole", 3, lambda c, o: o.SetFromVector(m(c).p_sole["left"]))
         self.DeclareVectorOutputPort("p_r_sole", 3, lambda c, o: o.SetFromVector(m(c).p_sole["right"]))
         self.DeclareVectorOutputPort("p_waist", 3, lambda c, o: o.SetFromVector(m(c).p_waist))

@@ -11,6 +11,7 @@ from systems.capture_step import REANCHOR_SIZE, CaptureStepState, ReanchorReques
 from systems.command_governor import CommandGovernor, GovernorInputs, GovernorLimit
 from systems.joystick import TARGETS
 from systems.rmc_motion_generator import ReferenceKinematics
+from systems.sole_poses import SolePoses
 from systems.foot_state_machine import (
     NUM_TWISTS,
     MachineState,
@@ -134,7 +135,7 @@ class FootStateSupervisor(LeafSystem):
         self._foot_normal_forces_port = self.DeclareVectorInputPort(
             name="foot_normal_forces", size=2)
         self._zmp_port = self.DeclareVectorInputPort(name="zmp", size=2)
-        self._sole_poses_port = self.DeclareVectorInputPort(name="sole_poses", size=8)
+        self._sole_poses_port = self.DeclareVectorInputPort(name="sole_poses", size=SolePoses.SIZE)
         self._reanchor_port = self.DeclareVectorInputPort(name="reanchor", size=REANCHOR_SIZE)
         self._capture_step_port = self.DeclareVectorInputPort(name="capture_step_state",
                                                               size=CaptureStepState.SIZE)
@@ -189,10 +190,11 @@ class FootStateSupervisor(LeafSystem):
                 # a capture step moved the feet: both are down; r_ref stays where the CoM is
                 # (xBS holds it anywhere on the segment, CS would move it to the middle), the
                 # designated support being the nearer foot
-                machine = MachineState(state=self._nearer_support(request.com, self._sole_poses_port.Eval(context)),
+                machine = MachineState(state=self._nearer_support(
+                                           request.com, SolePoses.from_vector(self._sole_poses_port.Eval(context))),
                                        s=np.nan, r_ref=request.com.copy(), initialised=False)
                 discrete_state.set_value(self._reanchor_count_index, [float(request.count)])
-        sole_poses = self._sole_poses_port.Eval(context)
+        sole_poses = SolePoses.from_vector(self._sole_poses_port.Eval(context))
         forces = self._foot_normal_forces_port.Eval(context)
         step = (CaptureStepState.from_vector(self._capture_step_port.Eval(context))
                 if self._capture_step_port.HasValue(context) else None)
@@ -201,7 +203,7 @@ class FootStateSupervisor(LeafSystem):
             return_to_cs=bool(self._return_to_cs_port.Eval(context)[0] > 0.5),
             fz_l=forces[0], fz_r=forces[1],
             zmp=self._zmp_port.Eval(context),
-            left_sole=sole_poses[:4], right_sole=sole_poses[4:],
+            left_sole=sole_poses.pose("left"), right_sole=sole_poses.pose("right"),
             capture_step=step is not None and step.phase != capture.IDLE,
             capture_swing=_swinging_foot(step),
             com_shift_held=bool(self._momentum_at_limit_port.HasValue(context)
@@ -246,9 +248,9 @@ class FootStateSupervisor(LeafSystem):
         return self._governor.apply(twists, governor_inputs, previous)
 
     @staticmethod
-    def _nearer_support(com, sole_poses) -> SupportState:
-        c_l = sole_centre(sole_poses[:4], "left")
-        c_r = sole_centre(sole_poses[4:], "right")
+    def _nearer_support(com, sole_poses: SolePoses) -> SupportState:
+        c_l = sole_centre(sole_poses.pose("left"), "left")
+        c_r = sole_centre(sole_poses.pose("right"), "right")
         nearer_left = np.hypot(*(com[:2] - c_l)) <= np.hypot(*(com[:2] - c_r))
         return SupportState.LBS if nearer_left else SupportState.RBS
 

@@ -19,6 +19,7 @@ from systems.capture_step import REANCHOR_SIZE, ReanchorRequest
 from systems.humanoid_model import BASE_BODY, HAND_FRAMES, JOINT_NAMES, NUM_JOINTS, SOLE_FRAMES, make_reference_plant
 from systems.joystick import NUM_TARGETS, TARGETS, TWIST_SIZE
 from systems.rmc import GRAVITY, ResolvedMomentumControl, zmp_from_momentum
+from systems.sole_poses import SolePoses
 
 _SIDES = ("left", "right")
 
@@ -101,7 +102,7 @@ class RmcMotionGenerator(LeafSystem):
         at rest it is the CoM's ground projection.
       - ``momentum_ref`` (6): [L (N m s, about the CoM); P (kg m/s)] realized by the
         last tick on the reference model (= the solved one unless a joint was clamped).
-      - ``sole_poses_ref`` (8): [x, y, z (m), yaw (rad)] of the left, then the right sole.
+      - ``sole_poses_ref`` (8, a ``SolePoses``): [x, y, z (m), yaw (rad)] of the left, then the right sole.
       - ``twist_scale`` (6): the last tick's scale alpha_t in [0, 1] of each target's
         twist, in TARGETS order (head, right_hand, left_hand, torso, right_foot,
         left_foot); 1 = unlimited (also before the first tick and after a reanchor).
@@ -266,11 +267,12 @@ class RmcMotionGenerator(LeafSystem):
         out = ReferenceKinematics()
         out.com = plant.CalcCenterOfMassPositionInWorld(pc)
         out.waist_rpy = RollPitchYaw(Quaternion(q[:4] / np.linalg.norm(q[:4]))).vector()
-        for i, (side, frame) in enumerate(zip(_SIDES, self._soles)):
-            X = frame.CalcPoseInWorld(pc)
-            out.X_WSoles[side] = X
-            out.sole_poses[4 * i:4 * i + 3] = X.translation()
-            out.sole_poses[4 * i + 3] = RollPitchYaw(X.rotation()).yaw_angle()
+        for side, frame in zip(_SIDES, self._soles):
+            out.X_WSoles[side] = frame.CalcPoseInWorld(pc)
+        X_L, X_R = out.X_WSoles["left"], out.X_WSoles["right"]
+        out.sole_poses = SolePoses(
+            left_position=X_L.translation(), left_yaw=RollPitchYaw(X_L.rotation()).yaw_angle(),
+            right_position=X_R.translation(), right_yaw=RollPitchYaw(X_R.rotation()).yaw_angle()).to_vector()
         for side, frame in zip(_SIDES, self._hands):
             out.X_WHands[side] = frame.CalcPoseInWorld(pc)
         out.X_WB = self._base_frame.CalcPoseInWorld(pc)

@@ -15,6 +15,7 @@ from systems.humanoid_model import (ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_F
 from systems.leg_ik import leg_ik, rot_x, rot_y
 from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, dcm_push_active,
                                      dcm_zmp_target, limit_joints, modified_poses, step)
+from systems.sole_poses import SolePoses
 from systems.step_reflex import StepReflex
 
 #: the ``dcm_feedback`` output: law 4's DCM feedback off, after a capture step, after a push ridden out
@@ -75,8 +76,8 @@ class Stabilizer(LeafSystem):
       - ``waist_rpy`` (3, rad), ``waist_angular_velocity`` (3, rad/s): the IMU.
       - ``p_waist`` (3, m): the measured waist origin (state estimator).
       - ``com`` (3, m), ``com_velocity`` (3, m/s): the measured CoM (capture step).
-      - ``sole_poses`` (8): measured [x, y, z (m), yaw (rad)] of the left, then the right
-        sole (capture step: where the swing foot really landed).
+      - ``sole_poses`` (``SolePoses``, 8): measured [x, y, z (m), yaw (rad)] of the left,
+        then the right sole (capture step: where the swing foot really landed).
       - ``joint_positions`` (30, rad, optional): the measured joints; without it the
         landing leg does not yield (``landing_yield``).
     Output ports:
@@ -115,7 +116,7 @@ class Stabilizer(LeafSystem):
         for name, size in (("q_ref", n), ("v_ref", n), ("base_pose_ref", 7), ("waist_rpy_ref", 3),
                            ("zmp_ref", 2), ("support_feet", 2), ("wrench_l", 6), ("wrench_r", 6),
                            ("zmp", 2), ("waist_rpy", 3), ("waist_angular_velocity", 3),
-                           ("p_waist", 3), ("com", 3), ("com_velocity", 3), ("sole_poses", 8)):
+                           ("p_waist", 3), ("com", 3), ("com_velocity", 3), ("sole_poses", SolePoses.SIZE)):
             self._ports[name] = self.DeclareVectorInputPort(name, size)
         # optional: without it the landing leg does not yield (landing_yield)
         self._joint_positions_port = self.DeclareVectorInputPort("joint_positions", n)
@@ -160,6 +161,7 @@ class Stabilizer(LeafSystem):
 
     def _update(self, context, discrete_state) -> None:
         u = {name: port.Eval(context) for name, port in self._ports.items()}
+        u["sole_poses"] = SolePoses.from_vector(u["sole_poses"])
         # 1. the reference model's soles
         q = np.concatenate((u["base_pose_ref"], u["q_ref"]))
         q[:4] /= np.linalg.norm(q[:4])

@@ -72,6 +72,8 @@ HIP_ROLL_MARGIN = 0.02
 class StepReflex:
     """The capture step's commands, one method per step of the Stabilizer's tick.
 
+    ``u`` is the Stabilizer's inputs by port name (``sole_poses`` as a ``SolePoses``).
+
     ``plant`` and ``plant_context`` are the Stabilizer's reference model (shared: the
     stance configurations are evaluated on it); ``q_lower``, ``q_upper`` (rad) its joint
     position limits; ``period`` (s) the tick.
@@ -126,13 +128,13 @@ class StepReflex:
         one, and the CoM's rest point; the landed soles go into ``inputs``."""
         g = self._gains
         swing, stance = step_state.swing_side, step_state.stance_side
-        i, j = 4 * capture_step.SIDE_INDEX[swing], 4 * capture_step.SIDE_INDEX[stance]
-        step_state.p_land[:2] = u["sole_poses"][i:i + 2]
+        measured = u["sole_poses"]
+        step_state.p_land[:2] = measured.position(swing)[:2]
         # after a follow-up step the stance is the crossed foot, already landed (not the
         # reference model's lifted free foot)
         z_stance = step_state.p_stance[2] if step_state.follow == 2 else inputs.p_WS[stance][2]
-        step_state.p_stance = np.r_[u["sole_poses"][j:j + 2], z_stance]
-        step_state.yaw_land = np.array([u["sole_poses"][i + 3], u["sole_poses"][j + 3]])
+        step_state.p_stance = np.r_[measured.position(stance)[:2], z_stance]
+        step_state.yaw_land = np.array([measured.yaw(swing), measured.yaw(stance)])
         self._landed_soles(step_state, inputs)
         R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
         step_state.p_waist_land = np.asarray(u["p_waist"], float).copy()
@@ -163,9 +165,8 @@ class StepReflex:
         for side, p, k in ((step_state.swing_side, step_state.p_land, 0),
                            (step_state.stance_side, step_state.p_stance, 1)):
             if float(u[f"wrench_{side[0]}"][5]) > LOADED_SOLE:
-                i = 4 * capture_step.SIDE_INDEX[side]
-                p[:2] += a * (u["sole_poses"][i:i + 2] - p[:2])
-                step_state.yaw_land[k] += a * (u["sole_poses"][i + 3] - step_state.yaw_land[k])
+                p[:2] += a * (u["sole_poses"].position(side)[:2] - p[:2])
+                step_state.yaw_land[k] += a * (u["sole_poses"].yaw(side) - step_state.yaw_land[k])
 
     @staticmethod
     def _landed_soles(step_state: CaptureStepState, inputs: StabilizerInputs) -> None:
@@ -272,10 +273,10 @@ class StepReflex:
         R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
         R_target = rot_z(step_state.yaw_land[1])
         crossed = step_state.swing_side
-        k = 4 * capture_step.SIDE_INDEX[crossed]
+        measured = u["sole_poses"]
         step_state.follow_back = min(step_state.follow_back, capture_step.follow_back_off(
             side, step_state.follow_start, R_target,
-            crossed, u["sole_poses"][k:k + 3], rot_z(u["sole_poses"][k + 3])))
+            crossed, measured.position(crossed), rot_z(measured.yaw(crossed))))
         p_target = capture_step.swing_position(capture_step.follow_state(step_state), g.step_time,
                                                g.follow_step_height, soft=g.follow_soft_landing)
         to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
@@ -313,7 +314,7 @@ class StepReflex:
         """``soles`` (commanded world) with each sole the body's rocking has lifted lowered
         toward its ground along the commanded world's vertical (capture_step, rule 4); not
         the follow-up swing's. Records each sole's lowest height (``step_state.ground``)."""
-        step_state.ground = capture_step.lowest_soles(previous, step_state, u["sole_poses"][[2, 6]])
+        step_state.ground = capture_step.lowest_soles(previous, step_state, u["sole_poses"].heights())
         if correction is None:
             step_state.reach = np.zeros(2)
             return soles
@@ -326,7 +327,7 @@ class StepReflex:
                 step_state.reach[k] = 0.0
                 lowered[s] = (p, R)
                 continue
-            z = float(u["sole_poses"][4 * k + 2])
+            z = float(u["sole_poses"].position(s)[2])
             target = capture_step.reach_down(step_state, s, z, float(u[f"wrench_{s[0]}"][5]),
                                              self._gains.contact_force, self._gains.step_reach_down)
             step_state.reach[k] = capture_step.smooth_reach(step_state.reach[k], target, self._period,

@@ -7,6 +7,7 @@ from systems import capture_step as cs
 from systems.capture_step import LANDED, SWING, CaptureStepState
 from systems.humanoid_model import LEG_SLICES, NUM_JOINTS, joint_position_limits, make_reference_plant
 from systems.leg_ik import hip_point
+from systems.sole_poses import SolePoses
 from systems.stabilizer_laws import StabilizerGains, StabilizerInputs
 from systems.step_reflex import StepReflex
 
@@ -35,7 +36,8 @@ def _inputs(fz=(300.0, 0.0)):
 
 def _measured(p_waist=(0.0, 0.0, 0.70), sole_z=(0.0, 0.0), fz=(300.0, 0.0)):
     return {"waist_rpy": np.zeros(3), "p_waist": np.array(p_waist),
-            "sole_poses": np.array([0.0, 0.095, sole_z[0], 0.0, 0.0, -0.095, sole_z[1], 0.0]),
+            "sole_poses": SolePoses(left_position=np.array([0.0, 0.095, sole_z[0]]),
+                                    right_position=np.array([0.0, -0.095, sole_z[1]])),
             "wrench_l": np.r_[0, 0, 0, 0, 0, fz[0]], "wrench_r": np.r_[0, 0, 0, 0, 0, fz[1]]}
 
 
