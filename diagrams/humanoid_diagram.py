@@ -33,16 +33,25 @@ from systems.meshcat_joystick import MeshcatJoystickSource
 from systems.rmc_motion_generator import RmcMotionGenerator
 from systems.stabilizer import Stabilizer
 from systems.foot_sensors import FootSensors
-from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, MODEL_MASS, NUM_JOINTS, add_humanoid, sole_corners
+from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, NUM_JOINTS, add_humanoid, sole_corners
 from systems.stance import com_target, sole_pose, solve_stance
 from systems.zmp import sole_polygon_in_world
 
 CONTROL_PERIOD = 0.005  # s, every controller's tick and the log's sample period
 GROUND_STIFFNESS = 1.0e6  # N/m, point-contact stiffness of the ground (the soles' is the same)
-#: Soles start this far (m) into the ground: the static deflection of the eight
-#: sole contacts (series stiffness k/2 each) under the robot's weight, so that the
-#: first sample already carries the weight and the ZMP is defined from t = 0.
-INITIAL_SOLE_PENETRATION = MODEL_MASS * 9.81 / (8 * GROUND_STIFFNESS / 2)
+
+
+def initial_sole_penetration(plant: MultibodyPlant) -> float:
+    """How far (m) the soles start into the ground: the static deflection of the sole
+    contacts (a sphere at each corner of each sole polygon, series stiffness k/2 each)
+    under the robot's weight (the plant's gravity), so that the first samples already
+    carry about the weight and the ZMP is defined from t = 0. The mass is the plant's
+    (default context), rounded to the milligram: the start does not depend on the order
+    in which the links' masses add up."""
+    mass = round(plant.CalcTotalMass(plant.CreateDefaultContext()), 6)
+    gravity = -float(plant.gravity_field().gravity_vector()[2])
+    contacts = sum(len(sole_corners(side)) for side in ("left", "right"))
+    return mass * gravity / (contacts * GROUND_STIFFNESS / 2)
 
 
 @dataclass
@@ -114,8 +123,9 @@ def initial_positions(plant: MultibodyPlant, scenario: Scenario) -> np.ndarray:
     for side, foot, extra in (("left", st.left_foot, st.left_foot_lift), ("right", st.right_foot, st.right_foot_lift)):
         corners = sole_polygon_in_world(side, np.r_[foot[:2], 0.0], foot[2])
         lift[side] = extra + max(ground_height_at(scenario.ground_tilt_deg, c) for c in corners)
-    X_WSl = sole_pose(st.left_foot, lift["left"] - INITIAL_SOLE_PENETRATION)
-    X_WSr = sole_pose(st.right_foot, lift["right"] - INITIAL_SOLE_PENETRATION)
+    penetration = initial_sole_penetration(plant)
+    X_WSl = sole_pose(st.left_foot, lift["left"] - penetration)
+    X_WSr = sole_pose(st.right_foot, lift["right"] - penetration)
     context = plant.CreateDefaultContext()
     yaw = 0.5 * (st.left_foot[2] + st.right_foot[2])
     return solve_stance(plant, context, X_WSl=X_WSl, X_WSr=X_WSr,

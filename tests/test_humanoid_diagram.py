@@ -125,3 +125,19 @@ def test_supervisor_status_for_the_live_display():
     simulator.AdvanceTo(12.5)   # lifting, r_ref still on its way back to the left sole
     assert supervisor_status(station, simulator.get_context()) == \
         "LBS  lift waits: r_ref not yet at left sole centre"
+
+
+
+def test_the_soles_start_deflected_under_the_plants_own_weight():
+    """The initial sole penetration is the plant's weight over its sole contacts' series
+    stiffness: from the first contact sample on the soles carry about m g."""
+    from diagrams.humanoid_diagram import GROUND_STIFFNESS, initial_sole_penetration
+    station = MakeHumanoidDiagram(load_scenario("standing"))
+    plant = station.plant
+    mass = plant.CalcTotalMass(plant.CreateDefaultContext())
+    # a sphere at each of the 8 sole corners, ground and sole springs in series
+    assert initial_sole_penetration(plant) == pytest.approx(mass * G / (8 * GROUND_STIFFNESS / 2), rel=1e-9)
+    # without it the first sample carries 60 % of m g and the next ones up to 116 %
+    log = simulate(station, duration=0.05).log
+    total = log["fz_l"] + log["fz_r"]
+    assert np.all(np.abs(total / (mass * G) - 1.0) < 0.1), total
