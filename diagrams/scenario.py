@@ -289,7 +289,8 @@ def paper_method(s: Scenario) -> Scenario:
     p = copy.deepcopy(s)
     p.method = "paper"
     st = p.stabilizer
-    st.step = st.dcm_feedback = st.dcm_push = st.edge_freeze = st.joint_limits = False
+    st.step.enabled = False
+    st.dcm_feedback = st.dcm_push = st.edge_freeze = st.joint_limits = False
     p.rmc.limit_joints = False
     p.rmc.idle_hands = "hold"
     p.rmc.rotation_weight = 1.0

@@ -70,8 +70,8 @@ class BalanceOverlay(LeafSystem):
     """Draws, under ``prefix`` in ``meshcat``, every ``publish_period`` s: the measured
     ZMP (red ball), the CoM (green ball, with a line down to its ground projection), the
     supervisor's CoM reference r_ref (blue ball), the CoM's capture point xi = c + v /
-    omega (magenta ball: when it leaves the polygon by ``stabilizer.step_trigger``, or
-    comes within ``stabilizer.step_early_margin`` of an edge a step can reach beyond, the
+    omega (magenta ball: when it leaves the polygon by ``stabilizer.step.trigger``, or
+    comes within ``stabilizer.step.early_margin`` of an edge a step can reach beyond, the
     stabilizer steps) and the support polygon (the hull of the
     support soles, filled: green while the ZMP is more than ``edge_margin`` m inside
     it, orange otherwise). The ground marks lie on a plane ``MARK_HEIGHT`` above the

@@ -13,14 +13,14 @@ Capture point (instantaneous, linear inverted pendulum)::
 
 with c, v the measured CoM position and velocity (m, m/s) in W.
 
-1. Trigger (idle): xi more than ``step_trigger`` m outside the support polygon, or
-   (the early trigger) less than ``step_early_margin`` m inside its edge
-   (``step_early_margin_side`` at a side edge in double support, :func:`early_margin`)
+1. Trigger (idle): xi more than ``step.trigger`` m outside the support polygon, or
+   (the early trigger) less than ``step.early_margin`` m inside its edge
+   (``step.early_margin_side`` at a side edge in double support, :func:`early_margin`)
    if the step can catch the robot there (:func:`_step_reaches`: the landed sole reaches
    ``MIN_STEP_REACH`` beyond the polygon's edge that xi is at; in single support only a
    crossover reaches beyond the support foot's outer edge, and it starts only once xi is
    less than ``crossover_margin`` m inside that edge; in double support only once xi is
-   more than ``step_early_push`` m from the reference ZMP, :func:`pushed`: a push, not
+   more than ``step.early_push`` m from the reference ZMP, :func:`pushed`: a push, not
    the operator's weight shift). The early trigger steps while the push still acts: just
    past the ankle's limit the robot otherwise teeters on its toes with xi a few mm in or
    out, and a lateral push toward the loaded foot is caught only by that foot stepping
@@ -30,10 +30,10 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    falls toward it. A forward push swings the less loaded foot, the left if both carry
    the same to within ``SWING_LOAD_TIE`` (1 N), so that a symmetric stance does not leave
    the choice to rounding, which differs between machines and numpy builds. **Lift gate**
-   (``step_lift_gate``, off by default): a foot lifts only while the other carries
-   ``step_lift_load`` N (:func:`waiting_to_lift`). Until then the swing's clock stays at
+   (``step.lift_gate``, off by default): a foot lifts only while the other carries
+   ``step.lift_load`` N (:func:`waiting_to_lift`). Until then the swing's clock stays at
    0, its foot stays a support foot of every law, and the stabilizer presses the stance
-   sole onto its ground pose (``step_press`` below it, through the measured waist: the
+   sole onto its ground pose (``step.press`` below it, through the measured waist: the
    body tipped about the swing foot's outer edge has lifted it). Without the gate a
    lateral push's loaded foot can step out while the other is in the air, and both soles
    leave the ground; the gate's wait costs the largest lateral pushes. A follow-up step
@@ -43,20 +43,20 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
 
        xi_T = p + (xi - p) * exp(omega * step_time)
 
-   plus ``step_overshoot`` m along xi - p (so that xi ends inside the new sole), re-aimed
+   plus ``step.overshoot`` m along xi - p (so that xi ends inside the new sole), re-aimed
    every tick during the first ``RETARGET_FRACTION`` of the swing. The swing sole's
    centre is put there, its offset from the stance sole's centre kept within the ellipse
-   of semi-axes ``max_step_length`` m along that sole and ``max_step_width`` m across it
+   of semi-axes ``step.max_length`` m along that sole and ``step.max_width`` m across it
    (a lateral push needs the longer reach across; a long reach along slows the forward
    steps); beside the stance sole its lateral distance is kept at least
-   ``min_step_width`` m on its own side, ahead of or behind it the sole lands clear of
+   ``step.min_width`` m on its own side, ahead of or behind it the sole lands clear of
    it and at most in line with it (a tandem step; never crossing over), and, in a step
-   from double support, at least ``min_step_width_ahead`` m to its own side: the foot
+   from double support, at least ``step.min_width_ahead`` m to its own side: the foot
    steps forward in its own track instead of toward the capture point between the feet,
    whose narrow stance rolls over downhill on a lateral slope (in single support the
    capture point is in line with the stance foot, and a wide step would miss it).
 
-   **Crossover** (``crossover``; single support, xi within ``step_early_margin`` of, or
+   **Crossover** (``crossover``; single support, xi within ``step.early_margin`` of, or
    beyond, the stance sole's outer side edge, beside it: :func:`crosses_over`). No step
    on the free foot's own side can hold that capture point, so the free foot crosses in
    front of the stance foot (:func:`crossover_landing_point`): its sole lands at least a
@@ -71,7 +71,7 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    and the capture point of a larger push slides out behind its sole: only the lean
    brings it forward onto it. Aimed far across, the foot also lands short of its plan
    while the stance sole yaws (by up to 0.14 rad); the farther gap keeps the soles from
-   overlapping in plan. The swing lasts ``crossover_step_time`` s and goes ahead first,
+   overlapping in plan. The swing lasts ``step.crossover_time`` s and goes ahead first,
    across only once the sole is clear of the stance toe (rule 3). The hip roll's
    adduction limit (0.35 rad) bounds how far across the foot reaches: the swing ankle is
    kept within the roll range (:func:`within_hip_roll`; clamped by law 6 instead, the
@@ -79,24 +79,24 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    centre about 0.1 m beyond the stance sole's with the body rolled toward the fall,
    caps what the crossover alone can catch; a larger push needs the follow-up step
    (rule 4b).
-3. Swing (``step_time`` s, 0.2; a crossover ``crossover_step_time``): the sole origin moves
+3. Swing (``step.swing_time`` s, 0.2; a crossover ``step.crossover_time``): the sole origin moves
    on a quintic blend from where it was to the landing point (horizontally done at
    ``HORIZONTAL_FRACTION`` of the swing, so that the foot comes down vertically; in a
    crossover the part along the stance sole's axis is done at ``CROSS_AHEAD_FRACTION`` of
    that blend and the part across it starts at ``CROSS_ACROSS_START``, so that the sole
    keeps 2 cm from the stance sole), raised by an apex * sin(pi s) (:func:`swing_apex`:
-   ``step_height`` for a step along the stance sole, ``step_height_side`` across it: a
+   ``step.swing_height`` for a step along the stance sole, ``step.swing_height_side`` across it: a
    lateral push rolls the body over the stance foot's outer edge and lowers the swing
    hip, and a low swing would touch down on its edge at mid-swing, short of its plan;
    uphill the height follows the horizontal blend, not the swing's, so that the sole
-   keeps clear of the rising ground) and ending ``step_press`` m below the stance sole's
+   keeps clear of the rising ground) and ending ``step.press`` m below the stance sole's
    height, in a step from double support below the ground's height at the landing point
    (:func:`ground_height`: the plane through both soles' measured heights at the
    trigger; a foot stepping uphill on a lateral slope, aimed at the stance sole's height,
    would strike the ground at mid-swing, short of its plan); its orientation is kept. A
    swing sole loaded past ``contact_force`` after mid-swing lands where it is. Its
-   ankle is kept within ``step_reach`` of the leg's length from the measured hip
-   (:func:`within_reach`), and the waist comes down by ``step_crouch`` m over the swing
+   ankle is kept within ``step.reach`` of the leg's length from the measured hip
+   (:func:`within_reach`), and the waist comes down by ``step.crouch`` m over the swing
    (:func:`swing_crouch`) so that the leg reaches the landing point; every joint
    command is rate limited (the stabilizer's law 6), and the swing leg's PD gets the
    command's velocity (``swing_feedforward``; without it the leg lags its command by
@@ -106,26 +106,26 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    sole may have slid while the body tipped about its edge) and both are support soles
    for every law of the stabilizer until the hand-over (5); a loaded sole's recorded
    pose follows the measured one. A sole that carries less than ``contact_force`` (the
-   body rocking on the other foot's edge has lifted it) is commanded ``step_reach_down``
+   body rocking on the other foot's edge has lifted it) is commanded ``step.reach_down``
    of its measured height above its ground (the lowest its sole has been since the
    trigger, ``ground``) lower, so that it meets the ground as the body rocks back
-   instead of striking it (the lowering follows that target with ``step_reach_time``,
+   instead of striking it (the lowering follows that target with ``step.reach_time``,
    :func:`smooth_reach`). The map from W to the commanded waist's world
    (:func:`landed_correction`) starts at the measured body pose, so that no joint
-   command jumps, then rights the body (``step_upright_time``), carries the waist above
-   the CoM's rest point, the capture point at touchdown kept ``step_rest_margin`` inside
-   the new polygon (``step_rest_time``, about 1 / omega: the linear inverted pendulum
+   command jumps, then rights the body (``step.upright_time``), carries the waist above
+   the CoM's rest point, the capture point at touchdown kept ``step.rest_margin`` inside
+   the new polygon (``step.rest_time``, about 1 / omega: the linear inverted pendulum
    stops at its capture point with its ZMP held on it), and from there above its settle
    point (:func:`settle_point`: the point of the line between the two sole centres
-   nearest the rest point, at least ``step_settle_fraction``, 0.4, of that line from
+   nearest the rest point, at least ``step.settle_fraction``, 0.4, of that line from
    either end, so that the body, landed on the stepping foot, is not carried to the
    middle of a long stance on that one sole; after a crossover, whose stance is narrow,
-   the middle). That path is a quintic blend that ends at rest ``step_settle_time`` s
-   after touchdown for a path of ``step_settle_distance`` m, scaled by the square root of
+   the middle). That path is a quintic blend that ends at rest ``step.settle_time`` s
+   after touchdown for a path of ``step.settle_distance`` m, scaled by the square root of
    the path's length (:func:`settle_duration`: a short path is not dragged out, a long
    one does not rock); the blend ends before the hand-over. In the last
-   ``step_steer_window`` s before the hand-over, the waist's offset from the CoM is
-   steered (time constant ``step_steer_time``) so that the commanded stance's CoM lies
+   ``step.steer_window`` s before the hand-over, the waist's offset from the CoM is
+   steered (time constant ``step.steer_time``) so that the commanded stance's CoM lies
    on the line through the sole centres, where the supervisor's reference will be (no
    jump of r_ref against the CoM). The ZMP control's reference is the ZMP of that
    planned path: the commanded stance's CoM mapped into W, minus its planned
@@ -145,13 +145,13 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    (:func:`soles_hull`), or less than ``follow_margin`` inside it (a capture point just
    inside, with the body rolled over the crossed foot, comes back only slowly), it steps
    out toward the capture point as a step from the crossed foot would (rule 2,
-   ``step_time``; commanded through the measured waist within the landed phase's map,
+   ``step.swing_time``; commanded through the measured waist within the landed phase's map,
    :func:`follow_state`), which uncrosses the legs; at its touchdown it is the step's
    swing foot, the crossed foot its stance, and the landed phase starts anew (rule 4).
    The path goes back first (its toe ``FOLLOW_CLEARANCE`` behind the crossed heel,
    :func:`follow_back_off`, farther back every tick the measured crossed sole, tipped
    onto its edge, slides and yaws toward it), then across, then ahead, its apex
-   ``follow_step_height`` m up (the body, rolled toward that foot, brings the ground
+   ``step.follow_height`` m up (the body, rolled toward that foot, brings the ground
    closer), coming down from there on sin^2 (``follow_soft_landing``), with no vertical
    speed at its end, so that the sole does not strike the ground (on sin^2 from lift-off
    it would pass low over the crossed heel). Its foot lands under the capture point,
@@ -160,7 +160,7 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    sole centres from its ends (:func:`settle_point`): a path to the middle, planned for
    two feet, would ask the one loaded sole for a ZMP beyond its heel and rock the body
    over to the crossed foot and back.
-5. Re-anchor (``step_reanchor_time`` s after touchdown): the stabilizer publishes the
+5. Re-anchor (``step.reanchor_time`` s after touchdown): the stabilizer publishes the
    commanded stance as a configuration of the reference model in W (``reanchor``: a
    count, q, its CoM); the RMC generator adopts it as its reference configuration and
    the supervisor goes to LBS or RBS (both feet down, the nearer one designated) with
@@ -296,7 +296,7 @@ def choose_swing_side(xi: np.ndarray, support: dict, p_WS: dict, R_WS: dict, fz:
 
 def predicted_capture_point(xi: np.ndarray, omega: float, stance: str, p_WS: dict, R_WS: dict, *,
                             step_time: float, overshoot: float) -> np.ndarray:
-    """xi (2, m, W) after ``step_time`` s with the ZMP pinned at the stance sole's point
+    """xi (2, m, W) after ``step.swing_time`` s with the ZMP pinned at the stance sole's point
     nearest to it, plus ``overshoot`` m along the way it goes (rule 2)."""
     p = nearest_point_in_polygon(xi, sole_polygon(stance, p_WS[stance], R_WS[stance]))
     out = np.asarray(xi, float) - p
@@ -367,7 +367,7 @@ def swing_position(state: CaptureStepState, step_time: float, step_height: float
     in front of the stance foot; in a follow-up swing (``state.follow``, rule 4b) across
     first, then ahead, so that it passes behind the crossed foot's heel. "Ahead" and
     "across" are along and across the stance sole (``state.yaw_land[1]``). The height is
-    raised by ``step_height`` sin(pi s); ``soft``, by sin^2(pi s) after the apex (the same
+    raised by ``step.swing_height`` sin(pi s); ``soft``, by sin^2(pi s) after the apex (the same
     rise, and the sole comes down with no vertical speed: a follow-up swing, rule 4b)."""
     s = min(max(state.t / step_time, 0.0), 1.0)
     h = min(s / HORIZONTAL_FRACTION, 1.0)
@@ -396,9 +396,9 @@ def swing_position(state: CaptureStepState, step_time: float, step_height: float
 
 
 def swing_apex(state: CaptureStepState, step_height: float, step_height_side: float) -> float:
-    """A swing's apex (m, rule 3): ``step_height`` for a step along the stance sole,
-    ``step_height_side`` for one across it, in between by the square of the share of the
-    step (start to landing) across that sole; a crossover keeps ``step_height``. A push
+    """A swing's apex (m, rule 3): ``step.swing_height`` for a step along the stance sole,
+    ``step.swing_height_side`` for one across it, in between by the square of the share of the
+    step (start to landing) across that sole; a crossover keeps ``step.swing_height``. A push
     to the side rolls the body about the stance sole's outer edge, which lowers the swing
     hip: a low swing comes down on its edge at mid-swing, short of its plan, or strikes
     the rising ground of a slope's uphill steps."""
@@ -497,22 +497,22 @@ def _landing_origin(gains, xi, omega, side, inp, time_left, double: bool, crosso
     if crossover:
         def centre_at(gap):
             return crossover_landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
-                                           overshoot=gains.step_overshoot, max_length=gains.max_step_length, gap=gap)
-        centre = centre_at(gains.crossover_gap)
+                                           overshoot=gains.step.overshoot, max_length=gains.step.max_length, gap=gap)
+        centre = centre_at(gains.step.crossover_gap)
         # aimed far across, the sole lands short of its plan and the stance sole yaws:
         # it lands farther ahead, clear of the stance toe
         origin = centre - inp.R_WS[side][:2, :2] @ sole_center(side)
         far = crossover_reach_scale(origin, inp.p_WS[stance], inp.R_WS[stance],
-                                    gains.crossover_far, gains.crossover_far_span)
+                                    gains.step.crossover_far, gains.step.crossover_far_span)
         if far > 0.0:
-            centre = centre_at(gains.crossover_gap + far * gains.crossover_gap_far)
+            centre = centre_at(gains.step.crossover_gap + far * gains.step.crossover_gap_far)
     else:
         centre = landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
-                               overshoot=gains.step_overshoot, max_length=gains.max_step_length,
-                               max_width=gains.max_step_width, min_width=gains.min_step_width,
-                               width_ahead=gains.min_step_width_ahead if double else 0.0)
+                               overshoot=gains.step.overshoot, max_length=gains.step.max_length,
+                               max_width=gains.step.max_width, min_width=gains.step.min_width,
+                               width_ahead=gains.step.min_width_ahead if double else 0.0)
     R = inp.R_WS[side]
-    return np.r_[centre - R[:2, :2] @ sole_center(side), inp.p_WS[stance][2] - gains.step_press]
+    return np.r_[centre - R[:2, :2] @ sole_center(side), inp.p_WS[stance][2] - gains.step.press]
 
 
 def _step_plan(gains, xi, omega, inp, double: bool) -> tuple[str, bool, np.ndarray]:
@@ -520,8 +520,8 @@ def _step_plan(gains, xi, omega, inp, double: bool) -> tuple[str, bool, np.ndarr
     2), from double support if ``double``."""
     fz = {s: float(inp.wrench[s][5]) for s in SIDES}
     side = choose_swing_side(xi, inp.support, inp.p_WS, inp.R_WS, fz)
-    crossover = (gains.crossover and not double
-                 and crosses_over(xi, side, other_side(side), inp.p_WS, inp.R_WS, gains.step_early_margin))
+    crossover = (gains.step.crossover and not double
+                 and crosses_over(xi, side, other_side(side), inp.p_WS, inp.R_WS, gains.step.early_margin))
     return side, crossover, _landing_origin(gains, xi, omega, side, inp, swing_duration(gains, crossover),
                                             double, crossover)
 
@@ -530,18 +530,18 @@ def waiting_to_lift(state: CaptureStepState, gains) -> bool:
     """Whether a swing has not started yet under the lift gate: its foot is still down,
     waiting for the stance sole to carry the lift load (the stabilizer presses that sole
     onto the ground)."""
-    return gains.step_lift_gate and state.phase == SWING and state.t == 0.0
+    return gains.step.lift_gate and state.phase == SWING and state.t == 0.0
 
 
 def lift_load(gains) -> float:
     """The least normal force (N) the stance sole must carry for a foot to lift
-    (``step_lift_load`` if ``step_lift_gate``, else 0)."""
-    return gains.step_lift_load if gains.step_lift_gate else 0.0
+    (``step.lift_load`` if ``step.lift_gate``, else 0)."""
+    return gains.step.lift_load if gains.step.lift_gate else 0.0
 
 
 def swing_duration(gains, crossover: bool) -> float:
-    """The swing's duration (s): ``crossover_step_time`` for a crossover, else ``step_time``."""
-    return gains.crossover_step_time if crossover else gains.step_time
+    """The swing's duration (s): ``step.crossover_time`` for a crossover, else ``step.swing_time``."""
+    return gains.step.crossover_time if crossover else gains.step.swing_time
 
 
 #: A step on the early trigger must put the landed sole this far (m) beyond the edge xi is at.
@@ -559,28 +559,28 @@ def _step_reaches(xi, side: str, p_land, inp) -> bool:
 
 
 def early_margin(gains, xi: np.ndarray, inp, double: bool) -> float:
-    """The early trigger's margin (m): ``step_early_margin``, or in double support with
+    """The early trigger's margin (m): ``step.early_margin``, or in double support with
     xi nearest a side edge of the polygon (its inward normal within 45 deg of the soles'
-    y axis: a lateral push) ``step_early_margin_side``. A lateral push's moment tips the
+    y axis: a lateral push) ``step.early_margin_side``. A lateral push's moment tips the
     body onto the outer edge of the foot it goes toward and lifts the other foot; once
     that is off the ground the loaded foot cannot step, and the body rides the push out
     on the edge and rocks back onto the other foot's edge, slower than a step would catch
     it. A forward push lifts no foot."""
     if not double:
-        return gains.step_early_margin
+        return gains.step.early_margin
     _, normal_in, _ = nearest_edge(xi, support_hull(inp))
     y_axis = sum(inp.R_WS[s][:2, 1] for s in SIDES)
     y_axis = y_axis / max(float(np.hypot(*y_axis)), 1e-9)
     side = normal_in is not None and abs(float(normal_in @ y_axis)) > math.sqrt(0.5)
-    return gains.step_early_margin_side if side else gains.step_early_margin
+    return gains.step.early_margin_side if side else gains.step.early_margin
 
 
 def pushed(gains, xi: np.ndarray, inp) -> bool:
-    """Whether the capture point ``xi`` (m, W) is more than ``step_early_push`` m from the
+    """Whether the capture point ``xi`` (m, W) is more than ``step.early_push`` m from the
     reference ZMP: a push, not the operator's weight shift onto one foot, which carries
     xi near that sole's outer edge along with the reference. In double support the early
     trigger waits for it."""
-    return float(np.hypot(*(np.asarray(xi, float) - np.asarray(inp.zmp_ref, float)))) > gains.step_early_push
+    return float(np.hypot(*(np.asarray(xi, float) - np.asarray(inp.zmp_ref, float)))) > gains.step.early_push
 
 
 def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: np.ndarray,
@@ -590,7 +590,7 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
     nothing triggers); the input is not modified.
     The landing point is re-aimed every tick during the first ``retarget_fraction`` of
     the swing (the push may still be acting when the step starts)."""
-    if not gains.step:
+    if not gains.step.enabled:
         return CaptureStepState()
     if state.phase == IDLE:
         support = inp.support
@@ -602,15 +602,15 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         margin = support_margin(xi, inp)
         double = all(support.values())
         # early_margin walks the hull again: only near an edge
-        if (margin >= max(gains.step_early_margin, gains.step_early_margin_side)
+        if (margin >= max(gains.step.early_margin, gains.step.early_margin_side)
                 or margin >= early_margin(gains, xi, inp, double)):
             return state
-        if margin > -gains.step_trigger and double and not pushed(gains, xi, inp):
+        if margin > -gains.step.trigger and double and not pushed(gains, xi, inp):
             return state
         side, crossover, p_land = _step_plan(gains, xi, omega, inp, double)
-        if margin > -gains.step_trigger and not _step_reaches(xi, side, p_land, inp):
+        if margin > -gains.step.trigger and not _step_reaches(xi, side, p_land, inp):
             return state
-        if crossover and margin > gains.crossover_margin:
+        if crossover and margin > gains.step.crossover_margin:
             return state
         stance = other_side(side)
         yaw = [math.atan2(inp.R_WS[s][1, 0], inp.R_WS[s][0, 0]) for s in (side, stance)]
@@ -619,7 +619,7 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
                                 yaw_land=np.array(yaw), double=int(double), crossover=int(crossover))
     new = CaptureStepState.from_vector(state.to_vector())
     new.t = state.t + dt
-    if state.phase == LANDED and state.crossover and gains.follow_step:
+    if state.phase == LANDED and state.crossover and gains.step.follow_step:
         _follow_up(gains, state, new, inp, com, com_velocity, dt)
         if new.follow == 1 or new.follow != state.follow:
             return new
@@ -628,7 +628,7 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
             new.contact_t = state.contact_t + dt
         elif float(inp.wrench[state.swing_side][5]) > gains.contact_force:
             new.contact_t = 0.0
-    if state.phase == LANDED and new.t >= gains.step_reanchor_time:
+    if state.phase == LANDED and new.t >= gains.step.reanchor_time:
         new.phase, new.reanchor_ticks = REANCHOR, 0       # this tick publishes the request
     elif state.phase == REANCHOR:
         if state.reanchor_ticks >= 1:
@@ -646,7 +646,7 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
                 # state.ground: both soles' measured heights at the trigger (from the tick
                 # after it on)
                 new.p_land[2] = ground_height(new.p_land[:2], inp.p_WS, state.ground,
-                                              state.stance_side) - gains.step_press
+                                              state.stance_side) - gains.step.press
         touched = (new.t > 0.5 * duration
                    and float(inp.wrench[state.swing_side][5]) > gains.contact_force)
         if touched:     # early touchdown (the body leant toward the foot): land where it is
@@ -724,7 +724,7 @@ def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, 
     """Rule 4b, in place on ``new``: after a crossover's touchdown the capture point of a
     push beyond the crossing leg's reach is still outside the crossed stance, beside the
     crossed foot, and the body tips over that foot's outer edge; the stance foot, behind
-    the crossed one, has come off the ground. It steps out (``step_time``), toward the
+    the crossed one, has come off the ground. It steps out (``step.swing_time``), toward the
     capture point, as a step from the crossed foot would (rule 2), which uncrosses the
     legs; at its touchdown it is the step's swing foot and the landed phase starts anew."""
     side = state.stance_side
@@ -736,18 +736,18 @@ def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, 
         xi, omega, inside = _in_crossed_stance(state, com, com_velocity)
         # outside, or within follow_margin of the edge: the crossed stance cannot stop it
         # (a capture point just outside can hover there while the foot is up)
-        if inside > gains.follow_margin:
+        if inside > gains.step.follow_margin:
             return
-        new.follow_land = _landing_origin(gains, xi, omega, side, _Soles(p_WS, R_WS), gains.step_time, False)
+        new.follow_land = _landing_origin(gains, xi, omega, side, _Soles(p_WS, R_WS), gains.step.swing_time, False)
         new.follow_start, new.follow, new.follow_t = np.asarray(state.p_stance, float).copy(), 1, 0.0
         crossed = state.swing_side
         new.follow_back = follow_back_off(side, p_WS[side], R_WS[side], crossed, p_WS[crossed], R_WS[crossed])
     elif state.follow == 1:
         new.follow_t = state.follow_t + dt
-        touched = new.follow_t > 0.5 * gains.step_time and fz > gains.contact_force
-        if touched or new.follow_t >= gains.step_time:
+        touched = new.follow_t > 0.5 * gains.step.swing_time and fz > gains.contact_force
+        if touched or new.follow_t >= gains.step.swing_time:
             crossed = state.p_land.copy()
-            new.p_land = swing_position(follow_state(new), gains.step_time, 0.0)
+            new.p_land = swing_position(follow_state(new), gains.step.swing_time, 0.0)
             new.p_land[2] = state.follow_land[2]
             new.side, new.p_start, new.p_stance = SIDE_INDEX[side], state.follow_start.copy(), crossed
             new.yaw_land = state.yaw_land[::-1].copy()
@@ -899,7 +899,7 @@ def _waist_path_ends(state: CaptureStepState, p_WS: dict, R_WS: dict):
 def settle_point(com_rest: np.ndarray, p_WS: dict, R_WS: dict, fraction: float) -> np.ndarray:
     """Where the CoM's path after touchdown ends (2, m, W): the point of the segment from
     the left to the right sole centre nearest ``com_rest``, kept ``fraction`` of the
-    segment's length from either end (``step_settle_fraction``; after a crossover 0.5,
+    segment's length from either end (``step.settle_fraction``; after a crossover 0.5,
     after its follow-up step, rule 4b, ``follow_settle_fraction``); with ``fraction`` 0.5
     the middle of the two soles."""
     if fraction >= 0.5:
@@ -934,10 +934,10 @@ def settle_fraction(state: CaptureStepState, gains) -> float:
     """The :func:`settle_point` fraction of a step landing now (``gains``: StabilizerGains):
     after a follow-up step ``follow_settle_fraction`` (rule 4b: near the foot the body
     stands on), after a crossover 0.5 (its narrow stance's middle), else
-    ``step_settle_fraction``."""
+    ``step.settle_fraction``."""
     if state.follow == 2:
-        return gains.follow_settle_fraction
-    return 0.5 if state.crossover else gains.step_settle_fraction
+        return gains.step.follow_settle_fraction
+    return 0.5 if state.crossover else gains.step.settle_fraction
 
 
 def crouch_within_ankle_range(crouch: float, p_waist: np.ndarray, R_WB: np.ndarray, p_WS: dict, R_WS: dict,

@@ -102,7 +102,7 @@ class Stabilizer(LeafSystem):
         self._gains = gains
         # after a crossover's touchdown, until a follow-up step, the ankles of the narrow
         # crossed stance yield faster (D_foot_crossed)
-        self._crossed_gains = dataclasses.replace(gains, D_foot=gains.D_foot_crossed)
+        self._crossed_gains = dataclasses.replace(gains, D_foot=gains.step.D_foot_crossed)
         self._period = float(period)
         self._plant = make_reference_plant()
         self._plant_context = self._plant.CreateDefaultContext()
@@ -193,7 +193,7 @@ class Stabilizer(LeafSystem):
         discrete_state.get_mutable_value(self._dcm_state)[:] = self._dcm_feedback(context, step_state, inputs, u)
         # 5. laws 1-4 and the modified poses
         crossed = capture_step.crossed_stance_holds(step_state, u["com"], u["com_velocity"],
-                                                    self._gains.D_foot_crossed_margin)
+                                                    self._gains.step.D_foot_crossed_margin)
         new = step(self._crossed_gains if crossed else self._gains, state, inputs, self._period)
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
         # 6. the step reflex's commands

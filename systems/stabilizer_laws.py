@@ -27,7 +27,7 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    dp (x, y) moves the waist, hence the CoM, relative to the feet: moving the CoM toward
    p_ref moves the static ZMP there. After a capture step's touchdown dp is held (neither
    integrated nor leaked) until the step's planned CoM path is at rest
-   (``step_settle_time``, scaled by the path's length): that path brings the ZMP back,
+   (``step.settle_time``, scaled by the path's length): that path brings the ZMP back,
    and integrating its transient (the ZMP at a toe while the CoM stops) winds dp up to
    its clamp, which then takes seconds to leak out. From then on law 2 removes what is
    left, e.g. on a slope the static offset of the new stance. (The ZMP's immediate
@@ -86,14 +86,14 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    ``dcm_push_on`` from it until a step starts, a foot is no support, or p_ref moves
    (the operator; :func:`dcm_push_active`).
 5. Capture step (``step``, ``systems/capture_step.py``; not in the paper): when the
-   capture point of the measured CoM leaves the support polygon by ``step_trigger``, or
-   comes within ``step_early_margin`` of an edge that a step can reach beyond, a
+   capture point of the measured CoM leaves the support polygon by ``step.trigger``, or
+   comes within ``step.early_margin`` of an edge that a step can reach beyond, a
    foot is put down where the linear inverted pendulum predicts it at the end of a
-   ``step_time`` swing; in single support, a capture point at the stance foot's outer
+   ``step.swing_time`` swing; in single support, a capture point at the stance foot's outer
    side edge is caught by the free foot crossing in front of it (``crossover``). Laws
    1-4 cannot survive such a push: the ZMP cannot leave the polygon. The Stabilizer
    applies it (it owns the sole poses) and hands the new stance to the RMC generator and
-   the supervisor ``step_reanchor_time`` s after touchdown.
+   the supervisor ``step.reanchor_time`` s after touchdown.
 6. Joint limits (``joint_limits``; safety clamps after hrpsys-base's SoftErrorLimiter):
    every joint command stays within that joint's declared position limits and moves no
    faster than ``joint_speed_fraction`` of its declared velocity limit (the model's
@@ -112,13 +112,11 @@ import numpy as np
 from systems.humanoid_model import SOLE_X, SOLE_Y
 from systems.leg_ik import rot_x, rot_y
 from systems.scalar import clamp
+from systems.step_config import CaptureStepConfig
 from systems.zmp import convex_hull, distance_inside_polygon, sole_centre, sole_polygon
 
 SIDES = ("left", "right")
 
-
-#: gains that are fractions in [0, 1), 0 switching their mechanism off
-FRACTIONS_FROM_ZERO = ("landing_yield",)
 
 
 @dataclass
@@ -131,7 +129,6 @@ class StabilizerGains:
     force_distribution: bool = True  # law 4, double-support CoP targets and force difference (off: ankles to 0 torque)
     edge_freeze: bool = True       # laws 1, 2, 4 integrate only with the ZMP zmp_edge_margin inside (beyond the paper)
     joint_limits: bool = True      # law 6, joint commands within position and velocity limits (beyond the paper)
-    step: bool = True              # the capture step (systems/capture_step.py), beyond the paper
     k_incl: float = 4.0            # [1/s] inclination error -> waist correction rate
     d_incl: float = 0.3            # [-] inclination rate -> waist correction rate
     T_incl: float = 2.0            # [s] leak of the correction
@@ -144,8 +141,6 @@ class StabilizerGains:
     zmp_edge_margin: float = 0.015 # [m] laws 1, 2 and 4 integrate only with the ZMP this far inside the support polygon
     D_foot: float = 120.0          # [N m s/rad] ankle damping, double support
     D_foot_single: float = 150.0   # [N m s/rad] ankle damping, single support
-    D_foot_crossed: float = 70.0   # [N m s/rad] ... double support, while a crossed stance holds the capture point
-    D_foot_crossed_margin: float = 0.03  # [m] ... holds: the capture point this far inside both soles' hull
     T_foot: float = 10.0           # [s] leak of the ankle offsets
     max_ankle_offset: float = 0.2  # [rad] clamp of the ankle offsets
     k_force: float = 1.0e-4        # [m/(N s)] foot force difference gain
@@ -156,76 +151,23 @@ class StabilizerGains:
     contact_force: float = 20.0    # [N] a foot below this is out of contact
     edge_margin: float = 0.02      # [m] single support: how far inside its edges a sole's CoP is kept
     min_support_force: float = 30.0  # [N] double support: least normal force targeted on each sole
-    step_trigger: float = 0.02     # [m] capture point this far outside the support polygon: step
-    step_early_margin: float = 0.03  # [m] ... or less than this inside its edge, if the step reaches beyond that edge
-    step_early_margin_side: float = 0.06  # [m] ... at a side edge in double support (a lateral push lifts the far foot)
-    step_early_push: float = 0.04  # [m] ... in double support only once xi is this far from the reference ZMP
-    step_time: float = 0.2         # [s] swing duration (with swing_feedforward)
-    step_height: float = 0.02      # [m] swing apex above the straight line
-    step_height_side: float = 0.035  # [m] ... for a step across the stance sole (capture_step.swing_apex)
-    step_overshoot: float = 0.02   # [m] landing centre beyond the predicted capture point
-    max_step_length: float = 0.45  # [m] landing sole centre from the stance sole centre, along that sole
-    max_step_width: float = 0.52   # [m] ... across it (an ellipse of semi-axes max_step_length and this)
-    min_step_width: float = 0.16   # [m] least lateral distance of the landing sole centre (no crossing)
-    min_step_width_ahead: float = 0.16  # [m] ... ahead of or behind the stance sole, in a step from double support
-    step_lift_gate: bool = False   # a foot lifts only while the other carries step_lift_load (capture_step rule 1)
-    step_lift_load: float = 100.0  # [N] ... that load
-    crossover: bool = True         # single support, a push to the stance foot's outside: the free foot crosses in front
-    crossover_step_time: float = 0.35  # [s] a crossover's swing (ahead, then across)
-    crossover_margin: float = 0.015  # [m] ... once the capture point is less than this inside the sole's edge
-    crossover_lean: float = 0.08   # [m] ... over its swing the waist leans this far ahead (xi follows the crossed foot)
-    crossover_gap: float = 0.04    # [m] the crossed sole's heel this far ahead of the stance sole's toe
-    crossover_lean_far: float = 0.08  # [m] ... and up to this much farther as the plan lies beyond the leg's reach
-    crossover_far: float = 0.12    # [m] ... from 0 when the plan's landing lies this far across the stance sole ...
-    crossover_far_span: float = 0.1  # [m] ... to the full amount this much farther
-    crossover_gap_far: float = 0.05  # [m] ... and the crossed heel lands up to this much farther ahead
-    follow_step: bool = True       # after a crossover, a follow-up step by the lifted stance foot (capture_step 4b)
     dcm_feedback: bool = True      # after a capture step's settle the double-support CoPs drive xi onto the reference
     k_dcm: float = 3.0             # [-] ... p_d = p_ref + k_dcm (xi - p_ref): xi converges at (k_dcm - 1) omega
     max_dcm_offset: float = 0.05   # [m] ... |p_d - p_ref| at most this
     dcm_push: bool = True          # ... and after a push ridden out in double support (no step)
     dcm_push_on: float = 0.04      # [m] ... from when the capture point is this far from the reference ZMP
-    follow_settle_fraction: float = 0.1   # [-] step_settle_fraction after a follow-up step
-    follow_margin: float = 0.015   # [m] ... once xi is outside the hull of both soles or less than this inside it
-    follow_step_height: float = 0.06  # [m] the follow-up swing's apex
-    follow_soft_landing: bool = True  # ... and from there down on sin^2, with no vertical speed at its end
-    step_press: float = 0.005      # [m] the swing ends this far below the stance sole
-    step_upright_time: float = 0.3 # [s] after touchdown the body's tilt is righted with this time constant
-    step_rest_time: float = 0.28   # [s] ... and the waist carried to its rest point (about 1 / omega)
-    step_rest_margin: float = 0.03 # [m] the CoM's rest point after a step: the capture point this far inside
-    step_settle_time: float = 1.0  # [s] ... from there to its settle point (next), at rest after this
-    step_settle_fraction: float = 0.4  # [-] the settle point: on the soles' line, at least this fraction from its ends
-    step_settle_distance: float = 0.2  # [m] ... for a path this long; D m take step_settle_time sqrt(D / this)
-    step_reach_down: float = 0.7   # [-] after touchdown an unloaded sole drops this fraction of its height above ground
-    step_reach_time: float = 0.02  # [s] ... the lowering follows its target with this time constant
-    step_reanchor_time: float = 2.0  # [s] after touchdown the stance is handed to the generator and supervisor
-    step_steer_window: float = 1.5 # [s] in this last part before the hand-over the CoM is steered onto the soles' line
-    step_steer_time: float = 0.4   # [s] ... with this time constant
-    step_ankle_margin: float = 0.1 # [rad] the crouch after touchdown keeps each ankle this far from its pitch limits
-    step_reach: float = 0.97       # [-] the swing ankle within this fraction of thigh + shank from the measured hip
-    step_crouch: float = 0.06      # [m] the waist comes down this far over the swing, so the leg reaches the landing
-    landing_yield: float = 0.7     # [-] after touchdown the landing leg's command moves this fraction toward its measured joints (0 off)
-    landing_yield_time: float = 0.06  # [s] ... for this long, then back to none over as long again
     joint_speed_fraction: float = 1.0  # [-] joint commands move at most this fraction of each velocity limit (law 6)
-    swing_feedforward: bool = True   # the swing leg's PD gets its command's velocity (off: v_ref, about 0 in a step)
+    step: CaptureStepConfig = field(default_factory=CaptureStepConfig)  # the capture step (systems/step_config.py), beyond the paper
 
     def validate(self) -> None:
+        """Raises ValueError naming the first field (``stabilizer.<field>``, or
+        ``stabilizer.step.<field>``) out of its range."""
         for name, value in vars(self).items():
-            if isinstance(value, bool) or name in FRACTIONS_FROM_ZERO:
+            if isinstance(value, (bool, CaptureStepConfig)):
                 continue
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"stabilizer.{name}: {value!r} is not allowed; must be a positive number")
-        if self.step_steer_window >= self.step_reanchor_time:
-            raise ValueError(f"stabilizer.step_steer_window: {self.step_steer_window!r} is not allowed; "
-                             f"must be less than stabilizer.step_reanchor_time ({self.step_reanchor_time!r} s)")
-        for name in FRACTIONS_FROM_ZERO:
-            value = getattr(self, name)
-            if not (np.isfinite(value) and 0.0 <= value < 1.0):
-                raise ValueError(f"stabilizer.{name}: {value!r} is not allowed; must be in [0, 1) (0: off)")
-        for name in ("step_settle_fraction", "follow_settle_fraction"):
-            if getattr(self, name) > 0.5:
-                raise ValueError(f"stabilizer.{name}: {getattr(self, name)!r} is not allowed; "
-                                 "must be in (0, 0.5] (0.5: the middle of the two soles)")
+        self.step.validate()
 
 
 @dataclass

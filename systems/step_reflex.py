@@ -17,14 +17,14 @@ What it commands, by phase (``capture_step.IDLE``, ``SWING``, ``LANDED``, ``REAN
 
 - **Swing.** The swing sole is commanded through the measured waist pose, so that it lands
   at its target in W although the body tips about the stance foot; the commanded waist
-  comes down by ``step_crouch`` and the swing ankle is kept within ``step_reach`` of the
+  comes down by ``step.crouch`` and the swing ankle is kept within ``step.reach`` of the
   leg's length from the measured hip. In a crossover the waist also leans ahead
   (``crossover_lean``, more as the plan lies beyond the leg's reach: ``crossover_lean_far``,
   ``capture_step.crossover_reach_scale``) and the swing ankle is kept within its hip roll's
   range, ``HIP_ROLL_MARGIN`` inside the limits (``capture_step.within_hip_roll``). A swing
   waiting to lift (``capture_step.waiting_to_lift``: the stance sole carries less than
-  ``step_lift_load``) leaves the swing sole to the laws, as a support sole, and commands the
-  stance sole ``step_press`` below its ground pose through the measured waist, so that it
+  ``step.lift_load``) leaves the swing sole to the laws, as a support sole, and commands the
+  stance sole ``step.press`` below its ground pose through the measured waist, so that it
   comes down and takes the load before the other foot lifts.
 - **Touchdown.** Both soles are recorded where they really are, the commanded waist
   against the measured one, and the CoM's rest point (:meth:`StepReflex.record`).
@@ -35,16 +35,16 @@ What it commands, by phase (``capture_step.IDLE``, ``SWING``, ``LANDED``, ``REAN
   (``follow_step``, capture_step rule 4b) swings the stance foot within the landed phase:
   that sole is commanded through the measured waist and is no support foot until it lands,
   when the landed phase is recorded anew with the crossed foot as the stance. A sole lifted
-  by the body's rocking is commanded ``step_reach_down`` of its measured height above its
-  ground lower (``capture_step.reach_down``, followed with ``step_reach_time``), and for
+  by the body's rocking is commanded ``step.reach_down`` of its measured height above its
+  ground lower (``capture_step.reach_down``, followed with ``step.reach_time``), and for
   ``landing_yield_time`` s from its sole's first contact the landing leg's joint commands
   are moved ``landing_yield`` of the way toward the measured joints
   (``capture_step.landing_yield``): the leg bent by the impact is not sprung back, which
   would throw the body off both feet.
-- **Re-anchor.** ``step_reanchor_time`` s after touchdown the commanded stance is
+- **Re-anchor.** ``step.reanchor_time`` s after touchdown the commanded stance is
   published as a configuration of the reference model in W (the Stabilizer's ``reanchor``
   port) for the RMC generator and the supervisor to adopt (a departure from the paper,
-  where only the operator moves feet); in the ``step_steer_window`` before, the CoM of the
+  where only the operator moves feet); in the ``step.steer_window`` before, the CoM of the
   handed-over stance is steered onto the line through the sole centres.
 """
 from __future__ import annotations
@@ -86,7 +86,7 @@ class StepReflex:
         self._plant_context = plant_context
         self._period = float(period)
         self._q_lower, self._q_upper = q_lower, q_upper
-        self._leg_reach = gains.step_reach * (HUMANOID.leg.thigh + HUMANOID.leg.shank)
+        self._leg_reach = gains.step.reach * (HUMANOID.leg.thigh + HUMANOID.leg.shank)
         #: each hip roll's range (rad), HIP_ROLL_MARGIN inside its limits
         self._hip_roll_range = {s: (q_lower[LEG_SLICES[s]][1] + HIP_ROLL_MARGIN,
                                     q_upper[LEG_SLICES[s]][1] - HIP_ROLL_MARGIN) for s in SIDES}
@@ -140,11 +140,11 @@ class StepReflex:
         step_state.p_waist_land = np.asarray(u["p_waist"], float).copy()
         step_state.tilt_land = capture_step.rotation_vector(R_B @ R_meas.T)
         xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_land[2])
-        step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS, g.step_rest_margin)
+        step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS, g.step.rest_margin)
         step_state.settle_fraction = capture_step.settle_fraction(step_state, g)
         step_state.settle_time = capture_step.settle_duration(
-            step_state.com_rest, inputs.p_WS, inputs.R_WS, g.step_settle_time,
-            g.step_settle_distance, step_state.settle_fraction)
+            step_state.com_rest, inputs.p_WS, inputs.R_WS, g.step.settle_time,
+            g.step.settle_distance, step_state.settle_fraction)
         step_state.waist_offset = u["p_waist"][:2] - u["com"][:2]
         step_state.crouch = capture_step.crouch_for_reach(
             inputs.p_WS, inputs.R_WS, float(u["p_waist"][2]) - min(p[2] for p in inputs.p_WS.values()))
@@ -155,13 +155,13 @@ class StepReflex:
                         u["p_waist"][2]]
         step_state.crouch = capture_step.crouch_within_ankle_range(
             step_state.crouch, p_waist, rot_z(math.atan2(R_B[1, 0], R_B[0, 0])), inputs.p_WS, inputs.R_WS,
-            self._ankle_pitch_range, g.step_ankle_margin)
+            self._ankle_pitch_range, g.step.ankle_margin)
 
     def _follow_loaded_soles(self, step_state: CaptureStepState, u: dict) -> None:
         """A loaded sole's recorded pose follows the measured one (time constant
-        ``step_rest_time``): the legs do not push against where a foot really stands, and
+        ``step.rest_time``): the legs do not push against where a foot really stands, and
         at the hand-over the stance is the one the supervisor measures."""
-        a = self._period / self._gains.step_rest_time
+        a = self._period / self._gains.step.rest_time
         for side, p, k in ((step_state.swing_side, step_state.p_land, 0),
                            (step_state.stance_side, step_state.p_stance, 1)):
             if float(u[f"wrench_{side[0]}"][5]) > LOADED_SOLE:
@@ -178,7 +178,7 @@ class StepReflex:
         """The landed map (R_c, p_c) from the reference world into the commanded one
         (``capture_step.landed_correction``)."""
         g = self._gains
-        return capture_step.landed_correction(step_state, p_WB_ref, g.step_upright_time, g.step_rest_time,
+        return capture_step.landed_correction(step_state, p_WB_ref, g.step.upright_time, g.step.rest_time,
                                               step_state.settle_time, inputs.p_WS, inputs.R_WS)
 
     @staticmethod
@@ -200,16 +200,16 @@ class StepReflex:
         g = self._gains
         swing = step_state.swing_side
         duration = capture_step.swing_duration(g, step_state.crossover)
-        p_B = p_B - np.array([0.0, 0.0, capture_step.swing_crouch(step_state, duration, g.step_crouch)])
+        p_B = p_B - np.array([0.0, 0.0, capture_step.swing_crouch(step_state, duration, g.step.crouch)])
         if step_state.crossover:
             stance = step_state.stance_side
             far = capture_step.crossover_reach_scale(step_state.p_land, inputs.p_WS[stance], inputs.R_WS[stance],
-                                                     g.crossover_far, g.crossover_far_span)
-            lean = g.crossover_lean + far * g.crossover_lean_far
+                                                     g.step.crossover_far, g.step.crossover_far_span)
+            lean = g.step.crossover_lean + far * g.step.crossover_lean_far
             p_B = p_B + capture_step.crossover_lean(step_state, duration, lean)
         R_meas = RotationMatrix(RollPitchYaw(u["waist_rpy"])).matrix()
         R_target = soles[swing][1]
-        apex = capture_step.swing_apex(step_state, g.step_height, g.step_height_side)
+        apex = capture_step.swing_apex(step_state, g.step.swing_height, g.step.swing_height_side)
         p_target = capture_step.swing_position(step_state, duration, apex)
         p_hip = hip_point(swing, u["p_waist"], R_meas)
         to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
@@ -223,7 +223,7 @@ class StepReflex:
             # the swing sole stays where the laws put it; the stance sole is pressed onto
             # its ground pose through the measured waist until it carries the lift load
             stance = step_state.stance_side
-            p_ground = np.asarray(inputs.p_WS[stance], float) - np.array([0.0, 0.0, g.step_press])
+            p_ground = np.asarray(inputs.p_WS[stance], float) - np.array([0.0, 0.0, g.step.press])
             soles[stance] = capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas, p_ground,
                                                                 inputs.R_WS[stance])
         return p_B, soles
@@ -247,11 +247,11 @@ class StepReflex:
         q_static = self._stance_configuration(q, R_B, soles)
         com = capture_step.to_world(correction, self._plant.CalcCenterOfMassPositionInWorld(self._plant_context))
         # ... moved by the planned CoM acceleration: the ZMP of the planned path
-        accel = capture_step.landed_acceleration(step_state, g.step_rest_time, step_state.settle_time,
+        accel = capture_step.landed_acceleration(step_state, g.step.rest_time, step_state.settle_time,
                                                  inputs.p_WS, inputs.R_WS)
         omega2 = capture_step.GRAVITY / max(com[2] - step_state.p_stance[2], 0.1)
         zmp_reference = com[:2] - accel / omega2
-        steering = step_state.t > g.step_reanchor_time - g.step_steer_window
+        steering = step_state.t > g.step.reanchor_time - g.step.steer_window
         publishing = step_state.phase == capture_step.REANCHOR and step_state.reanchor_ticks == 0
         handover = None
         if steering or publishing:
@@ -261,7 +261,7 @@ class StepReflex:
             # where the supervisor's reference will be: no r_ref against CoM error for the
             # generator to correct at once
             error = capture_step.off_segment(handover[1][:2], inputs.p_WS, inputs.R_WS)
-            step_state.waist_offset = step_state.waist_offset + (self._period / g.step_steer_time) * error
+            step_state.waist_offset = step_state.waist_offset + (self._period / g.step.steer_time) * error
         return soles, zmp_reference, handover if publishing else None
 
     def _follow_sole(self, step_state: CaptureStepState, u: dict, p_B, R_B):
@@ -277,8 +277,8 @@ class StepReflex:
         step_state.follow_back = min(step_state.follow_back, capture_step.follow_back_off(
             side, step_state.follow_start, R_target,
             crossed, measured.position(crossed), rot_z(measured.yaw(crossed))))
-        p_target = capture_step.swing_position(capture_step.follow_state(step_state), g.step_time,
-                                               g.follow_step_height, soft=g.follow_soft_landing)
+        p_target = capture_step.swing_position(capture_step.follow_state(step_state), g.step.swing_time,
+                                               g.step.follow_height, soft=g.step.follow_soft_landing)
         to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
         p_ankle = capture_step.within_reach(hip_point(side, u["p_waist"], R_meas), p_target + to_ankle,
                                             self._leg_reach)
@@ -329,9 +329,9 @@ class StepReflex:
                 continue
             z = float(u["sole_poses"].position(s)[2])
             target = capture_step.reach_down(step_state, s, z, float(u[f"wrench_{s[0]}"][5]),
-                                             self._gains.contact_force, self._gains.step_reach_down)
+                                             self._gains.contact_force, self._gains.step.reach_down)
             step_state.reach[k] = capture_step.smooth_reach(step_state.reach[k], target, self._period,
-                                                            self._gains.step_reach_time)
+                                                            self._gains.step.reach_time)
             lowered[s] = (p - step_state.reach[k] * down, R)
         return lowered
 
@@ -339,7 +339,7 @@ class StepReflex:
         """The landing leg's joint commands (in ``q_cmd``) moved toward its measured joints
         (``capture_step.landing_yield``). ``measured_joints()`` returns them (rad), or None
         when they are not measured; it is called only while the leg yields."""
-        fraction = capture_step.landing_yield(step_state, self._gains.landing_yield, self._gains.landing_yield_time)
+        fraction = capture_step.landing_yield(step_state, self._gains.step.landing_yield, self._gains.step.landing_yield_time)
         if fraction <= 0.0:
             return
         q_measured = measured_joints()
@@ -351,6 +351,6 @@ class StepReflex:
         """With ``swing_feedforward``, the swinging leg's velocity command (in ``v_cmd``) is
         its command's own, (q_cmd - q_previous) / dt."""
         following = self.following(step_state)
-        if self._gains.swing_feedforward and (step_state.phase == capture_step.SWING or following):
+        if self._gains.step.swing_feedforward and (step_state.phase == capture_step.SWING or following):
             leg = LEG_SLICES[step_state.stance_side if following else step_state.swing_side]
             v_cmd[leg] = (q_cmd[leg] - q_previous[leg]) / self._period

@@ -12,6 +12,7 @@ from systems.capture_step import (IDLE, LANDED, SWING, CaptureStepState, capture
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
 from systems.leg_ik import rot_x, rot_y, rot_z
 from systems.stabilizer_laws import StabilizerGains, StabilizerInputs
+from systems.step_config import CaptureStepConfig
 from systems.zmp import convex_hull, distance_inside_polygon, sole_centre, sole_polygon
 
 G = 9.81
@@ -93,7 +94,7 @@ def test_landing_point_keeps_clear_of_the_stance_sole_and_never_crosses():
     # beside the stance sole: the width is kept
     got = landing_point(c_left + [0.02, -0.05], omega, "right", "left", p_WS, R_WS, **kw)
     assert c_left[1] - got[1] == pytest.approx(0.16)
-    # far: limited to max_step_length from the stance centre
+    # far: limited to step.max_length from the stance centre
     got = landing_point(c_left + [0.0, -2.0], omega, "right", "left", p_WS, R_WS, **kw)
     assert np.hypot(*(got - c_left)) == pytest.approx(0.4)
 
@@ -118,7 +119,7 @@ def test_a_step_ahead_from_double_support_keeps_its_own_track():
 
 def test_update_widens_only_a_step_from_double_support():
     """The same forward capture point: stepping from double support the right foot lands
-    in its own track (``min_step_width_ahead``), from single support (the left foot alone)
+    in its own track (``step.min_width_ahead``), from single support (the left foot alone)
     in line with the LIP's target."""
     g = StabilizerGains()
     com, v = np.array([0.02, 0.0, 0.76]), np.array([1.0, 0.0, 0.0])
@@ -131,7 +132,7 @@ def test_update_widens_only_a_step_from_double_support():
     p_WS, _ = soles()
     c_left = centre("left", p_WS)
     width = {k: c_left[1] - (st.p_land[1] + sole_center("right")[1]) for k, st in (("d", double), ("s", single))}
-    assert width["d"] == pytest.approx(g.min_step_width_ahead)
+    assert width["d"] == pytest.approx(g.step.min_width_ahead)
     assert width["s"] < 0.1
 
 
@@ -242,16 +243,16 @@ def test_update_triggers_retargets_and_lands():
     assert state.phase == SWING and state.swing_side == "right"
     np.testing.assert_allclose(state.p_start, inp.p_WS["right"])
     first = state.p_land.copy()
-    assert first[0] > SOLE_LENGTH and first[2] == pytest.approx(-g.step_press)
+    assert first[0] > SOLE_LENGTH and first[2] == pytest.approx(-g.step.press)
     faster = cs.update(g, state, inp, com, np.array([0.9, 0.0, 0.0]), 0.005)
     assert faster.p_land[0] > first[0], "re-aimed while the push still acts"
     late = CaptureStepState.from_vector(faster.to_vector())
-    late.t = 0.6 * g.step_time
+    late.t = 0.6 * g.step.swing_time
     inp.wrench["right"][5] = 100.0      # the sole touched the ground before the end of the swing
     landed = cs.update(g, late, inp, com, np.array([0.9, 0.0, 0.0]), 0.005)
     assert landed.phase == LANDED and landed.t == 0.0
-    np.testing.assert_allclose(landed.p_land[:2], swing_position(late, g.step_time, 0.0)[:2])
-    g.step = False
+    np.testing.assert_allclose(landed.p_land[:2], swing_position(late, g.step.swing_time, 0.0)[:2])
+    g.step.enabled = False
     assert cs.update(g, landed, inp, com, np.zeros(3), 0.005).phase == IDLE
 
 
@@ -264,8 +265,8 @@ def test_a_capture_point_near_the_toe_edge_steps_at_once():
     omega = math.sqrt(G / com[2])
     v = lambda inside: np.array([(SOLE_X[1] - inside - com[0]) * omega, 0.0, 0.0])  # noqa: E731
     idle = CaptureStepState()
-    assert cs.update(g, idle, inp, com, v(g.step_early_margin + 0.005), 0.005) is idle
-    state = cs.update(g, idle, inp, com, v(g.step_early_margin - 0.005), 0.005)
+    assert cs.update(g, idle, inp, com, v(g.step.early_margin + 0.005), 0.005) is idle
+    state = cs.update(g, idle, inp, com, v(g.step.early_margin - 0.005), 0.005)
     assert state.phase == SWING and state.swing_side == "right" and state.t == 0.0
     assert sole_polygon("right", state.p_land, np.eye(3))[:, 0].max() > SOLE_X[1] + cs.MIN_STEP_REACH
 
@@ -276,7 +277,7 @@ def test_the_early_trigger_steps_only_where_the_step_reaches_beyond_the_edge():
     crossover (3 cm outside, the 2 cm trigger steps anyway). Double support, 1 cm inside
     the loaded left foot's outer edge: the left foot steps out, though it carries the
     weight (the robot falls toward it), and lands beyond that edge."""
-    g = StabilizerGains(crossover=False)
+    g = StabilizerGains(step=CaptureStepConfig(crossover=False))
     com = np.array([0.0, 0.085, 0.765])
     omega = math.sqrt(G / com[2])
     edge = 0.095 + SOLE_Y["left"][1]
@@ -317,7 +318,7 @@ def test_off_segment_is_the_offset_across_the_line_through_the_sole_centres():
 def test_landed_hands_over_after_reanchor_time_then_idles_two_ticks_later():
     g = StabilizerGains()
     inp = inputs({"left": True, "right": True})
-    state = CaptureStepState(phase=LANDED, side=0, t=g.step_reanchor_time - 0.004)
+    state = CaptureStepState(phase=LANDED, side=0, t=g.step.reanchor_time - 0.004)
     com, v = np.array([0.0, 0.0, 0.76]), np.zeros(3)
     first = cs.update(g, state, inp, com, v, 0.005)
     assert first.phase == cs.REANCHOR and first.reanchor_ticks == 0, "this tick publishes the stance"
@@ -369,7 +370,7 @@ def test_the_settle_point_is_the_middle_or_the_nearest_point_of_the_line_between
 
 
 def test_the_settle_fraction_of_a_step_follow_up_and_crossover():
-    g = StabilizerGains(step_settle_fraction=0.4, follow_settle_fraction=0.1)
+    g = StabilizerGains(step=CaptureStepConfig(settle_fraction=0.4, follow_settle_fraction=0.1))
     assert cs.settle_fraction(CaptureStepState(phase=LANDED), g) == 0.4
     assert cs.settle_fraction(CaptureStepState(phase=LANDED, crossover=1), g) == 0.5
     assert cs.settle_fraction(CaptureStepState(phase=LANDED, follow=2), g) == 0.1
@@ -493,7 +494,7 @@ def test_a_crossover_lands_ahead_of_the_stance_sole_and_beyond_its_outer_edge():
     left = sole_polygon("left", p_WS["left"], R_WS["left"])
     crossed = sole_polygon("right", np.r_[land - sole_center("right"), 0.0], np.eye(3))
     assert crossed[:, 0].min() > left[:, 0].max()
-    # a farther capture point is limited to max_step_length, shortening the step across only
+    # a farther capture point is limited to step.max_length, shortening the step across only
     far = cs.crossover_landing_point(np.array([c[0], outer + 0.2]), 3.6, "right", "left", p_WS, R_WS,
                                      step_time=0.3, overshoot=0.02, max_length=0.45, gap=0.03)
     assert np.hypot(*(far - c)) == pytest.approx(0.45)
@@ -501,26 +502,26 @@ def test_a_crossover_lands_ahead_of_the_stance_sole_and_beyond_its_outer_edge():
 
 
 def test_the_early_margin_is_wider_at_a_side_edge_in_double_support():
-    """Double support: ``step_early_margin_side`` (6 cm) with the capture point nearest
+    """Double support: ``step.early_margin_side`` (6 cm) with the capture point nearest
     the polygon's left or right side, 3 cm nearest its front or back; single support: 3 cm
     everywhere. The side is the soles' y axis, not W's: turned by 90 deg, the soles'
     front edge is W's side."""
     g = StabilizerGains()
     double = inputs({"left": True, "right": True})
     outer = 0.095 + SOLE_Y["left"][1]
-    assert cs.early_margin(g, np.array([0.0, outer - 0.01]), double, True) == g.step_early_margin_side
-    assert cs.early_margin(g, np.array([0.0, -outer + 0.01]), double, True) == g.step_early_margin_side
-    assert cs.early_margin(g, np.array([SOLE_X[1] - 0.01, 0.0]), double, True) == g.step_early_margin
-    assert cs.early_margin(g, np.array([SOLE_X[0] + 0.01, 0.0]), double, True) == g.step_early_margin
+    assert cs.early_margin(g, np.array([0.0, outer - 0.01]), double, True) == g.step.early_margin_side
+    assert cs.early_margin(g, np.array([0.0, -outer + 0.01]), double, True) == g.step.early_margin_side
+    assert cs.early_margin(g, np.array([SOLE_X[1] - 0.01, 0.0]), double, True) == g.step.early_margin
+    assert cs.early_margin(g, np.array([SOLE_X[0] + 0.01, 0.0]), double, True) == g.step.early_margin
     single = inputs({"left": True, "right": False})
-    assert cs.early_margin(g, np.array([0.0, outer - 0.01]), single, False) == g.step_early_margin
+    assert cs.early_margin(g, np.array([0.0, outer - 0.01]), single, False) == g.step.early_margin
     turned = inputs({"left": True, "right": True})
     R = rot_z(math.pi / 2)
     turned.R_WS = {"left": R, "right": R}
     turned.p_WS = {"left": np.array([-0.095, 0.0, 0.0]), "right": np.array([0.095, 0.0, 0.0])}
     front = np.array([0.0, SOLE_X[1] - 0.01])
-    assert cs.early_margin(g, front, turned, True) == g.step_early_margin
-    assert g.step_early_margin_side > g.step_early_margin
+    assert cs.early_margin(g, front, turned, True) == g.step.early_margin
+    assert g.step.early_margin_side > g.step.early_margin
 
 
 def test_update_crosses_over_in_single_support_only_close_to_the_outer_edge():
@@ -532,18 +533,18 @@ def test_update_crosses_over_in_single_support_only_close_to_the_outer_edge():
     inp, com, v = _single_left(edge - 0.005)
     state = cs.update(g, CaptureStepState(), inp, com, v, 0.005)
     assert state.phase == SWING and state.swing_side == "right" and state.crossover == 1
-    assert cs.swing_duration(g, state.crossover) == g.crossover_step_time
+    assert cs.swing_duration(g, state.crossover) == g.step.crossover_time
     crossed = sole_polygon("right", state.p_land, np.eye(3))
     assert crossed[:, 1].max() > edge + cs.MIN_STEP_REACH, "the crossed sole reaches beyond the outer edge"
     assert crossed[:, 0].min() > SOLE_X[1], "ahead of the stance toe"
     inp, com, v = _single_left(edge - 0.02)
     assert cs.update(g, CaptureStepState(), inp, com, v, 0.005).phase == IDLE
     inp, com, v = _single_left(edge - 0.005)
-    assert cs.update(StabilizerGains(crossover=False), CaptureStepState(), inp, com, v, 0.005).phase == IDLE
+    assert cs.update(StabilizerGains(step=CaptureStepConfig(crossover=False)), CaptureStepState(), inp, com, v, 0.005).phase == IDLE
     double = inputs({"left": True, "right": True}, fz=(560.0, 5.0))
     state = cs.update(g, CaptureStepState(), double, com, v, 0.005)
     assert state.phase == SWING and state.crossover == 0 and state.swing_side == "left"
-    assert cs.swing_duration(g, state.crossover) == g.step_time
+    assert cs.swing_duration(g, state.crossover) == g.step.swing_time
 
 
 def test_a_crossover_swing_passes_in_front_of_the_stance_foot():
@@ -560,12 +561,12 @@ def test_a_crossover_swing_passes_in_front_of_the_stance_foot():
         left = sole_polygon("left", inp.p_WS["left"], np.eye(3))
         for t in np.linspace(0.0, T, 141):
             state.t = t
-            right = sole_polygon("right", swing_position(state, T, g.step_height), np.eye(3))
+            right = sole_polygon("right", swing_position(state, T, g.step.swing_height), np.eye(3))
             ahead = right[:, 0].min() - left[:, 0].max()
             beside = max(left[:, 1].min() - right[:, 1].max(), right[:, 1].min() - left[:, 1].max())
             assert max(ahead, beside) > 0.015, (out, t)
     state.t = T
-    np.testing.assert_allclose(swing_position(state, T, g.step_height), state.p_land, atol=1e-12)
+    np.testing.assert_allclose(swing_position(state, T, g.step.swing_height), state.p_land, atol=1e-12)
 
 
 def test_within_hip_roll_keeps_the_leg_inside_the_roll_range_and_its_height():
@@ -618,9 +619,9 @@ def test_a_crossover_aimed_far_across_lands_farther_ahead():
     for across in (0.05, 0.08, 0.09, 0.1, 0.12):
         p = cs._landing_origin(g, c_stance + np.array([0.0, across]), 3.6, "right", inp, 0.35, False, True)
         far = cs.crossover_reach_scale(p, inp.p_WS["left"], inp.R_WS["left"],
-                                       g.crossover_far, g.crossover_far_span)
+                                       g.step.crossover_far, g.step.crossover_far_span)
         ahead = p[0] + sole_center("right")[0] - c_stance[0]
-        assert ahead == pytest.approx(SOLE_X[1] - SOLE_X[0] + g.crossover_gap + far * g.crossover_gap_far)
+        assert ahead == pytest.approx(SOLE_X[1] - SOLE_X[0] + g.step.crossover_gap + far * g.step.crossover_gap_far)
         scales.append(far)
     assert scales[0] == 0.0 and scales[-1] == 1.0 and 0.0 < scales[2] < 1.0
     assert scales == sorted(scales)
@@ -653,7 +654,7 @@ def test_the_follow_up_step_waits_for_the_stance_foot_to_come_off_the_ground():
     just_out = cs.update(g, _crossed(), inputs({"left": True, "right": True}, fz=(0.0, 600.0)),
                          np.array([0.2, 0.265, 0.75]), v, 0.005)
     assert just_out.follow == 1
-    g.follow_step = False
+    g.step.follow_step = False
     assert cs.update(g, _crossed(), inputs({"left": True, "right": True}, fz=(0.0, 600.0)), com, v, 0.005).follow == 0
 
 
@@ -663,11 +664,11 @@ def test_the_follow_up_step_steps_the_lifted_stance_foot_out_toward_the_capture_
     new = cs.update(g, _crossed(), inputs({"left": True, "right": True}, fz=(0.0, 600.0)), com, v, 0.005)
     assert new.follow == 1 and new.follow_t == 0.0
     np.testing.assert_array_equal(new.follow_start, [0.0, 0.095, 0.0])
-    # on its own side of the crossed foot, at least min_step_width beside it, under the capture point
+    # on its own side of the crossed foot, at least step.min_width beside it, under the capture point
     centre = new.follow_land[:2] + sole_center("left")
-    assert centre[1] - (0.18 + sole_center("right")[1]) >= g.min_step_width - 1e-9
+    assert centre[1] - (0.18 + sole_center("right")[1]) >= g.step.min_width - 1e-9
     assert distance_inside_polygon(com[:2], sole_polygon("left", new.follow_land, rot_z(-0.01))) > 0.0
-    assert new.follow_land[2] == pytest.approx(-0.005 - g.step_press)
+    assert new.follow_land[2] == pytest.approx(-0.005 - g.step.press)
     assert new.side == 1 and new.crossover == 1, "the crossover's landed phase goes on"
 
 
@@ -694,7 +695,7 @@ def test_at_the_follow_up_touchdown_its_foot_is_the_steps_swing_foot():
     swinging = cs.update(g, _crossed(follow=1, follow_t=0.05), inputs({"left": True, "right": True}, fz=(0.0, 600.0)),
                          com, v, 0.005)
     assert swinging.follow == 1 and swinging.follow_t == pytest.approx(0.055) and swinging.side == 1
-    done = cs.update(g, _crossed(follow=1, follow_t=g.step_time), inputs({"left": True, "right": True},
+    done = cs.update(g, _crossed(follow=1, follow_t=g.step.swing_time), inputs({"left": True, "right": True},
                                                                          fz=(0.0, 600.0)), com, v, 0.005)
     assert (done.follow, done.side, done.crossover, done.t, done.phase) == (2, 0, 0, 0.0, LANDED)
     np.testing.assert_allclose(done.p_land, [0.1, 0.35, -0.01])
@@ -702,7 +703,7 @@ def test_at_the_follow_up_touchdown_its_foot_is_the_steps_swing_foot():
     np.testing.assert_array_equal(done.p_start, [0.0, 0.095, 0.0])
     np.testing.assert_array_equal(done.yaw_land, [-0.01, 0.02])
     # touched early (past half its swing): lands where it is
-    early = cs.update(g, _crossed(follow=1, follow_t=0.6 * g.step_time),
+    early = cs.update(g, _crossed(follow=1, follow_t=0.6 * g.step.swing_time),
                       inputs({"left": True, "right": True}, fz=(200.0, 400.0)), com, v, 0.005)
     assert early.follow == 2
     assert early.p_land[1] < 0.35 and early.p_land[2] == pytest.approx(-0.01)
@@ -756,16 +757,16 @@ def test_a_step_from_double_support_aims_below_the_ground_at_its_landing_point()
     g = StabilizerGains()
     inp = inputs({"left": True, "right": True})
     state = CaptureStepState(phase=SWING, side=0, t=0.0, p_start=inp.p_WS["left"].copy(),
-                             p_land=np.array([0.0, 0.3, -g.step_press]), double=1,
+                             p_land=np.array([0.0, 0.3, -g.step.press]), double=1,
                              ground=np.array([0.005, -0.005]))
     com, v = np.array([0.0, 0.05, 0.7]), np.array([0.0, 0.6, 0.0])
     new = cs.update(g, state, inp, com, v, 0.005)
-    expected = cs.ground_height(new.p_land[:2], inp.p_WS, state.ground, "right") - g.step_press
+    expected = cs.ground_height(new.p_land[:2], inp.p_WS, state.ground, "right") - g.step.press
     assert new.p_land[1] > 0.2 and new.p_land[2] == pytest.approx(expected)
     assert new.p_land[2] > 0.005        # uphill of the left sole, not at the stance sole's height
     # from single support the stance sole's height (no plane to measure)
     single = cs.update(g, dataclasses.replace(state, double=0), inp, com, v, 0.005)
-    assert single.p_land[2] == pytest.approx(-g.step_press)
+    assert single.p_land[2] == pytest.approx(-g.step.press)
 
 
 def test_a_forward_push_on_a_symmetric_stance_swings_the_left_foot_whatever_the_rounding():
@@ -802,11 +803,11 @@ def test_the_follow_up_step_starts_with_the_capture_point_just_inside_the_soles_
     p_WS, R_WS = cs.landed_soles(_crossed())
     xi = np.array([0.2, 0.255])       # just inside the outer edge (5 mm outside: test above)
     inside = distance_inside_polygon(xi, cs.soles_hull(p_WS, R_WS))
-    assert 0.0 < inside < g.follow_margin
+    assert 0.0 < inside < g.step.follow_margin
     lifted = inputs({"left": True, "right": True}, fz=(0.0, 600.0))
     com, v = np.r_[xi, 0.75], np.zeros(3)
     assert cs.update(g, _crossed(), lifted, com, v, 0.005).follow == 1
-    g.follow_margin = 0.5 * inside
+    g.step.follow_margin = 0.5 * inside
     assert cs.update(g, _crossed(), lifted, com, v, 0.005).follow == 0
 
 
@@ -833,7 +834,7 @@ def test_a_step_across_the_stance_sole_may_reach_farther_than_one_along_it():
                                - c_right, [0.0, 0.45], atol=1e-9)
     # and the default gains reach 7 cm farther across than along
     g = StabilizerGains()
-    assert g.max_step_width - g.max_step_length == pytest.approx(0.07)
+    assert g.step.max_width - g.step.max_length == pytest.approx(0.07)
 
 
 def test_uphill_the_swing_height_follows_the_foot_across_the_rising_ground():
@@ -870,7 +871,7 @@ def test_a_step_to_the_side_swings_higher_than_one_ahead():
     state.yaw_land = np.array([0.0, 0.5 * math.pi])
     state.p_land = np.array([0.0, 0.45, -0.005])
     assert cs.swing_apex(state, 0.02, 0.035) == pytest.approx(0.02)
-    state.yaw_land, state.crossover = np.zeros(2), 1           # a crossover keeps step_height
+    state.yaw_land, state.crossover = np.zeros(2), 1           # a crossover keeps step.swing_height
     assert cs.swing_apex(state, 0.02, 0.035) == pytest.approx(0.02)
 
 
@@ -887,7 +888,7 @@ def test_in_double_support_the_early_trigger_waits_for_a_push_not_a_weight_shift
     assert state.phase == SWING and state.swing_side == "left"
     shift = inputs({"left": True, "right": True})
     shift.zmp_ref = centre("left", shift.p_WS)
-    assert np.hypot(*(com[:2] - shift.zmp_ref)) < g.step_early_push
+    assert np.hypot(*(com[:2] - shift.zmp_ref)) < g.step.early_push
     assert cs.update(g, CaptureStepState(), shift, com, np.zeros(3), 0.005).phase == IDLE
     outside = np.array([0.0, outer + 0.03, 0.765])
     assert cs.update(g, CaptureStepState(), shift, outside, np.zeros(3), 0.005).phase == SWING
@@ -895,7 +896,7 @@ def test_in_double_support_the_early_trigger_waits_for_a_push_not_a_weight_shift
     single = inputs({"left": True, "right": False}, fz=(560.0, 0.0))
     single.zmp_ref = centre("left", single.p_WS)
     toe = np.array([SOLE_X[1] - 0.01, 0.095, 0.765])
-    assert np.hypot(*(toe[:2] - single.zmp_ref)) > g.step_early_push
+    assert np.hypot(*(toe[:2] - single.zmp_ref)) > g.step.early_push
     assert not cs.pushed(g, single.zmp_ref + [0.01, 0.0], single)
 
 
@@ -918,30 +919,30 @@ def test_the_crossed_stance_holds_the_capture_point_well_inside_both_soles_only(
 
 
 def test_a_swing_waits_at_its_start_until_the_stance_sole_carries_the_lift_load():
-    """A foot lifts only while the other carries ``step_lift_load``: the swing's clock
+    """A foot lifts only while the other carries ``step.lift_load``: the swing's clock
     stays at 0 (its foot down, a support foot of every law) until then."""
-    g = StabilizerGains(step_lift_gate=True)
+    g = StabilizerGains(step=CaptureStepConfig(lift_gate=True))
     start = CaptureStepState(phase=SWING, side=0, t=0.0, p_start=np.array([0.0, 0.095, 0.0]),
-                             p_land=np.array([0.0, 0.35, -g.step_press]), double=1)
+                             p_land=np.array([0.0, 0.35, -g.step.press]), double=1)
     com, v = np.array([0.0, 0.05, 0.75]), np.array([0.0, 0.5, 0.0])
-    unloaded = inputs({"left": True, "right": True}, fz=(560.0, 0.5 * g.step_lift_load))
+    unloaded = inputs({"left": True, "right": True}, fz=(560.0, 0.5 * g.step.lift_load))
     waiting = cs.update(g, start, unloaded, com, v, 0.005)
     assert waiting.phase == SWING and waiting.t == 0.0 and cs.waiting_to_lift(waiting, g)
-    loaded = inputs({"left": True, "right": True}, fz=(460.0, g.step_lift_load))
+    loaded = inputs({"left": True, "right": True}, fz=(460.0, g.step.lift_load))
     lifting = cs.update(g, waiting, loaded, com, v, 0.005)
     assert lifting.t == pytest.approx(0.005) and not cs.waiting_to_lift(lifting, g)
     # once lifted, the clock runs whatever the stance carries
     assert cs.update(g, lifting, unloaded, com, v, 0.005).t == pytest.approx(0.010)
-    g.step_lift_gate = False
+    g.step.lift_gate = False
     assert cs.update(g, start, unloaded, com, v, 0.005).t == pytest.approx(0.005)
 
 
 def test_the_follow_up_step_waits_for_the_crossed_foot_to_carry_the_lift_load():
-    g = StabilizerGains(step_lift_gate=True)
+    g = StabilizerGains(step=CaptureStepConfig(lift_gate=True))
     com, v = _outside_beside_the_crossed_foot()
-    both_light = inputs({"left": True, "right": True}, fz=(0.0, 0.5 * g.step_lift_load))
+    both_light = inputs({"left": True, "right": True}, fz=(0.0, 0.5 * g.step.lift_load))
     assert cs.update(g, _crossed(), both_light, com, v, 0.005).follow == 0
-    crossed_loaded = inputs({"left": True, "right": True}, fz=(0.0, g.step_lift_load))
+    crossed_loaded = inputs({"left": True, "right": True}, fz=(0.0, g.step.lift_load))
     assert cs.update(g, _crossed(), crossed_loaded, com, v, 0.005).follow == 1
 
 

@@ -1,4 +1,5 @@
 """Push recovery tools (diagrams/push_recovery.py): scenario, survival, bisection, recovery, plot."""
+import dataclasses
 import math
 
 import numpy as np
@@ -18,6 +19,7 @@ from systems.humanoid_model import SOLE_X, joint_position_limits
 from systems.joystick import OperatorEntry
 from systems.leg_ik import rot_z
 from systems.stabilizer_laws import StabilizerGains
+from systems.step_config import CaptureStepConfig
 from systems.zmp import convex_hull, distance_inside_polygon, sole_centre, sole_polygon_in_world
 
 
@@ -260,7 +262,7 @@ def test_a_capture_step_survives_a_forward_push_beyond_the_ankle_strategy(case):
     other and the robot stands on both, upright, its ZMP inside the new polygon."""
     impulse = 1.7 * ankle_strategy_bound(case, "forward")
     scenario = push_scenario(case, "forward", impulse, stabilizer=True, push_start=0.5, settle=2.5)
-    scenario.stabilizer.step = False
+    scenario.stabilizer.step.enabled = False
     no_step = simulate(MakeHumanoidDiagram(scenario))
     assert no_step.fell
     ok, result = survives(case, "forward", impulse, stabilizer=True, push_start=0.5, settle=2.5)
@@ -297,7 +299,7 @@ def test_after_a_capture_step_the_zmp_is_back_within_10_mm_in_1_5_s():
     assert np.any(landed), "no capture step"
     settle = step_state[landed][0, 30]
     g = StabilizerGains()
-    assert g.step_settle_time * SETTLE_SCALE[0] <= settle <= g.step_settle_time * SETTLE_SCALE[1]
+    assert g.step.settle_time * SETTLE_SCALE[0] <= settle <= g.step.settle_time * SETTLE_SCALE[1]
     held = landed & (step_state[:, 2] < settle)
     dp = log["stabilizer_state"][held][:, 2:4]
     np.testing.assert_array_equal(dp, np.broadcast_to(dp[0], dp.shape))
@@ -319,10 +321,12 @@ def _first_step(result):
 
 def _with_gains(base, **gains):
     """``base`` (a scenario, changed in place, or a shipped scenario's name) with these
-    stabilizer gains."""
+    stabilizer gains: fields of ``stabilizer.step`` (CaptureStepConfig) or of
+    ``stabilizer``."""
     scenario = load_scenario(base) if isinstance(base, str) else base
+    step_fields = {f.name for f in dataclasses.fields(CaptureStepConfig)}
     for name, value in gains.items():
-        setattr(scenario.stabilizer, name, value)
+        setattr(scenario.stabilizer.step if name in step_fields else scenario.stabilizer, name, value)
     return scenario
 
 
@@ -343,8 +347,8 @@ def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset
     from systems import capture_step
 
     def run(clamp, dcm_feedback):
-        base = _with_gains(sloped("standing", 3.0), step_early_margin_side=0.04, step_height_side=0.02,
-                           max_step_width=0.45)
+        base = _with_gains(sloped("standing", 3.0), early_margin_side=0.04, swing_height_side=0.02,
+                           max_width=0.45)
         scenario = push_scenario(base, "lateral", 38.0, stabilizer=True, push_start=4.0)
         scenario.stabilizer.max_waist_offset = clamp
         scenario.stabilizer.dcm_feedback = dcm_feedback
@@ -370,9 +374,9 @@ def test_on_the_slope_a_long_step_is_not_lowered_onto_its_rear_ankles_limit(monk
     that far, the rear ankle stands at its -1.2 rad dorsiflexion limit from 1 s after
     the push on, its command clamped there, and what the laws ask of that sole is lost:
     the robot sinks and falls 2.5 s after the push (with the CoM settled in the middle,
-    ``step_settle_fraction`` 0.5, it stood, the ZMP 10-14 mm behind its reference and
+    ``step.settle_fraction`` 0.5, it stood, the ZMP 10-14 mm behind its reference and
     back only after 1.68 s). The crouch kept so that each ankle stays
-    ``step_ankle_margin`` (0.1 rad) inside its range: 7.5 cm, back in 1.15 s, and the
+    ``step.ankle_margin`` (0.1 rad) inside its range: 7.5 cm, back in 1.15 s, and the
     rear ankle never reaches its limit."""
     from systems import capture_step
     from systems.humanoid_model import JOINT_NAMES
@@ -424,7 +428,7 @@ def test_on_the_slope_a_step_uphill_lands_where_it_was_aimed(monkeypatch):
     assert zmp_recovery_time(aimed, 4.1) < RECOVERY_TARGET
     monkeypatch.setattr(capture_step, "ground_height", _stance_sole_height)
     short, swing_time, y = run()
-    assert swing_time < min(0.6 * StabilizerGains().step_time, aimed_swing) and y < 0.32
+    assert swing_time < min(0.6 * StabilizerGains().step.swing_time, aimed_swing) and y < 0.32
     assert zmp_recovery_time(short, 4.1) > zmp_recovery_time(aimed, 4.1) + 0.2
 
 
@@ -464,7 +468,7 @@ def test_just_past_the_ankle_limit_the_robot_steps_at_once():
     trigger alone it rides the push out on its toes, back only after 2 s or more."""
     first, recovery, fell = first_swing_and_recovery("standing", "forward", 33.75)
     assert not fell and first is not None and first <= 1.6 and recovery < RECOVERY_TARGET, (first, recovery)
-    first, recovery, fell = first_swing_and_recovery("standing", "forward", 33.75, step_early_margin=1e-9)
+    first, recovery, fell = first_swing_and_recovery("standing", "forward", 33.75, early_margin=1e-9)
     assert not fell and first is None and recovery > 2.0, (first, recovery)
 
 
@@ -483,8 +487,8 @@ def test_a_lateral_push_toward_the_loaded_foot_is_caught_by_an_early_step():
     early = zmp_recovery_time(result, 1.6)
     assert early < RECOVERY_TARGET
     first_early, _, _ = first_swing_and_recovery("standing", "lateral", 42.0)
-    first, late, fell = first_swing_and_recovery("standing", "lateral", 42.0, step_early_margin=1e-9,
-                                                 step_early_margin_side=1e-9)
+    first, late, fell = first_swing_and_recovery("standing", "lateral", 42.0, early_margin=1e-9,
+                                                 early_margin_side=1e-9)
     assert first is not None and first > first_early + 0.2
     assert fell or late > early + 0.2
 
@@ -498,12 +502,12 @@ def _flight(log, after: float = 0.5) -> np.ndarray:
 def test_the_loaded_foot_steps_out_only_once_the_other_is_pressed_down_and_loaded():
     """40 N s along +y in CS tips the body onto the left foot's outer edge and lifts the
     right foot; the capture step swings the left foot, which carries the weight. It lifts
-    only once the right sole, pressed back onto the ground, carries ``step_lift_load``, so
+    only once the right sole, pressed back onto the ground, carries ``step.lift_load``, so
     no sample has both soles unloaded. Without the gate the left foot lifts with the right
     in the air and the robot flies (the gate is off by default: it costs the largest
     lateral pushes)."""
     scenario = push_scenario("standing", "lateral", 40.0, stabilizer=True)
-    scenario.stabilizer.step_lift_gate = True
+    scenario.stabilizer.step.lift_gate = True
     result = simulate(MakeHumanoidDiagram(scenario))
     assert not result.fell, result.fall_reason
     log = result.log
@@ -511,10 +515,10 @@ def test_the_loaded_foot_steps_out_only_once_the_other_is_pressed_down_and_loade
     swing = np.flatnonzero(log["capture_step_state"][:, CaptureStepState.column("phase")] == 1)
     z0 = log["p_l_sole"][swing[0], 2]
     lifted = swing[log["p_l_sole"][swing, 2] > z0 + 0.002][0]
-    assert log["fz_r"][swing[0]] < StabilizerGains().step_lift_load, "the right foot was in the air at the trigger"
-    assert log["fz_r"][lifted] >= StabilizerGains().step_lift_load
+    assert log["fz_r"][swing[0]] < StabilizerGains().step.lift_load, "the right foot was in the air at the trigger"
+    assert log["fz_r"][lifted] >= StabilizerGains().step.lift_load
     assert not np.any(_flight(log))
-    scenario.stabilizer.step_lift_gate = False
+    scenario.stabilizer.step.lift_gate = False
     ungated = simulate(MakeHumanoidDiagram(scenario))
     assert stepped_side(ungated.log) == 0 and np.any(_flight(ungated.log))
 
@@ -536,7 +540,7 @@ def test_the_landing_leg_yields_so_that_the_touchdown_does_not_throw_the_body_of
         assert landed.size, "no capture step landed"
         return np.any(_flight(log) & (log["t"] >= log["t"][landed[0]]))
 
-    assert not touchdown_flight(StabilizerGains().landing_yield)
+    assert not touchdown_flight(StabilizerGains().step.landing_yield)
     assert touchdown_flight(0.0)
 
 
@@ -544,7 +548,7 @@ def test_the_landing_leg_yields_so_that_the_touchdown_does_not_throw_the_body_of
 def test_a_mid_sized_lateral_push_is_stepped_out_before_it_lifts_the_far_foot():
     """35 N s along +y in CS (half the stabilized limit; the unstabilized robot survives
     it): the push's moment tips the body onto the left foot's outer edge. With the early
-    trigger's margin at a side edge (``step_early_margin_side``) the left foot steps out
+    trigger's margin at a side edge (``step.early_margin_side``) the left foot steps out
     while the push acts and the ZMP is back within 10 mm 1.01 s after it; with the 3 cm of
     a front or back edge the body rides the push out on the left edge with the right foot
     lifted, rocks back onto the right foot's edge, and is back only after 1.57 s (without
@@ -552,7 +556,7 @@ def test_a_mid_sized_lateral_push_is_stepped_out_before_it_lifts_the_far_foot():
     first, recovery, fell = first_swing_and_recovery("standing", "lateral", 35.0)
     assert not fell and first is not None and first <= 1.6, (first, fell)
     assert recovery < 1.2, recovery
-    first, recovery, fell = first_swing_and_recovery("standing", "lateral", 35.0, step_early_margin_side=0.03,
+    first, recovery, fell = first_swing_and_recovery("standing", "lateral", 35.0, early_margin_side=0.03,
                                                      dcm_push=False)
     assert not fell and first is None
     assert recovery > RECOVERY_TARGET, recovery
@@ -575,8 +579,8 @@ def test_a_capture_step_keeps_every_joint_within_its_velocity_limit():
     assert np.abs(result.log["v_joints"]).max() < 1.1 * limit
     scenario = push_scenario("experiment1", "forward", 50.0, stabilizer=True)
     scenario.stabilizer.joint_speed_fraction = 100.0
-    scenario.stabilizer.step_reach = 10.0
-    scenario.stabilizer.step_crouch = 1e-9
+    scenario.stabilizer.step.reach = 10.0
+    scenario.stabilizer.step.crouch = 1e-9
     unlimited = simulate(MakeHumanoidDiagram(scenario))
     assert (np.abs(np.diff(unlimited.log["q_cmd"], axis=0)) / 0.005).max() > 5.0 * limit
     assert np.abs(unlimited.log["v_joints"]).max() > 1.5 * limit
@@ -649,7 +653,7 @@ def test_after_the_hand_over_the_reflex_is_armed_again():
 @pytest.mark.slow
 def test_after_the_hand_over_the_operator_drives_the_robot_from_its_new_stance():
     """A capture step in CS puts the left foot 31 cm ahead; the CoM settles 40 % of the
-    way from the front foot (``step_settle_fraction``), and after the hand-over (LBS, the
+    way from the front foot (``step.settle_fraction``), and after the hand-over (LBS, the
     nearer, front foot designated) the operator lifts the rear foot: r_ref moves onto the
     front foot (the lift waits meanwhile), LBS -> LS, and the rear foot rises while the
     front foot stands still. The waist came down after the step (the crouch), so the rear
@@ -694,7 +698,7 @@ def test_the_swing_leg_fed_its_command_velocity_catches_a_cs_lateral_push_of_1_5
     np.testing.assert_allclose(log["p_l_sole"][landed][:2], target, atol=0.01)
     assert log["p_l_sole"][-1][1] - log["p_l_sole"][0][1] > 0.26
     assert abs(log["p_l_sole"][-1][2]) < 0.005
-    for swing in ({}, {"step_time": 0.3, "step_height": 0.04}):
+    for swing in ({}, {"swing_time": 0.3, "swing_height": 0.04}):
         _, _, fell = first_swing_and_recovery("standing", "lateral", 62.0, swing_feedforward=False, **swing)
         assert fell, swing
 
@@ -704,7 +708,7 @@ def test_a_step_to_the_side_reaches_farther_and_swings_higher_and_catches_72_n_s
     """72 N s along +y in CS, beyond the limit with narrower, lower steps to the side
     (68.4 N s): the left foot steps across
     the stance sole, which lets it reach 52 cm from the right sole's centre (45 cm along
-    it, ``max_step_width``) and swing 3.5 cm high (``step_height_side``). It touches down
+    it, ``step.max_width``) and swing 3.5 cm high (``step.swing_height_side``). It touches down
     late in its swing, more than 0.5 m from the right foot, and the ZMP is back within
     1.5 s (1.19 s). Held to 45 cm the step lands 46 cm out and the robot falls over it;
     swung 2 cm high, the body's roll over the right foot brings the sole down on its edge
@@ -717,15 +721,15 @@ def test_a_step_to_the_side_reaches_farther_and_swings_higher_and_catches_72_n_s
     ok, result = run()
     assert ok, result.fall_reason
     swing_time, side, i = _first_step(result)
-    assert side == 0 and swing_time > 0.75 * g.step_time
+    assert side == 0 and swing_time > 0.75 * g.step.swing_time
     assert result.log["p_l_sole"][i, 1] - result.log["p_r_sole"][i, 1] > 0.5
     assert zmp_recovery_time(result, 1.6) < RECOVERY_TARGET
-    ok, _ = run(max_step_width=g.max_step_length)
+    ok, _ = run(max_width=g.step.max_length)
     assert not ok
-    ok, low = run(step_height_side=g.step_height)
+    ok, low = run(swing_height_side=g.step.swing_height)
     assert ok, low.fall_reason
     swing_time, _, i = _first_step(low)
-    assert swing_time < 0.6 * g.step_time
+    assert swing_time < 0.6 * g.step.swing_time
     assert low.log["p_l_sole"][i, 1] - low.log["p_r_sole"][i, 1] < 0.42
     assert zmp_recovery_time(low, 1.6) > 2.0
 
@@ -733,8 +737,8 @@ def test_a_step_to_the_side_reaches_farther_and_swings_higher_and_catches_72_n_s
 @pytest.mark.slow
 def test_a_lateral_push_just_past_the_ankles_on_the_slope_is_stepped_out_not_ridden_out():
     """35 N s along +y on the 3 deg lateral slope, pushed at t = 4 s: the capture point
-    comes within 6 cm of the left sole's outer edge (``step_early_margin_side``) while far
-    from the reference ZMP (a push, ``step_early_push``): the left foot steps out and the
+    comes within 6 cm of the left sole's outer edge (``step.early_margin_side``) while far
+    from the reference ZMP (a push, ``step.early_push``): the left foot steps out and the
     ZMP is back within 1 s. With a 4 cm margin the robot rides it out on the left sole's
     edge, the right foot up, rocks back onto the right foot and is back after 1.52 s."""
     def run(**gains):
@@ -746,7 +750,7 @@ def test_a_lateral_push_just_past_the_ankles_on_the_slope_is_stepped_out_not_rid
 
     stepped, took_step = run()
     assert took_step and zmp_recovery_time(stepped, 4.1) < RECOVERY_TARGET
-    ridden, took_step = run(step_early_margin_side=0.04)
+    ridden, took_step = run(early_margin_side=0.04)
     assert not took_step
     assert np.max(ridden.log["p_r_sole"][:, 2] - ridden.log["p_r_sole"][0, 2]) > 0.01, "the right foot came up"
     assert zmp_recovery_time(stepped, 4.1) < zmp_recovery_time(ridden, 4.1) - 0.25
@@ -834,7 +838,7 @@ def test_a_crossover_step_catches_a_single_support_push_toward_the_support_foot(
     if support == "left":
         assert not survives(base, direction, 20.0, stabilizer=False)[0]
         scenario = push_scenario(base, direction, 20.0, stabilizer=True)
-        scenario.stabilizer.crossover = False
+        scenario.stabilizer.step.crossover = False
         assert simulate(MakeHumanoidDiagram(scenario)).fell
     scenario = push_scenario(base, direction, 20.0, stabilizer=True)
     station = MakeHumanoidDiagram(scenario)
@@ -861,7 +865,7 @@ def test_a_small_crossover_settles_sooner_and_the_zmp_is_back_within_1_5_s(impul
     """17-17.25 N s toward the support foot in LS (80 % of the stabilized limit): a
     crossover step, whose stance is narrow, its rest point 7 cm from the soles' midpoint.
     Its waist path settles in about 0.6 s, not the nominal 1 s of a 20 cm path
-    (``step_settle_distance``), and the ZMP is back within 10 mm 1.30 s after the push
+    (``step.settle_distance``), and the ZMP is back within 10 mm 1.30 s after the push
     (1.56 s with a fixed 1 s settle). At 17 N s the capture point stops 1.2 cm inside
     the support sole's outer edge: with the crossover starting 1 cm inside it, the push
     is ridden out on the edge and the ZMP back in 1.60 s."""
@@ -872,7 +876,7 @@ def test_a_small_crossover_settles_sooner_and_the_zmp_is_back_within_1_5_s(impul
     landed = step_state[:, 0] == LANDED
     assert np.any(step_state[:, 27] == 1) and np.any(landed), "a crossover"
     settle = step_state[landed][0, 30]
-    assert settle < 0.75 * scenario.stabilizer.step_settle_time, settle
+    assert settle < 0.75 * scenario.stabilizer.step.settle_time, settle
     assert zmp_recovery_time(result, 1.6) < RECOVERY_TARGET
 
 
@@ -882,7 +886,7 @@ def _no_dcm_feedback(scenario):
 
 
 def _far_lean_off(scenario):
-    scenario.stabilizer.crossover_lean_far = 1e-9
+    scenario.stabilizer.step.crossover_lean_far = 1e-9
     return scenario
 
 
@@ -913,7 +917,7 @@ def test_a_far_crossover_leans_farther_ahead_and_the_zmp_is_back_within_1_5_s():
 
 
 def _no_follow_up(scenario):
-    scenario.stabilizer.follow_step = False
+    scenario.stabilizer.step.follow_step = False
     return scenario
 
 
@@ -991,8 +995,8 @@ def test_the_follow_up_foot_comes_down_softly_and_the_zmp_is_back_within_1_5_s()
     1.70 s."""
     def run(soft, height):
         scenario = push_scenario("experiment1", "lateral", 25.0, stabilizer=True)
-        scenario.stabilizer.follow_soft_landing = soft
-        scenario.stabilizer.follow_step_height = height
+        scenario.stabilizer.step.follow_soft_landing = soft
+        scenario.stabilizer.step.follow_height = height
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
         log = result.log
@@ -1006,8 +1010,8 @@ def test_the_follow_up_foot_comes_down_softly_and_the_zmp_is_back_within_1_5_s()
         return impact, pitched_back, zmp_recovery_time(result, 1.6)
 
     gains = StabilizerGains()
-    impact, pitched_back, recovery = run(gains.follow_soft_landing, gains.follow_step_height)
-    hard_impact, hard_pitch, hard_recovery = run(False, gains.follow_step_height)
+    impact, pitched_back, recovery = run(gains.step.follow_soft_landing, gains.step.follow_height)
+    hard_impact, hard_pitch, hard_recovery = run(False, gains.step.follow_height)
     assert impact < 0.85 * hard_impact and pitched_back < 0.5 * hard_pitch, (impact, hard_impact, pitched_back, hard_pitch)
     assert recovery < RECOVERY_TARGET and recovery < hard_recovery - 0.15, (recovery, hard_recovery)
 
@@ -1021,12 +1025,12 @@ def test_a_follow_up_step_starts_with_the_capture_point_just_inside_the_crossed_
     (1.25 s); waiting for it to leave the hull, no follow-up step comes, and 1.85 s."""
     def run(margin):
         scenario = push_scenario("experiment1", "lateral", 21.5, stabilizer=True)
-        scenario.stabilizer.follow_margin = margin
+        scenario.stabilizer.step.follow_margin = margin
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
         return bool(np.any(result.log["capture_step_state"][:, CaptureStepState.column("follow")] == 2)), zmp_recovery_time(result, 1.6)
 
-    followed, recovery = run(StabilizerGains().follow_margin)
+    followed, recovery = run(StabilizerGains().step.follow_margin)
     assert followed and recovery < RECOVERY_TARGET
     waited, late = run(1e-6)
     assert not waited and late > recovery + 0.3, (recovery, late)
@@ -1044,7 +1048,7 @@ def test_after_a_follow_up_step_the_com_settles_near_the_foot_it_stands_on():
     results = {}
     for fraction in (0.1, 0.5):
         scenario = push_scenario("experiment1", "lateral", 27.0, stabilizer=True)
-        scenario.stabilizer.follow_settle_fraction = fraction
+        scenario.stabilizer.step.follow_settle_fraction = fraction
         results[fraction] = result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
         assert np.any(result.log["capture_step_state"][:, CaptureStepState.column("follow")] == 2), "a follow-up step"
@@ -1111,7 +1115,7 @@ def _rocking(result):
 def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
     """78 N s along +y in CS (94 % of the stabilized limit): the body lands rolled on the
     stepping foot's outer edge and the other foot is lifted. Reaching down to its ground
-    (``step_reach_down``), that foot is off the ground 0.80 s and comes down with 0.91 kN,
+    (``step.reach_down``), that foot is off the ground 0.80 s and comes down with 0.91 kN,
     and the ZMP is back within 1.5 s (1.46 s); without, 0.95 s and 1.68 kN (1.54 s). (At
     63 N s that foot comes up for 0.4 s only.)"""
     ok, result = survives("standing", "lateral", 78.0, stabilizer=True)
@@ -1120,7 +1124,7 @@ def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
     assert off < 0.88 and peak < 1250.0, (off, peak)
     assert zmp_recovery_time(result, 1.6) < RECOVERY_TARGET
     scenario = push_scenario("standing", "lateral", 78.0, stabilizer=True)
-    scenario.stabilizer.step_reach_down = 1e-9
+    scenario.stabilizer.step.reach_down = 1e-9
     without = simulate(MakeHumanoidDiagram(scenario))
     assert not without.fell
     off_without, peak_without = _rocking(without)
@@ -1147,15 +1151,15 @@ def test_a_lifted_sole_reaching_down_onto_its_edge_does_not_chatter():
     left foot 6-8 mm; reaching down, it touches on its edge with its origin still 6 mm
     up. Switched off at once when that sole passes ``contact_force``, the lowering (4 mm)
     comes and goes every other tick and the knee's command reverses at its 6 rad/s limit
-    38 times in 0.3 s; followed with ``step_reach_time`` (20 ms), once."""
+    38 times in 0.3 s; followed with ``step.reach_time`` (20 ms), once."""
     def run(reach_time):
         scenario = push_scenario("experiment1", "lateral", 26.0, stabilizer=True)
-        scenario.stabilizer.follow_settle_fraction = 0.5
-        scenario.stabilizer.follow_soft_landing = False
-        scenario.stabilizer.step_reach_time = reach_time
+        scenario.stabilizer.step.follow_settle_fraction = 0.5
+        scenario.stabilizer.step.follow_soft_landing = False
+        scenario.stabilizer.step.reach_time = reach_time
         return simulate(MakeHumanoidDiagram(scenario))
 
-    smooth, switched = run(StabilizerGains().step_reach_time), run(1e-6)   # 1 us: at once
+    smooth, switched = run(StabilizerGains().step.reach_time), run(1e-6)   # 1 us: at once
     for result in (smooth, switched):
         assert not result.fell, result.fall_reason
     assert _leg_command_reversals(smooth) <= 2

@@ -81,18 +81,18 @@ def test_the_paper_method_switches_off_everything_beyond_the_paper(tmp_path):
     supervisor's states and the RMC's printed solve, and switches off every addition,
     whatever the scenario sets; the scenario itself is not changed."""
     full = load_scenario(write(tmp_path, "base: experiment2\nmethod: paper\nstabilizer: {foot: false}\n"))
-    assert full.method == "paper" and full.stabilizer.step and full.governor.enabled
+    assert full.method == "paper" and full.stabilizer.step.enabled and full.governor.enabled
     paper = effective_scenario(full)
-    assert paper is not full and full.stabilizer.step, "the loaded scenario is left as it was"
+    assert paper is not full and full.stabilizer.step.enabled, "the loaded scenario is left as it was"
     st = paper.stabilizer
     assert st.enabled and st.inclination and st.zmp and st.force_distribution
     assert not st.foot, "the subsystem switches are kept as set"
-    assert not (st.step or st.dcm_feedback or st.dcm_push or st.edge_freeze or st.joint_limits)
+    assert not (st.step.enabled or st.dcm_feedback or st.dcm_push or st.edge_freeze or st.joint_limits)
     assert not paper.governor.enabled and not paper.rmc.limit_joints
     assert paper.rmc.idle_hands == "hold" and paper.rmc.rotation_weight == 1.0
     assert paper.supervisor.landing_height == 0.0 and paper.supervisor.foot_clearance == 0.0
     assert paper.supervisor.initial_state == "LBS" and paper.operator == full.operator
-    assert effective_scenario(paper_method(full)).stabilizer.step is False
+    assert effective_scenario(paper_method(full)).stabilizer.step.enabled is False
     standing = load_scenario("standing")
     assert effective_scenario(standing) is standing
 
@@ -105,13 +105,19 @@ def test_every_field_of_every_section_can_be_set_from_yaml(tmp_path):
     from pydrake.common.yaml import yaml_dump
     from diagrams.scenario import Scenario, _config_fields
     defaults = Scenario()
+
+    def plain(value):
+        """A section (a config dataclass, nested ones included) as the dict a YAML file holds."""
+        fields = _config_fields(type(value))
+        return value if fields is None else {name: plain(getattr(value, name)) for name in fields}
+
     sections = {}
     for section in dataclasses.fields(Scenario):
-        fields = _config_fields(type(getattr(defaults, section.name)))
-        if fields is not None:
-            sections[section.name] = {name: getattr(getattr(defaults, section.name), name) for name in fields}
+        if _config_fields(type(getattr(defaults, section.name))) is not None:
+            sections[section.name] = plain(getattr(defaults, section.name))
     assert {"plant", "stance", "supervisor", "governor", "stabilizer", "rmc"} <= set(sections)
+    assert isinstance(sections["stabilizer"]["step"], dict), "the capture step's section is written out too"
     loaded = load_scenario(write(tmp_path, yaml_dump({"base": "standing", **sections})))
     wrong = [f"{section}.{name}" for section, values in sections.items() for name, value in values.items()
-             if getattr(getattr(loaded, section), name) != value]
+             if plain(getattr(getattr(loaded, section), name)) != value]
     assert not wrong

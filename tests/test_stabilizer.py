@@ -20,6 +20,7 @@ from systems.humanoid_model import JOINT_NAMES, LEG_SLICES, NUM_JOINTS, SOLE_FRA
 from systems.stabilizer import DCM_AFTER_PUSH, DCM_OFF, Stabilizer
 from systems.capture_step import IDLE, SWING, CaptureStepState
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerState
+from systems.step_config import CaptureStepConfig
 
 PERIOD = 0.005
 INPUTS = {"q_ref": 30, "v_ref": 30, "base_pose_ref": 7, "waist_rpy_ref": 3, "zmp_ref": 2, "support_feet": 2,
@@ -290,7 +291,7 @@ def test_a_capture_point_outside_the_feet_starts_a_step_with_the_lighter_foot(st
     # (half of it at mid-swing) and the left sole is up and on its way forward; the swing
     # sole goes through the measured waist, which these fixed inputs hold at the reference
     # height, so it is commanded that much lower than its target in W
-    crouch = 0.5 * StabilizerGains().step_crouch
+    crouch = 0.5 * StabilizerGains().step.crouch
     assert X_WB.translation()[2] == pytest.approx(reference["X_WB"].translation()[2] - crouch, abs=3e-3)
     assert p_WS["left"][2] + crouch > 0.015
     assert p_WS["left"][0] > reference["X_WS"]["left"].translation()[0] + 0.05
@@ -373,7 +374,7 @@ def test_the_swing_leg_gets_its_command_velocity_only_with_swing_feedforward(q0,
     """With ``swing_feedforward`` the swing leg's desired velocity is its command's rate over
     the tick (the stance leg and the rest keep v_ref, here zero); without it every joint
     gets v_ref and the plant's PD pulls the swing leg toward rest."""
-    stabilizer = Stabilizer(StabilizerGains(swing_feedforward=feedforward), q0, PERIOD)
+    stabilizer = Stabilizer(StabilizerGains(step=CaptureStepConfig(swing_feedforward=feedforward)), q0, PERIOD)
     context = swing_context(stabilizer, q0, reference, 15)
     previous = desired(stabilizer, context)[:NUM_JOINTS].copy()
     tick(stabilizer, context)

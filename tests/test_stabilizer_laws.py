@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
-from systems.stabilizer_laws import (FRACTIONS_FROM_ZERO, REFERENCE_AT_REST, SIDES, StabilizerGains, StabilizerInputs, StabilizerState,
+from systems.stabilizer_laws import (REFERENCE_AT_REST, SIDES, StabilizerGains, StabilizerInputs, StabilizerState,
                                      clamp_into_sole, cop_targets, dcm_push_active, dcm_zmp_target, limit_joints,
                                      limit_rate, modified_poses, step, support_margin)
+from systems.step_config import CaptureStepConfig
 
 DT = 0.005
 G = StabilizerGains()
@@ -642,39 +643,28 @@ def test_gains_validate_accepts_the_defaults():
 
 
 _NUMBERS = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (float, "float")]
-_POSITIVE = [n for n in _NUMBERS if n not in FRACTIONS_FROM_ZERO]
 
 
-def test_every_gain_is_a_switch_or_a_number_under_one_rule():
-    """Every gain is a switch (bool) or a number that one of the rules below checks."""
+def test_every_gain_is_a_switch_a_number_or_the_step_section():
+    """Every field of the laws' gains is a switch (bool) or a positive number; the capture
+    step's are one section of its own (tests/test_step_config.py)."""
     switches = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (bool, "bool")]
-    assert _POSITIVE and set(FRACTIONS_FROM_ZERO) <= set(_NUMBERS)
-    assert sorted(_NUMBERS + switches) == sorted(f.name for f in dataclasses.fields(StabilizerGains))
+    assert _NUMBERS and switches
+    assert sorted(_NUMBERS + switches + ["step"]) == sorted(f.name for f in dataclasses.fields(StabilizerGains))
+    assert isinstance(StabilizerGains().step, CaptureStepConfig)
 
 
-# one row per validation rule: (the fields it covers, values it rejects, values it accepts, the allowed text)
-_RULES = {
-    "positive": (_POSITIVE, [0.0, -1.0, np.nan, np.inf], [], r"must be a positive number"),
-    "fraction from zero": (list(FRACTIONS_FROM_ZERO), [-0.1, 1.0, np.nan], [0.0, 0.5], r"must be in \[0, 1\) \(0: off\)"),
-    "settle fraction": (["step_settle_fraction", "follow_settle_fraction"], [0.6], [0.5], r"must be in \(0, 0\.5\]"),
-}
-
-
-@pytest.mark.parametrize("rule", sorted(_RULES))
-def test_gains_validate_names_the_field_and_what_its_rule_allows(rule):
-    names, bad, good, allowed = _RULES[rule]
-    for name in names:
-        for value in bad:
-            with pytest.raises(ValueError, match=rf"^stabilizer\.{name}: .* is not allowed; {allowed}"):
-                gains(**{name: value}).validate()
-        for value in good:
+@pytest.mark.parametrize("value", [0.0, -1.0, np.nan, np.inf])
+def test_gains_validate_names_the_field_and_that_it_must_be_positive(value):
+    for name in _NUMBERS:
+        with pytest.raises(ValueError, match=rf"^stabilizer\.{name}: .* is not allowed; must be a positive number"):
             gains(**{name: value}).validate()
 
 
-def test_gains_validate_rejects_a_steering_window_longer_than_the_hand_over_delay():
-    with pytest.raises(ValueError, match=r"stabilizer\.step_steer_window: 2\.0 .*step_reanchor_time"):
-        gains(step_steer_window=2.0, step_reanchor_time=2.0).validate()
-    gains(step_steer_window=1.9, step_reanchor_time=2.0).validate()
+def test_gains_validate_checks_the_step_section_under_its_own_name():
+    bad = gains(step=CaptureStepConfig(swing_time=0.0))
+    with pytest.raises(ValueError, match=r"^stabilizer\.step\.swing_time: 0\.0 is not allowed"):
+        bad.validate()
 
 
 def test_modified_poses_with_zero_offsets_is_the_reference():

@@ -9,6 +9,7 @@ from systems.humanoid_model import LEG_SLICES, NUM_JOINTS, joint_position_limits
 from systems.leg_ik import hip_point
 from systems.sole_poses import SolePoses
 from systems.stabilizer_laws import StabilizerGains, StabilizerInputs
+from systems.step_config import CaptureStepConfig
 from systems.step_reflex import StepReflex
 
 DT = 0.005
@@ -54,16 +55,16 @@ def test_the_swing_crouches_the_waist_and_keeps_the_swing_ankle_within_the_legs_
         state = _swing(t, p_land=(0.60, -0.12, 0.0))  # beyond the leg's reach
         soles = {s: (p_WS[s].copy(), R_WS[s].copy()) for s in p_WS}
         p_cmd, soles = reflex.swing_command(state, _measured(), _inputs(), p_B, R_B, soles)
-        assert p_B[2] - p_cmd[2] == pytest.approx(cs.swing_crouch(state, g.step_time, g.step_crouch))
+        assert p_B[2] - p_cmd[2] == pytest.approx(cs.swing_crouch(state, g.step.swing_time, g.step.crouch))
         p_ankle = soles["right"][0] + np.array([0.0, 0.0, HUMANOID.leg.ankle_height])
         # commanded through the measured waist: it is the commanded one lowered by the crouch
         reach = np.linalg.norm(p_ankle - hip_point("right", p_cmd, R_B))
-        assert reach <= g.step_reach * (HUMANOID.leg.thigh + HUMANOID.leg.shank) + 1e-9
+        assert reach <= g.step.reach * (HUMANOID.leg.thigh + HUMANOID.leg.shank) + 1e-9
         np.testing.assert_array_equal(soles["left"][0], p_WS["left"]), "the stance sole is left to the laws"
 
 
 def test_the_stance_sole_is_pressed_onto_its_ground_while_the_swing_waits_to_lift(reflex):
-    g = StabilizerGains(step_lift_gate=True)
+    g = StabilizerGains(step=CaptureStepConfig(lift_gate=True))
     plant = make_reference_plant()
     lower, upper = joint_position_limits(plant)
     gated = StepReflex(g, plant, plant.CreateDefaultContext(), lower, upper, DT)
@@ -73,7 +74,7 @@ def test_the_stance_sole_is_pressed_onto_its_ground_while_the_swing_waits_to_lif
     soles = {s: (p_WS[s].copy(), R_WS[s].copy()) for s in p_WS}
     p_B = np.array([0.0, 0.0, 0.70])
     _, soles = gated.swing_command(state, _measured(), _inputs(), p_B, np.eye(3), soles)
-    assert soles["left"][0][2] == pytest.approx(-g.step_press)
+    assert soles["left"][0][2] == pytest.approx(-g.step.press)
     np.testing.assert_array_equal(soles["right"][0], p_WS["right"])
 
 
@@ -94,7 +95,7 @@ def test_a_lifted_unloaded_sole_is_lowered_and_a_follow_up_swing_is_not(reflex):
             if s in lowered_sides:
                 k = cs.SIDE_INDEX[s]
                 expected = cs.smooth_reach(0.0, cs.reach_down(state, s, 0.02, 0.0, g.contact_force,
-                                                              g.step_reach_down), DT, g.step_reach_time)
+                                                              g.step.reach_down), DT, g.step.reach_time)
                 assert drop == pytest.approx(expected) and drop > 0.0
                 assert state.reach[k] == pytest.approx(drop)
             else:
@@ -120,11 +121,11 @@ def test_the_measured_joints_are_read_only_while_the_landing_leg_yields(reflex):
         return q_meas
 
     before_contact = CaptureStepState(phase=LANDED, side=1, t=0.01, contact_t=-1.0)
-    assert cs.landing_yield(before_contact, g.landing_yield, g.landing_yield_time) == 0.0
+    assert cs.landing_yield(before_contact, g.step.landing_yield, g.step.landing_yield_time) == 0.0
     reflex.yield_landing_leg(before_contact, q_cmd, measured)
     assert not reads and np.all(q_cmd == 0.0)
     landing = CaptureStepState(phase=LANDED, side=1, t=0.02, contact_t=0.0)
-    fraction = cs.landing_yield(landing, g.landing_yield, g.landing_yield_time)
+    fraction = cs.landing_yield(landing, g.step.landing_yield, g.step.landing_yield_time)
     assert fraction > 0.0
     reflex.yield_landing_leg(landing, q_cmd, measured)
     assert reads
