@@ -15,7 +15,7 @@ import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_load, yaml_load_typed
+from pydrake.common.yaml import yaml_dump_typed, yaml_load, yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from systems.command_governor import GovernorLimits
@@ -150,6 +150,18 @@ class Scenario:
     #: ``mass_error_bodies`` (empty: every link).
     mass_error: float = 0.0
     mass_error_bodies: list[str] = field(default_factory=list)
+
+    def __getstate__(self):
+        # Drake's MultibodyPlantConfig does not pickle: it goes as its YAML, so that a
+        # scenario crosses to worker processes (parallel push sweeps, the fuzz campaign)
+        state = self.__dict__.copy()
+        state["plant"] = yaml_dump_typed(self.plant)
+        return state
+
+    def __setstate__(self, state):
+        state = dict(state)
+        state["plant"] = yaml_load_typed(schema=MultibodyPlantConfig, data=state["plant"])
+        self.__dict__.update(state)
 
 
 # ---------------------------------------------------------------- loading

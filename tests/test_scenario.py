@@ -121,3 +121,22 @@ def test_every_field_of_every_section_can_be_set_from_yaml(tmp_path):
     wrong = [f"{section}.{name}" for section, values in sections.items() for name, value in values.items()
              if plain(getattr(getattr(loaded, section), name)) != value]
     assert not wrong
+
+
+def _tilt_and_time_step(scenario):
+    return scenario.ground_tilt_deg, scenario.plant.time_step, scenario.plant.discrete_contact_approximation
+
+
+def test_a_scenario_crosses_to_a_worker_process_whole():
+    """Parallel push sweeps and the fuzz campaign send scenarios to worker processes:
+    Drake's MultibodyPlantConfig goes along as its YAML, exactly."""
+    import pickle
+    from concurrent.futures import ProcessPoolExecutor
+    from pydrake.common.yaml import yaml_dump_typed
+    s = load_scenario("standing")
+    s.ground_tilt_deg = [3.0, 0.0]
+    s.plant.time_step = 1.0 / 300.0
+    s.plant.discrete_contact_approximation = "similar"
+    assert yaml_dump_typed(pickle.loads(pickle.dumps(s))) == yaml_dump_typed(s)
+    with ProcessPoolExecutor(1) as pool:
+        assert pool.submit(_tilt_and_time_step, s).result() == ([3.0, 0.0], 1.0 / 300.0, "similar")
