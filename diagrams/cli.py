@@ -1,7 +1,8 @@
 """The ``foot-teleop`` command line. Thin: it parses arguments and calls the library.
 
 ``simulate`` runs a scenario; ``push`` pushes the waist once, without and with the
-stabilizer, and reports both (``diagrams/push_recovery.py``); ``scenarios`` lists them.
+stabilizer, and reports both (``diagrams/push_recovery.py``); ``scenarios`` lists them;
+``bench`` measures the closed loop's speed against the plant alone (``diagrams/bench.py``).
 
 Exit codes: 0 success; 1 the robot fell (scenario ``fall`` criteria: waist below
 ``min_waist_height``, tilt beyond ``max_tilt_deg``, or a NaN in the state); 2 bad input;
@@ -51,6 +52,12 @@ def _parser() -> argparse.ArgumentParser:
     push.add_argument("--method", choices=("full", "paper"),
                       help="the stabilized run's method (default: the scenario's method field)")
     sub.add_parser("scenarios", help="list the shipped scenarios")
+    bench = sub.add_parser("bench", help="real-time factor of each shipped scenario against its plant alone, "
+                                         "and each controller's cost per tick")
+    bench.add_argument("--duration", type=float, default=5.0, metavar="S",
+                       help="simulated seconds of each run (default 5)")
+    bench.add_argument("--scenarios", nargs="+", metavar="NAME",
+                       help="shipped scenarios or YAML files to run (default: every shipped scenario)")
     return p
 
 
@@ -66,6 +73,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "scenarios":
         print("\n".join(shipped_scenarios()))
         return EXIT_OK
+    if args.command == "bench":
+        return _bench(args, shipped_scenarios())
     try:
         scenario = load_scenario(args.scenario)
     except ScenarioError as e:
@@ -88,6 +97,25 @@ def main(argv: list[str] | None = None) -> int:
     except Exception:  # a bug, not bad input: keep the traceback, but not exit code 1 (a fall)
         traceback.print_exc()
         return EXIT_INTERNAL
+
+
+def _bench(args, shipped) -> int:
+    from diagrams.scenario import ScenarioError, load_scenario
+    if not (args.duration > 0 and np.isfinite(args.duration)):
+        return _fail(f"--duration: {args.duration!r} is not allowed; must be a positive number of seconds")
+    names = args.scenarios or list(shipped)
+    for name in names:
+        try:
+            load_scenario(name)
+        except ScenarioError as e:
+            return _fail(str(e))
+    from diagrams.bench import bench_scenario, print_report
+    rows = []
+    for name in names:
+        print(f"{name}: {args.duration:g} s full diagram, then the plant alone ...", file=sys.stderr, flush=True)
+        rows.append(bench_scenario(name, args.duration))
+    print_report(rows)
+    return EXIT_OK
 
 
 def _simulate(args, scenario) -> int:
