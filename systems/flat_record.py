@@ -18,19 +18,27 @@ class FlatRecord:
 
     def to_vector(self) -> np.ndarray:
         """The fields, flat, in their declaration order (:meth:`columns` names them)."""
-        return np.concatenate([np.atleast_1d(getattr(self, name)) for name, _, _ in self.LAYOUT]).astype(float)
+        out = np.empty(self.SIZE)
+        for name, cols, kind in self.LAYOUT:
+            if kind is np.ndarray:
+                out[cols] = getattr(self, name)
+            else:
+                out[cols.start] = getattr(self, name)
+        return out
 
     @classmethod
     def from_vector(cls, x: np.ndarray):
         """The record :meth:`to_vector` wrote (int fields rounded)."""
+        x = np.asarray(x, float)
+        scalars = x.tolist()  # plain floats: cheaper to read one by one than numpy scalars
         values = {}
         for name, cols, kind in cls.LAYOUT:
             if kind is int:
-                values[name] = int(round(x[cols.start]))
+                values[name] = int(round(scalars[cols.start]))
             elif kind is float:
-                values[name] = float(x[cols.start])
+                values[name] = scalars[cols.start]
             else:
-                values[name] = np.array(x[cols], float)
+                values[name] = x[cols].copy()
         return cls(**values)
 
     @classmethod

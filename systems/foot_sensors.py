@@ -17,10 +17,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from models.robot_description import RobotDescription
 from systems.humanoid_model import ROBOT
 from systems.sole_poses import SolePoses
-from systems.zmp import shift_wrench, zmp_from_wrenches
-
-_NO_TORQUE = np.zeros(3)
-
+from systems.zmp import zmp_from_wrenches
 
 @dataclass
 class Measurement:
@@ -114,18 +111,28 @@ class FootSensors(LeafSystem):
         for side in ("left", "right"):
             out.p_sole[side] = X[side].translation().copy()
             out.rpy_sole[side] = RollPitchYaw(X[side].rotation()).vector()
+        # each point force at its contact, moved to its sole's origin, summed in plain floats
+        # (the same additions, in the same order, as on numpy 6-vectors; a tenth of the cost)
+        sums = {side: [0.0] * 6 for side in self._foot_bodies}
+        origins = {side: out.p_sole[side].tolist() for side in self._foot_bodies}
         for i in range(contacts.num_point_pair_contacts()):
             info = contacts.point_pair_contact_info(i)
             for side, body in self._foot_bodies.items():
                 if info.bodyB_index() == body:
-                    f = info.contact_force()
+                    sign = 1.0
                 elif info.bodyA_index() == body:
-                    f = -info.contact_force()
+                    sign = -1.0
                 else:
                     continue
-                # a point force at the contact, moved to the sole origin
-                out.wrench[side] += shift_wrench(np.concatenate((_NO_TORQUE, f)), info.contact_point(),
-                                                 out.p_sole[side])
+                fx, fy, fz = (sign * v for v in info.contact_force().tolist())
+                (ax, ay, az), (bx, by, bz) = info.contact_point().tolist(), origins[side]
+                dx, dy, dz = ax - bx, ay - by, az - bz
+                acc = sums[side]
+                for k, v in enumerate((0.0 + dy * fz - dz * fy, 0.0 + dz * fx - dx * fz, 0.0 + dx * fy - dy * fx,
+                                       fx, fy, fz)):
+                    acc[k] += v
+        for side, acc in sums.items():
+            out.wrench[side] = np.array(acc)
         out.zmp, _ = zmp_from_wrenches([out.wrench["left"], out.wrench["right"]],
                                        [out.p_sole["left"], out.p_sole["right"]], z_ground=self._ground_height)
         out.com = plant.CalcCenterOfMassPositionInWorld(pc)

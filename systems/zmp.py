@@ -4,6 +4,8 @@ Wrenches are 6-vectors in Drake's order [torque; force], world axes.
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from systems.humanoid_model import sole_center, sole_corners
@@ -63,17 +65,31 @@ def nearest_edge(p: np.ndarray, corners: np.ndarray) -> tuple:
     """(a corner of, inward unit normal of, signed distance to) the edge of a convex
     counter-clockwise polygon whose line is nearest inside ``p``: the edge that sets
     :func:`distance_inside_polygon`."""
+    corners = np.asarray(corners, float)
     best = (None, None, np.inf)
     p = np.asarray(p)
-    n = len(corners)
-    for i in range(n):
-        a, b = corners[i], corners[(i + 1) % n]
-        edge = b - a
-        normal_in = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)
+    for a, normal_in in _polygon_edges(corners.tobytes(), len(corners)):
         d = float(normal_in @ (p - a))
         if d < best[2]:
             best = (a, normal_in, d)
     return best
+
+
+@functools.lru_cache(maxsize=256)
+def _polygon_edges(corners: bytes, n: int) -> tuple:
+    """((corner, inward unit normal), ...) of each edge of the polygon whose ``n`` corners
+    (float64, row-major) are ``corners``: cached, since the support polygon stands still
+    for many ticks while its normals cost most of :func:`nearest_edge`."""
+    points = np.frombuffer(corners).reshape(n, 2)
+    edges = []
+    for i in range(n):
+        a, b = points[i].copy(), points[(i + 1) % n]
+        edge = b - a
+        normal_in = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)
+        a.setflags(write=False)  # shared by every caller: read-only
+        normal_in.setflags(write=False)
+        edges.append((a, normal_in))
+    return tuple(edges)
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
