@@ -146,7 +146,7 @@ def print_report(rows: list[BenchRow], out=None) -> None:
     for r in rows:
         print(f"{r.scenario:<13} {r.full:>11.2f} {r.plant:>12.2f} {r.ratio:>6.2f}", file=out)
     systems = [label for label, *_ in TIMED_CALLBACKS] + ["controller"]
-    print(f"\nper 5 ms tick, median / p99 (µs)", file=out)
+    print("\nper 5 ms tick, median / p99 (µs)", file=out)
     print(f"{'system':<15}" + "".join(f"{r.scenario:>20}" for r in rows), file=out)
     for system in systems:
         cells = [r.ticks.get(system) for r in rows]

@@ -296,13 +296,13 @@ def paper_method(s: Scenario) -> Scenario:
     (eq. 3's pseudo-inverse, idle hands held in W, no joint windows) and the supervisor's
     five states; without the capture step, the DCM feedback, the laws' edge freeze and
     joint limits, the command governor, the landing-speed limit and the foot clearance.
-    The stabilizer's subsystem switches (``enabled``, ``inclination``, ``zmp``, ``foot``,
-    ``force_distribution``) are kept as set."""
+    The stabilizer's switches of the paper's laws (``enabled``, ``inclination.enabled``,
+    ``zmp.enabled``, ``foot.enabled``, ``force.enabled``) are kept as set."""
     p = copy.deepcopy(s)
     p.method = "paper"
     st = p.stabilizer
     st.step.enabled = False
-    st.dcm_feedback = st.dcm_push = st.edge_freeze = st.joint_limits = False
+    st.dcm.enabled = st.dcm.push = st.edge_freeze = st.joints.enabled = False
     p.rmc.limit_joints = False
     p.rmc.idle_hands = "hold"
     p.rmc.rotation_weight = 1.0

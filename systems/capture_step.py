@@ -132,7 +132,7 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    acceleration over omega^2 (:func:`landed_acceleration`); the ZMP control itself holds
    its waist offset from touchdown until that path is at rest. From then on the ankles
    drive the measured capture point onto it (the stabilizer's law 4, DCM feedback,
-   ``dcm_feedback``), which damps a stance left rocking from foot to foot, each sole
+   ``stabilizer.dcm``), which damps a stance left rocking from foot to foot, each sole
    rolling on its edge in turn; the slow ZMP control alone lets it ring for a second.
    After a crossover, while the crossed stance holds the capture point
    (:func:`crossed_stance_holds`), the ankles yield faster (the stabilizer's

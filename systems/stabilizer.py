@@ -35,9 +35,9 @@ class Stabilizer(LeafSystem):
     commands it within this tick, on top of the laws' modified poses; its state is the
     ``capture_step_state`` output. Once the step's planned path is at rest, the soles'
     CoPs in double support add up to the ZMP that drives the measured capture point onto
-    that path's ZMP (``dcm_feedback``, law 4's DCM feedback,
+    that path's ZMP (``dcm.enabled``, law 4's DCM feedback,
     ``stabilizer_laws.dcm_zmp_target``); after a push ridden out in double support, onto
-    the reference ZMP (``dcm_push``, ``stabilizer_laws.dcm_push_active``, its latch in the
+    the reference ZMP (``dcm.push``, ``stabilizer_laws.dcm_push_active``, its latch in the
     ``dcm_feedback`` state).
 
     One tick (:meth:`_update`), in order:
@@ -52,7 +52,7 @@ class Stabilizer(LeafSystem):
     8. the velocity command (the swing leg's feed-forward).
 
     Every joint command, arms included, stays within its joint's declared position limits
-    and moves at most ``joint_speed_fraction`` of its declared velocity limit per second
+    and moves at most ``joints.speed_fraction`` of its declared velocity limit per second
     (law 6, read from the reference model).
 
     The velocity half of ``desired_state`` is the generator's ``v_ref``, except for the
@@ -101,13 +101,13 @@ class Stabilizer(LeafSystem):
         gains.validate()
         self._gains = gains
         # after a crossover's touchdown, until a follow-up step, the ankles of the narrow
-        # crossed stance yield faster (D_foot_crossed)
-        self._crossed_gains = dataclasses.replace(gains, D_foot=gains.step.D_foot_crossed)
+        # crossed stance yield faster (step.D_foot_crossed)
+        self._crossed_gains = dataclasses.replace(gains, foot=dataclasses.replace(gains.foot, D=gains.step.D_foot_crossed))
         self._period = float(period)
         self._plant = make_reference_plant()
         self._plant_context = self._plant.CreateDefaultContext()
         self._soles = {s: self._plant.GetFrameByName(SOLE_FRAMES[s]) for s in SIDES}
-        self._max_joint_rate = gains.joint_speed_fraction * joint_velocity_limits(self._plant)
+        self._max_joint_rate = gains.joints.speed_fraction * joint_velocity_limits(self._plant)
         self._q_lower, self._q_upper = joint_position_limits(self._plant)
         self._step = StepReflex(gains, self._plant, self._plant_context, self._q_lower, self._q_upper, self._period)
 
@@ -214,7 +214,7 @@ class Stabilizer(LeafSystem):
             q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
         self._step.yield_landing_leg(step_state, q_cmd, lambda: self._measured_joints(context))
         q_previous = context.get_discrete_state(self._command_state).get_value()[:NUM_JOINTS]
-        if self._gains.joint_limits:
+        if self._gains.joints.enabled:
             q_cmd = limit_joints(q_previous, q_cmd, self._q_lower, self._q_upper, self._max_joint_rate,
                                  self._period)
         discrete_state.get_mutable_value(self._laws_state)[:] = new.to_vector()
@@ -235,7 +235,7 @@ class Stabilizer(LeafSystem):
         after a push ridden out in double support while ``stabilizer_laws.dcm_push_active``
         (its latch: last tick's answer)."""
         g = self._gains
-        if not g.dcm_feedback:
+        if not g.dcm.enabled:
             return DCM_OFF
         if capture_step.landed(step_state):
             if StepReflex.following(step_state) or inputs.hold_zmp:
@@ -243,14 +243,14 @@ class Stabilizer(LeafSystem):
             mode, z_ground = DCM_AFTER_STEP, step_state.p_stance[2]
         else:
             supports = [s for s in SIDES if inputs.support[s]]
-            if not (g.dcm_push and step_state.phase == capture_step.IDLE and supports):
+            if not (g.dcm.push and step_state.phase == capture_step.IDLE and supports):
                 return DCM_OFF
             mode, z_ground = DCM_AFTER_PUSH, min(inputs.p_WS[s][2] for s in supports)
         xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=z_ground)
         if mode == DCM_AFTER_PUSH and not dcm_push_active(
                 context.get_discrete_state(self._dcm_state).get_value()[0] == DCM_AFTER_PUSH, xi, inputs.zmp_ref,
                 context.get_discrete_state(self._zmp_reference_state).get_value(), len(supports) == 2,
-                self._period, g.dcm_push_on):
+                self._period, g.dcm.push_on):
             return DCM_OFF
-        inputs.zmp_target = dcm_zmp_target(xi, inputs.zmp_ref, g.k_dcm, g.max_dcm_offset)
+        inputs.zmp_target = dcm_zmp_target(xi, inputs.zmp_ref, g.dcm.k, g.dcm.max_offset)
         return mode

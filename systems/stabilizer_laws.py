@@ -8,21 +8,25 @@ the soles, and the legs' analytic IK turns them into joint commands.
 Notation: W world, B waist, S a sole frame; ``tau`` ground-reaction torque about the
 sole origin in sole axes; ``f`` normal force (N). Every state variable is clamped.
 
+Each law's gains are a section of :class:`StabilizerGains` (``inclination``, ``zmp``,
+``foot``, ``force``, ``dcm``, ``joints``), switched by its ``enabled``; the formulas name
+the fields.
+
 1. Body inclination control (``inclination``), waist roll/pitch error e = theta - theta_ref
    (rad, from the IMU) and rate w (rad/s)::
 
-       d(phi)/dt = -k_incl * e - d_incl * w - phi / T_incl,   |phi| <= max_incl
+       d(phi)/dt = -k * e - d * w - phi / T,   |phi| <= max_tilt
 
    phi (roll, pitch) rotates the commanded waist about its origin relative to the feet,
    so the support leg(s) carry the correction. Like law 2 it holds (leaks only) while the
    ZMP is within ``zmp_edge_margin`` of the support polygon's edge: the soles are tipping
    (``edge_freeze``; not in the paper).
-2. ZMP control (``zmp``): with the measured ZMP p low-passed at ``zmp_filter`` rad/s
-   (``zmp_filter_double`` in double support, whose wide polygon allows a faster return;
+2. ZMP control (``zmp``): with the measured ZMP p low-passed at ``filter`` rad/s
+   (``filter_double`` in double support, whose wide polygon allows a faster return;
    in single support the faster filter lets the operator's foot motion, through the
    uncontrolled Lx, Ly, push the ZMP around), p_f, and the reference ZMP p_ref::
 
-       d(dp)/dt = k_zmp * (p_ref - p_f) - dp / T_zmp,   |dp| <= max_waist_offset
+       d(dp)/dt = k * (p_ref - p_f) - dp / T,   |dp| <= max_offset
 
    dp (x, y) moves the waist, hence the CoM, relative to the feet: moving the CoM toward
    p_ref moves the static ZMP there. After a capture step's touchdown dp is held (neither
@@ -31,17 +35,17 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    and integrating its transient (the ZMP at a toe while the CoM stops) winds dp up to
    its clamp, which then takes seconds to leak out. From then on law 2 removes what is
    left, e.g. on a slope the static offset of the new stance. (The ZMP's immediate
-   response to a CoM acceleration has the opposite sign; the filter and a small k_zmp
+   response to a CoM acceleration has the opposite sign; the filter and a small k
    keep the loop well below the pendulum's frequency.)
 3. Foot adjustment (``foot``), per foot in contact, ankle damping control of the roll
    and pitch torques tau toward their targets tau_d::
 
-       d(a)/dt = (tau - tau_d) / D - a / T_foot,   |a| <= max_ankle_offset
+       d(a)/dt = (tau - tau_d) / D - a / T,   |a| <= max_ankle
 
-   with D = D_foot in double support and D_foot_single in single support (a sole that
+   with ``D`` in double support and ``D_single`` in single support (a sole that
    yields at its edge there shrinks the only polygon the robot has); after a crossover's
    touchdown, while the crossed stance holds the capture point (more than
-   D_foot_crossed_margin inside both soles' hull, no follow-up step), D_foot_crossed
+   ``step.D_foot_crossed_margin`` inside both soles' hull, no follow-up step), ``step.D_foot_crossed``
    (:func:`systems.capture_step.crossed_stance_holds`).
 
    a (roll, pitch) rotates that sole's reference about its ankle: a sole pressed at its
@@ -51,52 +55,52 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
        d(z)/dt = f / D_z - z / T_free      (soft touchdown: the foot gives way)
 
    and out of contact every offset returns to zero with T_free.
-4. Force distribution (``force_distribution``, with ``foot``; double support): the
+4. Force distribution (``force``, with ``foot``; double support): the
    reference ZMP splits the weight between the sole centres c_l, c_r by its position
    along the segment between them,
    alpha = clamp(<p_ref - c_l, c_r - c_l> / |c_r - c_l|^2, 0, 1),
-   f_l_d = (1 - alpha) f_total, f_r_d = alpha f_total, each at least min_support_force
+   f_l_d = (1 - alpha) f_total, f_r_d = alpha f_total, each at least ``min_support_force``
    (a support sole is never lifted by this law); each sole's target CoP is its centre
    plus the common offset that makes the two CoPs add up to the *measured* ZMP (so the
    ankles flatten the soles and never move the total ZMP, which is law 2's job),
    giving tau_d. The difference f_l - f_r follows its target through the legs'
    lengths (Kajita's foot force difference control)::
 
-       d(dz)/dt = k_force * ((f_l_d - f_r_d) - (f_l - f_r)) - dz / T_force,
-       left sole z -= dz / 2, right sole z += dz / 2,      |dz| <= max_z_offset
+       d(dz)/dt = k * ((f_l_d - f_r_d) - (f_l - f_r)) - dz / T,
+       left sole z -= dz / 2, right sole z += dz / 2,      |dz| <= foot.max_z
 
    In single support the support sole's target CoP is its measured CoP kept
-   edge_margin inside its edges: the ankle yields only when the sole would roll over.
+   ``edge_margin`` inside its edges: the ankle yields only when the sole would roll over.
 
-   **DCM feedback after a capture step** (``dcm_feedback``; not in the paper, after
+   **DCM feedback after a capture step** (``dcm``; not in the paper, after
    Kajita 2010 and mc_rtc's DCM stabilizer): once a step's planned CoM path is at rest
    (law 2's hold is over), the two CoPs add up instead to the ZMP that drives the
    capture point xi = c + v / omega of the measured CoM back onto the static reference
    p_ref (:func:`dcm_zmp_target`)::
 
-       p_d = p_ref + clip(k_dcm * (xi - p_ref), max_dcm_offset),  xi' = omega (xi - p_d)
+       p_d = p_ref + clip(k * (xi - p_ref), max_offset),  xi' = omega (xi - p_d)
 
-   so that xi - p_ref decays at (k_dcm - 1) omega. Only while both soles carry more
+   so that xi - p_ref decays at (k - 1) omega. Only while both soles carry more
    than ``contact_force`` and the ZMP is ``zmp_edge_margin`` inside the polygon (a sole
    rolling on an edge has no torque to give; winding its ankle up there throws the body
    over the other way). The ankles then damp the body's rocking from foot to foot,
-   which the slow law 2 (k_zmp = 1 / s through a 4 rad/s filter) alone lets ring for a
-   second. The same after a push ridden out in double support (``dcm_push``, no step),
+   which the slow law 2 (``zmp.k`` = 1 / s through a 4 rad/s filter) alone lets ring for a
+   second. The same after a push ridden out in double support (``dcm.push``, no step),
    against the reference ZMP p_ref: latched from the tick the capture point is
-   ``dcm_push_on`` from it until a step starts, a foot is no support, or p_ref moves
+   ``dcm.push_on`` from it until a step starts, a foot is no support, or p_ref moves
    (the operator; :func:`dcm_push_active`).
-5. Capture step (``step``, ``systems/capture_step.py``; not in the paper): when the
+5. Capture step (``step``, ``systems/step_config.py``, ``systems/capture_step.py``; not in the paper): when the
    capture point of the measured CoM leaves the support polygon by ``step.trigger``, or
    comes within ``step.early_margin`` of an edge that a step can reach beyond, a
    foot is put down where the linear inverted pendulum predicts it at the end of a
    ``step.swing_time`` swing; in single support, a capture point at the stance foot's outer
-   side edge is caught by the free foot crossing in front of it (``crossover``). Laws
+   side edge is caught by the free foot crossing in front of it (``step.crossover``). Laws
    1-4 cannot survive such a push: the ZMP cannot leave the polygon. The Stabilizer
    applies it (it owns the sole poses) and hands the new stance to the RMC generator and
    the supervisor ``step.reanchor_time`` s after touchdown.
-6. Joint limits (``joint_limits``; safety clamps after hrpsys-base's SoftErrorLimiter):
+6. Joint limits (``joints``; safety clamps after hrpsys-base's SoftErrorLimiter):
    every joint command stays within that joint's declared position limits and moves no
-   faster than ``joint_speed_fraction`` of its declared velocity limit (the model's
+   faster than ``speed_fraction`` of its declared velocity limit (the model's
    ``<velocity>``, 6 rad/s), per tick::
 
        q_cmd = q_prev + clip(clip(q_ik, q_min, q_max) - q_prev, -f v_max dt, +f v_max dt)
@@ -105,7 +109,7 @@ sole origin in sole axes; ``f`` normal force (N). Every state variable is clampe
    both (``docs/design_notes.md``).
 """
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -119,54 +123,102 @@ SIDES = ("left", "right")
 
 
 
+def _validate_positive(section, prefix: str) -> None:
+    """Every number of the dataclass ``section`` must be positive and finite (its
+    switches, bools, are not checked); the message names ``prefix.<field>``."""
+    for f in fields(section):
+        value = getattr(section, f.name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            continue
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{prefix}.{f.name}: {value!r} is not allowed; must be a positive number")
+
+
+@dataclass
+class InclinationGains:
+    """Law 1, body inclination control."""
+    enabled: bool = True
+    k: float = 4.0             # [1/s] inclination error -> waist correction rate
+    d: float = 0.3             # [-] inclination rate -> waist correction rate
+    T: float = 2.0             # [s] leak of the correction
+    max_tilt: float = 0.15     # [rad] clamp of the waist correction phi
+
+
+@dataclass
+class ZmpGains:
+    """Law 2, ZMP control."""
+    enabled: bool = True
+    k: float = 1.0             # [1/s] ZMP error -> waist offset rate
+    filter: float = 2.5        # [rad/s] measured ZMP low-pass, single support (k * filter << g / z_c)
+    filter_double: float = 4.0  # [rad/s] the same in double support (a wide polygon: a faster return)
+    T: float = 10.0            # [s] leak of the waist offset dp
+    max_offset: float = 0.05   # [m] clamp of the waist offset dp
+
+
+@dataclass
+class FootGains:
+    """Law 3, foot adjustment: ankle damping control, and a free foot's vertical yield."""
+    enabled: bool = True
+    D: float = 120.0           # [N m s/rad] ankle damping, double support
+    D_single: float = 150.0    # [N m s/rad] ankle damping, single support
+    T: float = 10.0            # [s] leak of the ankle offsets
+    max_ankle: float = 0.2     # [rad] clamp of the ankle offsets
+    D_z: float = 3000.0        # [N s/m] free-foot vertical damping
+    T_free: float = 0.3        # [s] return of a free foot's offsets
+    max_z: float = 0.03        # [m] clamp of a free foot's yield z and of law 4's dz
+
+
+@dataclass
+class ForceGains:
+    """Law 4, force distribution: double-support CoP targets and the foot force difference
+    (with ``foot.enabled``; off: each ankle complies toward zero torque)."""
+    enabled: bool = True
+    k: float = 1.0e-4          # [m/(N s)] foot force difference gain
+    T: float = 10.0            # [s] leak of the force difference offset dz
+    min_support_force: float = 30.0  # [N] double support: least normal force targeted on each sole
+    edge_margin: float = 0.02  # [m] how far inside its edges a sole's CoP is kept
+
+
+@dataclass
+class DcmFeedbackGains:
+    """Law 4's DCM feedback (beyond the paper): the double-support CoPs drive the capture
+    point xi onto the reference ZMP, p_d = p_ref + k (xi - p_ref)."""
+    enabled: bool = True       # after a capture step, once its planned path is at rest
+    k: float = 3.0             # [-] xi converges at (k - 1) omega
+    max_offset: float = 0.05   # [m] |p_d - p_ref| at most this
+    push: bool = True          # ... and after a push ridden out in double support (no step)
+    push_on: float = 0.04      # [m] ... from when the capture point is this far from the reference ZMP
+
+
+@dataclass
+class JointLimitGains:
+    """Law 6 (beyond the paper): joint commands within the model's position and velocity limits."""
+    enabled: bool = True
+    speed_fraction: float = 1.0  # [-] joint commands move at most this fraction of each velocity limit
+
+
 @dataclass
 class StabilizerGains:
-    """Gains (units in brackets) and clamps; each subsystem can be switched off."""
+    """The stabilizer's configuration (the scenario's ``stabilizer`` section): one section
+    per law, each with its switch (``enabled``), gains and clamps (units in brackets)."""
     enabled: bool = True           # False: no stabilizer in the diagram (RMC drives the PDs)
-    inclination: bool = True       # law 1, body inclination control
-    zmp: bool = True               # law 2, ZMP control
-    foot: bool = True              # law 3, foot adjustment (ankle damping control)
-    force_distribution: bool = True  # law 4, double-support CoP targets and force difference (off: ankles to 0 torque)
+    inclination: InclinationGains = field(default_factory=InclinationGains)
+    zmp: ZmpGains = field(default_factory=ZmpGains)
+    foot: FootGains = field(default_factory=FootGains)
+    force: ForceGains = field(default_factory=ForceGains)
+    dcm: DcmFeedbackGains = field(default_factory=DcmFeedbackGains)
+    joints: JointLimitGains = field(default_factory=JointLimitGains)
     edge_freeze: bool = True       # laws 1, 2, 4 integrate only with the ZMP zmp_edge_margin inside (beyond the paper)
-    joint_limits: bool = True      # law 6, joint commands within position and velocity limits (beyond the paper)
-    k_incl: float = 4.0            # [1/s] inclination error -> waist correction rate
-    d_incl: float = 0.3            # [-] inclination rate -> waist correction rate
-    T_incl: float = 2.0            # [s] leak of the correction
-    max_incl: float = 0.15         # [rad] clamp of the waist correction phi
-    k_zmp: float = 1.0             # [1/s] ZMP error -> waist offset rate
-    zmp_filter: float = 2.5        # [rad/s] measured ZMP low-pass, single support (k_zmp * zmp_filter << g / z_c)
-    zmp_filter_double: float = 4.0 # [rad/s] the same in double support (a wide polygon: a faster return)
-    T_zmp: float = 10.0            # [s] leak of the waist offset dp
-    max_waist_offset: float = 0.05 # [m] clamp of the waist offset dp
-    zmp_edge_margin: float = 0.015 # [m] laws 1, 2 and 4 integrate only with the ZMP this far inside the support polygon
-    D_foot: float = 120.0          # [N m s/rad] ankle damping, double support
-    D_foot_single: float = 150.0   # [N m s/rad] ankle damping, single support
-    T_foot: float = 10.0           # [s] leak of the ankle offsets
-    max_ankle_offset: float = 0.2  # [rad] clamp of the ankle offsets
-    k_force: float = 1.0e-4        # [m/(N s)] foot force difference gain
-    T_force: float = 10.0          # [s] leak of the force difference offset dz
-    max_z_offset: float = 0.03     # [m] clamp of dz and of a free foot's yield z
-    D_z: float = 3000.0            # [N s/m] free-foot vertical damping
-    T_free: float = 0.3            # [s] return of a free foot's offsets
+    zmp_edge_margin: float = 0.015 # [m] ... this far inside the support polygon
     contact_force: float = 20.0    # [N] a foot below this is out of contact
-    edge_margin: float = 0.02      # [m] single support: how far inside its edges a sole's CoP is kept
-    min_support_force: float = 30.0  # [N] double support: least normal force targeted on each sole
-    dcm_feedback: bool = True      # after a capture step's settle the double-support CoPs drive xi onto the reference
-    k_dcm: float = 3.0             # [-] ... p_d = p_ref + k_dcm (xi - p_ref): xi converges at (k_dcm - 1) omega
-    max_dcm_offset: float = 0.05   # [m] ... |p_d - p_ref| at most this
-    dcm_push: bool = True          # ... and after a push ridden out in double support (no step)
-    dcm_push_on: float = 0.04      # [m] ... from when the capture point is this far from the reference ZMP
-    joint_speed_fraction: float = 1.0  # [-] joint commands move at most this fraction of each velocity limit (law 6)
     step: CaptureStepConfig = field(default_factory=CaptureStepConfig)  # the capture step (systems/step_config.py), beyond the paper
 
     def validate(self) -> None:
-        """Raises ValueError naming the first field (``stabilizer.<field>``, or
-        ``stabilizer.step.<field>``) out of its range."""
-        for name, value in vars(self).items():
-            if isinstance(value, (bool, CaptureStepConfig)):
-                continue
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"stabilizer.{name}: {value!r} is not allowed; must be a positive number")
+        """Raises ValueError naming the first field (``stabilizer.<section>.<field>``) out
+        of its range."""
+        _validate_positive(self, "stabilizer")
+        for name in ("inclination", "zmp", "foot", "force", "dcm", "joints"):
+            _validate_positive(getattr(self, name), f"stabilizer.{name}")
         self.step.validate()
 
 
@@ -305,9 +357,9 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains", settled: bool =
     even out the soles (flat contact) and never move the total ZMP, which is the ZMP
     control's job (after a capture step's settle or a push, to ``inp.zmp_target`` instead,
     the DCM feedback, while both soles are loaded and the ZMP is ``settled`` inside the
-    polygon); kept ``edge_margin`` inside the sole's edges, so that a sole rocking
+    polygon); kept ``force.edge_margin`` inside the sole's edges, so that a sole rocking
     on an edge is laid flat again. Single support: the support sole's target CoP is its measured CoP
-    kept ``edge_margin`` inside the sole's edges (the ankle yields only when the sole
+    kept ``force.edge_margin`` inside the sole's edges (the ankle yields only when the sole
     is about to roll over an edge).
     """
     centres = {s: sole_centre(s, inp.p_WS[s], inp.R_WS[s]) for s in SIDES}
@@ -320,7 +372,7 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains", settled: bool =
         alpha = clamp((p_ref - centres["left"]) @ seg / (seg @ seg), 0.0, 1.0)
         # A support sole keeps at least min_support_force: pressed, not lifted, by the
         # force control (below the supervisor's threshold, so the other foot may lift).
-        f_min = min(gains.min_support_force, 0.5 * f_total)
+        f_min = min(gains.force.min_support_force, 0.5 * f_total)
         f_left = clamp((1.0 - alpha) * f_total, f_min, f_total - f_min)
         force = {"left": f_left, "right": f_total - f_left}
         zmp = np.asarray(inp.zmp, float)
@@ -333,7 +385,7 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains", settled: bool =
             offset = np.zeros(2)
         for s in SIDES:
             _, cop = clamp_into_sole(centres[s] + offset, s, inp.p_WS[s], inp.R_WS[s])
-            cop_local[s] = _inside_edges(cop, s, gains.edge_margin)
+            cop_local[s] = _inside_edges(cop, s, gains.force.edge_margin)
     else:
         for s in SIDES:
             cop_local[s] = np.zeros(2)
@@ -342,7 +394,7 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains", settled: bool =
                 if fz[s] > gains.contact_force:
                     tau_S = inp.R_WS[s].T @ np.asarray(inp.wrench[s][:3])
                     measured = np.array([-tau_S[1], tau_S[0]]) / fz[s]
-                    cop_local[s] = _inside_edges(measured, s, gains.edge_margin)
+                    cop_local[s] = _inside_edges(measured, s, gains.force.edge_margin)
     return force, cop_local
 
 
@@ -365,11 +417,11 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
     settled = zmp_valid and (not g.edge_freeze or support_margin(np.asarray(inp.zmp), inp) > g.zmp_edge_margin)
 
     # 1. body inclination
-    if g.inclination:
+    if g.inclination.enabled:
         e = np.asarray(inp.waist_rpy[:2]) - np.asarray(inp.waist_rpy_ref[:2])
         w = np.asarray(inp.waist_rate[:2])
-        drive = (-g.k_incl * e - g.d_incl * w) if settled else np.zeros(2)
-        new.phi = _clip(state.phi + dt * (drive - state.phi / g.T_incl), g.max_incl)
+        drive = (-g.inclination.k * e - g.inclination.d * w) if settled else np.zeros(2)
+        new.phi = _clip(state.phi + dt * (drive - state.phi / g.inclination.T), g.inclination.max_tilt)
     else:
         new.phi = np.zeros(2)
 
@@ -378,44 +430,44 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
         if not np.all(np.isfinite(state.zmp_f)):
             new.zmp_f = np.asarray(inp.zmp, float).copy()
         else:
-            a = 1.0 - np.exp(-(g.zmp_filter_double if double else g.zmp_filter) * dt)
+            a = 1.0 - np.exp(-(g.zmp.filter_double if double else g.zmp.filter) * dt)
             new.zmp_f = state.zmp_f + a * (np.asarray(inp.zmp) - state.zmp_f)
-    if g.zmp and inp.hold_zmp:
+    if g.zmp.enabled and inp.hold_zmp:
         new.dp = state.dp.copy()
-    elif g.zmp and zmp_valid:
+    elif g.zmp.enabled and zmp_valid:
         error = (np.asarray(inp.zmp_ref) - new.zmp_f) if settled else np.zeros(2)
-        new.dp = _clip(state.dp + dt * (g.k_zmp * error - state.dp / g.T_zmp), g.max_waist_offset)
+        new.dp = _clip(state.dp + dt * (g.zmp.k * error - state.dp / g.zmp.T), g.zmp.max_offset)
     else:
-        new.dp = state.dp * max(0.0, 1.0 - dt / g.T_zmp) if g.zmp else np.zeros(2)
+        new.dp = state.dp * max(0.0, 1.0 - dt / g.zmp.T) if g.zmp.enabled else np.zeros(2)
 
     # 3. and 4. foot adjustment with force distribution
     fz = {s: float(inp.wrench[s][5]) for s in SIDES}
     force_d, cop_d = cop_targets(inp, g, settled)
     for s in SIDES:
         in_contact = fz[s] > g.contact_force
-        if g.foot and in_contact:
+        if g.foot.enabled and in_contact:
             tau_S = inp.R_WS[s].T @ np.asarray(inp.wrench[s][:3])
             f = fz[s]
             # target torque about the sole origin for a CoP at cop_d: tau_x = y f, tau_y = -x f
-            targeted = inp.support[s] and (g.force_distribution or not double)
+            targeted = inp.support[s] and (g.force.enabled or not double)
             tau_d = np.array([cop_d[s][1] * f, -cop_d[s][0] * f]) if targeted else np.zeros(2)
-            rate = (tau_S[:2] - tau_d) / (g.D_foot if double else g.D_foot_single) - state.ankle[s] / g.T_foot
-            new.ankle[s] = _clip(state.ankle[s] + dt * rate, g.max_ankle_offset)
+            rate = (tau_S[:2] - tau_d) / (g.foot.D if double else g.foot.D_single) - state.ankle[s] / g.foot.T
+            new.ankle[s] = _clip(state.ankle[s] + dt * rate, g.foot.max_ankle)
         else:
-            new.ankle[s] = state.ankle[s] * max(0.0, 1.0 - dt / g.T_free)
-        if g.foot and not inp.support[s]:
+            new.ankle[s] = state.ankle[s] * max(0.0, 1.0 - dt / g.foot.T_free)
+        if g.foot.enabled and not inp.support[s]:
             # a free foot yields to the ground (soft touchdown)
-            new.z[s] = clamp(state.z[s] + dt * (max(fz[s], 0.0) / g.D_z - state.z[s] / g.T_free),
-                          0.0, g.max_z_offset)
+            new.z[s] = clamp(state.z[s] + dt * (max(fz[s], 0.0) / g.foot.D_z - state.z[s] / g.foot.T_free),
+                          0.0, g.foot.max_z)
         else:
-            new.z[s] = state.z[s] * max(0.0, 1.0 - dt / g.T_free)
-    if g.foot and g.force_distribution and double:
+            new.z[s] = state.z[s] * max(0.0, 1.0 - dt / g.foot.T_free)
+    if g.foot.enabled and g.force.enabled and double:
         # held, like laws 1 and 2, while the soles tip over an edge of the support polygon
         error = ((force_d["left"] - force_d["right"]) - (fz["left"] - fz["right"])) if settled else 0.0
-        new.dz = clamp(state.dz + dt * (g.k_force * error - state.dz / g.T_force),
-                        -g.max_z_offset, g.max_z_offset)
+        new.dz = clamp(state.dz + dt * (g.force.k * error - state.dz / g.force.T),
+                        -g.foot.max_z, g.foot.max_z)
     else:
-        new.dz = state.dz * max(0.0, 1.0 - dt / g.T_free)
+        new.dz = state.dz * max(0.0, 1.0 - dt / g.foot.T_free)
     return new
 
 

@@ -38,7 +38,7 @@ def test_staggered_stance_right_foot_ahead_and_to_the_right(log):
 
 
 def test_the_push_feedback_never_acts_in_the_teleoperation(log):
-    # the capture point trails the moving reference by at most 3.6 cm, under dcm_push_on
+    # the capture point trails the moving reference by at most 3.6 cm, under stabilizer.dcm.push_on
     assert not np.any(log["dcm_feedback"] == 2)
 
 

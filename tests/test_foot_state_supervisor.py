@@ -180,7 +180,7 @@ def _drive_right_foot(lever, end: float, *, supervisor: dict, foot_adjustment: b
     scenario.duration = end + 0.5
     for name, value in supervisor.items():
         setattr(scenario.supervisor, name, value)
-    scenario.stabilizer.foot = foot_adjustment
+    scenario.stabilizer.foot.enabled = foot_adjustment
     return simulate(MakeHumanoidDiagram(scenario))
 
 

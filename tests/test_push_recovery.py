@@ -321,12 +321,16 @@ def _first_step(result):
 
 def _with_gains(base, **gains):
     """``base`` (a scenario, changed in place, or a shipped scenario's name) with these
-    stabilizer gains: fields of ``stabilizer.step`` (CaptureStepConfig) or of
-    ``stabilizer``."""
+    stabilizer gains: fields of ``stabilizer.step`` (CaptureStepConfig) by name, a law's
+    section as a dict (``dcm=dict(push=False)``)."""
     scenario = load_scenario(base) if isinstance(base, str) else base
     step_fields = {f.name for f in dataclasses.fields(CaptureStepConfig)}
     for name, value in gains.items():
-        setattr(scenario.stabilizer.step if name in step_fields else scenario.stabilizer, name, value)
+        if name in step_fields:
+            setattr(scenario.stabilizer.step, name, value)
+        else:
+            for field_name, v in value.items():
+                setattr(getattr(scenario.stabilizer, name), field_name, v)
     return scenario
 
 
@@ -350,8 +354,8 @@ def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset
         base = _with_gains(sloped("standing", 3.0), early_margin_side=0.04, swing_height_side=0.02,
                            max_width=0.45)
         scenario = push_scenario(base, "lateral", 38.0, stabilizer=True, push_start=4.0)
-        scenario.stabilizer.max_waist_offset = clamp
-        scenario.stabilizer.dcm_feedback = dcm_feedback
+        scenario.stabilizer.zmp.max_offset = clamp
+        scenario.stabilizer.dcm.enabled = dcm_feedback
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
         assert np.any(result.log["capture_step_state"][:, CaptureStepState.column("phase")] == LANDED), "a capture step"
@@ -360,7 +364,7 @@ def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset
     assert zmp_recovery_time(aimed, 4.1) < RECOVERY_TARGET
     assert np.max(np.abs(aimed.log["stabilizer_state"][:, 3])) < 0.04 - 1e-3
     monkeypatch.setattr(capture_step, "ground_height", _stance_sole_height)
-    assert zmp_recovery_time(run(StabilizerGains().max_waist_offset, False), 4.1) < RECOVERY_TARGET
+    assert zmp_recovery_time(run(StabilizerGains().zmp.max_offset, False), 4.1) < RECOVERY_TARGET
     clamped = run(0.04, False)
     assert zmp_recovery_time(clamped, 4.1) > 2.0
     assert np.max(np.abs(clamped.log["stabilizer_state"][:, 3])) == pytest.approx(0.04)
@@ -450,7 +454,7 @@ def test_a_push_ridden_out_in_double_support_is_damped_by_the_ankles():
     without it (law 2's waist offset alone) 1.46 s."""
     def run(push_feedback):
         scenario = push_scenario("standing", "lateral", 29.0, stabilizer=True)
-        scenario.stabilizer.dcm_push = push_feedback
+        scenario.stabilizer.dcm.push = push_feedback
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
         assert not np.any(result.log["capture_step_state"][:, CaptureStepState.column("phase")] > 0), "no step"
@@ -552,12 +556,12 @@ def test_a_mid_sized_lateral_push_is_stepped_out_before_it_lifts_the_far_foot():
     while the push acts and the ZMP is back within 10 mm 1.01 s after it; with the 3 cm of
     a front or back edge the body rides the push out on the left edge with the right foot
     lifted, rocks back onto the right foot's edge, and is back only after 1.57 s (without
-    law 4's DCM feedback after a push ridden out, ``dcm_push``; with it 1.39 s)."""
+    law 4's DCM feedback after a push ridden out, ``dcm.push``; with it 1.39 s)."""
     first, recovery, fell = first_swing_and_recovery("standing", "lateral", 35.0)
     assert not fell and first is not None and first <= 1.6, (first, fell)
     assert recovery < 1.2, recovery
     first, recovery, fell = first_swing_and_recovery("standing", "lateral", 35.0, early_margin_side=0.03,
-                                                     dcm_push=False)
+                                                     dcm=dict(push=False))
     assert not fell and first is None
     assert recovery > RECOVERY_TARGET, recovery
 
@@ -578,7 +582,7 @@ def test_a_capture_step_keeps_every_joint_within_its_velocity_limit():
     assert rates.max() <= limit * (1.0 + 1e-9)
     assert np.abs(result.log["v_joints"]).max() < 1.1 * limit
     scenario = push_scenario("experiment1", "forward", 50.0, stabilizer=True)
-    scenario.stabilizer.joint_speed_fraction = 100.0
+    scenario.stabilizer.joints.speed_fraction = 100.0
     scenario.stabilizer.step.reach = 10.0
     scenario.stabilizer.step.crouch = 1e-9
     unlimited = simulate(MakeHumanoidDiagram(scenario))
@@ -881,7 +885,7 @@ def test_a_small_crossover_settles_sooner_and_the_zmp_is_back_within_1_5_s(impul
 
 
 def _no_dcm_feedback(scenario):
-    scenario.stabilizer.dcm_feedback = False
+    scenario.stabilizer.dcm.enabled = False
     return scenario
 
 
@@ -968,7 +972,7 @@ def _one_foot_after_the_follow_up(result):
 def test_after_a_crossover_that_holds_the_push_the_ankles_yield_faster_and_the_zmp_is_back_within_1_5_s():
     """21 N s along +y in LS: the crossed foot holds the capture point (no follow-up step),
     but the body stands rolled over it for half a second. With the ankles of the crossed
-    stance yielding faster (``D_foot_crossed`` 70 instead of ``D_foot`` 120 N m s/rad
+    stance yielding faster (``D_foot_crossed`` 70 instead of ``foot.D`` 120 N m s/rad
     while the capture point is 3 cm inside both soles' hull) the ZMP is back within 1.5 s
     (1.40 s); at 120 both ankles wind 30-40 mrad into their soles' edges, stand both
     soles on their other edges once the body is upright, and the ZMP is back after
@@ -981,7 +985,7 @@ def test_after_a_crossover_that_holds_the_push_the_ankles_yield_faster_and_the_z
         assert np.any(step[:, CaptureStepState.column("crossover")] == 1) and not np.any(step[:, CaptureStepState.column("follow")] > 0), "a crossover, no follow-up step"
         return zmp_recovery_time(result, 1.6)
 
-    fast, slow = run(), run(D_foot_crossed=StabilizerGains().D_foot)
+    fast, slow = run(), run(D_foot_crossed=StabilizerGains().foot.D)
     assert fast < RECOVERY_TARGET and fast < slow - 0.2, (fast, slow)
 
 

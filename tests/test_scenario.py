@@ -80,14 +80,14 @@ def test_the_paper_method_switches_off_everything_beyond_the_paper(tmp_path):
     """``method: paper`` keeps the paper's three reflexes and force distribution, the
     supervisor's states and the RMC's printed solve, and switches off every addition,
     whatever the scenario sets; the scenario itself is not changed."""
-    full = load_scenario(write(tmp_path, "base: experiment2\nmethod: paper\nstabilizer: {foot: false}\n"))
+    full = load_scenario(write(tmp_path, "base: experiment2\nmethod: paper\nstabilizer: {foot: {enabled: false}}\n"))
     assert full.method == "paper" and full.stabilizer.step.enabled and full.governor.enabled
     paper = effective_scenario(full)
     assert paper is not full and full.stabilizer.step.enabled, "the loaded scenario is left as it was"
     st = paper.stabilizer
-    assert st.enabled and st.inclination and st.zmp and st.force_distribution
-    assert not st.foot, "the subsystem switches are kept as set"
-    assert not (st.step.enabled or st.dcm_feedback or st.dcm_push or st.edge_freeze or st.joint_limits)
+    assert st.enabled and st.inclination.enabled and st.zmp.enabled and st.force.enabled
+    assert not st.foot.enabled, "the subsystem switches are kept as set"
+    assert not (st.step.enabled or st.dcm.enabled or st.dcm.push or st.edge_freeze or st.joints.enabled)
     assert not paper.governor.enabled and not paper.rmc.limit_joints
     assert paper.rmc.idle_hands == "hold" and paper.rmc.rotation_weight == 1.0
     assert paper.supervisor.landing_height == 0.0 and paper.supervisor.foot_clearance == 0.0

@@ -19,7 +19,8 @@ from diagrams.scenario import load_scenario
 from systems.humanoid_model import JOINT_NAMES, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, sole_center
 from systems.stabilizer import DCM_AFTER_PUSH, DCM_OFF, Stabilizer
 from systems.capture_step import IDLE, SWING, CaptureStepState
-from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerState
+from systems.stabilizer_laws import (SIDES, DcmFeedbackGains, InclinationGains, JointLimitGains, StabilizerGains,
+                                     StabilizerState)
 from systems.step_config import CaptureStepConfig
 
 PERIOD = 0.005
@@ -120,8 +121,8 @@ def test_ports(stabilizer):
 
 
 def test_rejects_invalid_gains(q0):
-    with pytest.raises(ValueError, match=r"stabilizer\.k_incl"):
-        Stabilizer(StabilizerGains(k_incl=0.0), q0)
+    with pytest.raises(ValueError, match=r"stabilizer\.inclination\.k: 0\.0"):
+        Stabilizer(StabilizerGains(inclination=InclinationGains(k=0.0)), q0)
 
 
 def test_one_periodic_update_every_period(stabilizer):
@@ -181,7 +182,7 @@ def test_imu_pitched_forward_pitches_the_waist_back(stabilizer, plant, q0, refer
     g = stabilizer.gains
     expected = 0.0
     for _ in range(n):
-        expected = expected + PERIOD * (-g.k_incl * 0.05 - expected / g.T_incl)
+        expected = expected + PERIOD * (-g.inclination.k * 0.05 - expected / g.inclination.T)
     assert phi[1] == pytest.approx(expected, rel=1e-12)
 
 
@@ -204,7 +205,7 @@ def test_zmp_behind_the_reference_moves_the_waist_forward(stabilizer, plant, q0,
 def test_reference_zmp_on_the_left_sole_lowers_the_left_sole(plant, q0, reference):
     # a capture point 10 cm from the reference ZMP would start law 4's push feedback too,
     # which turns the ankles: this is the force difference alone
-    stabilizer = Stabilizer(StabilizerGains(dcm_push=False), q0, PERIOD)
+    stabilizer = Stabilizer(StabilizerGains(dcm=DcmFeedbackGains(push=False)), q0, PERIOD)
     values = consistent_inputs(q0, reference)
     values["zmp_ref"] = reference["centres"]["left"][:2]
     context = fixed_context(stabilizer, values)
@@ -227,7 +228,7 @@ def test_a_capture_point_far_from_a_resting_reference_starts_the_push_feedback(p
     capture point about 2.3 cm out) leaves the ankles alone; at 20 cm/s (5.7 cm) both
     soles turn to press their +y edges (ankle roll < 0: the +y edge down), pushing the
     ZMP beyond the capture point, and go on doing so the next ticks while the reference
-    stands still; not with ``dcm_push`` off."""
+    stands still; not with ``dcm.push`` off."""
     def ankles(speed, **gains):
         """(ankle offsets, dcm_feedback mode) after 3 ticks with the CoM moving at ``speed`` m/s along +y."""
         stabilizer = Stabilizer(StabilizerGains(**gains), q0, PERIOD)
@@ -238,7 +239,7 @@ def test_a_capture_point_far_from_a_resting_reference_starts_the_push_feedback(p
         state = StabilizerState.from_vector(stabilizer.get_stabilizer_state_output_port().Eval(context))
         return state.ankle, stabilizer.get_dcm_feedback_output_port().Eval(context)[0]
     (slow, slow_mode), (fast, fast_mode) = ankles(0.08), ankles(0.20)
-    off, off_mode = ankles(0.20, dcm_push=False)
+    off, off_mode = ankles(0.20, dcm=DcmFeedbackGains(push=False))
     assert (slow_mode, fast_mode, off_mode) == (DCM_OFF, DCM_AFTER_PUSH, DCM_OFF)
     for s in SIDES:
         assert abs(slow[s][0]) < 1e-9
@@ -320,7 +321,7 @@ def test_a_jump_of_the_reference_reaches_the_joints_at_their_velocity_limit(stab
 def test_without_law_6_a_jump_of_the_reference_is_commanded_at_once(q0, reference):
     """``joint_limits`` off (the paper's method): the same 0.3 rad jump of an arm's
     reference reaches its command in one tick."""
-    stabilizer = Stabilizer(StabilizerGains(joint_limits=False), q0, PERIOD)
+    stabilizer = Stabilizer(StabilizerGains(joints=JointLimitGains(enabled=False)), q0, PERIOD)
     values = consistent_inputs(q0, reference)
     context = fixed_context(stabilizer, values)
     tick(stabilizer, context)

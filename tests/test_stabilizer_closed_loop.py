@@ -33,7 +33,7 @@ def _on_slope(roll_deg, pitch_deg):
     for foot in (True, False):
         scenario = load_scenario(str(HERE / "tilted_ground.yaml"))
         scenario.ground_tilt_deg = [roll_deg, pitch_deg]
-        scenario.stabilizer.foot = foot
+        scenario.stabilizer.foot.enabled = foot
         scenario.stabilizer.step.enabled = False   # foot adjustment alone: a capture step would catch the fall
         runs[foot] = simulate(MakeHumanoidDiagram(scenario))
     return runs

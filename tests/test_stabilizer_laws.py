@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
-from systems.stabilizer_laws import (REFERENCE_AT_REST, SIDES, StabilizerGains, StabilizerInputs, StabilizerState,
+from systems.stabilizer_laws import (REFERENCE_AT_REST, SIDES, FootGains, ForceGains, InclinationGains, StabilizerGains,
+                                     StabilizerInputs, StabilizerState, ZmpGains,
                                      clamp_into_sole, cop_targets, dcm_push_active, dcm_zmp_target, limit_joints,
                                      limit_rate, modified_poses, step, support_margin)
 from systems.step_config import CaptureStepConfig
@@ -89,7 +90,7 @@ def test_waist_pitched_forward_commands_the_waist_back():
     e = 0.05  # measured pitch > 0 about +y: the waist leans forward
     new = step(G, zero_state(), inputs(waist_rpy=(0, e, 0)), DT)
     assert new.phi[1] < 0
-    assert new.phi[1] == pytest.approx(-G.k_incl * e * DT, rel=1e-12)
+    assert new.phi[1] == pytest.approx(-G.inclination.k * e * DT, rel=1e-12)
     assert new.phi[0] == 0.0
     # the commanded waist's z axis leans back (-x)
     p_B, R_B, _ = modified_poses(new, np.zeros(3), np.eye(3), P_WS, {s: np.eye(3) for s in SIDES}, ANKLE)
@@ -100,18 +101,18 @@ def test_waist_pitched_forward_commands_the_waist_back():
 def test_waist_rolled_left_commands_a_roll_right():
     e = 0.04  # roll > 0 about +x: the waist leans to its right (-y)... the correction has the opposite sign
     new = step(G, zero_state(), inputs(waist_rpy=(e, 0, 0)), DT)
-    assert new.phi[0] == pytest.approx(-G.k_incl * e * DT, rel=1e-12)
+    assert new.phi[0] == pytest.approx(-G.inclination.k * e * DT, rel=1e-12)
     assert new.phi[1] == 0.0
 
 
 def test_inclination_rate_damping_and_leak():
     w = 0.5
     new = step(G, zero_state(), inputs(waist_rate=(0, w, 0)), DT)
-    assert new.phi[1] == pytest.approx(-G.d_incl * w * DT, rel=1e-12)
+    assert new.phi[1] == pytest.approx(-G.inclination.d * w * DT, rel=1e-12)
     state = zero_state()
     state.phi = np.array([0.02, -0.03])
     new = step(G, state, inputs(), DT)
-    np.testing.assert_allclose(new.phi, state.phi * (1 - DT / G.T_incl), rtol=1e-12)
+    np.testing.assert_allclose(new.phi, state.phi * (1 - DT / G.inclination.T), rtol=1e-12)
 
 
 def test_inclination_error_is_relative_to_the_reference_attitude():
@@ -130,15 +131,15 @@ def test_zmp_behind_the_reference_moves_the_waist_forward():
     # first tick: the filter starts at the measurement
     s1 = step(G, zero_state(), inputs(zmp=zmp), DT)
     np.testing.assert_array_equal(s1.zmp_f, zmp)
-    np.testing.assert_allclose(s1.dp, G.k_zmp * (MID - zmp) * DT, rtol=1e-12)
+    np.testing.assert_allclose(s1.dp, G.zmp.k * (MID - zmp) * DT, rtol=1e-12)
     assert s1.dp[0] > 0 and s1.dp[1] == 0.0
     # next tick, a new measurement: the error is the *filtered* ZMP's
     zmp2 = MID + [-0.02, 0.01]
     s2 = step(G, s1, inputs(zmp=zmp2), DT)
-    a = 1 - np.exp(-G.zmp_filter_double * DT)   # double support: the faster filter
+    a = 1 - np.exp(-G.zmp.filter_double * DT)   # double support: the faster filter
     zmp_f = s1.zmp_f + a * (zmp2 - s1.zmp_f)
     np.testing.assert_allclose(s2.zmp_f, zmp_f, rtol=1e-12)
-    np.testing.assert_allclose(s2.dp, s1.dp + DT * (G.k_zmp * (MID - zmp_f) - s1.dp / G.T_zmp), rtol=1e-12)
+    np.testing.assert_allclose(s2.dp, s1.dp + DT * (G.zmp.k * (MID - zmp_f) - s1.dp / G.zmp.T), rtol=1e-12)
     # the waist (hence the CoM) moves toward the reference ZMP
     p_B, _, _ = modified_poses(s2, np.zeros(3), np.eye(3), P_WS, {s: np.eye(3) for s in SIDES}, ANKLE)
     assert p_B[0] > 0
@@ -148,7 +149,7 @@ def test_zmp_behind_the_reference_moves_the_waist_forward():
 def test_zmp_lateral_error():
     zmp = MID + [0.0, 0.03]  # the ZMP is to the left of the reference: the waist moves right
     new = step(G, zero_state(), inputs(zmp=zmp), DT)
-    assert new.dp[1] == pytest.approx(-G.k_zmp * 0.03 * DT, rel=1e-12)
+    assert new.dp[1] == pytest.approx(-G.zmp.k * 0.03 * DT, rel=1e-12)
 
 
 @pytest.mark.parametrize("zmp", [[SOLE_X[0] + 0.01, 0.0],        # 0.01 m inside the back edge
@@ -163,7 +164,7 @@ def test_zmp_at_the_polygon_edge_does_not_integrate(zmp):
     state = zero_state()
     state.dp = np.array([0.01, -0.005])
     new = step(G, state, inp, DT)  # only the leak acts
-    np.testing.assert_allclose(new.dp, state.dp * (1 - DT / G.T_zmp), rtol=1e-12)
+    np.testing.assert_allclose(new.dp, state.dp * (1 - DT / G.zmp.T), rtol=1e-12)
 
 
 @pytest.mark.parametrize("zmp", [[SOLE_X[1] - 0.005, 0.05], [SOLE_X[0] - 0.05, 0.0]])
@@ -173,8 +174,8 @@ def test_tipping_soles_hold_inclination_and_force_difference(zmp):
     state = zero_state()
     state.phi, state.dz = np.array([0.01, -0.02]), 0.004
     new = step(G, state, inp, DT)
-    np.testing.assert_allclose(new.phi, state.phi * (1 - DT / G.T_incl), rtol=1e-12)
-    assert new.dz == pytest.approx(state.dz * (1 - DT / G.T_force), rel=1e-12)
+    np.testing.assert_allclose(new.phi, state.phi * (1 - DT / G.inclination.T), rtol=1e-12)
+    assert new.dz == pytest.approx(state.dz * (1 - DT / G.force.T), rel=1e-12)
     # the same inputs with the ZMP well inside: both laws act
     settled = step(G, state, inputs(waist_rpy=(0.05, 0.08, 0.0), f={"left": 500.0, "right": 80.0}), DT)
     assert np.all(settled.phi < new.phi)
@@ -213,7 +214,7 @@ def test_unloaded_zmp_holds_the_filter_and_leaks_dp():
     state.zmp_f = np.array([0.03, 0.04])
     new = step(G, state, inputs(zmp=[np.nan, np.nan]), DT)
     np.testing.assert_array_equal(new.zmp_f, state.zmp_f)
-    np.testing.assert_allclose(new.dp, state.dp * (1 - DT / G.T_zmp), rtol=1e-12)
+    np.testing.assert_allclose(new.dp, state.dp * (1 - DT / G.zmp.T), rtol=1e-12)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -231,7 +232,7 @@ def test_double_support_toe_pressure_turns_the_sole_toe_up():
     tau_d_l = np.array([cop_d["left"][1] * f, -cop_d["left"][0] * f])
     assert tau_l[1] < tau_d_l[1]   # tau_y more negative than its target
     new = step(G, zero_state(), inp, DT)
-    np.testing.assert_allclose(new.ankle["left"], DT * (tau_l - tau_d_l) / G.D_foot, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(new.ankle["left"], DT * (tau_l - tau_d_l) / G.foot.D, rtol=1e-9, atol=1e-15)
     assert new.ankle["left"][1] < 0       # toe up
     assert new.ankle["right"][1] > 0      # the other sole, whose CoP is now behind its target: toe down
     assert abs(new.ankle["left"][0]) < 1e-12
@@ -296,10 +297,10 @@ def test_single_support_sole_at_its_toe_edge_turns_toe_up():
     inp = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, cop={"left": [x, 0.0]}, zmp_ref=CENTRE["left"])
     force_d, cop_d = cop_targets(inp, G)
     assert force_d == {"left": pytest.approx(f), "right": 0.0}
-    np.testing.assert_allclose(cop_d["left"], [SOLE_X[1] - G.edge_margin, 0.0], atol=1e-12)
+    np.testing.assert_allclose(cop_d["left"], [SOLE_X[1] - G.force.edge_margin, 0.0], atol=1e-12)
     new = step(G, zero_state(), inp, DT)
-    tau_y, tau_y_d = -x * f, -(SOLE_X[1] - G.edge_margin) * f
-    assert new.ankle["left"][1] == pytest.approx(DT * (tau_y - tau_y_d) / G.D_foot_single, rel=1e-9)
+    tau_y, tau_y_d = -x * f, -(SOLE_X[1] - G.force.edge_margin) * f
+    assert new.ankle["left"][1] == pytest.approx(DT * (tau_y - tau_y_d) / G.foot.D_single, rel=1e-9)
     assert new.ankle["left"][1] < 0
     assert new.ankle["left"][0] == pytest.approx(0.0, abs=1e-12)
 
@@ -319,7 +320,7 @@ def test_left_edge_pressure_turns_the_sole_roll_positive():
     tau_x, tau_x_d = cop_l[1] * f, cop_d["left"][1] * f
     assert tau_x > tau_x_d
     new = step(G, zero_state(), inp, DT)
-    assert new.ankle["left"][0] == pytest.approx(DT * (tau_x - tau_x_d) / G.D_foot, rel=1e-9)
+    assert new.ankle["left"][0] == pytest.approx(DT * (tau_x - tau_x_d) / G.foot.D, rel=1e-9)
     assert new.ankle["left"][0] > 0
     _, _, soles = modified_poses(new, np.zeros(3), np.eye(3), P_WS, {s: np.eye(3) for s in SIDES}, ANKLE)
     assert soles["left"][1][2, 1] > 0   # the sole's y axis (its left edge) goes up
@@ -336,7 +337,7 @@ def test_ankle_rate_is_computed_in_the_sole_frame():
     inp = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, cop={"left": [SOLE_X[1], 0.0]}, R=R,
                  zmp_ref=CENTRE["left"])
     new = step(G, zero_state(), inp, DT)
-    expected = DT * (-SOLE_X[1] - (-(SOLE_X[1] - G.edge_margin))) * WEIGHT / G.D_foot_single
+    expected = DT * (-SOLE_X[1] - (-(SOLE_X[1] - G.force.edge_margin))) * WEIGHT / G.foot.D_single
     assert new.ankle["left"][1] == pytest.approx(expected, rel=1e-9)
     assert new.ankle["left"][0] == pytest.approx(0.0, abs=1e-12)
 
@@ -347,8 +348,8 @@ def test_ankle_leak_and_out_of_contact_return():
     # right unloaded: returns with T_free; left in contact at its target: leaks with T_foot
     inp = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, cop={"left": [0.0, 0.0]}, zmp_ref=CENTRE["left"])
     new = step(G, state, inp, DT)
-    np.testing.assert_allclose(new.ankle["left"], state.ankle["left"] * (1 - DT / G.T_foot), rtol=1e-9)
-    np.testing.assert_allclose(new.ankle["right"], state.ankle["right"] * (1 - DT / G.T_free), rtol=1e-12)
+    np.testing.assert_allclose(new.ankle["left"], state.ankle["left"] * (1 - DT / G.foot.T), rtol=1e-9)
+    np.testing.assert_allclose(new.ankle["right"], state.ankle["right"] * (1 - DT / G.foot.T_free), rtol=1e-12)
 
 
 def test_free_foot_in_contact_complies_to_zero_torque():
@@ -359,7 +360,7 @@ def test_free_foot_in_contact_complies_to_zero_torque():
                  zmp_ref=CENTRE["left"])
     new = step(G, zero_state(), inp, DT)
     tau = wrench("right", cop_r, f)[:2]
-    np.testing.assert_allclose(new.ankle["right"], DT * tau / G.D_foot_single, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(new.ankle["right"], DT * tau / G.foot.D_single, rtol=1e-12, atol=1e-15)
     assert new.ankle["right"][1] > 0   # heel pressed: toe down, heel up
 
 
@@ -375,10 +376,10 @@ def test_force_targets_split_the_weight_by_the_reference_zmp(where, alpha):
     f = {"left": 300.0, "right": 200.0}
     force, _ = cop_targets(inputs(zmp_ref=p, f=f), G)
     # each support sole keeps at least min_support_force
-    left = float(np.clip((1 - alpha) * 500.0, G.min_support_force, 500.0 - G.min_support_force))
+    left = float(np.clip((1 - alpha) * 500.0, G.force.min_support_force, 500.0 - G.force.min_support_force))
     assert force["left"] == pytest.approx(left, abs=1e-9)
     assert force["right"] == pytest.approx(500.0 - left, abs=1e-9)
-    assert min(force.values()) >= G.min_support_force
+    assert min(force.values()) >= G.force.min_support_force
 
 
 def test_cop_targets_follow_the_measured_zmp_and_stay_in_the_soles():
@@ -391,8 +392,8 @@ def test_cop_targets_follow_the_measured_zmp_and_stay_in_the_soles():
     inp = inputs(zmp=MID + [1.0, 1.0])
     _, cop = cop_targets(inp, G)
     for s in SIDES:
-        assert cop[s][0] == pytest.approx(SOLE_X[1] - G.edge_margin)
-        assert cop[s][1] == pytest.approx(SOLE_Y[s][1] - G.edge_margin)
+        assert cop[s][0] == pytest.approx(SOLE_X[1] - G.force.edge_margin)
+        assert cop[s][1] == pytest.approx(SOLE_Y[s][1] - G.force.edge_margin)
     # unloaded or NaN ZMP: the sole centres
     for inp in (inputs(zmp=[np.nan, np.nan]), inputs(f={"left": 5.0, "right": 5.0})):
         _, cop = cop_targets(inp, G)
@@ -406,7 +407,7 @@ def test_single_support_targets():
     force, cop = cop_targets(inp, G)
     assert force == {"left": 0.0, "right": pytest.approx(WEIGHT)}
     np.testing.assert_array_equal(cop["left"], [0.0, 0.0])
-    np.testing.assert_allclose(cop["right"], [SOLE_X[1] - G.edge_margin, SOLE_Y["right"][0] + G.edge_margin])
+    np.testing.assert_allclose(cop["right"], [SOLE_X[1] - G.force.edge_margin, SOLE_Y["right"][0] + G.force.edge_margin])
     # a support sole that is (still) unloaded: target at its origin
     inp = inputs(support=("right",), f={"left": WEIGHT, "right": 0.0}, zmp_ref=CENTRE["right"])
     np.testing.assert_array_equal(cop_targets(inp, G)[1]["right"], [0.0, 0.0])
@@ -415,10 +416,10 @@ def test_single_support_targets():
 def test_reference_zmp_at_the_left_centre_pushes_the_left_sole_down():
     inp = inputs(zmp_ref=CENTRE["left"])   # half the weight on each sole
     force, _ = cop_targets(inp, G)
-    assert force["left"] == pytest.approx(WEIGHT - G.min_support_force)
-    assert force["right"] == pytest.approx(G.min_support_force)
+    assert force["left"] == pytest.approx(WEIGHT - G.force.min_support_force)
+    assert force["right"] == pytest.approx(G.force.min_support_force)
     new = step(G, zero_state(), inp, DT)
-    assert new.dz == pytest.approx(DT * G.k_force * (WEIGHT - 2 * G.min_support_force), rel=1e-12)
+    assert new.dz == pytest.approx(DT * G.force.k * (WEIGHT - 2 * G.force.min_support_force), rel=1e-12)
     assert new.dz > 0
     _, _, soles = modified_poses(new, np.zeros(3), np.eye(3), P_WS, {s: np.eye(3) for s in SIDES}, ANKLE)
     assert soles["left"][0][2] == pytest.approx(-new.dz / 2, rel=1e-12)
@@ -430,9 +431,9 @@ def test_force_difference_leak_and_single_support_return():
     state = zero_state()
     state.dz = 0.01
     new = step(G, state, inputs(), DT)   # the force difference is at its target
-    assert new.dz == pytest.approx(0.01 * (1 - DT / G.T_force), rel=1e-12)
+    assert new.dz == pytest.approx(0.01 * (1 - DT / G.force.T), rel=1e-12)
     new = step(G, state, inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, zmp_ref=CENTRE["left"]), DT)
-    assert new.dz == pytest.approx(0.01 * (1 - DT / G.T_free), rel=1e-12)
+    assert new.dz == pytest.approx(0.01 * (1 - DT / G.foot.T_free), rel=1e-12)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -443,7 +444,7 @@ def test_free_foot_touching_the_ground_rises_and_returns_when_unloaded():
     assert f > G.contact_force
     inp = inputs(support=("left",), f={"left": WEIGHT - f, "right": f}, zmp_ref=CENTRE["left"])
     new = step(G, zero_state(), inp, DT)
-    assert new.z["right"] == pytest.approx(DT * f / G.D_z, rel=1e-12)
+    assert new.z["right"] == pytest.approx(DT * f / G.foot.D_z, rel=1e-12)
     assert new.z["left"] == 0.0
     _, _, soles = modified_poses(new, np.zeros(3), np.eye(3), P_WS, {s: np.eye(3) for s in SIDES}, ANKLE)
     # (the free foot's ankle also complies to its torque: a rotation about the ankle, O(a^2) in z)
@@ -453,8 +454,8 @@ def test_free_foot_touching_the_ground_rises_and_returns_when_unloaded():
     state.z["right"] = 0.02
     inp = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, zmp_ref=CENTRE["left"])
     new = step(G, state, inp, DT)
-    assert new.z["right"] == pytest.approx(0.02 * (1 - DT / G.T_free), rel=1e-12)
-    for _ in range(int(5 * G.T_free / DT)):
+    assert new.z["right"] == pytest.approx(0.02 * (1 - DT / G.foot.T_free), rel=1e-12)
+    for _ in range(int(5 * G.foot.T_free / DT)):
         new = step(G, new, inp, DT)
     assert 0.0 <= new.z["right"] < 0.02 * np.exp(-4.5)
 
@@ -468,7 +469,7 @@ def test_a_support_foot_does_not_yield_in_z():
     state = zero_state()
     state.z["left"] = 0.01
     new = step(G, state, inputs(), DT)
-    assert new.z["left"] == pytest.approx(0.01 * (1 - DT / G.T_free), rel=1e-12)
+    assert new.z["left"] == pytest.approx(0.01 * (1 - DT / G.foot.T_free), rel=1e-12)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -490,15 +491,15 @@ def test_toggles_zero_their_laws_offsets(support):
     assert np.all(full.phi != 0) and np.all(full.dp != 0) and np.any(full.ankle["left"] != 0)
     assert (full.dz != 0) if len(support) == 2 else (full.z["right"] != 0)
 
-    off = step(gains(inclination=False), zero_state(), inp, DT)
+    off = step(gains(inclination=InclinationGains(enabled=False)), zero_state(), inp, DT)
     np.testing.assert_array_equal(off.phi, 0.0)
     np.testing.assert_array_equal(off.dp, full.dp)
 
-    off = step(gains(zmp=False), zero_state(), inp, DT)
+    off = step(gains(zmp=ZmpGains(enabled=False)), zero_state(), inp, DT)
     np.testing.assert_array_equal(off.dp, 0.0)
     np.testing.assert_array_equal(off.phi, full.phi)
 
-    off = step(gains(foot=False), zero_state(), inp, DT)
+    off = step(gains(foot=FootGains(enabled=False)), zero_state(), inp, DT)
     for s in SIDES:
         np.testing.assert_array_equal(off.ankle[s], 0.0)
         assert off.z[s] == 0.0
@@ -511,11 +512,11 @@ def test_toggles_off_from_a_nonzero_state():
     state = StabilizerState.from_vector(np.r_[0.1, -0.1, 0.02, -0.02, 0.0, 0.0, 0.1, -0.1, 0.1, -0.1,
                                               0.01, 0.02, 0.02])
     inp = _disturbed()
-    assert np.all(step(gains(inclination=False), state, inp, DT).phi == 0)
-    assert np.all(step(gains(zmp=False), state, inp, DT).dp == 0)
+    assert np.all(step(gains(inclination=InclinationGains(enabled=False)), state, inp, DT).phi == 0)
+    assert np.all(step(gains(zmp=ZmpGains(enabled=False)), state, inp, DT).dp == 0)
     # foot off: the offsets are not dropped at once but return to zero with T_free (no jump)
-    new = step(gains(foot=False), state, inp, DT)
-    k = 1 - DT / G.T_free
+    new = step(gains(foot=FootGains(enabled=False)), state, inp, DT)
+    k = 1 - DT / G.foot.T_free
     for s in SIDES:
         np.testing.assert_allclose(new.ankle[s], state.ankle[s] * k, rtol=1e-12)
         assert new.z[s] == pytest.approx(state.z[s] * k, rel=1e-12)
@@ -527,12 +528,12 @@ def test_toggles_off_from_a_nonzero_state():
 
 def assert_within_clamps(state):
     """Every integrator of ``state`` inside its clamp (the gains ``G``)."""
-    assert np.all(np.abs(state.phi) <= G.max_incl)
-    assert np.all(np.abs(state.dp) <= G.max_waist_offset)
+    assert np.all(np.abs(state.phi) <= G.inclination.max_tilt)
+    assert np.all(np.abs(state.dp) <= G.zmp.max_offset)
     for s in SIDES:
-        assert np.all(np.abs(state.ankle[s]) <= G.max_ankle_offset)
-        assert 0.0 <= state.z[s] <= G.max_z_offset
-    assert abs(state.dz) <= G.max_z_offset
+        assert np.all(np.abs(state.ankle[s]) <= G.foot.max_ankle)
+        assert 0.0 <= state.z[s] <= G.foot.max_z
+    assert abs(state.dz) <= G.foot.max_z
 
 
 @pytest.mark.parametrize("support", [("left", "right"), ("left",), ("right",)])
@@ -551,27 +552,27 @@ def test_every_clamp_holds_for_huge_inputs(support, sign):
             assert_within_clamps(state)
             assert np.all(np.isfinite(state.to_vector()[[0, 1, 2, 3, 6, 7, 8, 9, 10, 11, 12]]))
         # and they saturate
-        assert np.all(np.abs(state.phi) == G.max_incl)
-        assert np.all(np.abs(state.dp) == G.max_waist_offset)
+        assert np.all(np.abs(state.phi) == G.inclination.max_tilt)
+        assert np.all(np.abs(state.dp) == G.zmp.max_offset)
 
 
 def test_clamps_hold_when_the_laws_switch_to_their_return_branches():
     # a saturated state, then the inputs vanish (ZMP invalid, feet unloaded, toggles off)
-    state = StabilizerState.from_vector(np.r_[G.max_incl, -G.max_incl, G.max_waist_offset, -G.max_waist_offset,
-                                              0.0, 0.0, G.max_ankle_offset, -G.max_ankle_offset,
-                                              -G.max_ankle_offset, G.max_ankle_offset,
-                                              G.max_z_offset, G.max_z_offset, -G.max_z_offset])
+    state = StabilizerState.from_vector(np.r_[G.inclination.max_tilt, -G.inclination.max_tilt, G.zmp.max_offset, -G.zmp.max_offset,
+                                              0.0, 0.0, G.foot.max_ankle, -G.foot.max_ankle,
+                                              -G.foot.max_ankle, G.foot.max_ankle,
+                                              G.foot.max_z, G.foot.max_z, -G.foot.max_z])
     inp = inputs(f={"left": 0.0, "right": 0.0}, zmp=[np.nan, np.nan])
-    for g in (G, gains(foot=False)):
-        for dt in (DT, 0.1, G.T_free, 2 * G.T_free, 2 * G.T_incl):
+    for g in (G, gains(foot=FootGains(enabled=False))):
+        for dt in (DT, 0.1, G.foot.T_free, 2 * G.foot.T_free, 2 * G.inclination.T):
             assert_within_clamps(step(g, state, inp, dt))
 
 
 def test_dp_clamp_holds_for_a_huge_time_step_with_the_zmp_unloaded():
     state = zero_state()
-    state.dp = np.array([G.max_waist_offset, 0.0])
-    new = step(G, state, inputs(zmp=[np.nan, np.nan]), 3 * G.T_zmp)
-    assert np.all(np.abs(new.dp) <= G.max_waist_offset)
+    state.dp = np.array([G.zmp.max_offset, 0.0])
+    new = step(G, state, inputs(zmp=[np.nan, np.nan]), 3 * G.zmp.T)
+    assert np.all(np.abs(new.dp) <= G.zmp.max_offset)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -642,23 +643,38 @@ def test_gains_validate_accepts_the_defaults():
     StabilizerGains().validate()
 
 
-_NUMBERS = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (float, "float")]
+_LAW_SECTIONS = ("inclination", "zmp", "foot", "force", "dcm", "joints")
 
 
-def test_every_gain_is_a_switch_a_number_or_the_step_section():
-    """Every field of the laws' gains is a switch (bool) or a positive number; the capture
-    step's are one section of its own (tests/test_step_config.py)."""
-    switches = [f.name for f in dataclasses.fields(StabilizerGains) if f.type in (bool, "bool")]
-    assert _NUMBERS and switches
-    assert sorted(_NUMBERS + switches + ["step"]) == sorted(f.name for f in dataclasses.fields(StabilizerGains))
+def _numbers(section) -> list[str]:
+    return [f.name for f in dataclasses.fields(section) if f.type in (float, "float")]
+
+
+def test_every_law_is_a_section_with_its_switch_and_every_gain_a_switch_or_a_number():
+    """One section per law, each switched by ``enabled``; every other field a switch or a
+    number; the capture step's section is checked in tests/test_step_config.py."""
+    top = {f.name: f.type for f in dataclasses.fields(StabilizerGains)}
+    assert set(_LAW_SECTIONS) | {"step"} <= set(top)
+    for name in _LAW_SECTIONS:
+        section = getattr(StabilizerGains(), name)
+        kinds = {f.name: f.type for f in dataclasses.fields(section)}
+        assert kinds["enabled"] in (bool, "bool"), name
+        assert all(k in (bool, "bool", float, "float") for k in kinds.values()), name
     assert isinstance(StabilizerGains().step, CaptureStepConfig)
 
 
 @pytest.mark.parametrize("value", [0.0, -1.0, np.nan, np.inf])
 def test_gains_validate_names_the_field_and_that_it_must_be_positive(value):
-    for name in _NUMBERS:
+    """One rule for every number of the laws: positive; the message names its path."""
+    for name in _numbers(StabilizerGains):
         with pytest.raises(ValueError, match=rf"^stabilizer\.{name}: .* is not allowed; must be a positive number"):
             gains(**{name: value}).validate()
+    for section in _LAW_SECTIONS:
+        for name in _numbers(type(getattr(G, section))):
+            bad = gains(**{section: dataclasses.replace(getattr(G, section), **{name: value})})
+            with pytest.raises(ValueError,
+                               match=rf"^stabilizer\.{section}\.{name}: .* is not allowed; must be a positive number"):
+                bad.validate()
 
 
 def test_gains_validate_checks_the_step_section_under_its_own_name():
@@ -715,10 +731,10 @@ def test_the_zmp_filter_is_slower_in_single_support():
     start.zmp_f = MID.copy()
     zmp = MID + [0.01, 0.0]
     single = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, zmp=zmp)
-    for inp, rate in ((inputs(zmp=zmp), G.zmp_filter_double), (single, G.zmp_filter)):
+    for inp, rate in ((inputs(zmp=zmp), G.zmp.filter_double), (single, G.zmp.filter)):
         new = step(G, start, inp, DT)
         np.testing.assert_allclose(new.zmp_f, MID + (1 - np.exp(-rate * DT)) * (zmp - MID), rtol=1e-12)
-    assert G.zmp_filter < G.zmp_filter_double
+    assert G.zmp.filter < G.zmp.filter_double
 
 
 def test_limit_rate_moves_each_joint_at_most_its_rate_times_the_tick():
@@ -749,15 +765,15 @@ def test_limit_joints_keeps_each_command_within_its_position_limits_then_limits_
 # the switches beyond the three reflexes
 
 def test_without_force_distribution_each_ankle_complies_toward_zero_torque():
-    """``force_distribution`` off (law 4): in double support a sole pressed at its toe
+    """``force.enabled`` off (law 4): in double support a sole pressed at its toe
     turns by its whole torque over D (no CoP target), and the force difference control
     does not act even with the reference at the left sole's centre."""
-    g = gains(force_distribution=False)
+    g = gains(force=ForceGains(enabled=False))
     f = WEIGHT / 2
     cop_l = sole_center("left") + [0.08, 0.0]
     new = step(g, zero_state(), inputs(cop={"left": cop_l}), DT)
     tau_l = wrench("left", cop_l, f)[:2]
-    np.testing.assert_allclose(new.ankle["left"], DT * tau_l / g.D_foot, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(new.ankle["left"], DT * tau_l / g.foot.D, rtol=1e-9, atol=1e-15)
     assert step(g, zero_state(), inputs(zmp_ref=CENTRE["left"]), DT).dz == 0.0
     # single support keeps its target (the measured CoP inside the margins): no change
     single = inputs(support=("left",), f={"left": WEIGHT, "right": 0.0}, zmp_ref=CENTRE["left"])
