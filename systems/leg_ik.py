@@ -7,6 +7,8 @@ stabilizer; the RMC generator uses differential kinematics instead.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from models.robot_description import HUMANOID
@@ -17,19 +19,19 @@ ANKLE_HEIGHT, HIP_Y, HIP_Z, SHANK, THIGH = _LEG.ankle_height, _LEG.hip_y, _LEG.h
 
 def rot_x(a: float) -> np.ndarray:
     """Rotation matrix about x by ``a`` rad."""
-    c, s = np.cos(a), np.sin(a)
+    c, s = math.cos(a), math.sin(a)
     return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
 
 
 def rot_y(a: float) -> np.ndarray:
     """Rotation matrix about y by ``a`` rad."""
-    c, s = np.cos(a), np.sin(a)
+    c, s = math.cos(a), math.sin(a)
     return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
 
 
 def rot_z(a: float) -> np.ndarray:
     """Rotation matrix about z by ``a`` rad."""
-    c, s = np.cos(a), np.sin(a)
+    c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
@@ -50,19 +52,22 @@ def leg_ik(side: str, p_WB: np.ndarray, R_WB: np.ndarray, p_WS: np.ndarray, R_WS
     p_ankle = p_WS + R_WS @ np.array([0.0, 0.0, ANKLE_HEIGHT])
     r = R_WS.T @ (p_hip - p_ankle)
     c = float(np.linalg.norm(r))
+    rx, ry, rz = r.tolist()
+    # scalar math on plain floats: numpy's scalar functions cost microseconds each
     a, b = THIGH, SHANK
     c5 = (c * c - a * a - b * b) / (2.0 * a * b)
-    knee = 0.0 if c5 >= 1.0 else (np.pi if c5 <= -1.0 else float(np.arccos(c5)))
-    q6a = float(np.arcsin(np.clip((a / c) * np.sin(np.pi - knee), -1.0, 1.0)))
-    ankle_roll = float(np.arctan2(r[1], r[2]))
-    if ankle_roll > np.pi / 2:
-        ankle_roll -= np.pi
-    elif ankle_roll < -np.pi / 2:
-        ankle_roll += np.pi
-    ankle_pitch = -float(np.arctan2(r[0], np.sign(r[2]) * np.hypot(r[1], r[2]))) - q6a
+    knee = 0.0 if c5 >= 1.0 else (math.pi if c5 <= -1.0 else math.acos(c5))
+    q6a = math.asin(min(max((a / c) * math.sin(math.pi - knee), -1.0), 1.0))
+    ankle_roll = math.atan2(ry, rz)
+    if ankle_roll > math.pi / 2:
+        ankle_roll -= math.pi
+    elif ankle_roll < -math.pi / 2:
+        ankle_roll += math.pi
+    sign_z = (rz > 0.0) - (rz < 0.0)
+    ankle_pitch = -math.atan2(rx, sign_z * float(np.hypot(ry, rz))) - q6a  # np.hypot: math.hypot rounds differently
     R = R_WB.T @ R_WS @ rot_x(-ankle_roll) @ rot_y(-ankle_pitch - knee)
-    hip_yaw = float(np.arctan2(-R[0, 1], R[1, 1]))
-    cz, sz = np.cos(hip_yaw), np.sin(hip_yaw)
-    hip_roll = float(np.arctan2(R[2, 1], -R[0, 1] * sz + R[1, 1] * cz))
-    hip_pitch = float(np.arctan2(-R[2, 0], R[2, 2]))
+    hip_yaw = math.atan2(-R[0, 1], R[1, 1])
+    cz, sz = math.cos(hip_yaw), math.sin(hip_yaw)
+    hip_roll = math.atan2(R[2, 1], -R[0, 1] * sz + R[1, 1] * cz)
+    hip_pitch = math.atan2(-R[2, 0], R[2, 2])
     return np.array([hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll])

@@ -31,7 +31,8 @@ class SolePoses(FlatRecord):
 
     def pose(self, side: str) -> np.ndarray:
         """[x, y, z (m), yaw (rad)] of the ``side`` sole."""
-        return np.r_[self.position(side), self.yaw(side)]
+        x, y, z = self.position(side).tolist()
+        return np.array([x, y, z, self.yaw(side)])
 
     def heights(self) -> np.ndarray:
         """[left, right] sole origin heights (m)."""
