@@ -288,9 +288,13 @@ def limit_rate(q_prev: np.ndarray, q: np.ndarray, max_rate: np.ndarray, dt: floa
 
 def support_hull(inp: StabilizerInputs) -> np.ndarray:
     """The support polygon (counter-clockwise corners, m, W): hull of the support soles."""
-    return _support_hull(tuple(
-        (s, *np.round(inp.p_WS[s][:2], 7), *np.round(inp.R_WS[s][:2, :2].ravel(), 9))
-        for s in SIDES if inp.support[s]))
+    sides = [s for s in SIDES if inp.support[s]]
+    if not sides:
+        return _support_hull(())
+    # the cache key: each support sole's plan-view pose, rounded (one np.round per kind)
+    xy = np.round(np.concatenate([inp.p_WS[s][:2] for s in sides]), 7).tolist()
+    rot = np.round(np.concatenate([inp.R_WS[s][:2, :2].ravel() for s in sides]), 9).tolist()
+    return _support_hull(tuple((s, xy[2 * i], xy[2 * i + 1], *rot[4 * i:4 * i + 4]) for i, s in enumerate(sides)))
 
 
 def support_margin(p_xy: np.ndarray, inp: StabilizerInputs) -> float:
