@@ -296,7 +296,7 @@ def choose_swing_side(xi: np.ndarray, support: dict, p_WS: dict, R_WS: dict, fz:
 
 def predicted_capture_point(xi: np.ndarray, omega: float, stance: str, p_WS: dict, R_WS: dict, *,
                             step_time: float, overshoot: float) -> np.ndarray:
-    """xi (2, m, W) after ``step.swing_time`` s with the ZMP pinned at the stance sole's point
+    """xi (2, m, W) after ``step_time`` s with the ZMP pinned at the stance sole's point
     nearest to it, plus ``overshoot`` m along the way it goes (rule 2)."""
     p = nearest_point_in_polygon(xi, sole_polygon(stance, p_WS[stance], R_WS[stance]))
     out = np.asarray(xi, float) - p
@@ -367,7 +367,7 @@ def swing_position(state: CaptureStepState, step_time: float, step_height: float
     in front of the stance foot; in a follow-up swing (``state.follow``, rule 4b) across
     first, then ahead, so that it passes behind the crossed foot's heel. "Ahead" and
     "across" are along and across the stance sole (``state.yaw_land[1]``). The height is
-    raised by ``step.swing_height`` sin(pi s); ``soft``, by sin^2(pi s) after the apex (the same
+    raised by ``step_height`` sin(pi s); ``soft``, by sin^2(pi s) after the apex (the same
     rise, and the sole comes down with no vertical speed: a follow-up swing, rule 4b)."""
     s = min(max(state.t / step_time, 0.0), 1.0)
     h = min(s / HORIZONTAL_FRACTION, 1.0)
@@ -396,9 +396,9 @@ def swing_position(state: CaptureStepState, step_time: float, step_height: float
 
 
 def swing_apex(state: CaptureStepState, step_height: float, step_height_side: float) -> float:
-    """A swing's apex (m, rule 3): ``step.swing_height`` for a step along the stance sole,
-    ``step.swing_height_side`` for one across it, in between by the square of the share of the
-    step (start to landing) across that sole; a crossover keeps ``step.swing_height``. A push
+    """A swing's apex (m, rule 3): ``step_height`` for a step along the stance sole,
+    ``step_height_side`` for one across it, in between by the square of the share of the
+    step (start to landing) across that sole; a crossover keeps ``step_height``. A push
     to the side rolls the body about the stance sole's outer edge, which lowers the swing
     hip: a low swing comes down on its edge at mid-swing, short of its plan, or strikes
     the rising ground of a slope's uphill steps."""
