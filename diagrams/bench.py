@@ -130,9 +130,10 @@ class BenchRow:
         return self.full / self.plant
 
 
-def bench_scenario(name: str, duration: float) -> BenchRow:
-    """Runs ``name`` for ``duration`` s, timed, then its plant alone as long."""
-    scenario = load_scenario(name)
+def bench_scenario(name: str, duration: float, scenario: Scenario | None = None) -> BenchRow:
+    """Runs ``scenario`` (default: the one ``name`` loads) for ``duration`` s, timed, then
+    its plant alone as long."""
+    scenario = load_scenario(name) if scenario is None else scenario
     timer = TickTimer()
     result = simulate(_timed_station(scenario, timer), duration=duration, stop_on_fall=False)
     return BenchRow(name, result.realtime_factor, plant_alone_rate(scenario, duration), timer.stats())

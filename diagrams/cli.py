@@ -103,17 +103,17 @@ def _bench(args, shipped) -> int:
     from diagrams.scenario import ScenarioError, load_scenario
     if not (args.duration > 0 and np.isfinite(args.duration)):
         return _fail(f"--duration: {args.duration!r} is not allowed; must be a positive number of seconds")
-    names = args.scenarios or list(shipped)
-    for name in names:
+    scenarios = {}
+    for name in args.scenarios or shipped:
         try:
-            load_scenario(name)
+            scenarios[name] = load_scenario(name)
         except ScenarioError as e:
             return _fail(str(e))
     from diagrams.bench import bench_scenario, print_report
     rows = []
-    for name in names:
+    for name, scenario in scenarios.items():
         print(f"{name}: {args.duration:g} s full diagram, then the plant alone ...", file=sys.stderr, flush=True)
-        rows.append(bench_scenario(name, args.duration))
+        rows.append(bench_scenario(name, args.duration, scenario))
     print_report(rows)
     return EXIT_OK
 

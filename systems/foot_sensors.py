@@ -17,7 +17,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from models.robot_description import RobotDescription
 from systems.humanoid_model import ROBOT
 from systems.sole_poses import SolePoses
-from systems.zmp import zmp_from_wrenches
+from systems.zmp import shift_wrench_floats, zmp_from_wrenches
 
 @dataclass
 class Measurement:
@@ -124,12 +124,10 @@ class FootSensors(LeafSystem):
                     sign = -1.0
                 else:
                     continue
-                fx, fy, fz = (sign * v for v in info.contact_force().tolist())
-                (ax, ay, az), (bx, by, bz) = info.contact_point().tolist(), origins[side]
-                dx, dy, dz = ax - bx, ay - by, az - bz
+                force = [sign * v for v in info.contact_force().tolist()]
+                shifted = shift_wrench_floats([0.0, 0.0, 0.0, *force], info.contact_point().tolist(), origins[side])
                 acc = sums[side]
-                for k, v in enumerate((0.0 + dy * fz - dz * fy, 0.0 + dz * fx - dx * fz, 0.0 + dx * fy - dy * fx,
-                                       fx, fy, fz)):
+                for k, v in enumerate(shifted):
                     acc[k] += v
         for side, acc in sums.items():
             out.wrench[side] = np.array(acc)

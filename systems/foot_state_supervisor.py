@@ -184,17 +184,18 @@ class FootStateSupervisor(LeafSystem):
             s=float(s),
             r_ref=np.array(context.get_discrete_state(self._r_ref_index).value()),
             initialised=bool(initialised > 0.5))
+        sole_poses = SolePoses.from_vector(self._sole_poses_port.Eval(context))
         if self._reanchor_port.HasValue(context):
-            request = ReanchorRequest.from_vector(self._reanchor_port.Eval(context))
-            if request.count > context.get_discrete_state(self._reanchor_count_index).value()[0]:
+            packed = self._reanchor_port.Eval(context)
+            adopted = context.get_discrete_state(self._reanchor_count_index).value()[0]
+            if packed[ReanchorRequest.column("count")] > adopted:
+                request = ReanchorRequest.from_vector(packed)
                 # a capture step moved the feet: both are down; r_ref stays where the CoM is
                 # (xBS holds it anywhere on the segment, CS would move it to the middle), the
                 # designated support being the nearer foot
-                machine = MachineState(state=self._nearer_support(
-                                           request.com, SolePoses.from_vector(self._sole_poses_port.Eval(context))),
+                machine = MachineState(state=self._nearer_support(request.com, sole_poses),
                                        s=np.nan, r_ref=request.com.copy(), initialised=False)
                 discrete_state.set_value(self._reanchor_count_index, [float(request.count)])
-        sole_poses = SolePoses.from_vector(self._sole_poses_port.Eval(context))
         forces = self._foot_normal_forces_port.Eval(context)
         step = (CaptureStepState.from_vector(self._capture_step_port.Eval(context))
                 if self._capture_step_port.HasValue(context) else None)

@@ -12,7 +12,7 @@ from systems import capture_step
 from systems.capture_step import REANCHOR_SIZE, CaptureStepState, ReanchorRequest
 from systems.humanoid_model import (ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, joint_position_limits,
                                     joint_velocity_limits, make_reference_plant)
-from systems.leg_ik import leg_ik, rot_x, rot_y
+from systems.leg_ik import leg_ik
 from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, dcm_push_active,
                                      dcm_zmp_target, limit_joints, modified_poses, step)
 from systems.sole_poses import SolePoses
@@ -177,7 +177,7 @@ class Stabilizer(LeafSystem):
         R_WB = RotationMatrix(Quaternion(q[:4])).matrix()
         # 2. the step reflex's phase, support feet and touchdown records
         previous = CaptureStepState.from_vector(context.get_discrete_state(self._step_state).get_value())
-        step_state = self._step.advance(previous, inputs, u, rot_x(state.phi[0]) @ rot_y(state.phi[1]) @ R_WB)
+        step_state = self._step.advance(previous, inputs, u, state.phi, R_WB)
         # 3. once landed, the landed map; the laws regulate the measured ZMP (W) toward the
         # static ZMP of the commanded stance, at touchdown toward the reference mapped into W
         correction = None

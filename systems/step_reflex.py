@@ -59,7 +59,7 @@ from models.robot_description import HUMANOID
 from systems import capture_step
 from systems.capture_step import CaptureStepState
 from systems.humanoid_model import ANKLE_HEIGHT, LEG_SLICES
-from systems.leg_ik import hip_point, leg_ik, rot_z
+from systems.leg_ik import hip_point, leg_ik, rot_x, rot_y, rot_z
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs
 
 #: A sole carrying more than this (N) after a capture step stands where it is measured.
@@ -95,10 +95,11 @@ class StepReflex:
 
     # -- phase and records --------------------------------------------------------------------
 
-    def advance(self, previous: CaptureStepState, inputs: StabilizerInputs, u: dict, R_B) -> CaptureStepState:
+    def advance(self, previous: CaptureStepState, inputs: StabilizerInputs, u: dict, tilt, R_WB) -> CaptureStepState:
         """This tick's step state (``capture_step.update``); sets the support feet of every
         law in ``inputs`` and, once landed, the landed soles; at touchdown records it
-        (:meth:`record`, ``R_B`` the commanded waist attitude with the laws' tilt)."""
+        (:meth:`record`: ``R_WB`` the reference waist attitude, ``tilt`` the laws' waist
+        correction phi, roll and pitch in rad)."""
         step_state = capture_step.update(self._gains, previous, inputs, u["com"], u["com_velocity"], self._period)
         if step_state.phase == capture_step.IDLE:
             return step_state
@@ -111,7 +112,7 @@ class StepReflex:
             # does not know as a support foot; during it, in the air
             inputs.support[step_state.stance_side] = not self.following(step_state)
             if previous.phase == capture_step.SWING or (previous.follow == 1 and step_state.follow == 2):
-                self.record(step_state, u, inputs, R_B)
+                self.record(step_state, u, inputs, rot_x(tilt[0]) @ rot_y(tilt[1]) @ R_WB)
             else:
                 self._follow_loaded_soles(step_state, u)
                 self._landed_soles(step_state, inputs)
@@ -339,7 +340,8 @@ class StepReflex:
         """The landing leg's joint commands (in ``q_cmd``) moved toward its measured joints
         (``capture_step.landing_yield``). ``measured_joints()`` returns them (rad), or None
         when they are not measured; it is called only while the leg yields."""
-        fraction = capture_step.landing_yield(step_state, self._gains.step.landing_yield, self._gains.step.landing_yield_time)
+        step = self._gains.step
+        fraction = capture_step.landing_yield(step_state, step.landing_yield, step.landing_yield_time)
         if fraction <= 0.0:
             return
         q_measured = measured_joints()

@@ -13,10 +13,16 @@ from systems.humanoid_model import sole_center, sole_corners
 
 def shift_wrench(wrench_about_A: np.ndarray, p_WA: np.ndarray, p_WB: np.ndarray) -> np.ndarray:
     """The same wrench about point B: tau_B = tau_A + (p_WA - p_WB) x f."""
-    tx, ty, tz, fx, fy, fz = (float(v) for v in wrench_about_A)
-    dx, dy, dz = (float(a) - float(b) for a, b in zip(p_WA, p_WB))
-    # scalar arithmetic: np.cross / np.r_ on 3-vectors cost ~10 us each, and this runs per contact
-    return np.array([tx + dy * fz - dz * fy, ty + dz * fx - dx * fz, tz + dx * fy - dy * fx, fx, fy, fz])
+    return np.array(shift_wrench_floats([float(v) for v in wrench_about_A], [float(v) for v in p_WA],
+                                        [float(v) for v in p_WB]))
+
+
+def shift_wrench_floats(wrench_about_A, p_WA, p_WB) -> tuple:
+    """:func:`shift_wrench` on plain floats in and out (6-tuple): np.cross / np.r_ on
+    3-vectors cost ~10 us each, and this runs per contact point and tick."""
+    tx, ty, tz, fx, fy, fz = wrench_about_A
+    dx, dy, dz = (a - b for a, b in zip(p_WA, p_WB))
+    return (tx + dy * fz - dz * fy, ty + dz * fx - dx * fz, tz + dx * fy - dy * fx, fx, fy, fz)
 
 
 def zmp_from_wrenches(wrenches, points, *, z_ground: float = 0.0, min_normal_force: float = 1.0):
