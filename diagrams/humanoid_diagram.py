@@ -33,7 +33,8 @@ from systems.meshcat_joystick import MeshcatJoystickSource
 from systems.rmc_motion_generator import RmcMotionGenerator
 from systems.stabilizer import Stabilizer
 from systems.foot_sensors import FootSensors
-from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, NUM_JOINTS, add_humanoid, sole_corners
+from models.robot_description import RobotDescription
+from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, NUM_JOINTS, ROBOT, add_humanoid, sole_corners
 from systems.stance import com_target, sole_pose, solve_stance
 from systems.zmp import sole_polygon_in_world
 
@@ -67,6 +68,7 @@ class HumanoidStation:
     loggers: dict[str, VectorLogSink] = field(default_factory=dict)
     systems: dict[str, object] = field(default_factory=dict)
     meshcat: object = None
+    robot: RobotDescription = ROBOT      #: the humanoid the controllers are built for
 
     def plant_context(self, root_context):
         return self.plant.GetMyContextFromRoot(root_context)
@@ -400,7 +402,19 @@ def collect_log(station: HumanoidStation, root_context) -> dict[str, np.ndarray]
     log["bad_input_count"] = log["bad_input_count"][:, 0]
     if "dcm_feedback" in log:
         log["dcm_feedback"] = log["dcm_feedback"][:, 0].astype(int)
+    log.update(robot_keys(station, root_context))
     return log
+
+
+def robot_keys(station: HumanoidStation, root_context) -> dict[str, np.ndarray]:
+    """The log keys that name the robot, so that a log can be judged without its model:
+    ``robot`` (its name), ``mass`` (kg, the plant's), ``sole_polygon_l``/``sole_polygon_r``
+    (each sole's corners in its sole frame, (N, 2) m, counter-clockwise)."""
+    plant = station.plant
+    mass = plant.CalcTotalMass(station.plant_context(root_context), [station.instance])
+    return {"robot": np.array(station.robot.name), "mass": np.array(float(mass)),
+            "sole_polygon_l": station.robot.sole_corners("left"),
+            "sole_polygon_r": station.robot.sole_corners("right")}
 
 
 def simulate(station: HumanoidStation, *, duration: float | None = None, progress: bool = False,

@@ -560,7 +560,7 @@ def find_failures(log: dict, *, limits: FuzzLimits, fell: bool = False, fall_rea
         | (fz["left"] + fz["right"] < limits.flight_force)   # no sole on the ground
     for key, value in log.items():
         a = np.asarray(value)
-        if key == "t" or a.dtype.kind != "f":
+        if key == "t" or a.dtype.kind != "f" or a.ndim == 0 or len(a) != len(t):
             continue
         rows = np.isnan(a.reshape(len(a), -1)).any(axis=1) if a.size else np.zeros(0, bool)
         if key == "zmp":

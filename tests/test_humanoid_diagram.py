@@ -42,6 +42,28 @@ def test_log_is_sampled_every_5_ms_with_the_documented_keys(standing_log):
 
 
 @pytest.mark.slow
+def test_the_log_names_its_robot_so_that_it_can_be_judged_without_the_model(standing_log):
+    """``robot``, ``mass`` and the sole polygons are enough to judge the log: the soles
+    carry mass * g, and the ZMP lies inside the logged polygons placed at the logged soles."""
+    log = standing_log
+    assert str(log["robot"]) == "humanoid"
+    fz = (log["fz_l"] + log["fz_r"])[log["t"] >= 1.0]
+    assert np.all(np.abs(fz - float(log["mass"]) * G) < 0.02 * float(log["mass"]) * G)
+    for key in ("sole_polygon_l", "sole_polygon_r"):
+        corners = log[key]
+        assert corners.ndim == 2 and corners.shape[1] == 2
+        x, y = corners[:, 0], corners[:, 1]
+        assert 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) > 0.0, f"{key} is not counter-clockwise"
+    for i in range(0, len(log["t"]), 50):
+        pts = []
+        for side, key in (("l", "sole_polygon_l"), ("r", "sole_polygon_r")):
+            yaw = log[f"rpy_{side}_sole"][i, 2]
+            R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+            pts.append(log[key] @ R.T + log[f"p_{side}_sole"][i, :2])
+        assert distance_inside_polygon(log["zmp"][i], convex_hull(np.vstack(pts))) > 0.0, log["t"][i]
+
+
+@pytest.mark.slow
 def test_waist_height_drift_under_5_mm_after_first_second(standing_log):
     z = standing_log["p_waist"][standing_log["t"] >= 1.0, 2]
     assert np.ptp(z) < 0.005
