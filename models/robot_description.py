@@ -4,11 +4,16 @@ A description names the model (its URL in the models' package), its floating bas
 actuated joints in the plant's order (the generalized positions after the floating
 base), the joint groups that share PD gains, the limb chains (root to tip, any length),
 the sole, hand and head frames, each sole's support polygon in its sole frame, the leg
-geometry the closed-form leg IK uses, the half-sitting posture and the stance ranges a
-scenario may ask for. Mass and joint limits are not here: they are read from the plant.
+geometry the closed-form leg IK uses (if the legs have one), the half-sitting posture and
+the stance ranges a scenario may ask for. Mass and joint limits are not here: they are
+read from the plant.
 
 :data:`HUMANOID` is the project's own HRP-2-class model (``models/humanoid``); its
 generator, ``models/make_humanoid.py``, writes the SDF from the same numbers.
+:data:`JVRC1` is AIST's JVRC-1 (``models/jvrc1``, written by ``models/make_jvrc1.py``),
+whose legs have offset knees and ankles and so no :class:`LegGeometry`: its legs are
+solved numerically (``systems/numeric_leg_ik.py``, which reads the chain from the plant).
+:data:`ROBOTS` names them; :func:`robot_description` looks one up by name.
 """
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,7 +51,7 @@ class RobotDescription:
     head_frame: str
     sole_x: tuple                       #: (back, front) of each sole's polygon in its frame
     sole_y: dict                        #: side -> (right edge, left edge) in its frame
-    leg: LegGeometry
+    leg: LegGeometry | None = None      #: the closed form's leg, None if the legs have none
     half_sitting: dict = field(default_factory=dict)   #: joint -> rad (others 0)
     waist_height_range: tuple = (0.5, 0.78)            #: open range a stance may ask for
     model_height: float = 0.0           #: standing straight, all joints zero
@@ -120,3 +125,55 @@ def _project_humanoid() -> RobotDescription:
 
 #: The project's own HRP-2-class humanoid.
 HUMANOID = _project_humanoid()
+
+
+def _jvrc1() -> RobotDescription:
+    leg = ("HIP_P", "HIP_R", "HIP_Y", "KNEE", "ANKLE_R", "ANKLE_P")
+    arm = ("SHOULDER_P", "SHOULDER_R", "SHOULDER_Y", "ELBOW_P", "ELBOW_Y", "WRIST_R", "WRIST_Y")
+    waist, neck = ("WAIST_Y", "WAIST_P", "WAIST_R"), ("NECK_Y", "NECK_R", "NECK_P")
+    legs = {s: tuple(f"{s}_{j}" for j in leg) for s in "RL"}
+    arms = {s: tuple(f"{s}_{j}" for j in arm) for s in "RL"}
+    sole_y = (-0.042, 0.042)
+    return RobotDescription(
+        name="jvrc1",
+        model_url="package://stable_foot_teleop_models/jvrc1/jvrc1.urdf",
+        package_xml=MODELS_DIR / "package.xml",
+        base_body="PELVIS_S",
+        # the plant's order: right leg, left leg, waist, neck, right arm, left arm
+        joint_names=legs["R"] + legs["L"] + waist + neck + arms["R"] + arms["L"],
+        # the scenarios' gain groups: the waist is the "chest"; the fingers are welded,
+        # so "hands" is empty (kept so that a scenario's pd_gains map fits both robots)
+        joint_groups={"legs": legs["R"] + legs["L"], "chest": waist, "neck": neck,
+                      "arms": arms["R"] + arms["L"], "hands": ()},
+        limbs={"right_leg": legs["R"], "left_leg": legs["L"], "right_arm": arms["R"], "left_arm": arms["L"],
+               "chest": waist, "neck": neck},
+        sole_frames={"left": "l_sole", "right": "r_sole"},
+        hand_frames={"left": "l_palm", "right": "r_palm"},
+        head_frame="head",            # a frame on NECK_P_S (not a body)
+        sole_x=(-0.0614, 0.1374),     # measured from the foot mesh by the generator, about the ankle
+        sole_y={"left": sole_y, "right": (-sole_y[1], -sole_y[0])},
+        # knees bent, pelvis upright, soles flat (hip + knee + ankle pitch = 0), hip pitch
+        # such that the CoM lies above the midpoint of the two sole centres (pelvis 0.819 m
+        # above the soles); arms a little away from the body, elbows bent
+        half_sitting={"R_HIP_P": -0.3511, "R_KNEE": 0.8, "R_ANKLE_P": -0.4489,
+                      "L_HIP_P": -0.3511, "L_KNEE": 0.8, "L_ANKLE_P": -0.4489,
+                      "R_SHOULDER_R": -0.2, "R_ELBOW_P": -0.5, "L_SHOULDER_R": 0.2, "L_ELBOW_P": -0.5},
+        # pelvis origin above the ground: straight legs put it 0.8537 m above the soles;
+        # the lower end is the project model's 0.5 m scaled by the leg lengths
+        waist_height_range=(0.55, 0.85),
+        model_height=1.71)
+
+
+#: AIST's JVRC-1 (models/jvrc1).
+JVRC1 = _jvrc1()
+
+#: The descriptions by name.
+ROBOTS = {"humanoid": HUMANOID, "jvrc1": JVRC1}
+
+
+def robot_description(name: str) -> RobotDescription:
+    """The description named ``name`` (a key of :data:`ROBOTS`); ValueError for another name."""
+    try:
+        return ROBOTS[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"robot: {name!r} is not allowed; must be one of {', '.join(ROBOTS)}") from None

@@ -15,6 +15,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from systems.humanoid_model import prepare_offline_package_map
+from models.robot_description import JVRC1
 
 MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
 MODEL_DIR = MODELS_DIR / "jvrc1"
@@ -32,12 +33,10 @@ JOINTS = (tuple(f"R_{j}" for j in LEG) + tuple(f"L_{j}" for j in LEG)
 #: and the polygon in the sole frame
 ANKLE_HEIGHT = 0.1077
 SOLE_X, SOLE_Y = (-0.0614, 0.1374), (-0.042, 0.042)
-#: half-sitting: knees bent 0.4 rad, the pelvis upright, soles flat (hip + knee + ankle
-#: pitch = 0), hip pitch such that the CoM lies above the midpoint of the two sole centres;
-#: arms a little away from the body, elbows bent
-HALF_SITTING = {"R_HIP_P": -0.1474, "R_KNEE": 0.4, "R_ANKLE_P": -0.2526,
-                "L_HIP_P": -0.1474, "L_KNEE": 0.4, "L_ANKLE_P": -0.2526,
-                "R_SHOULDER_R": -0.2, "R_ELBOW_P": -0.5, "L_SHOULDER_R": 0.2, "L_ELBOW_P": -0.5}
+#: half-sitting, the robot description's: knees bent, the pelvis upright, soles flat (hip +
+#: knee + ankle pitch = 0), hip pitch such that the CoM lies above the midpoint of the two
+#: sole centres; arms a little away from the body, elbows bent
+HALF_SITTING = JVRC1.half_sitting
 #: joint PD gains (kp N m/rad, kd N m s/rad), the scenarios' defaults by group
 PD = {"legs": (10000.0, 500.0), "waist": (5000.0, 200.0), "neck": (500.0, 10.0), "arms": (1000.0, 20.0)}
 
