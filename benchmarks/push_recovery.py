@@ -71,21 +71,24 @@ def format_profile(rows, fractions=PROFILE_FRACTIONS) -> str:
     """The recovery after every push of each row's ``profile`` (at ``fractions`` of its
     maximum), one row per case."""
     header = ["case", "direction"] + [f"{f:.0%}" for f in fractions] + \
-             [f"survived pushes back within {RECOVERY_TARGET} s", "worst (s)", "all met up to (N s)"]
+             [f"survived pushes back within {RECOVERY_TARGET} s", "worst (s)", "all met up to (N s)",
+              "no flight up to (N s)"]
     lines = []
     for r in rows:
         cells = []
         for p in r["profile"]:
             cell = "fell" if p["fell"] else ("inf" if not math.isfinite(p["recovery"]) else f"{p['recovery']:.2f}")
-            cells.append(f"{p['impulse']:.0f}: {cell}{'*' if p['stepped'] else ''}")
+            flight = f" ({1000 * p['flight']:.0f} ms off the ground)" if p.get("flight", 0.0) > 0.0 else ""
+            cells.append(f"{p['impulse']:.0f}: {cell}{'*' if p['stepped'] else ''}{flight}")
         summary = summarize_profile(r["profile"])
         lines.append([r["case"], r["direction"]] + cells +
                      [f"{summary['met']} of {summary['survived']}",
                       "inf" if not math.isfinite(summary["worst"]) else f"{summary['worst']:.2f}",
-                      f"{summary['met_up_to']:.1f}"])
+                      f"{summary['met_up_to']:.1f}", f"{summary['grounded_up_to']:.1f}"])
     out = markdown_rows(header, lines)
     out.append("\nZMP recovery (s after the push's end, within 10 mm for good) with the stabilizer at each "
-               "fraction of its maximum ('impulse N s: seconds'; * a capture step was taken).")
+               "fraction of its maximum ('impulse N s: seconds'; * a capture step was taken; 'off the "
+               "ground': how long both soles carried less than 5 N).")
     return "\n".join(out)
 
 
@@ -94,7 +97,7 @@ def format_sweep(rows, step) -> str:
     which impulse every push of the grid is back within the target, against 1.5 x off."""
     header = ["case", "direction", "off (N s)", f"{RATIO_TARGET} x off", "on (N s)", "pushes",
               f"back within {RECOVERY_TARGET} s", "all back up to (N s)", "/ off", f">= {RATIO_TARGET} x off?",
-              "misses (N s: s)"]
+              "misses (N s: s)", "no flight up to (N s)", "pushes with a flight"]
     lines = []
     for r in rows:
         summary = summarize_profile(r["sweep"])
@@ -106,7 +109,8 @@ def format_sweep(rows, step) -> str:
         lines.append([r["case"], r["direction"], f"{r['off']:.1f}", f"{RATIO_TARGET * r['off']:.1f}",
                       f"{r['on']:.1f}", str(len(r["sweep"])), f"{summary['met']} of {summary['survived']}",
                       f"{up_to:.1f}", f"{up_to / r['off']:.2f}" if r["off"] > 0 else "inf",
-                      "yes" if up_to >= RATIO_TARGET * r["off"] else "NO", text])
+                      "yes" if up_to >= RATIO_TARGET * r["off"] else "NO", text,
+                      f"{summary['grounded_up_to']:.1f}", str(summary["flights"])])
     out = markdown_rows(header, lines)
     out.append(f"\nEvery {step:g} N s from 30 % of each stabilized maximum up to it, stabilizer on; "
                f"'all back up to': the largest impulse up to which every push of the grid is survived "

@@ -44,6 +44,8 @@ from systems.humanoid_model import SOLE_FRAMES
 from systems.rmc import GRAVITY
 from systems.zmp import convex_hull, distance_to_edge_along, sole_polygon_in_world
 
+#: N: both soles below this force is a flight (no foot on the ground).
+FLIGHT_FORCE = 5.0
 #: A sole the stance lifts by more than this is not a support (m).
 SUPPORT_HEIGHT = 0.005
 
@@ -275,6 +277,14 @@ def push_table(iterations: int = 7, progress: bool = True, *, hi: float = 80.0, 
 PROFILE_FRACTIONS = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 
 
+def flight_time(log: dict, *, force: float = FLIGHT_FORCE, after: float = 0.5) -> float:
+    """Seconds of the log after ``after`` s during which neither sole carries ``force`` N
+    (no foot on the ground; the samples are 5 ms apart)."""
+    t = np.asarray(log["t"], float)
+    unloaded = (np.asarray(log["fz_l"]) < force) & (np.asarray(log["fz_r"]) < force) & (t > after)
+    return float(np.count_nonzero(unloaded)) * (float(t[1] - t[0]) if len(t) > 1 else 0.0)
+
+
 def _push_point(args) -> dict:
     base, direction, impulse, push = args
     ok, result = survives(base, direction, impulse, stabilizer=True, **push)
@@ -282,14 +292,15 @@ def _push_point(args) -> dict:
     stepped = step_state is not None and bool(np.any(np.asarray(step_state)[:, 0] != 0))
     push_end = push.get("push_start", 1.5) + push.get("push_duration", 0.1)
     return {"impulse": impulse, "fell": not ok, "stepped": stepped,
-            "recovery": zmp_recovery_time(result, push_end)}
+            "recovery": zmp_recovery_time(result, push_end), "flight": flight_time(result.log)}
 
 
 def recovery_sweep(base: str | Scenario, direction: str, impulses, *, progress: bool = False,
                    workers: int = 1, **push) -> list[dict]:
     """The stabilized robot pushed at each of ``impulses`` (N s), in that order. One dict
     per push: ``impulse`` (N s), ``fell``, ``stepped`` (a capture step was taken),
-    ``recovery`` (s, :func:`zmp_recovery_time`; inf if it fell or never came back).
+    ``recovery`` (s, :func:`zmp_recovery_time`; inf if it fell or never came back),
+    ``flight`` (s with no foot on the ground, :func:`flight_time`).
     ``workers`` > 1 runs the pushes in that many processes (each push is independent)."""
     jobs = [(base, direction, float(i), push) for i in impulses]
     if workers > 1 and len(jobs) > 1:
@@ -337,15 +348,23 @@ def summarize_profile(profile: list[dict], target: float = RECOVERY_TARGET) -> d
     """Of the survived pushes of a :func:`recovery_profile`: ``survived`` (how many),
     ``met`` (how many recovered within ``target`` s), ``worst`` (the longest recovery, s)
     and ``met_up_to`` (the largest impulse, N s, up to which every survived push met it;
-    0 if the first did not)."""
+    0 if the first did not), ``grounded_up_to`` (the largest impulse up to which no push,
+    survived or not, left both feet off the ground; 0 if the first did) and ``flights``
+    (how many pushes did)."""
     survived = [r for r in profile if not r["fell"]]
     met_up_to = 0.0
     for r in sorted(survived, key=lambda r: r["impulse"]):
         if r["recovery"] > target:
             break
         met_up_to = r["impulse"]
+    grounded_up_to = 0.0
+    for r in sorted(profile, key=lambda r: r["impulse"]):
+        if r.get("flight", 0.0) > 0.0:
+            break
+        grounded_up_to = r["impulse"]
     return {"survived": len(survived), "met": sum(r["recovery"] <= target for r in survived),
-            "worst": max((r["recovery"] for r in survived), default=math.nan), "met_up_to": met_up_to}
+            "worst": max((r["recovery"] for r in survived), default=math.nan), "met_up_to": met_up_to,
+            "grounded_up_to": grounded_up_to, "flights": sum(r.get("flight", 0.0) > 0.0 for r in profile)}
 
 
 def plot_zmp_error(base: str | Scenario, direction: str, impulse: float, path: str | Path, *,

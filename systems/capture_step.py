@@ -95,8 +95,8 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    trigger; a foot stepping uphill on a lateral slope, aimed at the stance sole's height,
    would strike the ground at mid-swing, short of its plan); its orientation is kept. A
    swing sole loaded past ``contact_force`` after mid-swing lands where it is. Its
-   ankle is kept within ``step.reach`` of the leg's length from the measured hip
-   (:func:`within_reach`), and the waist comes down by ``step.crouch`` m over the swing
+   ankle is kept within ``step.reach`` of the leg's length from the measured hip, and
+   never higher than its path's top (:func:`within_reach`, :func:`swing_top`), and the waist comes down by ``step.crouch`` m over the swing
    (:func:`swing_crouch`) so that the leg reaches the landing point; every joint
    command is rate limited (the stabilizer's law 6), and the swing leg's PD gets the
    command's velocity (``swing_feedforward``; without it the leg lags its command by
@@ -433,16 +433,36 @@ def _quintic(s: float) -> float:
     return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
-def within_reach(p_hip: np.ndarray, p_ankle: np.ndarray, reach: float) -> np.ndarray:
+def within_reach(p_hip: np.ndarray, p_ankle: np.ndarray, reach: float, z_max: float = math.inf) -> np.ndarray:
     """``p_ankle`` (3, m) moved toward ``p_hip`` along the line between them until it is
     at most ``reach`` m from it; unchanged if it already is. Near full stretch the knee's
     angle is arccos of a quantity near 1, and its rate diverges: a swing aimed beyond the
-    leg's reach commands the knee at up to 40 rad/s."""
+    leg's reach commands the knee at up to 40 rad/s.
+
+    A point so moved is never higher than ``z_max`` (m, W): above it, the ankle is taken
+    at ``z_max`` on the sphere of radius ``reach`` about the hip, in the vertical plane
+    through the hip and ``p_ankle``. A landing far ahead lies beyond the leg's reach for
+    most of the swing, and along the line to the hip the sole would rise to three times
+    its planned apex and come down fast at the swing's end; the leg's downward swing
+    then takes its weight off the stance foot, and no foot carries the robot (a forward
+    capture step after 50-90 N s in double support). Held at ``z_max``, the sole waits
+    low until the body, falling toward the landing, brings it within reach."""
     d = np.asarray(p_ankle, float) - np.asarray(p_hip, float)
     norm = float(np.linalg.norm(d))
     if norm <= reach:
         return np.asarray(p_ankle, float).copy()
-    return np.asarray(p_hip, float) + d * (reach / norm)
+    p = np.asarray(p_hip, float) + d * (reach / norm)
+    dz = z_max - float(p_hip[2])
+    if p[2] <= z_max or abs(dz) >= reach:
+        return p
+    k = math.sqrt(reach * reach - dz * dz) / max(math.hypot(d[0], d[1]), 1e-12)
+    return np.asarray(p_hip, float) + np.array([d[0] * k, d[1] * k, dz])
+
+
+def swing_top(state: CaptureStepState, apex: float) -> float:
+    """The highest point (m, W) of a swing sole's path of apex ``apex`` m: the higher of
+    its start and landing plus the apex (:func:`swing_position`)."""
+    return max(float(state.p_start[2]), float(state.p_land[2])) + apex
 
 
 def within_hip_roll(p_hip: np.ndarray, R_WB: np.ndarray, p_ankle: np.ndarray, roll_range) -> np.ndarray:

@@ -214,7 +214,9 @@ class StepReflex:
         p_target = capture_step.swing_position(step_state, duration, apex)
         p_hip = hip_point(swing, u["p_waist"], R_meas)
         to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
-        p_ankle = capture_step.within_reach(p_hip, p_target + to_ankle, self._leg_reach)
+        # a crossover's sole keeps the line to the hip (docs/design_notes.md)
+        top = math.inf if step_state.crossover else capture_step.swing_top(step_state, apex) + to_ankle[2]
+        p_ankle = capture_step.within_reach(p_hip, p_target + to_ankle, self._leg_reach, top)
         if step_state.crossover:
             p_ankle = capture_step.within_hip_roll(p_hip, R_meas, p_ankle, self._hip_roll_range[swing])
         p_target = p_ankle - to_ankle
@@ -278,8 +280,9 @@ class StepReflex:
         step_state.follow_back = min(step_state.follow_back, capture_step.follow_back_off(
             side, step_state.follow_start, R_target,
             crossed, measured.position(crossed), rot_z(measured.yaw(crossed))))
-        p_target = capture_step.swing_position(capture_step.follow_state(step_state), g.step.swing_time,
-                                               g.step.follow_height, soft=g.step.follow_soft_landing)
+        follow = capture_step.follow_state(step_state)
+        p_target = capture_step.swing_position(follow, g.step.swing_time, g.step.follow_height,
+                                               soft=g.step.follow_soft_landing)
         to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
         p_ankle = capture_step.within_reach(hip_point(side, u["p_waist"], R_meas), p_target + to_ankle,
                                             self._leg_reach)

@@ -30,14 +30,14 @@ def test_push_recovery_profile_table():
     spec.loader.exec_module(bench)
     profile = [{"impulse": 20.0, "fell": False, "stepped": False, "recovery": 0.5},
                {"impulse": 40.0, "fell": False, "stepped": True, "recovery": 1.7},
-               {"impulse": 60.0, "fell": False, "stepped": True, "recovery": float("inf")},
+               {"impulse": 60.0, "fell": False, "stepped": True, "recovery": float("inf"), "flight": 0.015},
                {"impulse": 80.0, "fell": True, "stepped": True, "recovery": float("inf")}]
     table = bench.format_profile([{"case": "CS", "direction": "forward", "profile": profile}],
                                  fractions=(0.25, 0.5, 0.75, 1.0))
     row = next(line for line in table.splitlines() if line.startswith("| CS"))
     cells = [c.strip() for c in row.strip("|").split("|")]
-    assert cells[2:6] == ["20: 0.50", "40: 1.70*", "60: inf*", "80: fell*"]
-    assert cells[-3:] == ["1 of 3", "inf", "20.0"]
+    assert cells[2:6] == ["20: 0.50", "40: 1.70*", "60: inf* (15 ms off the ground)", "80: fell*"]
+    assert cells[-4:] == ["1 of 3", "inf", "20.0", "40.0"]
 
 
 def test_push_recovery_sweep_table():
@@ -59,5 +59,6 @@ def test_push_recovery_sweep_table():
     cells = {line.split("|")[2].strip() + line.split("|")[1].strip(): [c.strip() for c in line.strip("|").split("|")]
              for line in table.splitlines() if line.startswith("| CS") or line.startswith("| LS")}
     cs, ls = cells["forwardCS"], cells["lateralLS"]
-    assert cs[2:] == ["12.0", "18.0", "50.0", "5", "3 of 5", "20.0", "1.67", "yes", "30: 1.60, 50: not back"]
+    assert cs[2:] == ["12.0", "18.0", "50.0", "5", "3 of 5", "20.0", "1.67", "yes", "30: 1.60, 50: not back",
+                      "50.0", "0"]
     assert ls[3] == "30.0" and ls[7:10] == ["20.0", "1.00", "NO"]

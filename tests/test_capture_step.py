@@ -163,6 +163,30 @@ def test_within_reach_pulls_the_ankle_onto_the_sphere_around_the_hip():
     np.testing.assert_allclose((out - hip) / np.linalg.norm(out - hip), (far - hip) / np.linalg.norm(far - hip))
 
 
+def test_a_target_beyond_reach_is_held_at_the_top_of_the_swing_not_raised_toward_the_hip():
+    """Along the line to the hip the far target would come up to z 0.19 m; with the swing's
+    top at 0.12 m it stays there, on the reach sphere, in the vertical plane through the hip
+    and the target (pulled in horizontally only)."""
+    hip = np.array([0.1, -0.1, 0.6])
+    far = np.array([0.6, 0.1, 0.1])
+    along = cs.within_reach(hip, far, 0.582)
+    assert along[2] > 0.15
+    held = cs.within_reach(hip, far, 0.582, z_max=0.12)
+    assert held[2] == pytest.approx(0.12)
+    assert np.linalg.norm(held - hip) == pytest.approx(0.582)
+    d, h = far[:2] - hip[:2], held[:2] - hip[:2]
+    assert d[0] * h[1] - d[1] * h[0] == pytest.approx(0.0, abs=1e-12) and d @ h > 0
+    # below the top, or within reach, nothing changes
+    np.testing.assert_array_equal(cs.within_reach(hip, far, 0.582, z_max=0.3), along)
+    near = np.array([0.2, -0.1, 0.2])
+    np.testing.assert_array_equal(cs.within_reach(hip, near, 0.582, z_max=0.0), near)
+
+
+def test_the_top_of_a_swing_is_its_higher_end_plus_its_apex():
+    state = CaptureStepState(phase=SWING, p_start=np.array([0.0, 0.0, 0.03]), p_land=np.array([0.3, 0.0, -0.005]))
+    assert cs.swing_top(state, 0.02) == pytest.approx(0.05)
+
+
 def test_the_waist_comes_down_over_the_swing_and_is_down_at_its_end():
     T, crouch = 0.3, 0.05
     depth = [cs.swing_crouch(CaptureStepState(phase=SWING, t=t), T, crouch) for t in np.linspace(0.0, 0.4, 41)]

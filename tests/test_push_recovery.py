@@ -117,6 +117,8 @@ def test_recovery_profile_pushes_at_each_fraction_and_summarizes_the_survived(mo
         result = _result(t, np.where((t > 1.5) & (t < back), 0.05, 0.0), fell=impulse > 70.0)
         result.log["capture_step_state"] = np.zeros((len(t), CaptureStepState.SIZE))
         result.log["capture_step_state"][t > 1.7, CaptureStepState.column("phase")] = 1.0 if impulse > 40.0 else 0.0
+        # both feet off the ground for 20 ms from 60 N s on
+        result.log["fz_l"] = result.log["fz_r"] = np.where((t > 1.7) & (t < 1.72) & (impulse >= 60.0), 0.0, 290.0)
         return not result.fell, result
 
     monkeypatch.setattr(push_recovery, "survives", fake_survives)
@@ -127,8 +129,10 @@ def test_recovery_profile_pushes_at_each_fraction_and_summarizes_the_survived(mo
     assert [p["stepped"] for p in profile] == [False, False, True, True]
     for p, expected in zip(profile[:3], (0.4, 0.8, 1.2)):
         assert p["recovery"] == pytest.approx(expected, abs=0.006)
+    assert [p["flight"] for p in profile] == pytest.approx([0.0, 0.0, 0.02, 0.02], abs=0.006)
     summary = summarize_profile(profile, target=1.0)
-    assert summary == {"survived": 3, "met": 2, "worst": pytest.approx(1.2, abs=0.006), "met_up_to": 40.0}
+    assert summary == {"survived": 3, "met": 2, "worst": pytest.approx(1.2, abs=0.006), "met_up_to": 40.0,
+                       "grounded_up_to": 40.0, "flights": 2}
     assert summarize_profile(profile[:1], target=0.1)["met_up_to"] == 0.0
 
 
@@ -525,6 +529,26 @@ def test_the_loaded_foot_steps_out_only_once_the_other_is_pressed_down_and_loade
     scenario.stabilizer.step.lift_gate = False
     ungated = simulate(MakeHumanoidDiagram(scenario))
     assert stepped_side(ungated.log) == 0 and np.any(_flight(ungated.log))
+
+
+@pytest.mark.slow
+def test_a_forward_step_after_a_large_push_keeps_a_foot_on_the_ground_and_its_swing_low():
+    """72 N s forward in CS (80 % of the stabilized maximum): the capture step's landing
+    lies beyond the swing leg's reach for most of the swing. The swing sole is held at
+    its path's top (``capture_step.within_reach``) instead of rising toward the hip, so it
+    never comes down fast enough to take the weight off the stance foot: no sample has
+    both soles unloaded, and the swing sole stays below its top plus 1 cm."""
+    result = simulate(MakeHumanoidDiagram(push_scenario("standing", "forward", 72.0, stabilizer=True)))
+    assert not result.fell, result.fall_reason
+    log = result.log
+    side = stepped_side(log)
+    phase = log["capture_step_state"][:, CaptureStepState.column("phase")]
+    swing = phase == 1
+    p_start = log["capture_step_state"][np.flatnonzero(swing)[0], CaptureStepState.columns()["p_start"]]
+    top = p_start[2] + StabilizerGains().step.swing_height
+    z = log["p_l_sole" if side == 0 else "p_r_sole"][swing, 2]
+    assert z.max() < top + 0.01, f"the swing sole rose to {z.max():.3f} m (top {top:.3f} m)"
+    assert not np.any(_flight(log))
 
 
 @pytest.mark.slow
