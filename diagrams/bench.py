@@ -99,14 +99,16 @@ def plant_alone_rate(scenario: Scenario, duration: float) -> float:
     """Real-time factor of the scenario's plant with constant PD targets and nothing else."""
     from pydrake.multibody.plant import AddMultibodyPlant
     from diagrams import humanoid_diagram as hd
+    from models.robot_description import robot_description
     from systems.humanoid_model import add_humanoid
+    robot = robot_description(scenario.robot)
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(scenario.plant, builder)
-    instance = add_humanoid(plant)
+    instance = add_humanoid(plant, robot=robot)
     hd._add_ground(plant, scenario.ground_tilt_deg)
-    hd._set_pd_gains(plant, scenario)
+    hd._set_pd_gains(plant, scenario, robot)
     plant.Finalize()
-    q0 = hd.initial_positions(plant, scenario)
+    q0 = hd.initial_positions(plant, scenario, robot)
     plant.SetDefaultPositions(q0)
     hold = builder.AddSystem(ConstantVectorSource(np.r_[q0[7:], np.zeros(plant.num_actuators())]))
     builder.Connect(hold.get_output_port(), plant.get_desired_state_input_port(instance))

@@ -2,7 +2,9 @@
 
 ``MakeHumanoidDiagram(scenario, meshcat=None)`` returns a :class:`HumanoidStation`
 with the diagram and the handles a script needs; ``simulate(station, ...)`` runs it
-and returns the log. Both follow Tedrake's *manipulation* repository's shape.
+and returns the log. Both follow Tedrake's *manipulation* repository's shape. The robot
+is the scenario's (``robot``, a name of ``models.robot_description.ROBOTS``); every
+system is built with its description (``station.robot``).
 """
 from __future__ import annotations
 
@@ -33,8 +35,9 @@ from systems.meshcat_joystick import MeshcatJoystickSource
 from systems.rmc_motion_generator import RmcMotionGenerator
 from systems.stabilizer import Stabilizer
 from systems.foot_sensors import FootSensors
-from models.robot_description import RobotDescription
-from systems.humanoid_model import BASE_BODY, JOINT_GROUPS, NUM_JOINTS, ROBOT, add_humanoid, sole_corners
+from models.robot_description import HUMANOID, RobotDescription, robot_description
+from systems.humanoid_model import add_humanoid
+from systems.rmc import unsupported_structure
 from systems.stance import com_target, sole_pose, solve_stance
 from systems.zmp import sole_polygon_in_world
 
@@ -42,16 +45,16 @@ CONTROL_PERIOD = 0.005  # s, every controller's tick and the log's sample period
 GROUND_STIFFNESS = 1.0e6  # N/m, point-contact stiffness of the ground (the soles' is the same)
 
 
-def initial_sole_penetration(plant: MultibodyPlant) -> float:
+def initial_sole_penetration(plant: MultibodyPlant, robot: RobotDescription = HUMANOID) -> float:
     """How far (m) the soles start into the ground: the static deflection of the sole
-    contacts (a sphere at each corner of each sole polygon, series stiffness k/2 each)
+    contacts (a sphere at each corner of each of ``robot``'s sole polygons, series stiffness k/2 each)
     under the robot's weight (the plant's gravity), so that the first samples already
     carry about the weight and the ZMP is defined from t = 0. The mass is the plant's
     (default context), rounded to the milligram: the start does not depend on the order
     in which the links' masses add up."""
     mass = round(plant.CalcTotalMass(plant.CreateDefaultContext()), 6)
     gravity = -float(plant.gravity_field().gravity_vector()[2])
-    contacts = sum(len(sole_corners(side)) for side in ("left", "right"))
+    contacts = sum(len(robot.sole_corners(side)) for side in ("left", "right"))
     return mass * gravity / (contacts * GROUND_STIFFNESS / 2)
 
 
@@ -68,7 +71,7 @@ class HumanoidStation:
     loggers: dict[str, VectorLogSink] = field(default_factory=dict)
     systems: dict[str, object] = field(default_factory=dict)
     meshcat: object = None
-    robot: RobotDescription = ROBOT      #: the humanoid the controllers are built for
+    robot: RobotDescription = HUMANOID   #: the humanoid the plant holds and the controllers are built for
 
     def plant_context(self, root_context):
         return self.plant.GetMyContextFromRoot(root_context)
@@ -92,8 +95,8 @@ def _add_ground(plant: MultibodyPlant, tilt_deg) -> None:
                                  "ground_visual", np.array([0.55, 0.6, 0.55, 1.0]))
 
 
-def _set_pd_gains(plant: MultibodyPlant, scenario: Scenario) -> None:
-    group_of = {j: g for g, joints in JOINT_GROUPS.items() for j in joints}
+def _set_pd_gains(plant: MultibodyPlant, scenario: Scenario, robot: RobotDescription) -> None:
+    group_of = {j: g for g, joints in robot.joint_groups.items() for j in joints}
     for index in plant.GetJointActuatorIndices():
         actuator = plant.get_joint_actuator(index)
         g = scenario.pd_gains[group_of[actuator.joint().name()]]
@@ -116,24 +119,45 @@ def apply_model_error(station: "HumanoidStation", plant_context) -> None:
             body.SetMass(plant_context, body.default_mass() * (1.0 + scenario.mass_error))
 
 
-def initial_positions(plant: MultibodyPlant, scenario: Scenario) -> np.ndarray:
-    """The scenario's initial stance as full generalized positions."""
+def initial_positions(plant: MultibodyPlant, scenario: Scenario, robot: RobotDescription = HUMANOID) -> np.ndarray:
+    """The scenario's initial stance of ``robot`` (in ``plant``) as full generalized positions;
+    the joints other than the legs' are ``stance.joints``, or the robot's half-sitting."""
     st = scenario.stance
     # On tilted ground the soles start level, lifted so that their highest corner on the
     # slope just touches it (the stabilizer's foot adjustment then lays them flat).
     lift = {}
     for side, foot, extra in (("left", st.left_foot, st.left_foot_lift), ("right", st.right_foot, st.right_foot_lift)):
-        corners = sole_polygon_in_world(side, np.r_[foot[:2], 0.0], foot[2])
+        corners = sole_polygon_in_world(side, np.r_[foot[:2], 0.0], foot[2], robot)
         lift[side] = extra + max(ground_height_at(scenario.ground_tilt_deg, c) for c in corners)
-    penetration = initial_sole_penetration(plant)
+    penetration = initial_sole_penetration(plant, robot)
     X_WSl = sole_pose(st.left_foot, lift["left"] - penetration)
     X_WSr = sole_pose(st.right_foot, lift["right"] - penetration)
     context = plant.CreateDefaultContext()
     yaw = 0.5 * (st.left_foot[2] + st.right_foot[2])
     return solve_stance(plant, context, X_WSl=X_WSl, X_WSr=X_WSr,
-                        com_target_xy=com_target(st.com_over, X_WSl, X_WSr),
+                        com_target_xy=com_target(st.com_over, X_WSl, X_WSr, robot),
                         waist_height=st.waist_height + min(lift.values()), waist_yaw=yaw,
-                        other_joints=st.joints)
+                        other_joints=stance_joints(st, robot), robot=robot)
+
+
+def stance_joints(stance, robot: RobotDescription) -> dict[str, float]:
+    """The initial joints other than the legs' (rad, by name): ``stance.joints``, or when
+    that is unset (None) ``robot``'s half-sitting without its legs."""
+    if stance.joints is not None:
+        return stance.joints
+    legs = set(robot.joint_groups["legs"])
+    return {k: v for k, v in robot.half_sitting.items() if k not in legs}
+
+
+def unsupported(robot: RobotDescription, scenario: Scenario) -> str:
+    """Why the diagram cannot run ``robot`` with ``scenario`` yet ("" if it can)."""
+    reasons = []
+    why = unsupported_structure(robot)
+    if why:
+        reasons.append(why)
+    if scenario.governor.enabled and robot.body_box is None:
+        reasons.append(f"{robot.name}: the command governor needs the description's body_box")
+    return "; ".join(reasons)
 
 
 def ground_height_at(tilt_deg, p_xy) -> float:
@@ -151,20 +175,25 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
     interface ``read(t, t_prev) -> SourceReading``, e.g. ``LcmJoystickSource``.
     """
     scenario = effective_scenario(scenario)
+    robot = robot_description(scenario.robot)
+    why = unsupported(robot, scenario)
+    if why:
+        raise ValueError(f"robot: {scenario.robot!r} cannot run the diagram yet ({why}); "
+                         f"the robot that runs it: {HUMANOID.name}")
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
     plant.set_name("plant")
-    instance = add_humanoid(plant)
+    instance = add_humanoid(plant, robot=robot)
     _add_ground(plant, scenario.ground_tilt_deg)
-    _set_pd_gains(plant, scenario)
+    _set_pd_gains(plant, scenario, robot)
     plant.Finalize()
     for name in scenario.mass_error_bodies:
         if not plant.HasBodyNamed(name):
             raise ValueError(f"mass_error_bodies: no link named {name!r}")
-    q0 = initial_positions(plant, scenario)
+    q0 = initial_positions(plant, scenario, robot)
     plant.SetDefaultPositions(q0)
 
-    sensors = builder.AddSystem(FootSensors(plant))
+    sensors = builder.AddSystem(FootSensors(plant, robot=robot))
     sensors.set_name("sensors")
     builder.Connect(plant.get_state_output_port(), sensors.get_state_input_port())
     builder.Connect(plant.get_contact_results_output_port(), sensors.get_contact_results_input_port())
@@ -174,13 +203,14 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
     builder.Connect(pushes.get_spatial_forces_output_port(), plant.get_applied_spatial_force_input_port())
 
     station = HumanoidStation(scenario=scenario, diagram=None, plant=plant, scene_graph=scene_graph,
-                              instance=instance, sensors=sensors, q0=q0, meshcat=meshcat)
+                              instance=instance, sensors=sensors, q0=q0, meshcat=meshcat, robot=robot)
+    n = robot.num_joints
     log_ports = {name: sensors.GetOutputPort(name) for name in (
         "zmp", "com", "wrench_l", "wrench_r", "p_l_sole", "p_r_sole", "p_waist",
         "rpy_l_sole", "rpy_r_sole", "rpy_waist", "waist_angular_velocity")}
-    log_ports["q_joints"] = _select(builder, plant.get_state_output_port(instance), 7, NUM_JOINTS, "joint_positions")
+    log_ports["q_joints"] = _select(builder, plant.get_state_output_port(instance), 7, n, "joint_positions")
     log_ports["v_joints"] = _select(builder, plant.get_state_output_port(instance),
-                                    plant.num_positions(instance) + 6, NUM_JOINTS, "joint_velocities")
+                                    plant.num_positions(instance) + 6, n, "joint_velocities")
     log_ports.update(_add_controllers(builder, station, live=live, operator_source=operator_source,
                                       joint_positions=log_ports["q_joints"]))
     for name, port in log_ports.items():
@@ -193,7 +223,7 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
         # (multicast) for drake_visualizer, which this project never does.
         from pydrake.geometry import MeshcatVisualizer
         MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
-        overlay = builder.AddSystem(BalanceOverlay(meshcat, edge_margin=scenario.supervisor.zmp_margin))
+        overlay = builder.AddSystem(BalanceOverlay(meshcat, edge_margin=scenario.supervisor.zmp_margin, robot=robot))
         overlay.set_name("balance_overlay")
         supervisor = station.systems["supervisor"]
         builder.Connect(sensors.GetOutputPort("zmp"), overlay.get_zmp_input_port())
@@ -216,7 +246,8 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
 
     Returns the extra ports to log, by log key.
     """
-    scenario, plant, sensors = station.scenario, station.plant, station.sensors
+    scenario, plant, sensors, robot = station.scenario, station.plant, station.sensors, station.robot
+    n = robot.num_joints
     dev = scenario.input_device
     if live and operator_source is not None:
         raise ValueError("operator: choose one source, live Meshcat or operator_source")
@@ -236,7 +267,8 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
     com0 = _com_of(plant, station.q0)
     supervisor = builder.AddSystem(FootStateSupervisor(
         scenario.supervisor, r_ref_initial=com0, period_sec=CONTROL_PERIOD,
-        governor=_governor(scenario, plant, station.q0), max_linear_speed=dev.max_linear_speed))
+        governor=_governor(scenario, plant, station.q0, robot), max_linear_speed=dev.max_linear_speed,
+        robot=robot))
     supervisor.set_name("foot_state_supervisor")
     builder.Connect(device.get_target_twists_output_port(), supervisor.get_operator_twists_input_port())
     builder.Connect(device.get_return_to_cs_output_port(), supervisor.get_return_to_cs_input_port())
@@ -244,7 +276,7 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
     builder.Connect(sensors.GetOutputPort("zmp"), supervisor.get_zmp_input_port())
     builder.Connect(sensors.GetOutputPort("sole_poses"), supervisor.get_sole_poses_input_port())
 
-    rmc = builder.AddSystem(RmcMotionGenerator(scenario.rmc, station.q0, period=CONTROL_PERIOD))
+    rmc = builder.AddSystem(RmcMotionGenerator(scenario.rmc, station.q0, period=CONTROL_PERIOD, robot=robot))
     rmc.set_name("rmc_motion_generator")
     builder.Connect(supervisor.get_gated_twists_output_port(), rmc.GetInputPort("target_twists"))
     builder.Connect(supervisor.get_r_ref_output_port(), rmc.GetInputPort("r_ref"))
@@ -254,7 +286,8 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
     builder.Connect(rmc.GetOutputPort("momentum_at_limit"), supervisor.get_momentum_at_limit_input_port())
     extra_logs = {}
     if scenario.stabilizer.enabled:
-        stabilizer = builder.AddSystem(Stabilizer(scenario.stabilizer, station.q0, period=CONTROL_PERIOD))
+        stabilizer = builder.AddSystem(Stabilizer(scenario.stabilizer, station.q0, period=CONTROL_PERIOD,
+                                                  robot=robot))
         stabilizer.set_name("stabilizer")
         for name in ("q_ref", "v_ref", "base_pose_ref", "waist_rpy_ref"):
             builder.Connect(rmc.GetOutputPort(name), stabilizer.GetInputPort(name))
@@ -275,7 +308,7 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
                         plant.get_desired_state_input_port(station.instance))
         if joint_positions is not None:
             builder.Connect(joint_positions, stabilizer.GetInputPort("joint_positions"))
-        extra_logs["q_cmd"] = _select(builder, stabilizer.get_desired_state_output_port(), 0, NUM_JOINTS, "q_cmd")
+        extra_logs["q_cmd"] = _select(builder, stabilizer.get_desired_state_output_port(), 0, n, "q_cmd")
         # after a capture step the stabilizer hands the new stance to the generator and the supervisor
         builder.Connect(stabilizer.get_reanchor_output_port(), rmc.get_reanchor_input_port())
         builder.Connect(stabilizer.get_reanchor_output_port(), supervisor.get_reanchor_input_port())
@@ -288,7 +321,7 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
         extra_logs["dcm_feedback"] = stabilizer.get_dcm_feedback_output_port()
     else:
         builder.Connect(rmc.GetOutputPort("desired_state"), plant.get_desired_state_input_port(station.instance))
-        extra_logs["q_cmd"] = _select(builder, rmc.GetOutputPort("desired_state"), 0, NUM_JOINTS, "q_cmd")
+        extra_logs["q_cmd"] = _select(builder, rmc.GetOutputPort("desired_state"), 0, n, "q_cmd")
 
     station.systems.update(input_device=device, supervisor=supervisor, rmc=rmc)
     return extra_logs | {
@@ -317,20 +350,21 @@ def _select(builder, port, start: int, size: int, name: str):
     return selector.get_output_port()
 
 
-def _governor(scenario: Scenario, plant: MultibodyPlant, q0: np.ndarray) -> CommandGovernor | None:
+def _governor(scenario: Scenario, plant: MultibodyPlant, q0: np.ndarray,
+              robot: RobotDescription) -> CommandGovernor | None:
     """The command governor of the scenario (None when ``governor.enabled`` is false); the
-    shoulders' positions in the waist frame are read from the plant at ``q0`` (the chest
-    joints, which carry the shoulders, are held by the RMC)."""
+    shoulders' positions (each arm's first joint) in the waist frame are read from the
+    plant at ``q0`` (the chest joints, which carry the shoulders, are held by the RMC)."""
     if not scenario.governor.enabled:
         return None
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q0)
-    waist = plant.GetBodyByName(BASE_BODY).body_frame()
-    shoulders = {side: plant.GetJointByName(f"{side[0]}_shoulder_pitch").frame_on_parent()
+    waist = plant.GetBodyByName(robot.base_body).body_frame()
+    shoulders = {side: plant.GetJointByName(robot.limbs[f"{side}_arm"][0]).frame_on_parent()
                  .CalcPose(context, waist).translation() for side in ("right", "left")}
     return CommandGovernor(scenario.governor, shoulders_B=shoulders,
-                           sole_corners={side: sole_corners(side) for side in ("left", "right")},
-                           dt=CONTROL_PERIOD)
+                           sole_corners={side: robot.sole_corners(side) for side in ("left", "right")},
+                           dt=CONTROL_PERIOD, body_box=robot.body_box)
 
 
 def _com_of(plant: MultibodyPlant, q: np.ndarray) -> np.ndarray:
@@ -361,7 +395,7 @@ def fall_check(station: HumanoidStation, plant_context) -> str:
     x = station.plant.GetPositionsAndVelocities(plant_context)
     if not np.all(np.isfinite(x)):
         return "NaN in the plant state"
-    X_WB = station.plant.GetBodyByName(BASE_BODY).EvalPoseInWorld(plant_context)
+    X_WB = station.plant.GetBodyByName(station.robot.base_body).EvalPoseInWorld(plant_context)
     if X_WB.translation()[2] < crit.min_waist_height:
         return f"waist height {X_WB.translation()[2]:.3f} m below {crit.min_waist_height} m"
     tilt = math.degrees(math.acos(np.clip(X_WB.rotation().matrix()[2, 2], -1.0, 1.0)))

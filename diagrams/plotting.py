@@ -358,9 +358,12 @@ def capture_step_figure(log: dict, title: str = ""):
 
 def _joint_speed_panel(ax, log: dict) -> None:
     """The fastest joint's measured speed and commanded rate (rad/s) against the model's
-    declared velocity limit (the stabilizer's law 6)."""
+    declared velocity limit (the stabilizer's law 6), the model the log names (``robot``;
+    the project's model for a log without it)."""
+    from models.robot_description import HUMANOID, robot_description
     from systems.humanoid_model import joint_velocity_limits, make_reference_plant
-    limit = float(np.max(joint_velocity_limits(make_reference_plant())))
+    robot = robot_description(str(log["robot"])) if "robot" in log else HUMANOID
+    limit = float(np.max(joint_velocity_limits(make_reference_plant(robot))))
     t = np.asarray(log["t"], float)
     ax.plot(t, np.abs(np.asarray(log["v_joints"], float)).max(axis=1), color="tab:blue", lw=1,
             label="fastest joint, measured")

@@ -40,7 +40,6 @@ import numpy as np
 
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, SimulationResult, simulate
 from diagrams.scenario import Disturbance, Scenario, load_scenario
-from systems.humanoid_model import SOLE_FRAMES
 from systems.rmc import GRAVITY
 from systems.zmp import convex_hull, distance_to_edge_along, sole_polygon_in_world
 
@@ -169,11 +168,11 @@ def ankle_strategy_bound(base: str | Scenario, direction: str, *, push_duration:
     plant.SetPositions(context, station.q0)
     p_WCom = plant.CalcCenterOfMassPositionInWorld(context)
     corners = []
-    for side, frame in SOLE_FRAMES.items():
+    for side, frame in station.robot.sole_frames.items():
         X_WS = plant.GetFrameByName(frame).CalcPoseInWorld(context)
         if lift[side] <= SUPPORT_HEIGHT:
             yaw = math.atan2(X_WS.rotation().matrix()[1, 0], X_WS.rotation().matrix()[0, 0])
-            corners.append(sole_polygon_in_world(side, X_WS.translation(), yaw))
+            corners.append(sole_polygon_in_world(side, X_WS.translation(), yaw, station.robot))
     if not corners:
         raise ValueError("no sole starts on the ground: there is no support polygon")
     hull = convex_hull(np.vstack(corners))

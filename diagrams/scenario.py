@@ -18,9 +18,9 @@ from pathlib import Path
 from pydrake.common.yaml import yaml_dump_typed, yaml_load, yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 
+from models.robot_description import ROBOTS, robot_description
 from systems.command_governor import GovernorLimits
 from systems.foot_state_machine import SupervisorParams
-from systems.humanoid_model import HALF_SITTING, JOINT_GROUPS, JOINT_NAMES, ROBOT
 from systems.joystick import OperatorEntry, TimelineError, validate_timeline
 from systems.stabilizer_laws import StabilizerGains
 
@@ -55,13 +55,14 @@ class Disturbance:
 
 @dataclass
 class Stance:
-    """The initial stance, solved by the legs' analytic IK.
+    """The initial stance, solved by the legs' inverse kinematics.
 
     ``left_foot``/``right_foot``: sole position x, y (m) and yaw (rad) on the ground;
     ``right_foot_lift``/``left_foot_lift``: initial height of that sole above the ground (m);
     ``com_over``: where the CoM starts, ``center`` (midpoint of the two sole centres),
     ``left`` or ``right`` (that sole's centre); ``waist_height``: waist origin above the
-    ground (m); ``joints``: every joint but the legs' (rad), by name.
+    ground (m); ``joints``: every joint but the legs' (rad), by name, the others 0; unset
+    (null), the scenario robot's half-sitting.
     """
     left_foot: list[float] = field(default_factory=lambda: [0.0, 0.095, 0.0])
     right_foot: list[float] = field(default_factory=lambda: [0.0, -0.095, 0.0])
@@ -69,8 +70,7 @@ class Stance:
     right_foot_lift: float = 0.0
     com_over: str = "center"
     waist_height: float = 0.7275
-    joints: dict[str, float] = field(default_factory=lambda: {
-        k: v for k, v in HALF_SITTING.items() if k not in JOINT_GROUPS["legs"]})
+    joints: typing.Optional[dict[str, float]] = None
 
 
 @dataclass
@@ -125,11 +125,15 @@ class Scenario:
 
     ``method``: ``full`` (every system as configured) or ``paper`` (the paper's method
     alone: :func:`paper_method` switches off everything beyond it when the diagram is
-    built, whatever the other fields say). ``plant``: Drake's ``MultibodyPlantConfig``
-    (``time_step`` s, ``discrete_contact_approximation``, ``contact_model``, ...)."""
+    built, whatever the other fields say). ``robot``: the humanoid, a name of
+    ``models.robot_description.ROBOTS``; its description is what the joint names, gain
+    groups and stance ranges below are checked against. ``plant``: Drake's
+    ``MultibodyPlantConfig`` (``time_step`` s, ``discrete_contact_approximation``,
+    ``contact_model``, ...)."""
     base: str = ""
     description: str = ""
     method: str = "full"
+    robot: str = "humanoid"
     duration: float = 10.0
     plant: MultibodyPlantConfig = field(default_factory=lambda: MultibodyPlantConfig(
         time_step=0.005, discrete_contact_approximation="lagged"))
@@ -318,8 +322,12 @@ def effective_scenario(s: Scenario) -> Scenario:
 
 
 def validate_scenario(s: Scenario) -> None:
-    """Range checks that types alone do not catch."""
+    """Range checks that types alone do not catch; joint names, gain groups and stance
+    ranges are the scenario robot's (``robot``)."""
     _require(s.method in METHODS, "method", f"one of {', '.join(METHODS)}", s.method)
+    _require(s.robot in ROBOTS, "robot", f"one of {', '.join(ROBOTS)}", s.robot)
+    robot = robot_description(s.robot)
+    joint_groups = robot.joint_groups
     _require(s.duration > 0 and math.isfinite(s.duration), "duration", "a positive number of seconds", s.duration)
     pc = s.plant
     _require(0 < pc.time_step <= 0.005, "plant.time_step", "in (0, 0.005] s (a discrete plant)", pc.time_step)
@@ -334,19 +342,20 @@ def validate_scenario(s: Scenario) -> None:
         v = getattr(st, side)
         _require(len(v) == 3 and _finite(v), f"stance.{side}", "[x (m), y (m), yaw (rad)]", v)
     _require(st.com_over in ("center", "left", "right"), "stance.com_over", "one of center, left, right", st.com_over)
-    lo, hi = ROBOT.waist_height_range
-    _require(lo < st.waist_height < hi, "stance.waist_height", f"in ({lo:g}, {hi:g}) m", st.waist_height)
+    lo, hi = robot.waist_height_range
+    _require(lo < st.waist_height < hi, "stance.waist_height", f"in ({lo:g}, {hi:g}) m ({robot.name})",
+             st.waist_height)
     for side in ("left_foot_lift", "right_foot_lift"):
         _require(0.0 <= getattr(st, side) <= 0.2, f"stance.{side}", "in [0, 0.2] m", getattr(st, side))
-    for joint in st.joints:
-        _require(joint in JOINT_NAMES and joint not in JOINT_GROUPS["legs"], f"stance.joints.{joint}",
-                 "a non-leg joint name (" + ", ".join(n for n in JOINT_NAMES if n not in JOINT_GROUPS["legs"]) + ")",
-                 joint)
+    other_joints = [n for n in robot.joint_names if n not in joint_groups["legs"]]
+    for joint in st.joints or {}:
+        _require(joint in other_joints, f"stance.joints.{joint}",
+                 f"a non-leg joint name of {robot.name} (" + ", ".join(other_joints) + ")", joint)
     for group, g in s.pd_gains.items():
-        _require(group in JOINT_GROUPS, f"pd_gains.{group}", f"one of {', '.join(JOINT_GROUPS)}", group)
+        _require(group in joint_groups, f"pd_gains.{group}", f"one of {', '.join(joint_groups)}", group)
         _require(g.kp > 0 and g.kd >= 0, f"pd_gains.{group}", "kp > 0 and kd >= 0", (g.kp, g.kd))
-    missing = [g for g in JOINT_GROUPS if g not in s.pd_gains]
-    _require(not missing, "pd_gains", f"a map with every group ({', '.join(JOINT_GROUPS)})", sorted(s.pd_gains))
+    missing = [g for g in joint_groups if g not in s.pd_gains]
+    _require(not missing, "pd_gains", f"a map with every group ({', '.join(joint_groups)})", sorted(s.pd_gains))
     for i, d in enumerate(s.disturbances):
         _require(0 <= d.start < d.end, f"disturbances[{i}].start/end", "0 <= start < end", (d.start, d.end))
         _require(len(d.force) == 3 and _finite(d.force), f"disturbances[{i}].force", "[fx, fy, fz] in N", d.force)
@@ -369,11 +378,12 @@ def validate_scenario(s: Scenario) -> None:
     _require(s.rmc.joint_band > 0, "rmc.joint_band", "a positive angle in rad", s.rmc.joint_band)
     _require(0 < s.rmc.joint_speed_fraction <= 1, "rmc.joint_speed_fraction", "in (0, 1]",
              s.rmc.joint_speed_fraction)
-    for limits in (s.supervisor, s.governor, s.stabilizer):
-        try:
+    try:
+        s.supervisor.validate(robot=robot)
+        for limits in (s.governor, s.stabilizer):
             limits.validate()
-        except ValueError as e:
-            raise ScenarioError(str(e)) from None
+    except ValueError as e:
+        raise ScenarioError(str(e)) from None
     _require(len(s.ground_tilt_deg) == 2 and _finite(s.ground_tilt_deg) and max(map(abs, s.ground_tilt_deg)) <= 10,
              "ground_tilt_deg", "[roll, pitch] within +-10 deg", s.ground_tilt_deg)
     _require(-0.5 <= s.mass_error <= 0.5, "mass_error", "a fraction in [-0.5, 0.5]", s.mass_error)

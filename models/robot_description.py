@@ -3,10 +3,11 @@
 A description names the model (its URL in the models' package), its floating base, its
 actuated joints in the plant's order (the generalized positions after the floating
 base), the joint groups that share PD gains, the limb chains (root to tip, any length),
-the sole, hand and head frames, each sole's support polygon in its sole frame, the leg
-geometry the closed-form leg IK uses (if the legs have one), the half-sitting posture and
-the stance ranges a scenario may ask for. Mass and joint limits are not here: they are
-read from the plant.
+the sole, hand and head frames, each sole's support polygon in its sole frame, what each
+leg joint does (``leg_roles``), the leg geometry the closed-form leg IK uses (if the legs
+have one), the box a hand keeps out of, the half-sitting posture and the stance ranges a
+scenario may ask for. Mass and joint limits are not here: they are read from the plant,
+and so is the geometry of legs without a closed form (``systems/leg_solver.py``).
 
 :data:`HUMANOID` is the project's own HRP-2-class model (``models/humanoid``); its
 generator, ``models/make_humanoid.py``, writes the SDF from the same numbers.
@@ -22,6 +23,8 @@ import numpy as np
 
 MODELS_DIR = Path(__file__).resolve().parent
 SIDES = ("left", "right")
+#: What each joint of a leg does, root to tip: the closed-form leg IK's joint order.
+KAJITA_LEG_ROLES = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 
 
 @dataclass(frozen=True)
@@ -51,14 +54,35 @@ class RobotDescription:
     head_frame: str
     sole_x: tuple                       #: (back, front) of each sole's polygon in its frame
     sole_y: dict                        #: side -> (right edge, left edge) in its frame
+    leg_roles: tuple = KAJITA_LEG_ROLES  #: what each leg joint does, in the leg's order (both legs)
     leg: LegGeometry | None = None      #: the closed form's leg, None if the legs have none
+    #: the box, [x_min, x_max], [y_min, y_max], [z_min, z_max] (m) in the base body's frame,
+    #: of the torso, chest and legs that a hand keeps out of; None if not known
+    body_box: tuple | None = None
     half_sitting: dict = field(default_factory=dict)   #: joint -> rad (others 0)
     waist_height_range: tuple = (0.5, 0.78)            #: open range a stance may ask for
     model_height: float = 0.0           #: standing straight, all joints zero
 
+    def __hash__(self) -> int:
+        # the dict fields do not hash; equal descriptions have equal names and models
+        return hash((self.name, self.model_url))
+
     @property
     def num_joints(self) -> int:
         return len(self.joint_names)
+
+    @property
+    def num_positions(self) -> int:
+        """Generalized positions: the floating base's quaternion and position, then the joints."""
+        return 7 + self.num_joints
+
+    def leg_index(self, role: str) -> int:
+        """Where the joint doing ``role`` (a ``leg_roles`` entry, e.g. ``"ankle_pitch"``) is in each leg."""
+        try:
+            return self.leg_roles.index(role)
+        except ValueError:
+            raise ValueError(f"{self.name}: no leg joint does {role!r}; "
+                             f"the legs' joints do {', '.join(self.leg_roles)}") from None
 
     def sole_corners(self, side: str) -> np.ndarray:
         """The four corners (4x2) of ``side``'s sole polygon in its sole frame, counter-clockwise."""
@@ -113,6 +137,7 @@ def _project_humanoid() -> RobotDescription:
         sole_x=(-0.11, 0.135),      # the paper's support polygon, about the ankle
         sole_y={"left": sole_y_left, "right": (-sole_y_left[1], -sole_y_left[0])},
         leg=LegGeometry(hip_y=0.095, hip_z=-0.07, thigh=0.30, shank=0.30, ankle_height=0.105),
+        body_box=((-0.14, 0.14), (-0.17, 0.17), (-0.85, 0.55)),
         # knees bent, torso upright, hip pitch solved so that the CoM lies above the
         # midpoint of the two sole centres (tests/test_humanoid_model.py)
         half_sitting={"r_hip_pitch": -0.4184, "r_knee": 0.8, "r_ankle_pitch": -0.3816,
@@ -152,6 +177,7 @@ def _jvrc1() -> RobotDescription:
         head_frame="head",            # a frame on NECK_P_S (not a body)
         sole_x=(-0.0614, 0.1374),     # measured from the foot mesh by the generator, about the ankle
         sole_y={"left": sole_y, "right": (-sole_y[1], -sole_y[0])},
+        leg_roles=("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_roll", "ankle_pitch"),
         # knees bent, pelvis upright, soles flat (hip + knee + ankle pitch = 0), hip pitch
         # such that the CoM lies above the midpoint of the two sole centres (pelvis 0.819 m
         # above the soles); arms a little away from the body, elbows bent

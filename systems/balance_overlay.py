@@ -8,6 +8,7 @@ from pydrake.geometry import Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 
+from models.robot_description import HUMANOID, RobotDescription
 from systems.capture_step import capture_point
 from systems.sole_poses import SolePoses
 from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_world
@@ -37,20 +38,20 @@ class OverlayGeometry:
     zmp_margin: float              # m, the ZMP's distance inside the polygon (-inf without a ZMP)
 
 
-def overlay_geometry(zmp, com, r_ref, sole_poses, support_feet, com_velocity=(0.0, 0.0, 0.0)) -> OverlayGeometry:
+def overlay_geometry(zmp, com, r_ref, sole_poses, support_feet, com_velocity=(0.0, 0.0, 0.0),
+                     robot: RobotDescription = HUMANOID) -> OverlayGeometry:
     """The marks for one instant.
 
     ``zmp`` (2, NaN when unloaded), ``com`` (3), ``r_ref`` (3), ``com_velocity`` (3, m/s),
     ``sole_poses`` (8:
     [x, y, z, yaw] of the left, then the right sole), ``support_feet`` (2: left,
-    right, 1.0 = support). The support polygon is the hull of the support soles.
+    right, 1.0 = support). The support polygon is the hull of the support soles
+    (``robot``'s sole polygons; both soles when neither is a support).
     """
     poses = SolePoses.from_vector(np.asarray(sole_poses, float))
     ground = float(min(poses.heights())) + MARK_HEIGHT
-    corners = [sole_polygon_in_world(side, poses.position(side), poses.yaw(side))
-               for i, side in enumerate(SIDES) if support_feet[i] > 0.5]
-    if not corners:
-        corners = [sole_polygon_in_world(side, poses[i, :3], poses[i, 3]) for i, side in enumerate(SIDES)]
+    sides = [side for i, side in enumerate(SIDES) if support_feet[i] > 0.5] or list(SIDES)
+    corners = [sole_polygon_in_world(side, poses.position(side), poses.yaw(side), robot) for side in sides]
     hull = convex_hull(np.vstack(corners))
     polygon = np.c_[np.vstack([hull, hull[:1]]), np.full(len(hull) + 1, ground)]
     zmp = np.asarray(zmp, float)
@@ -75,7 +76,8 @@ class BalanceOverlay(LeafSystem):
     stabilizer steps) and the support polygon (the hull of the
     support soles, filled: green while the ZMP is more than ``edge_margin`` m inside
     it, orange otherwise). The ground marks lie on a plane ``MARK_HEIGHT`` above the
-    lower sole, just above the feet. The ZMP is hidden while no foot is loaded.
+    lower sole, just above the feet. The ZMP is hidden while no foot is loaded. The sole
+    polygons are ``robot``'s (a robot description, default the project's model).
 
     Input ports:
       - ``zmp`` (2, m), ``com`` (3, m), ``r_ref`` (3, m), ``com_velocity`` (3, m/s): W.
@@ -86,8 +88,10 @@ class BalanceOverlay(LeafSystem):
     """
 
     def __init__(self, meshcat: Meshcat, *, publish_period: float = 1.0 / 30.0,
-                 prefix: str = "/balance", edge_margin: float = 0.01, ball_radius: float = 0.012):
+                 prefix: str = "/balance", edge_margin: float = 0.01, ball_radius: float = 0.012,
+                 robot: RobotDescription = HUMANOID):
         super().__init__()
+        self._robot = robot
         if not publish_period > 0:
             raise ValueError(f"publish_period: {publish_period!r} is not allowed; must be > 0 s")
         self._meshcat = meshcat
@@ -132,7 +136,8 @@ class BalanceOverlay(LeafSystem):
     def _draw(self, context) -> None:
         g = overlay_geometry(self._zmp_port.Eval(context), self._com_port.Eval(context),
                              self._r_ref_port.Eval(context), self._sole_poses_port.Eval(context),
-                             self._support_feet_port.Eval(context), self._com_velocity_port.Eval(context))
+                             self._support_feet_port.Eval(context), self._com_velocity_port.Eval(context),
+                             self._robot)
         mc = self._meshcat
         mc.SetProperty(self.path("zmp"), "visible", g.zmp is not None)
         if g.zmp is not None:

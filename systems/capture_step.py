@@ -172,6 +172,10 @@ The swing foot's target is in W. Since the legs are position controlled, the bod
 tilt about the stance foot during the fall would carry the foot with it; the
 stabilizer therefore commands the sole through the *measured* waist pose (see
 :func:`through_measured_waist`).
+
+The sole polygons are the robot description's (every function's ``robot``, default the
+project's model), the legs' geometry its leg solver's (``legs``,
+``systems/leg_solver.py``).
 """
 from __future__ import annotations
 
@@ -180,10 +184,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from models.robot_description import HUMANOID
+from models.robot_description import HUMANOID, RobotDescription
 from systems.flat_record import FlatRecord, flat_record
-from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
-from systems.leg_ik import leg_ik, rot_z
+from systems.leg_ik import rot_z
+from systems.leg_solver import make_leg_solver
 from systems.rmc import GRAVITY
 from systems.scalar import clamp
 from systems.stabilizer_laws import SIDES, support_hull, support_margin
@@ -242,12 +246,33 @@ class CaptureStepState(FlatRecord):
 class ReanchorRequest(FlatRecord):
     """The stance a capture step hands over (the stabilizer's ``reanchor`` port): ``count``
     goes up by one with each request; ``q``, the reference model's positions in W
-    (floating base quaternion and position, then the joints); ``com`` (m, W)."""
+    (floating base quaternion and position, then the joints: any robot's, the default the
+    project's model's); ``com`` (m, W). Flat: [count, q, com], :meth:`size_for` long."""
     count: int = 0
     q: np.ndarray = field(default_factory=lambda: np.r_[1.0, np.zeros(6 + HUMANOID.num_joints)])
     com: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
+    @staticmethod
+    def size_for(num_positions: int) -> int:
+        """The flat length of a request for a robot of ``num_positions`` generalized positions."""
+        return 1 + int(num_positions) + 3
 
+    def to_vector(self) -> np.ndarray:
+        """[count, q, com] (the length follows ``q``'s)."""
+        out = np.empty(self.size_for(len(self.q)))
+        out[0] = self.count
+        out[1:-3] = self.q
+        out[-3:] = self.com
+        return out
+
+    @classmethod
+    def from_vector(cls, x: np.ndarray) -> "ReanchorRequest":
+        """The request :meth:`to_vector` wrote, for any robot (``q`` is what lies between)."""
+        x = np.asarray(x, float)
+        return cls(count=int(round(float(x[0]))), q=x[1:-3].copy(), com=x[-3:].copy())
+
+
+#: The project's model's request length.
 REANCHOR_SIZE = ReanchorRequest.SIZE
 
 
@@ -278,12 +303,13 @@ def nearest_point_in_polygon(p: np.ndarray, corners: np.ndarray) -> np.ndarray:
     return best
 
 
-def choose_swing_side(xi: np.ndarray, support: dict, p_WS: dict, R_WS: dict, fz: dict) -> str:
+def choose_swing_side(xi: np.ndarray, support: dict, p_WS: dict, R_WS: dict, fz: dict,
+                      robot: RobotDescription = HUMANOID) -> str:
     """The foot to step with (see the module docstring, rule 1)."""
     free = [s for s in SIDES if not support[s]]
     if len(free) == 1:
         return free[0]
-    centres = {s: sole_centre(s, p_WS[s], R_WS[s]) for s in SIDES}
+    centres = {s: sole_centre(s, p_WS[s], R_WS[s], robot) for s in SIDES}
     mid = 0.5 * (centres["left"] + centres["right"])
     across = centres["left"] - centres["right"]
     lateral = float((xi - mid) @ across) / float(across @ across)
@@ -295,10 +321,10 @@ def choose_swing_side(xi: np.ndarray, support: dict, p_WS: dict, R_WS: dict, fz:
 
 
 def predicted_capture_point(xi: np.ndarray, omega: float, stance: str, p_WS: dict, R_WS: dict, *,
-                            step_time: float, overshoot: float) -> np.ndarray:
+                            step_time: float, overshoot: float, robot: RobotDescription = HUMANOID) -> np.ndarray:
     """xi (2, m, W) after ``step_time`` s with the ZMP pinned at the stance sole's point
     nearest to it, plus ``overshoot`` m along the way it goes (rule 2)."""
-    p = nearest_point_in_polygon(xi, sole_polygon(stance, p_WS[stance], R_WS[stance]))
+    p = nearest_point_in_polygon(xi, sole_polygon(stance, p_WS[stance], R_WS[stance], robot))
     out = np.asarray(xi, float) - p
     xi_T = p + out * math.exp(omega * step_time)
     norm = float(np.hypot(*out))
@@ -309,19 +335,21 @@ def predicted_capture_point(xi: np.ndarray, omega: float, stance: str, p_WS: dic
 
 def landing_point(xi: np.ndarray, omega: float, side: str, stance: str, p_WS: dict, R_WS: dict,
                   *, step_time: float, overshoot: float, max_length: float, min_width: float,
-                  min_gap: float = 0.02, width_ahead: float = 0.0, max_width: float | None = None) -> np.ndarray:
+                  min_gap: float = 0.02, width_ahead: float = 0.0, max_width: float | None = None,
+                  robot: RobotDescription = HUMANOID) -> np.ndarray:
     """The swing sole's *centre* (2, m, W) at landing (rule 2). Its offset from the stance
     sole's centre, in that sole's axes, is kept within the ellipse of semi-axes
     ``max_length`` (along the sole) and ``max_width`` (across; default ``max_length``)."""
-    xi_T = predicted_capture_point(xi, omega, stance, p_WS, R_WS, step_time=step_time, overshoot=overshoot)
+    xi_T = predicted_capture_point(xi, omega, stance, p_WS, R_WS, step_time=step_time, overshoot=overshoot,
+                                   robot=robot)
     R = R_WS[stance][:2, :2]
-    c_stance = sole_centre(stance, p_WS[stance], R_WS[stance])
+    c_stance = sole_centre(stance, p_WS[stance], R_WS[stance], robot)
     local = R.T @ (xi_T - c_stance)              # in the stance sole's axes
     reach = float(np.hypot(local[0] / max_length, local[1] / (max_length if max_width is None else max_width)))
     if reach > 1.0:
         local /= reach
     sign = 1.0 if side == "left" else -1.0        # the swing foot's side of the stance foot
-    sole_length = SOLE_X[1] - SOLE_X[0]
+    sole_length = robot.sole_x[1] - robot.sole_x[0]
     if abs(local[0]) > 0.5 * sole_length:
         # ahead of or behind the stance sole: clear of it, in line with it at most (no crossing)
         local[0] = math.copysign(max(abs(local[0]), sole_length + min_gap), local[0])
@@ -332,28 +360,31 @@ def landing_point(xi: np.ndarray, omega: float, side: str, stance: str, p_WS: di
     return c_stance + R @ local
 
 
-def crosses_over(xi: np.ndarray, side: str, stance: str, p_WS: dict, R_WS: dict, margin: float) -> bool:
+def crosses_over(xi: np.ndarray, side: str, stance: str, p_WS: dict, R_WS: dict, margin: float,
+                 robot: RobotDescription = HUMANOID) -> bool:
     """Whether ``xi`` is less than ``margin`` m inside (or beyond) the stance sole's outer
     side edge, the one away from the swing foot ``side``, and beside the sole: only a
     crossover step can catch it (rule 2)."""
     R = R_WS[stance][:2, :2]
-    local = R.T @ (np.asarray(xi, float) - sole_centre(stance, p_WS[stance], R_WS[stance]))
+    local = R.T @ (np.asarray(xi, float) - sole_centre(stance, p_WS[stance], R_WS[stance], robot))
     sign = 1.0 if side == "left" else -1.0
-    half_width = 0.5 * (SOLE_Y[stance][1] - SOLE_Y[stance][0])
-    half_length = 0.5 * (SOLE_X[1] - SOLE_X[0])
+    half_width = 0.5 * (robot.sole_y[stance][1] - robot.sole_y[stance][0])
+    half_length = 0.5 * (robot.sole_x[1] - robot.sole_x[0])
     return -sign * local[1] > half_width - margin and abs(local[0]) < half_length + margin
 
 
 def crossover_landing_point(xi: np.ndarray, omega: float, side: str, stance: str, p_WS: dict, R_WS: dict,
-                            *, step_time: float, overshoot: float, max_length: float, gap: float) -> np.ndarray:
+                            *, step_time: float, overshoot: float, max_length: float, gap: float,
+                            robot: RobotDescription = HUMANOID) -> np.ndarray:
     """The swing sole's *centre* (2, m, W) at landing in a crossover (rule 2): xi predicted
     as for any step, plus ``overshoot``; the sole at least its length plus ``gap`` m ahead
     of the stance sole's centre, so that it clears that foot."""
-    xi_T = predicted_capture_point(xi, omega, stance, p_WS, R_WS, step_time=step_time, overshoot=overshoot)
+    xi_T = predicted_capture_point(xi, omega, stance, p_WS, R_WS, step_time=step_time, overshoot=overshoot,
+                                   robot=robot)
     R = R_WS[stance][:2, :2]
-    c_stance = sole_centre(stance, p_WS[stance], R_WS[stance])
+    c_stance = sole_centre(stance, p_WS[stance], R_WS[stance], robot)
     local = R.T @ (xi_T - c_stance)
-    local[0] = max(local[0], SOLE_X[1] - SOLE_X[0] + gap)
+    local[0] = max(local[0], robot.sole_x[1] - robot.sole_x[0] + gap)
     if np.hypot(*local) > max_length:        # shorter across, never less far ahead
         local[1] = math.copysign(math.sqrt(max(max_length ** 2 - local[0] ** 2, 0.0)), local[1])
     return c_stance + R @ local
@@ -512,16 +543,18 @@ def through_measured_waist(p_WB_cmd, R_WB_cmd, p_WB_meas, R_WB_meas, p_WS_target
     return np.asarray(p_WB_cmd) + R_WB_cmd @ p_rel, R_WB_cmd @ R_rel
 
 
-def _landing_origin(gains, xi, omega, side, inp, time_left, double: bool, crossover: bool = False) -> np.ndarray:
+def _landing_origin(gains, xi, omega, side, inp, time_left, double: bool, crossover: bool = False,
+                    robot: RobotDescription = HUMANOID) -> np.ndarray:
     stance = other_side(side)
     if crossover:
         def centre_at(gap):
             return crossover_landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
-                                           overshoot=gains.step.overshoot, max_length=gains.step.max_length, gap=gap)
+                                           overshoot=gains.step.overshoot, max_length=gains.step.max_length, gap=gap,
+                                           robot=robot)
         centre = centre_at(gains.step.crossover_gap)
         # aimed far across, the sole lands short of its plan and the stance sole yaws:
         # it lands farther ahead, clear of the stance toe
-        origin = centre - inp.R_WS[side][:2, :2] @ sole_center(side)
+        origin = centre - inp.R_WS[side][:2, :2] @ robot.sole_center(side)
         far = crossover_reach_scale(origin, inp.p_WS[stance], inp.R_WS[stance],
                                     gains.step.crossover_far, gains.step.crossover_far_span)
         if far > 0.0:
@@ -530,20 +563,20 @@ def _landing_origin(gains, xi, omega, side, inp, time_left, double: bool, crosso
         centre = landing_point(xi, omega, side, stance, inp.p_WS, inp.R_WS, step_time=time_left,
                                overshoot=gains.step.overshoot, max_length=gains.step.max_length,
                                max_width=gains.step.max_width, min_width=gains.step.min_width,
-                               width_ahead=gains.step.min_width_ahead if double else 0.0)
+                               width_ahead=gains.step.min_width_ahead if double else 0.0, robot=robot)
     R = inp.R_WS[side]
-    return np.r_[centre - R[:2, :2] @ sole_center(side), inp.p_WS[stance][2] - gains.step.press]
+    return np.r_[centre - R[:2, :2] @ robot.sole_center(side), inp.p_WS[stance][2] - gains.step.press]
 
 
-def _step_plan(gains, xi, omega, inp, double: bool) -> tuple[str, bool, np.ndarray]:
+def _step_plan(gains, xi, omega, inp, double: bool, robot: RobotDescription) -> tuple[str, bool, np.ndarray]:
     """(swing side, crossover, landing sole origin) of a step triggered now (rules 1 and
     2), from double support if ``double``."""
     fz = {s: float(inp.wrench[s][5]) for s in SIDES}
-    side = choose_swing_side(xi, inp.support, inp.p_WS, inp.R_WS, fz)
+    side = choose_swing_side(xi, inp.support, inp.p_WS, inp.R_WS, fz, robot)
     crossover = (gains.step.crossover and not double
-                 and crosses_over(xi, side, other_side(side), inp.p_WS, inp.R_WS, gains.step.early_margin))
+                 and crosses_over(xi, side, other_side(side), inp.p_WS, inp.R_WS, gains.step.early_margin, robot))
     return side, crossover, _landing_origin(gains, xi, omega, side, inp, swing_duration(gains, crossover),
-                                            double, crossover)
+                                            double, crossover, robot)
 
 
 def waiting_to_lift(state: CaptureStepState, gains) -> bool:
@@ -568,17 +601,17 @@ def swing_duration(gains, crossover: bool) -> float:
 MIN_STEP_REACH = 0.05
 
 
-def _step_reaches(xi, side: str, p_land, inp) -> bool:
+def _step_reaches(xi, side: str, p_land, inp, robot: RobotDescription) -> bool:
     """Whether a step landing at ``p_land`` can catch a capture point ``xi`` near the
     support polygon's edge: the landed sole reaches ``MIN_STEP_REACH`` beyond the edge
     nearest to xi (a lateral push toward the support foot in single support, which only a
     crossover could catch, is left to the ankles)."""
-    a, normal_in, _ = nearest_edge(xi, support_hull(inp))
-    reach = max(float((a - c) @ normal_in) for c in sole_polygon(side, p_land, inp.R_WS[side]))
+    a, normal_in, _ = nearest_edge(xi, support_hull(inp, robot))
+    reach = max(float((a - c) @ normal_in) for c in sole_polygon(side, p_land, inp.R_WS[side], robot))
     return reach > MIN_STEP_REACH
 
 
-def early_margin(gains, xi: np.ndarray, inp, double: bool) -> float:
+def early_margin(gains, xi: np.ndarray, inp, double: bool, robot: RobotDescription = HUMANOID) -> float:
     """The early trigger's margin (m): ``step.early_margin``, or in double support with
     xi nearest a side edge of the polygon (its inward normal within 45 deg of the soles'
     y axis: a lateral push) ``step.early_margin_side``. A lateral push's moment tips the
@@ -588,7 +621,7 @@ def early_margin(gains, xi: np.ndarray, inp, double: bool) -> float:
     it. A forward push lifts no foot."""
     if not double:
         return gains.step.early_margin
-    _, normal_in, _ = nearest_edge(xi, support_hull(inp))
+    _, normal_in, _ = nearest_edge(xi, support_hull(inp, robot))
     y_axis = sum(inp.R_WS[s][:2, 1] for s in SIDES)
     y_axis = y_axis / max(float(np.hypot(*y_axis)), 1e-9)
     side = normal_in is not None and abs(float(normal_in @ y_axis)) > math.sqrt(0.5)
@@ -604,10 +637,10 @@ def pushed(gains, xi: np.ndarray, inp) -> bool:
 
 
 def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: np.ndarray,
-           dt: float) -> CaptureStepState:
+           dt: float, robot: RobotDescription = HUMANOID) -> CaptureStepState:
     """One tick of the reflex (``gains``: the StabilizerGains; ``inp``: StabilizerInputs
-    with the reference sole poses). Returns the new state (``state`` itself when idle and
-    nothing triggers); the input is not modified.
+    with the reference sole poses; ``robot``: whose soles). Returns the new state
+    (``state`` itself when idle and nothing triggers); the input is not modified.
     The landing point is re-aimed every tick during the first ``retarget_fraction`` of
     the swing (the push may still be acting when the step starts)."""
     if not gains.step.enabled:
@@ -619,16 +652,16 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         stance_sides = [s for s in SIDES if support[s]]
         xi, omega = capture_point(com, com_velocity, z_ground=min(inp.p_WS[s][2] for s in stance_sides))
         # the hull of the support soles is cached (they stand still for many ticks)
-        margin = support_margin(xi, inp)
+        margin = support_margin(xi, inp, robot)
         double = all(support.values())
         # early_margin walks the hull again: only near an edge
         if (margin >= max(gains.step.early_margin, gains.step.early_margin_side)
-                or margin >= early_margin(gains, xi, inp, double)):
+                or margin >= early_margin(gains, xi, inp, double, robot)):
             return state
         if margin > -gains.step.trigger and double and not pushed(gains, xi, inp):
             return state
-        side, crossover, p_land = _step_plan(gains, xi, omega, inp, double)
-        if margin > -gains.step.trigger and not _step_reaches(xi, side, p_land, inp):
+        side, crossover, p_land = _step_plan(gains, xi, omega, inp, double, robot)
+        if margin > -gains.step.trigger and not _step_reaches(xi, side, p_land, inp, robot):
             return state
         if crossover and margin > gains.step.crossover_margin:
             return state
@@ -640,7 +673,7 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
     new = CaptureStepState.from_vector(state.to_vector())
     new.t = state.t + dt
     if state.phase == LANDED and state.crossover and gains.step.follow_step:
-        _follow_up(gains, state, new, inp, com, com_velocity, dt)
+        _follow_up(gains, state, new, inp, com, com_velocity, dt, robot)
         if new.follow == 1 or new.follow != state.follow:
             return new
     if state.phase == LANDED:
@@ -661,7 +694,7 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         if new.t < RETARGET_FRACTION * duration:
             xi, omega = capture_point(com, com_velocity, z_ground=inp.p_WS[state.stance_side][2])
             new.p_land = _landing_origin(gains, xi, omega, state.swing_side, inp, duration - new.t,
-                                         bool(state.double), bool(state.crossover))
+                                         bool(state.double), bool(state.crossover), robot)
             if state.double:
                 # state.ground: both soles' measured heights at the trigger (from the tick
                 # after it on)
@@ -701,29 +734,31 @@ def landed_soles(state: CaptureStepState) -> tuple[dict, dict]:
 
 
 def crossed_stance_holds(state: CaptureStepState, com: np.ndarray, com_velocity: np.ndarray,
-                         margin: float) -> bool:
+                         margin: float, robot: RobotDescription = HUMANOID) -> bool:
     """Whether, after a crossover's touchdown and before any follow-up step, the capture
     point is more than ``margin`` m inside the hull of both soles: the crossed stance
     holds it, and its ankles yield faster (``D_foot_crossed``)."""
     if not (landed(state) and state.crossover and state.follow == 0):
         return False
-    return _in_crossed_stance(state, com, com_velocity)[2] > margin
+    return _in_crossed_stance(state, com, com_velocity, robot)[2] > margin
 
 
-def _in_crossed_stance(state: CaptureStepState, com: np.ndarray, com_velocity: np.ndarray):
+def _in_crossed_stance(state: CaptureStepState, com: np.ndarray, com_velocity: np.ndarray,
+                       robot: RobotDescription):
     """(xi, omega, how far xi is inside the hull of both landed soles, m) after a crossover."""
     p_WS, R_WS = landed_soles(state)
     xi, omega = capture_point(com, com_velocity, z_ground=p_WS[state.swing_side][2])
-    return xi, omega, distance_inside_polygon(xi, soles_hull(p_WS, R_WS))
+    return xi, omega, distance_inside_polygon(xi, soles_hull(p_WS, R_WS, robot))
 
 
-def follow_back_off(side: str, p_start, R_start, crossed: str, p_crossed, R_crossed) -> float:
+def follow_back_off(side: str, p_start, R_start, crossed: str, p_crossed, R_crossed,
+                    robot: RobotDescription = HUMANOID) -> float:
     """How far (m, <= 0) a follow-up swing first moves along the crossed sole's x axis so
     that its toe, from the sole pose (``p_start``, ``R_start``), is ``FOLLOW_CLEARANCE``
     behind the crossed sole's heel (rule 4b)."""
     u = np.asarray(R_crossed)[:2, 0]
-    heel = min(float(c @ u) for c in sole_polygon(crossed, p_crossed, R_crossed))
-    toe = max(float(c @ u) for c in sole_polygon(side, p_start, R_start))
+    heel = min(float(c @ u) for c in sole_polygon(crossed, p_crossed, R_crossed, robot))
+    toe = max(float(c @ u) for c in sole_polygon(side, p_start, R_start, robot))
     return min(0.0, heel - FOLLOW_CLEARANCE - toe)
 
 
@@ -740,7 +775,8 @@ class _Soles:
         self.p_WS, self.R_WS = p_WS, R_WS
 
 
-def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, com_velocity, dt: float) -> None:
+def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, com_velocity, dt: float,
+               robot: RobotDescription) -> None:
     """Rule 4b, in place on ``new``: after a crossover's touchdown the capture point of a
     push beyond the crossing leg's reach is still outside the crossed stance, beside the
     crossed foot, and the body tips over that foot's outer edge; the stance foot, behind
@@ -753,15 +789,17 @@ def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, 
         p_WS, R_WS = landed_soles(state)
         if fz >= gains.contact_force or float(inp.wrench[state.swing_side][5]) < lift_load(gains):
             return
-        xi, omega, inside = _in_crossed_stance(state, com, com_velocity)
+        xi, omega, inside = _in_crossed_stance(state, com, com_velocity, robot)
         # outside, or within follow_margin of the edge: the crossed stance cannot stop it
         # (a capture point just outside can hover there while the foot is up)
         if inside > gains.step.follow_margin:
             return
-        new.follow_land = _landing_origin(gains, xi, omega, side, _Soles(p_WS, R_WS), gains.step.swing_time, False)
+        new.follow_land = _landing_origin(gains, xi, omega, side, _Soles(p_WS, R_WS), gains.step.swing_time, False,
+                                          robot=robot)
         new.follow_start, new.follow, new.follow_t = np.asarray(state.p_stance, float).copy(), 1, 0.0
         crossed = state.swing_side
-        new.follow_back = follow_back_off(side, p_WS[side], R_WS[side], crossed, p_WS[crossed], R_WS[crossed])
+        new.follow_back = follow_back_off(side, p_WS[side], R_WS[side], crossed, p_WS[crossed], R_WS[crossed],
+                                          robot)
     elif state.follow == 1:
         new.follow_t = state.follow_t + dt
         touched = new.follow_t > 0.5 * gains.step.swing_time and fz > gains.contact_force
@@ -794,17 +832,17 @@ def rotation_matrix(v: np.ndarray) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
 
 
-def soles_hull(p_WS: dict, R_WS: dict) -> np.ndarray:
+def soles_hull(p_WS: dict, R_WS: dict, robot: RobotDescription = HUMANOID) -> np.ndarray:
     """The hull (counter-clockwise corners, m, W) of both soles at (``p_WS``, ``R_WS``),
     whether or not they carry weight."""
-    return convex_hull(np.vstack([sole_polygon(s, p_WS[s], R_WS[s]) for s in SIDES]))
+    return convex_hull(np.vstack([sole_polygon(s, p_WS[s], R_WS[s], robot) for s in SIDES]))
 
 
-def rest_point(xi: np.ndarray, p_WS: dict, R_WS: dict, margin: float) -> np.ndarray:
+def rest_point(xi: np.ndarray, p_WS: dict, R_WS: dict, margin: float, robot: RobotDescription = HUMANOID) -> np.ndarray:
     """Where the CoM comes to rest after touchdown (2, m, W): the capture point, kept
     ``margin`` m inside the hull of both soles (the linear inverted pendulum stops at
     its capture point when the ZMP stays there)."""
-    hull = soles_hull(p_WS, R_WS)
+    hull = soles_hull(p_WS, R_WS, robot)
     p = np.asarray(xi, float)
     if distance_inside_polygon(p, hull) >= margin:
         return p.copy()
@@ -880,7 +918,7 @@ def landed(state: CaptureStepState) -> bool:
 
 
 def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_time: float, rest_time: float,
-                      settle_time: float, p_WS: dict, R_WS: dict):
+                      settle_time: float, p_WS: dict, R_WS: dict, robot: RobotDescription = HUMANOID):
     """(R, p) of the map from W to the commanded waist's world after touchdown.
 
     At touchdown it is X_WB_cmd X_WB_meas^-1, so that no leg command jumps. Then its
@@ -902,47 +940,50 @@ def landed_correction(state: CaptureStepState, p_WB_cmd: np.ndarray, upright_tim
     fast = math.exp(-state.t / rest_time)
     settle = 1.0 - _quintic(min(state.t / settle_time, 1.0))
     R = rotation_matrix(state.tilt_land * math.exp(-state.t / upright_time))
-    rest, mid = _waist_path_ends(state, p_WS, R_WS)
+    rest, mid = _waist_path_ends(state, p_WS, R_WS, robot)
     anchor = state.p_waist_land.copy()
     anchor[:2] = mid + settle * (rest - mid) + fast * (state.p_waist_land[:2] - rest)
     anchor[2] -= (1.0 - settle) * state.crouch
     return R, np.asarray(p_WB_cmd) - R @ anchor
 
 
-def _waist_path_ends(state: CaptureStepState, p_WS: dict, R_WS: dict):
+def _waist_path_ends(state: CaptureStepState, p_WS: dict, R_WS: dict, robot: RobotDescription):
     """(rest, mid) (2, m, W): the waist above the CoM's rest point and above its settle
     point (:func:`settle_point`), the two ends of its path after touchdown."""
     return (np.asarray(state.com_rest, float) + state.waist_offset,
-            settle_point(state.com_rest, p_WS, R_WS, state.settle_fraction) + state.waist_offset)
+            settle_point(state.com_rest, p_WS, R_WS, state.settle_fraction, robot) + state.waist_offset)
 
 
-def settle_point(com_rest: np.ndarray, p_WS: dict, R_WS: dict, fraction: float) -> np.ndarray:
+def settle_point(com_rest: np.ndarray, p_WS: dict, R_WS: dict, fraction: float,
+                 robot: RobotDescription = HUMANOID) -> np.ndarray:
     """Where the CoM's path after touchdown ends (2, m, W): the point of the segment from
     the left to the right sole centre nearest ``com_rest``, kept ``fraction`` of the
     segment's length from either end (``step.settle_fraction``; after a crossover 0.5,
     after its follow-up step, rule 4b, ``follow_settle_fraction``); with ``fraction`` 0.5
     the middle of the two soles."""
     if fraction >= 0.5:
-        return soles_midpoint(p_WS, R_WS)
-    c_l, c_r = (sole_centre(s, p_WS[s], R_WS[s]) for s in SIDES)
+        return soles_midpoint(p_WS, R_WS, robot)
+    c_l, c_r = (sole_centre(s, p_WS[s], R_WS[s], robot) for s in SIDES)
     d = c_r - c_l
     f = clamp((np.asarray(com_rest, float) - c_l) @ d / max(float(d @ d), 1e-12), fraction, 1.0 - fraction)
     return c_l + f * d
 
 
 def crouch_for_reach(p_WS: dict, R_WS: dict, waist_height: float, *, reach: float = 0.95,
-                     max_crouch: float = 0.12) -> float:
+                     max_crouch: float = 0.12, robot: RobotDescription = HUMANOID, legs=None) -> float:
     """How far (m) to lower the waist, ``waist_height`` m above the soles, so that either
     leg reaches its sole with the waist above the *other* sole's centre, its hip-to-ankle
-    distance at most ``reach`` of thigh plus shank: after a long step the operator may
-    move the CoM onto either foot and lift the other (at most ``max_crouch``)."""
-    leg = HUMANOID.leg
-    longest = reach * (leg.thigh + leg.shank)
-    h = waist_height + leg.hip_z - leg.ankle_height
+    distance at most ``reach`` of the leg's length: after a long step the operator may
+    move the CoM onto either foot and lift the other (at most ``max_crouch``). ``legs``:
+    the robot's leg solver (``systems/leg_solver.py``: hip offsets, ankle height, leg
+    length; default the closed form's, for a robot that has one)."""
+    legs = make_leg_solver(None, robot) if legs is None else legs
+    longest = reach * legs.leg_length
     need = 0.0
     for side, other in (("left", "right"), ("right", "left")):
-        sign = 1.0 if side == "left" else -1.0
-        hip = sole_centre(other, p_WS[other], R_WS[other]) + R_WS[other][:2, :2] @ np.array([0.0, sign * leg.hip_y])
+        offset = legs.hip_offset(side)
+        h = waist_height + float(offset[2]) - legs.ankle_height
+        hip = sole_centre(other, p_WS[other], R_WS[other], robot) + R_WS[other][:2, :2] @ offset[:2]
         d = float(np.hypot(*(np.asarray(p_WS[side][:2]) - hip)))
         if d >= longest:
             return max_crouch
@@ -961,17 +1002,21 @@ def settle_fraction(state: CaptureStepState, gains) -> float:
 
 
 def crouch_within_ankle_range(crouch: float, p_waist: np.ndarray, R_WB: np.ndarray, p_WS: dict, R_WS: dict,
-                              ankle_pitch_range: dict, margin: float, *, resolution: float = 0.0025) -> float:
+                              ankle_pitch_range: dict, margin: float, *, resolution: float = 0.0025,
+                              robot: RobotDescription = HUMANOID, legs=None) -> float:
     """``crouch`` (m), made smaller (in ``resolution`` m steps, down to 0) until, with the
     waist at ``p_waist`` lowered by it (``R_WB`` its orientation; m, W), each leg reaching
     its sole (``p_WS``, ``R_WS``) keeps its ankle pitch ``margin`` rad inside that leg's
     ``ankle_pitch_range`` (side -> (lower, upper), rad): a long split stance lowered for
     reach (:func:`crouch_for_reach`) bends the rear ankle to its dorsiflexion limit, and
-    an ankle held at its limit has no torque left for the stabilizer's laws."""
+    an ankle held at its limit has no torque left for the stabilizer's laws. ``legs``: the
+    robot's leg solver (default the closed form's, for a robot that has one)."""
+    legs = make_leg_solver(None, robot) if legs is None else legs
+    pitch = robot.leg_index("ankle_pitch")
     c = float(crouch)
     while c > 0.0:
         p_B = np.asarray(p_waist, float) - np.array([0.0, 0.0, c])
-        pitches = {s: leg_ik(s, p_B, R_WB, p_WS[s], R_WS[s])[4] for s in SIDES}
+        pitches = {s: legs.solve(s, p_B, R_WB, p_WS[s], R_WS[s])[pitch] for s in SIDES}
         if all(ankle_pitch_range[s][0] + margin <= pitches[s] <= ankle_pitch_range[s][1] - margin for s in SIDES):
             return c
         c = max(c - resolution, 0.0)
@@ -979,30 +1024,30 @@ def crouch_within_ankle_range(crouch: float, p_waist: np.ndarray, R_WB: np.ndarr
 
 
 def landed_acceleration(state: CaptureStepState, rest_time: float, settle_time: float,
-                        p_WS: dict, R_WS: dict) -> np.ndarray:
+                        p_WS: dict, R_WS: dict, robot: RobotDescription = HUMANOID) -> np.ndarray:
     """The horizontal acceleration (2, m/s^2) of the waist's path of
     :func:`landed_correction` at ``state.t``: the CoM's planned acceleration, whose ZMP
     (c - c'' / omega^2) is the ZMP control's reference after touchdown. During the stop
     the path is the linear inverted pendulum's with its ZMP on the rest point, so that
     reference is the rest point itself."""
     t = state.t
-    rest, mid = _waist_path_ends(state, p_WS, R_WS)
+    rest, mid = _waist_path_ends(state, p_WS, R_WS, robot)
     s = min(t / settle_time, 1.0)
     q2 = (60.0 * s - 180.0 * s * s + 120.0 * s ** 3) / settle_time ** 2 if s < 1.0 else 0.0
     fast2 = math.exp(-t / rest_time) / rest_time ** 2
     return -q2 * (rest - mid) + fast2 * (state.p_waist_land[:2] - rest)
 
 
-def off_segment(p: np.ndarray, p_WS: dict, R_WS: dict) -> np.ndarray:
+def off_segment(p: np.ndarray, p_WS: dict, R_WS: dict, robot: RobotDescription = HUMANOID) -> np.ndarray:
     """The offset (2, m) from ``p`` to the line through the two sole centres, across it."""
-    c_l, c_r = (sole_centre(s, p_WS[s], R_WS[s]) for s in SIDES)
+    c_l, c_r = (sole_centre(s, p_WS[s], R_WS[s], robot) for s in SIDES)
     u = (c_r - c_l) / max(float(np.hypot(*(c_r - c_l))), 1e-9)
     d = c_l - np.asarray(p, float)
     return d - float(d @ u) * u
 
 
 def settle_duration(com_rest: np.ndarray, p_WS: dict, R_WS: dict, nominal: float, distance: float,
-                    fraction: float = 0.5) -> float:
+                    fraction: float = 0.5, robot: RobotDescription = HUMANOID) -> float:
     """How long (s) the waist's path from above the CoM's rest point ``com_rest`` to above
     its settle point (:func:`settle_point` with ``fraction``; 0.5: the middle of the soles)
     takes (:func:`landed_correction`): ``nominal`` s for a path of
@@ -1010,7 +1055,7 @@ def settle_duration(com_rest: np.ndarray, p_WS: dict, R_WS: dict, nominal: float
     ``SETTLE_SCALE``. The quintic's peak acceleration, 5.77 D / T^2, is then the same for
     every step: a short path (a crossover's narrow stance) is not dragged out, a long one
     (a long step) does not rock the ZMP off its planned path."""
-    d = float(np.hypot(*(np.asarray(com_rest, float) - settle_point(com_rest, p_WS, R_WS, fraction))))
+    d = float(np.hypot(*(np.asarray(com_rest, float) - settle_point(com_rest, p_WS, R_WS, fraction, robot))))
     return nominal * min(max(math.sqrt(d / distance), SETTLE_SCALE[0]), SETTLE_SCALE[1])
 
 
@@ -1018,9 +1063,10 @@ def settle_duration(com_rest: np.ndarray, p_WS: dict, R_WS: dict, nominal: float
 SETTLE_SCALE = (0.5, 1.5)
 
 
-def soles_midpoint(p_WS: dict, R_WS: dict) -> np.ndarray:
+def soles_midpoint(p_WS: dict, R_WS: dict, robot: RobotDescription = HUMANOID) -> np.ndarray:
     """The midpoint (2, m, W) of the two sole centres."""
-    return 0.5 * (sole_centre("left", p_WS["left"], R_WS["left"]) + sole_centre("right", p_WS["right"], R_WS["right"]))
+    return 0.5 * (sole_centre("left", p_WS["left"], R_WS["left"], robot)
+                  + sole_centre("right", p_WS["right"], R_WS["right"], robot))
 
 
 def to_world(correction, p_cmd: np.ndarray) -> np.ndarray:

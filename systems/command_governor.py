@@ -18,7 +18,7 @@ moves away from the wall always passes. The walls, each with its reason:
   ``head_roll``, ``head_pitch``, ``head_yaw`` (rad).
 * **Hands.** Each hand's position in the waist frame stays within ``hand_reach`` (m) of
   its shoulder and ``hand_body_clearance`` (m) outside the body box (torso and legs,
-  ``BODY_BOX`` in the waist frame): the linear command's component toward the wall is
+  the robot description's ``body_box`` in the waist frame): the linear command's component toward the wall is
   limited to ``max_linear_speed * clamp(d / position_band, 0, 1)``.
 * **Free foot.** In LS / RS, relative to the support sole (its frame, y mirrored so that
   +y points away from the support foot): x within ``foot_x`` (m), y within ``foot_y``
@@ -52,6 +52,7 @@ import math
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 
+from models.robot_description import HUMANOID
 from systems.joystick import TARGETS, TWIST_SIZE, twist_slice
 from systems.scalar import clamp
 
@@ -61,7 +62,7 @@ REPORT_TOLERANCE = 1e-4   # rad/s or m/s: a smaller change of a twist is not rep
 
 #: The body box (m) in the waist frame that a hand must keep out of: the torso, the
 #: chest and the legs of the project's humanoid, [x_min, x_max], [y_min, y_max], [z_min, z_max].
-BODY_BOX = ((-0.14, 0.14), (-0.17, 0.17), (-0.85, 0.55))
+BODY_BOX = HUMANOID.body_box
 
 
 class GovernorLimit(enum.IntEnum):
@@ -294,11 +295,18 @@ class CommandGovernor:
         shoulders_B: {"right", "left"}: each shoulder's position (3,) in the waist frame (m).
         sole_corners: {"left", "right"}: each sole's corners (4, 2) in its sole frame (m).
         dt: the tick (s).
+        body_box: the box a hand keeps out of, [x_min, x_max], [y_min, y_max], [z_min,
+            z_max] (m) in the waist frame (the robot description's ``body_box``).
     """
 
-    def __init__(self, limits: GovernorLimits, shoulders_B: dict, sole_corners: dict, dt: float = 0.005):
+    def __init__(self, limits: GovernorLimits, shoulders_B: dict, sole_corners: dict, dt: float = 0.005, *,
+                 body_box=BODY_BOX):
         limits.validate()
+        if body_box is None:
+            raise ValueError("body_box: the governor's hand wall needs the body box (the robot "
+                             "description's body_box)")
         self.limits = limits
+        self._body_box = tuple(tuple(float(v) for v in lo_hi) for lo_hi in body_box)
         self._shoulders_B = {k: np.asarray(v, float).reshape(3) for k, v in shoulders_B.items()}
         self._corners = {k: np.column_stack([np.asarray(v, float), np.zeros(len(v))])
                          for k, v in sole_corners.items()}
@@ -399,7 +407,7 @@ class CommandGovernor:
             v, hit = position_wall(v, lim.hand_reach - norm, -r / norm, speed, lim.position_band)
             if hit:
                 held.append((GovernorLimit.HAND_REACH, name, f"{1e3 * norm:.0f} mm from the shoulder"))
-        d, n = box_distance(p_BH, BODY_BOX)
+        d, n = box_distance(p_BH, self._body_box)
         v, hit = position_wall(v, d - lim.hand_body_clearance, n, speed, lim.position_band)
         if hit:
             held.append((GovernorLimit.HAND_BODY, name, f"{1e3 * d:.0f} mm from the body"))

@@ -14,8 +14,7 @@ from pydrake.math import RollPitchYaw
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from models.robot_description import RobotDescription
-from systems.humanoid_model import ROBOT
+from models.robot_description import HUMANOID, RobotDescription
 from systems.sole_poses import SolePoses
 from systems.zmp import shift_wrench_floats, zmp_from_wrenches
 
@@ -55,8 +54,9 @@ class FootSensors(LeafSystem):
     inputs only, so one plant-kinematics pass serves every port.
     """
 
-    def __init__(self, plant: MultibodyPlant, *, ground_height: float = 0.0, robot: RobotDescription = ROBOT):
-        """``robot``: the description whose base body and sole frames are measured."""
+    def __init__(self, plant: MultibodyPlant, *, ground_height: float = 0.0, robot: RobotDescription = HUMANOID):
+        """``robot``: the description whose base body and sole frames are measured (default
+        the project's model)."""
         super().__init__()
         self._plant = plant
         self._plant_context = plant.CreateDefaultContext()

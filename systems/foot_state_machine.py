@@ -63,7 +63,8 @@ as unloaded for a touchdown, a NaN ZMP as outside the sole.
 Twists are 6-vectors ``[wx, wy, wz, vx, vy, vz]`` (rad/s, m/s) in W, stacked
 in the order of ``TARGETS`` into a 36-vector. Sole poses are 4-vectors
 ``[x, y, z, yaw]`` (m, rad) in W of the sole frames (origin on the sole
-surface below the ankle, x forward, y left); soles are assumed flat.
+surface below the ankle, x forward, y left); soles are assumed flat. The sole polygons
+are the robot description's (``robot``, default the project's model).
 """
 
 
@@ -73,7 +74,7 @@ import math
 
 import numpy as np
 
-from models.robot_description import HUMANOID
+from models.robot_description import HUMANOID, RobotDescription
 from systems.joystick import TARGETS  # target points in the order of the stacked twist vector
 from systems.zmp import sole_polygon_in_world
 from systems.scalar import clamp
@@ -86,9 +87,9 @@ VZ = 5
 """Index of the linear z velocity inside one twist [wx, wy, wz, vx, vy, vz]."""
 
 SOLE_X_RANGE = HUMANOID.sole_x
-"""Sole polygon x range about the ankle in the sole frame (m), both feet (the model's)."""
+"""The project's model's sole polygon x range about the ankle in the sole frame (m), both feet."""
 SOLE_Y_RANGE = HUMANOID.sole_y
-"""Sole polygon y range about the ankle in the sole frame (m), per foot (the model's)."""
+"""The project's model's sole polygon y range about the ankle in the sole frame (m), per foot."""
 
 
 class SupportState(enum.IntEnum):
@@ -201,7 +202,9 @@ class SupervisorParams:
         force_threshold: normal force (N, > 0) from which a foot counts as
             loaded; a lift needs the lifted foot below it, a touchdown reaches it.
         zmp_margin: distance (m, in [0, half the sole's width)) the measured ZMP must
-            keep inside the support sole's polygon before the other foot may lift.
+            keep inside the support sole's polygon before the other foot may lift
+            (checked against the project's model's sole when constructed, against the
+            scenario's robot's by :meth:`validate`).
         com_shift_speed: speed (m/s, > 0) of r_ref along the segment at a full
             foot z command (Transition 9) and when returning to CS.
         centre_tolerance: distance (m, > 0) within which r_ref is "at" a sole
@@ -234,9 +237,10 @@ class SupervisorParams:
     def __post_init__(self):
         self.validate()
 
-    def validate(self, prefix: str = "supervisor") -> None:
-        """Raises ValueError naming the field and what is allowed."""
-        half_sole_width = 0.5 * (SOLE_Y_RANGE["left"][1] - SOLE_Y_RANGE["left"][0])
+    def validate(self, prefix: str = "supervisor", robot: RobotDescription = HUMANOID) -> None:
+        """Raises ValueError naming the field and what is allowed (``zmp_margin``: within
+        half of ``robot``'s sole width)."""
+        half_sole_width = 0.5 * (robot.sole_y["left"][1] - robot.sole_y["left"][0])
         for name, low, high, unit, low_inclusive in (
                 ("force_threshold", 0.0, math.inf, "N", False),
                 ("zmp_margin", 0.0, half_sole_width, "m", True),
@@ -361,22 +365,24 @@ def support_feet(state: SupportState) -> tuple[bool, bool]:
     return (state != SupportState.RS, state != SupportState.LS)
 
 
-def sole_centre(sole_pose, foot: str) -> np.ndarray:
+def sole_centre(sole_pose, foot: str, robot: RobotDescription = HUMANOID) -> np.ndarray:
     """Centre (x, y) in W (m) of a foot's sole polygon.
 
     Args:
         sole_pose: (4,) [x, y, z, yaw] of the sole frame in W (m, rad).
         foot: "left" or "right".
+        robot: whose sole polygon.
     """
     x, y, _, yaw = np.asarray(sole_pose, dtype=float)
-    cx = 0.5 * (SOLE_X_RANGE[0] + SOLE_X_RANGE[1])
-    cy = 0.5 * (SOLE_Y_RANGE[foot][0] + SOLE_Y_RANGE[foot][1])
+    cx = 0.5 * (robot.sole_x[0] + robot.sole_x[1])
+    cy = 0.5 * (robot.sole_y[foot][0] + robot.sole_y[foot][1])
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([x + c * cx - s * cy, y + s * cx + c * cy])
 
 
-def point_in_sole(p_xy, sole_pose, foot: str, margin: float) -> bool:
-    """True if a point (x, y in W, m) lies inside a sole polygon shrunk by margin (m).
+def point_in_sole(p_xy, sole_pose, foot: str, margin: float, robot: RobotDescription = HUMANOID) -> bool:
+    """True if a point (x, y in W, m) lies inside ``robot``'s ``foot`` sole polygon shrunk
+    by margin (m).
 
     False for a NaN point.
     """
@@ -384,23 +390,24 @@ def point_in_sole(p_xy, sole_pose, foot: str, margin: float) -> bool:
     dx, dy = float(p_xy[0]) - x, float(p_xy[1]) - y
     c, s = math.cos(yaw), math.sin(yaw)
     px, py = c * dx + s * dy, -s * dx + c * dy
-    y_low, y_high = SOLE_Y_RANGE[foot]
-    return bool(SOLE_X_RANGE[0] + margin <= px <= SOLE_X_RANGE[1] - margin
+    y_low, y_high = robot.sole_y[foot]
+    return bool(robot.sole_x[0] + margin <= px <= robot.sole_x[1] - margin
                 and y_low + margin <= py <= y_high - margin)
 
 
-def sole_gap(free_pose, free_foot: str, support_pose, support_foot: str) -> tuple[float, np.ndarray]:
-    """Horizontal gap (m) between two sole polygons, and the unit direction (2,) in W
-    in which moving the free sole widens it.
+def sole_gap(free_pose, free_foot: str, support_pose, support_foot: str,
+             robot: RobotDescription = HUMANOID) -> tuple[float, np.ndarray]:
+    """Horizontal gap (m) between two of ``robot``'s sole polygons, and the unit direction
+    (2,) in W in which moving the free sole widens it.
 
     The gap is the polygons' distance; if they overlap it is minus the centres'
     distance (an overlap is always "too close"), and the direction is then from the
     support sole's centre to the free sole's. Plain floats: it runs every tick the
     free foot is driven sideways.
     """
-    free = sole_polygon_in_world(free_foot, np.asarray(free_pose[:2], float), float(free_pose[3])).tolist()
+    free = sole_polygon_in_world(free_foot, np.asarray(free_pose[:2], float), float(free_pose[3]), robot).tolist()
     support = sole_polygon_in_world(support_foot, np.asarray(support_pose[:2], float),
-                                    float(support_pose[3])).tolist()
+                                    float(support_pose[3]), robot).tolist()
     best, bx, by = math.inf, 0.0, 0.0
     for points, polygon, sign in ((free, support, 1.0), (support, free, -1.0)):
         for px, py in points:
@@ -449,9 +456,10 @@ def _initial_s(state, r_xy, c_l, segment, length) -> float:
 
 def step_machine(params: SupervisorParams, machine: MachineState,
                  inputs: SupervisorInputs, dt: float, *,
-                 max_linear_speed: float) -> tuple[MachineState, SupervisorOutputs]:
+                 max_linear_speed: float, robot: RobotDescription = HUMANOID) -> tuple[MachineState, SupervisorOutputs]:
     """Advances the machine one tick of dt seconds; ``max_linear_speed`` (m/s) is a full
-    lever's linear speed (the input device's), which normalises a foot's z command.
+    lever's linear speed (the input device's), which normalises a foot's z command;
+    ``robot``: whose sole polygons.
 
     Returns the new state and this tick's outputs; ``machine`` is not modified.
     """
@@ -467,8 +475,8 @@ def step_machine(params: SupervisorParams, machine: MachineState,
                                           gated_twists=gated, left_is_support=left_support,
                                           right_is_support=right_support, reason=reason,
                                           detail=REASON_TEXT[reason])
-    c_l = sole_centre(inputs.left_sole, "left")
-    c_r = sole_centre(inputs.right_sole, "right")
+    c_l = sole_centre(inputs.left_sole, "left", robot)
+    c_r = sole_centre(inputs.right_sole, "right", robot)
     segment = c_r - c_l
     length = float(np.linalg.norm(segment))
     s = (machine.s if machine.initialised
@@ -508,7 +516,7 @@ def step_machine(params: SupervisorParams, machine: MachineState,
             side = _SIDE_OF[state]
             if z_cmd[side.other] > 0.0:  # a lift starts by waiting in xBS
                 reason, detail = _lift_condition(params, side, s, length, inputs.zmp,
-                                                 sole[side.support], fz[side.other])
+                                                 sole[side.support], fz[side.other], robot)
         else:
             s = _move_toward(s, 0.5, full_step)
             if z_cmd["left"] != 0.0 or z_cmd["right"] != 0.0:
@@ -520,7 +528,7 @@ def step_machine(params: SupervisorParams, machine: MachineState,
         s = clamp(s + shift * full_step, 0.0, 1.0)  # Transition 9
         if z_cmd[side.other] > 0.0:
             reason, detail = _lift_condition(params, side, s, length, inputs.zmp,
-                                             sole[side.support], fz[side.other])
+                                             sole[side.support], fz[side.other], robot)
             if reason == SupervisorReason.NONE:  # Transitions 3, 6
                 state = side.single
         elif z_cmd[side.support] > 0.0:
@@ -557,7 +565,7 @@ def step_machine(params: SupervisorParams, machine: MachineState,
         side = _SIDE_OF[state]
         free = gated[_FOOT_SLICE[side.other]]
         if abs(free[3]) > deadband or abs(free[4]) > deadband:
-            gap, away = sole_gap(sole[side.other], side.other, sole[side.support], side.support)
+            gap, away = sole_gap(sole[side.other], side.other, sole[side.support], side.support, robot)
             approach = float(free[3:5] @ away)
         else:
             gap, approach = math.inf, 0.0
@@ -590,7 +598,7 @@ def _both_support_refusal(moves) -> SupervisorReason:
     return SupervisorReason.NONE
 
 
-def _lift_condition(params, side, s, length, zmp, support_sole, fz_other):
+def _lift_condition(params, side, s, length, zmp, support_sole, fz_other, robot: RobotDescription):
     """Checks Transitions 3 / 6 for a continuing lift of side.other.
 
     Returns (reason, detail): NONE if the lift may start, else the first
@@ -602,7 +610,7 @@ def _lift_condition(params, side, s, length, zmp, support_sole, fz_other):
                   else SupervisorReason.LIFT_WAITS_R_REF_NOT_AT_RIGHT_CENTRE)
         return reason, (f"{REASON_TEXT[reason]} ({1e3 * distance:.1f} mm > "
                         f"{1e3 * params.centre_tolerance:.1f} mm)")
-    if not point_in_sole(zmp, support_sole, side.support, params.zmp_margin):
+    if not point_in_sole(zmp, support_sole, side.support, params.zmp_margin, robot):
         reason = (SupervisorReason.LIFT_WAITS_ZMP_OUTSIDE_LEFT_SOLE if side.support == "left"
                   else SupervisorReason.LIFT_WAITS_ZMP_OUTSIDE_RIGHT_SOLE)
         return reason, (f"{REASON_TEXT[reason]} (ZMP=({zmp[0]:.3f}, {zmp[1]:.3f}) m, "
@@ -626,12 +634,15 @@ class FootStateMachine:
             tick (in LS / RS r_ref starts at the support sole centre).
         initial_state: initial support state (None: ``params.initial_state``).
         max_linear_speed: m/s of a full lever (the input device's).
+        robot: whose sole polygons.
     """
 
     def __init__(self, params: SupervisorParams, r_ref_initial,
-                 initial_state: SupportState | None = None, *, max_linear_speed: float = 0.05):
+                 initial_state: SupportState | None = None, *, max_linear_speed: float = 0.05,
+                 robot: RobotDescription = HUMANOID):
         r_ref_initial = np.asarray(r_ref_initial, dtype=float).reshape(3)
         self.params = params
+        self.robot = robot
         self.max_linear_speed = float(max_linear_speed)
         if initial_state is None:
             initial_state = SupportState[params.initial_state]
@@ -656,5 +667,5 @@ class FootStateMachine:
     def step(self, inputs: SupervisorInputs, dt: float = 0.005) -> SupervisorOutputs:
         """Advances one tick of dt seconds and returns its outputs."""
         self.machine, outputs = step_machine(self.params, self.machine, inputs, dt,
-                                             max_linear_speed=self.max_linear_speed)
+                                             max_linear_speed=self.max_linear_speed, robot=self.robot)
         return outputs

@@ -6,8 +6,9 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from models.robot_description import HUMANOID, RobotDescription
 from systems import capture_step as capture
-from systems.capture_step import REANCHOR_SIZE, CaptureStepState, ReanchorRequest
+from systems.capture_step import CaptureStepState, ReanchorRequest
 from systems.command_governor import CommandGovernor, GovernorInputs, GovernorLimit
 from systems.joystick import TARGETS
 from systems.rmc_motion_generator import ReferenceKinematics
@@ -64,7 +65,8 @@ class FootStateSupervisor(LeafSystem):
             joint into its limit; r_ref's shift is held meanwhile.
         twist_scale (6, optional): the RMC's joint-limit scale of each target's twist
             (TARGETS order, 1 = unlimited), for the reason.
-        reanchor (``ReanchorRequest.SIZE``, optional): a ``capture_step.ReanchorRequest``, the stabilizer's
+        reanchor (``ReanchorRequest.size_for(robot.num_positions)``, optional): a
+            ``capture_step.ReanchorRequest``, the stabilizer's
             capture step stance; when the count goes up the machine goes to
             LBS or RBS (the foot nearer that CoM) with r_ref at that CoM,
             projected onto the new sole segment (both feet are down).
@@ -107,7 +109,8 @@ class FootStateSupervisor(LeafSystem):
 
     def __init__(self, params: SupervisorParams, r_ref_initial,
                  initial_state: SupportState | None = None, period_sec: float = 0.005,
-                 governor: CommandGovernor | None = None, *, max_linear_speed: float = 0.05):
+                 governor: CommandGovernor | None = None, *, max_linear_speed: float = 0.05,
+                 robot: RobotDescription = HUMANOID):
         """
         Args:
             params: thresholds and speeds of the machine.
@@ -118,9 +121,12 @@ class FootStateSupervisor(LeafSystem):
             governor: the command governor (None: commands pass as the machine gates them).
             max_linear_speed: m/s of a full lever (the input device's): it normalises a
                 foot's z command (Transition 9) and is the governor's walls' full speed.
+            robot: the robot description (its sole polygons, its generalized positions
+                in the ``reanchor`` request).
         """
         super().__init__()
         self._params = params
+        self._robot = robot
         self._max_linear_speed = float(max_linear_speed)
         if initial_state is None:
             initial_state = SupportState[params.initial_state]
@@ -136,7 +142,8 @@ class FootStateSupervisor(LeafSystem):
             name="foot_normal_forces", size=2)
         self._zmp_port = self.DeclareVectorInputPort(name="zmp", size=2)
         self._sole_poses_port = self.DeclareVectorInputPort(name="sole_poses", size=SolePoses.SIZE)
-        self._reanchor_port = self.DeclareVectorInputPort(name="reanchor", size=REANCHOR_SIZE)
+        self._reanchor_port = self.DeclareVectorInputPort(
+            name="reanchor", size=ReanchorRequest.size_for(robot.num_positions))
         self._capture_step_port = self.DeclareVectorInputPort(name="capture_step_state",
                                                               size=CaptureStepState.SIZE)
         self._reference_kinematics_port = self.DeclareAbstractInputPort(
@@ -210,7 +217,7 @@ class FootStateSupervisor(LeafSystem):
             com_shift_held=bool(self._momentum_at_limit_port.HasValue(context)
                                 and self._momentum_at_limit_port.Eval(context)[0] > 0.5))
         machine, outputs = step_machine(self._params, machine, inputs, self._period_sec,
-                                        max_linear_speed=self._max_linear_speed)
+                                        max_linear_speed=self._max_linear_speed, robot=self._robot)
         twists, reason = outputs.gated_twists, outputs.reason
         if self._governor is not None and self._reference_kinematics_port.HasValue(context):
             governed = self._govern(context, machine.state, inputs, twists)
@@ -248,10 +255,9 @@ class FootStateSupervisor(LeafSystem):
         previous = float(context.get_discrete_state(self._balance_factor_index).value()[0])
         return self._governor.apply(twists, governor_inputs, previous)
 
-    @staticmethod
-    def _nearer_support(com, sole_poses: SolePoses) -> SupportState:
-        c_l = sole_centre(sole_poses.pose("left"), "left")
-        c_r = sole_centre(sole_poses.pose("right"), "right")
+    def _nearer_support(self, com, sole_poses: SolePoses) -> SupportState:
+        c_l = sole_centre(sole_poses.pose("left"), "left", self._robot)
+        c_r = sole_centre(sole_poses.pose("right"), "right", self._robot)
         nearer_left = np.hypot(*(com[:2] - c_l)) <= np.hypot(*(com[:2] - c_r))
         return SupportState.LBS if nearer_left else SupportState.RBS
 
@@ -290,6 +296,11 @@ class FootStateSupervisor(LeafSystem):
     def get_sole_poses_input_port(self):
         """Input port sole_poses (8: left then right [x, y, z, yaw], m, rad, W)."""
         return self._sole_poses_port
+
+    @property
+    def robot(self) -> RobotDescription:
+        """The robot description the machine measures the soles of."""
+        return self._robot
 
     def get_capture_step_state_input_port(self):
         """Input port capture_step_state (CaptureStepState.SIZE, optional: the stabilizer's capture step)."""

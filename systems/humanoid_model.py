@@ -1,10 +1,13 @@
 """The humanoid the controllers run, and how to load it.
 
-What the code knows of the model is its robot description
-(:data:`models.robot_description.HUMANOID`); this module loads that model into a
-plant offline and names the description's parts the way the systems use them (joint
-names in actuator order, joint groups for gains, leg slices, the sole polygon, frame
-names and the half-sitting posture).
+What the code knows of a model is its robot description
+(:class:`models.robot_description.RobotDescription`); this module loads a described
+model into a plant offline (:func:`add_humanoid`, :func:`make_reference_plant`) and reads
+its joints' limits. Its constants name the parts of the project's model,
+:data:`models.robot_description.HUMANOID`, the way older callers use them (joint names in
+actuator order, joint groups for gains, leg slices, the sole polygon, frame names and
+the half-sitting posture): they are the defaults of the systems' ``robot`` argument, which
+every system reads instead.
 """
 from __future__ import annotations
 
@@ -19,7 +22,7 @@ import pydrake
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from models.robot_description import HUMANOID
+from models.robot_description import HUMANOID, RobotDescription
 
 ROBOT = HUMANOID
 PACKAGE_XML = ROBOT.package_xml
@@ -95,20 +98,21 @@ def prepare_offline_package_map() -> None:
     os.environ["XDG_CACHE_HOME"] = str(private)
 
 
-def add_humanoid(plant: MultibodyPlant, *, name: str = "humanoid"):
-    """Adds the humanoid to ``plant`` (offline, via the models' package.xml); returns its model instance."""
+def add_humanoid(plant: MultibodyPlant, *, name: str | None = None, robot: RobotDescription = ROBOT):
+    """Adds ``robot``'s model to ``plant`` (offline, via its package.xml), parsed under the
+    scope ``name`` (default: the robot's name); returns its model instance."""
     prepare_offline_package_map()
-    parser = Parser(plant, name)
-    parser.package_map().AddPackageXml(str(PACKAGE_XML))
-    (instance,) = parser.AddModels(url=MODEL_URL)
+    parser = Parser(plant, robot.name if name is None else name)
+    parser.package_map().AddPackageXml(str(robot.package_xml))
+    (instance,) = parser.AddModels(url=robot.model_url)
     return instance
 
 
-def make_reference_plant() -> MultibodyPlant:
-    """A continuous (time_step 0), finalized plant holding only the humanoid: the
+def make_reference_plant(robot: RobotDescription = ROBOT) -> MultibodyPlant:
+    """A continuous (time_step 0), finalized plant holding only ``robot``: the
     controllers' reference model, for kinematics and momentum, never simulated."""
     plant = MultibodyPlant(0.0)
-    add_humanoid(plant)
+    add_humanoid(plant, robot=robot)
     plant.Finalize()
     return plant
 
@@ -117,7 +121,7 @@ joint_vector = ROBOT.joint_vector
 
 
 def standing_positions(plant: MultibodyPlant, context, joints: np.ndarray,
-                       *, ground_height: float = 0.0) -> np.ndarray:
+                       *, ground_height: float = 0.0, robot: RobotDescription = ROBOT) -> np.ndarray:
     """Full generalized positions [quat_WB; p_WB; joints] that put the soles on the ground.
 
     The waist is placed upright with its yaw zero, so that the midpoint of the two
@@ -128,8 +132,8 @@ def standing_positions(plant: MultibodyPlant, context, joints: np.ndarray,
     q[0] = 1.0
     q[7:] = joints
     plant.SetPositions(context, q)
-    p_l = plant.GetFrameByName(SOLE_FRAMES["left"]).CalcPoseInWorld(context).translation()
-    p_r = plant.GetFrameByName(SOLE_FRAMES["right"]).CalcPoseInWorld(context).translation()
+    p_l = plant.GetFrameByName(robot.sole_frames["left"]).CalcPoseInWorld(context).translation()
+    p_r = plant.GetFrameByName(robot.sole_frames["right"]).CalcPoseInWorld(context).translation()
     mid = 0.5 * (p_l + p_r)
     q[4:6] = -mid[:2]
     q[6] = ground_height - min(p_l[2], p_r[2])
@@ -138,9 +142,9 @@ def standing_positions(plant: MultibodyPlant, context, joints: np.ndarray,
 
 
 def _per_joint(plant, value, default: float) -> np.ndarray:
-    """(30,) ``value(joint)`` of each one-position joint, in the order of the joint
-    commands (the plant's positions after the floating base); ``default`` elsewhere."""
-    out = np.full(NUM_JOINTS, default)
+    """``value(joint)`` of each one-position joint, in the order of the joint commands (the
+    plant's positions after the floating base: one robot in the plant); ``default`` elsewhere."""
+    out = np.full(plant.num_positions() - 7, default)
     for index in plant.GetJointIndices():
         joint = plant.get_joint(index)
         if joint.num_positions() == 1:
@@ -149,13 +153,13 @@ def _per_joint(plant, value, default: float) -> np.ndarray:
 
 
 def joint_position_limits(plant) -> tuple[np.ndarray, np.ndarray]:
-    """(lower, upper) (30 each, rad): each joint's declared position limits, in the order of
+    """(lower, upper) (one per joint, rad): each joint's declared position limits, in the order of
     the joint commands (the plant's positions after the floating base)."""
     return (_per_joint(plant, lambda j: j.position_lower_limits()[0], -np.inf),
             _per_joint(plant, lambda j: j.position_upper_limits()[0], np.inf))
 
 
 def joint_velocity_limits(plant) -> np.ndarray:
-    """(30, rad/s) each joint's declared velocity limit, in the order of the joint commands
+    """(one per joint, rad/s) each joint's declared velocity limit, in the order of the joint commands
     (the plant's positions after the floating base)."""
     return _per_joint(plant, lambda j: j.velocity_upper_limits()[0], np.inf)

@@ -2,8 +2,10 @@
 
 The three hip axes intersect at the hip point and the two ankle axes at the
 ankle point, so the leg has Kajita's closed form (Kajita et al., *Introduction
-to Humanoid Robotics*, sec. 2.5). Used to make initial stances and by the
-stabilizer; the RMC generator uses differential kinematics instead.
+to Humanoid Robotics*, sec. 2.5). The leg's numbers are a
+:class:`~models.robot_description.LegGeometry` (default: the project's model's); the
+callers reach it through ``systems/leg_solver.py``, which picks this closed form or the
+numeric one by the robot description. The RMC generator uses differential kinematics instead.
 """
 from __future__ import annotations
 
@@ -11,10 +13,12 @@ import math
 
 import numpy as np
 
-from models.robot_description import HUMANOID
+from models.robot_description import HUMANOID, LegGeometry
 
-_LEG = HUMANOID.leg
-ANKLE_HEIGHT, HIP_Y, HIP_Z, SHANK, THIGH = _LEG.ankle_height, _LEG.hip_y, _LEG.hip_z, _LEG.shank, _LEG.thigh
+#: The project's model's leg (m).
+HUMANOID_LEG = HUMANOID.leg
+ANKLE_HEIGHT, HIP_Y, HIP_Z, SHANK, THIGH = (HUMANOID_LEG.ankle_height, HUMANOID_LEG.hip_y, HUMANOID_LEG.hip_z,
+                                            HUMANOID_LEG.shank, HUMANOID_LEG.thigh)
 
 
 def rot_x(a: float) -> np.ndarray:
@@ -35,26 +39,32 @@ def rot_z(a: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def hip_point(side: str, p_WB: np.ndarray, R_WB: np.ndarray) -> np.ndarray:
-    """``side``'s hip point (3, m, W: where the three hip axes meet) for the waist pose."""
+def hip_offset(side: str, leg: LegGeometry = HUMANOID_LEG) -> np.ndarray:
+    """``side``'s hip point (3, m) in the waist frame: [0, +-hip_y, hip_z]."""
     sign = 1.0 if side == "left" else -1.0
-    return np.asarray(p_WB) + np.asarray(R_WB) @ np.array([0.0, sign * HIP_Y, HIP_Z])
+    return np.array([0.0, sign * leg.hip_y, leg.hip_z])
 
 
-def leg_ik(side: str, p_WB: np.ndarray, R_WB: np.ndarray, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
+def hip_point(side: str, p_WB: np.ndarray, R_WB: np.ndarray, leg: LegGeometry = HUMANOID_LEG) -> np.ndarray:
+    """``side``'s hip point (3, m, W: where the three hip axes meet) for the waist pose."""
+    return np.asarray(p_WB) + np.asarray(R_WB) @ hip_offset(side, leg)
+
+
+def leg_ik(side: str, p_WB: np.ndarray, R_WB: np.ndarray, p_WS: np.ndarray, R_WS: np.ndarray,
+           leg: LegGeometry = HUMANOID_LEG) -> np.ndarray:
     """Joint angles (6, rad: hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll).
 
     ``p_WB``, ``R_WB``: waist pose; ``p_WS``, ``R_WS``: the sole frame's pose
-    (on the sole surface below the ankle). A target beyond reach stretches the
-    knee (angle 0) instead of failing.
+    (on the sole surface below the ankle); ``leg``: the leg's numbers. A target beyond
+    reach stretches the knee (angle 0) instead of failing.
     """
-    p_hip = hip_point(side, p_WB, R_WB)
-    p_ankle = p_WS + R_WS @ np.array([0.0, 0.0, ANKLE_HEIGHT])
+    p_hip = hip_point(side, p_WB, R_WB, leg)
+    p_ankle = p_WS + R_WS @ np.array([0.0, 0.0, leg.ankle_height])
     r = R_WS.T @ (p_hip - p_ankle)
     c = float(np.linalg.norm(r))
     rx, ry, rz = r.tolist()
     # scalar math on plain floats: numpy's scalar functions cost microseconds each
-    a, b = THIGH, SHANK
+    a, b = leg.thigh, leg.shank
     c5 = (c * c - a * a - b * b) / (2.0 * a * b)
     knee = 0.0 if c5 >= 1.0 else (math.pi if c5 <= -1.0 else math.acos(c5))
     q6a = math.asin(min(max((a / c) * math.sin(math.pi - knee), -1.0), 1.0))

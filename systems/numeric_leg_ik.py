@@ -44,18 +44,10 @@ except ImportError:  # pragma: no cover
 
 def make_robot_plant(robot: RobotDescription) -> MultibodyPlant:
     """A continuous, finalized plant holding only ``robot`` (loaded offline through its
-    package.xml): a reference model for kinematics."""
-    from pydrake.multibody.parsing import Parser
+    package.xml): a reference model for kinematics (``humanoid_model.make_reference_plant``)."""
+    from systems.humanoid_model import make_reference_plant
 
-    from systems.humanoid_model import prepare_offline_package_map
-
-    prepare_offline_package_map()
-    plant = MultibodyPlant(0.0)
-    parser = Parser(plant, robot.name)
-    parser.package_map().AddPackageXml(str(robot.package_xml))
-    parser.AddModels(url=robot.model_url)
-    plant.Finalize()
-    return plant
+    return make_reference_plant(robot)
 
 
 def _rotation_log(R: np.ndarray) -> np.ndarray:

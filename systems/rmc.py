@@ -19,7 +19,10 @@ The limbs (eq. 1)
     ``left_arm`` (``l_hand``): 6x6 Jacobians J_i of the end-effector twist in W with
     respect to the limb's joints. The head is a fifth, angular-only limb: neck_yaw and
     neck_pitch, with the 3x2 angular Jacobian of body ``head``; the head's linear
-    command is ignored. The chest joints and the grippers are held (zero rate).
+    command is ignored. The chest joints and the grippers are held (zero rate). The limbs'
+    joints and frames are the robot description's (:func:`limbs_of`; the joints no limb
+    drives, :func:`held_joints`, are held); the solve needs that structure: four
+    six-joint limbs and a two-joint neck (:func:`unsupported_structure`).
 
 Eq. (2)
     ``theta_dot_i = J_i^# (V_i_ref - X_i V_B)`` where ``X_i`` shifts the base twist to
@@ -129,7 +132,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from systems.humanoid_model import BASE_BODY, JOINT_NAMES, ROBOT
+from models.robot_description import HUMANOID, RobotDescription
 from systems.joystick import TARGETS
 
 #: Momentum component names (same set as the scenario's ``rmc.selection``).
@@ -143,27 +146,54 @@ GRAVITY = 9.81  # m/s^2
 @dataclass(frozen=True)
 class Limb:
     """One of eq. (1)'s joint sets: ``target`` (a TARGETS name) is driven through ``joints``
-    at the origin of ``frame`` (a frame name, or a body name when ``is_body``)."""
+    at the origin of ``frame`` (a frame name; a body's frame has the body's name)."""
     name: str
     target: str
     frame: str
     joints: tuple[str, ...]
     angular_only: bool = False
-    is_body: bool = False
 
 
-#: The limbs eq. (2) solves, from the robot description's chains and frames.
-LIMBS: tuple[Limb, ...] = (
-    Limb("right_leg", "right_foot", ROBOT.sole_frames["right"], ROBOT.limbs["right_leg"]),
-    Limb("left_leg", "left_foot", ROBOT.sole_frames["left"], ROBOT.limbs["left_leg"]),
-    Limb("right_arm", "right_hand", ROBOT.hand_frames["right"], ROBOT.limbs["right_arm"]),
-    Limb("left_arm", "left_hand", ROBOT.hand_frames["left"], ROBOT.limbs["left_arm"]),
-    Limb("head", "head", ROBOT.head_frame, ROBOT.limbs["neck"], angular_only=True, is_body=True),
-)
+def limbs_of(robot: RobotDescription) -> tuple[Limb, ...]:
+    """The limbs eq. (2) solves, from ``robot``'s chains and frames: the legs, the arms (in
+    that order, the four full limbs) and the head (angular only)."""
+    return (
+        Limb("right_leg", "right_foot", robot.sole_frames["right"], tuple(robot.limbs["right_leg"])),
+        Limb("left_leg", "left_foot", robot.sole_frames["left"], tuple(robot.limbs["left_leg"])),
+        Limb("right_arm", "right_hand", robot.hand_frames["right"], tuple(robot.limbs["right_arm"])),
+        Limb("left_arm", "left_hand", robot.hand_frames["left"], tuple(robot.limbs["left_arm"])),
+        Limb("head", "head", robot.head_frame, tuple(robot.limbs["neck"]), angular_only=True),
+    )
+
+
+def held_joints(robot: RobotDescription) -> tuple[str, ...]:
+    """The joints of ``robot`` that no limb of :func:`limbs_of` drives (in the plant's order):
+    RMC holds them at zero rate."""
+    driven = {j for limb in limbs_of(robot) for j in limb.joints}
+    return tuple(j for j in robot.joint_names if j not in driven)
+
+
+_NUM_FULL = 4  # the four 6-DOF limbs come first in limbs_of's
+_HEAD_JOINTS = 2
+
+
+def unsupported_structure(robot: RobotDescription) -> str:
+    """Why the solve cannot run ``robot`` ("" if it can): it handles four six-joint limbs
+    (6x6 Jacobians, inverted in one stack) and a two-joint neck (a 3x2 angular Jacobian)."""
+    limbs = limbs_of(robot)
+    odd = [f"{l.name} has {len(l.joints)} joints" for l in limbs[:_NUM_FULL] if len(l.joints) != 6]
+    if len(limbs[_NUM_FULL].joints) != _HEAD_JOINTS:
+        odd.append(f"the neck has {len(limbs[_NUM_FULL].joints)} joints")
+    if not odd:
+        return ""
+    return (f"{robot.name}: the RMC solve handles six-joint legs and arms and a two-joint neck; "
+            + ", ".join(odd))
+
+
+#: The project's model's limbs, their names and its held joints.
+LIMBS: tuple[Limb, ...] = limbs_of(HUMANOID)
 LIMB_NAMES: tuple[str, ...] = tuple(limb.name for limb in LIMBS)
-#: Joints that RMC holds at zero rate.
-HELD_JOINTS: tuple[str, ...] = ("chest_yaw", "chest_pitch", "r_gripper", "l_gripper")
-_NUM_FULL = 4  # the four 6-DOF limbs come first in LIMBS
+HELD_JOINTS: tuple[str, ...] = held_joints(HUMANOID)
 IDLE_HANDS = ("hold", "ride")
 
 _TWIST_OFFSET = {name: 6 * k for k, name in enumerate(TARGETS)}
@@ -234,11 +264,12 @@ class RmcSolution:
     per limb (support feet zeroed; the head's is angular, 3); ``sigma_min`` (5): the
     smallest singular value per limb; ``damping_sq`` (5): lambda^2 per limb (0: exact).
     Joint limits (module docstring): ``twist_scale`` (target name -> alpha_t in [0, 1],
-    1 = unscaled), ``limiting_joint`` (target name -> the JOINT_NAMES name of the joint
+    1 = unscaled), ``limiting_joint`` (target name -> the ``joint_names`` name of the joint
     that set alpha_t, "" if none); ``V_ref`` holds the scaled twists; ``rate_lower``,
-    ``rate_upper`` (30, rad/s): the rate windows (None with ``limit_joints`` off).
-    Filled by :meth:`ResolvedMomentumControl.step` only: ``at_limit`` (30 bools,
-    JOINT_NAMES order: joint at a position limit after the step), ``v_realized`` (nv,
+    ``rate_upper`` (one per joint, rad/s): the rate windows (None with ``limit_joints``
+    off). ``joint_names``: the robot's joints, in the plant's order. Filled by
+    :meth:`ResolvedMomentumControl.step` only: ``at_limit`` (a bool per joint, in
+    ``joint_names`` order: at a position limit after the step), ``v_realized`` (nv,
     (q_next - q) / dt for the joints) and ``h_realized`` (6, A_G v_realized).
     """
     v: np.ndarray
@@ -257,21 +288,23 @@ class RmcSolution:
     limiting_joint: dict = field(default_factory=lambda: dict.fromkeys(TARGETS, ""))
     rate_lower: np.ndarray | None = None
     rate_upper: np.ndarray | None = None
-    at_limit: np.ndarray = field(default_factory=lambda: np.zeros(len(JOINT_NAMES), dtype=bool))
+    joint_names: tuple = ()
+    at_limit: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     v_realized: np.ndarray | None = None
     h_realized: np.ndarray | None = None
 
     @property
     def clamped_joints(self) -> tuple[str, ...]:
         """Names of the joints at a position limit after the step."""
-        return tuple(n for n, a in zip(JOINT_NAMES, self.at_limit) if a)
+        return tuple(n for n, a in zip(self.joint_names, self.at_limit) if a)
 
 
 class ResolvedMomentumControl:
     """RMC on a reference humanoid model: eqs. (2), (3) and (5); see the module docstring.
 
-    ``plant``: a finalized, continuous MultibodyPlant holding the humanoid only (the
-    floating ``waist`` first in v, joints in JOINT_NAMES order). ``k`` (1/s): eq. (5)'s
+    ``plant``: a finalized, continuous MultibodyPlant holding ``robot`` only (a robot
+    description, default the project's model: its floating base body first in v, its
+    joints in ``robot.joint_names`` order after it). ``k`` (1/s): eq. (5)'s
     gain; ``selection``: momentum components among Px Py Pz Lx Ly Lz; ``L_ref`` (3,
     N m s); ``damping`` (m): the damped inverse's maximal damping; ``singular_threshold``
     (m): the smallest singular value below which damping starts. Joint limits
@@ -286,7 +319,11 @@ class ResolvedMomentumControl:
     def __init__(self, plant: MultibodyPlant, *, k: float = 10.0, selection=DEFAULT_SELECTION,
                  L_ref=(0.0, 0.0, 0.0), damping: float = 0.01, singular_threshold: float = 0.02,
                  rotation_weight: float = 10.0, idle_hands: str = "hold", limit_joints: bool = True,
-                 joint_margin: float = 0.05, joint_band: float = 0.15, joint_speed_fraction: float = 1.0):
+                 joint_margin: float = 0.05, joint_band: float = 0.15, joint_speed_fraction: float = 1.0,
+                 robot: RobotDescription = HUMANOID):
+        why = unsupported_structure(robot)
+        if why:
+            raise ValueError(f"robot: {why}")
         if not plant.is_finalized():
             raise ValueError("plant: must be finalized")
         if plant.time_step() != 0.0:
@@ -327,20 +364,24 @@ class ResolvedMomentumControl:
         self.damping = float(damping)
         self.singular_threshold = float(singular_threshold)
         self.nq, self.nv = plant.num_positions(), plant.num_velocities()
+        self.robot = robot
+        self.limbs = limbs_of(robot)
+        #: the robot's joints, in the plant's order after the floating base
+        self.joint_names: tuple[str, ...] = tuple(robot.joint_names)
+        joint_names = self.joint_names
 
-        base = plant.GetBodyByName(BASE_BODY)
+        base = plant.GetBodyByName(robot.base_body)
         if not base.is_floating_base_body() or base.floating_velocities_start_in_v() != 0 \
                 or base.floating_positions_start() != 0:
-            raise ValueError(f"plant: body {BASE_BODY!r} must be the floating base, first in q and v")
-        joint_v = np.array([plant.GetJointByName(n).velocity_start() for n in JOINT_NAMES])
-        joint_q = np.array([plant.GetJointByName(n).position_start() for n in JOINT_NAMES])
-        if not (np.array_equal(joint_v, 6 + np.arange(len(JOINT_NAMES)))
-                and np.array_equal(joint_q, 7 + np.arange(len(JOINT_NAMES)))):
-            raise ValueError("plant: joints must be in JOINT_NAMES order after the floating base")
-        self._frames = [plant.GetBodyByName(l.frame).body_frame() if l.is_body else plant.GetFrameByName(l.frame)
-                        for l in LIMBS]
+            raise ValueError(f"plant: body {robot.base_body!r} must be the floating base, first in q and v")
+        joint_v = np.array([plant.GetJointByName(n).velocity_start() for n in joint_names])
+        joint_q = np.array([plant.GetJointByName(n).position_start() for n in joint_names])
+        if not (np.array_equal(joint_v, 6 + np.arange(len(joint_names)))
+                and np.array_equal(joint_q, 7 + np.arange(len(joint_names)))):
+            raise ValueError(f"plant: joints must be in {robot.name}'s joint order after the floating base")
+        self._frames = [plant.GetFrameByName(l.frame) for l in self.limbs]
         self._world = plant.world_frame()
-        self._cols = [np.array([plant.GetJointByName(n).velocity_start() for n in l.joints]) for l in LIMBS]
+        self._cols = [np.array([plant.GetJointByName(n).velocity_start() for n in l.joints]) for l in self.limbs]
         # Columns of the 6-DOF limbs, stacked: (4, 6).
         self._full_cols = np.array(self._cols[:_NUM_FULL])
         self._head_cols = self._cols[_NUM_FULL]
@@ -348,7 +389,7 @@ class ResolvedMomentumControl:
         self._I0 = np.arange(_NUM_FULL)[:, None, None]
         self._I1 = np.arange(6)[None, :, None]
         self._I2 = self._full_cols[:, None, :]
-        self._twist_index = np.array([np.arange(6) + _TWIST_OFFSET[l.target] for l in LIMBS[:_NUM_FULL]])
+        self._twist_index = np.array([np.arange(6) + _TWIST_OFFSET[l.target] for l in self.limbs[:_NUM_FULL]])
         self._head_twist = np.arange(3) + _TWIST_OFFSET["head"]
         self._torso_twist = np.arange(6) + _TWIST_OFFSET["torso"]
         self._limb_rows = self._full_cols.reshape(-1)
@@ -370,7 +411,7 @@ class ResolvedMomentumControl:
         v_lim = np.minimum(plant.GetVelocityUpperLimits()[6:], -plant.GetVelocityLowerLimits()[6:])
         if self.limit_joints and not np.all(np.isfinite(v_lim) & (v_lim > 0)):
             raise ValueError("plant: limit_joints needs finite positive joint velocity limits, got "
-                             f"{dict(zip(JOINT_NAMES, v_lim))}")
+                             f"{dict(zip(joint_names, v_lim))}")
         self.vmax = self.joint_speed_fraction * v_lim
         self._wall_upper = self.q_upper - self.joint_margin
         self._wall_lower = self.q_lower + self.joint_margin
@@ -379,7 +420,7 @@ class ResolvedMomentumControl:
         self._slope2 = self._sign2 * self._slope
         self._slope_walls2 = self._slope * np.array([self._wall_upper, -self._wall_lower])
         # Column (TARGETS index) of each limb's target, and the torso's.
-        self._limb_target = np.array([TARGETS.index(l.target) for l in LIMBS[:_NUM_FULL]])
+        self._limb_target = np.array([TARGETS.index(l.target) for l in self.limbs[:_NUM_FULL]])
         self._head_target = TARGETS.index("head")
         self._torso_target = TARGETS.index("torso")
         n_u = len(TARGETS) + 1
@@ -583,7 +624,7 @@ class ResolvedMomentumControl:
 
         scale = limiting = lo = hi = None
         if self.limit_joints:
-            bounds = self._signed_bounds(q)                  # (2, 30): [hi; -lo]
+            bounds = self._signed_bounds(q)                  # (2, n): [hi; -lo]
             hi = bounds[0]
             lo = -bounds[1]
             signed_v = self._sign2 * v[6:]                   # [v; -v]
@@ -603,7 +644,7 @@ class ResolvedMomentumControl:
             self._check_finite(q=q, twists36=twists, r_ref=r_ref)
             raise ValueError(f"q: no finite solution at this configuration (v = {v})")
         h = A_G @ v
-        sigma, lam = np.empty(len(LIMBS)), np.empty(len(LIMBS))
+        sigma, lam = np.empty(len(self.limbs)), np.empty(len(self.limbs))
         sigma[:_NUM_FULL], sigma[_NUM_FULL] = s_min, s_min_h
         lam[:_NUM_FULL], lam[_NUM_FULL] = lam2, lam2_h
         sol = RmcSolution(
@@ -613,16 +654,17 @@ class ResolvedMomentumControl:
             h_ref=h_ref, h=h, selected_rows=rows, com=p_G, mass=mass,
             V_ref={"right_leg": V_ref[0], "left_leg": V_ref[1], "right_arm": V_ref[2],
                    "left_arm": V_ref[3], "head": w_head_ref, "torso": V_B_ref},
-            sigma_min=sigma, damping_sq=lam, A_G=A_G, rate_lower=lo, rate_upper=hi)
+            sigma_min=sigma, damping_sq=lam, A_G=A_G, rate_lower=lo, rate_upper=hi,
+            joint_names=self.joint_names, at_limit=np.zeros(len(self.joint_names), dtype=bool))
         if scale is not None:
             sol.twist_scale = dict(zip(TARGETS, scale))
-            sol.limiting_joint = {t: JOINT_NAMES[j] if j >= 0 else "" for t, j in zip(TARGETS, limiting)}
+            sol.limiting_joint = {t: self.joint_names[j] if j >= 0 else "" for t, j in zip(TARGETS, limiting)}
         return sol
 
     # ------------------------------------------------------------ joint limits
 
     def rate_window(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """``(lo, hi)`` (30 each, rad/s, JOINT_NAMES order): the joint rate windows at ``q`` (nq).
+        """``(lo, hi)`` (one per joint, rad/s, ``joint_names`` order): the joint rate windows at ``q`` (nq).
 
         ``hi_j = vmax_j clamp((q_upper_j - margin - q_j) / band, 0, 1)``, ``lo_j`` mirrored
         with the lower limit: ``lo_j <= 0 <= hi_j`` always.
@@ -631,7 +673,7 @@ class ResolvedMomentumControl:
         return -bounds[1], bounds[0]
 
     def _signed_bounds(self, q) -> np.ndarray:
-        """``[hi; -lo]`` (2 x 30): each joint's largest rate toward its upper and its lower wall."""
+        """``[hi; -lo]`` (2 x n joints): each joint's largest rate toward its upper and its lower wall."""
         b = self._slope_walls2 - self._slope2 * q[7:]    # slope * (distance to the wall)
         np.maximum(b, 0.0, out=b)
         np.minimum(b, self.vmax, out=b)
@@ -664,9 +706,9 @@ class ResolvedMomentumControl:
 
     def _twist_scales(self, v0, C, excess, bounds) -> tuple[list, list]:
         """``(alpha, joint)`` (6 each, TARGETS order): the twist scales that keep the joint
-        rates ``v0 + C alpha`` (30, C 30 x 6) within their windows, and the JOINT_NAMES
-        index of the joint that set each scale (-1: none). ``bounds`` (2 x 30): [hi; -lo];
-        ``excess`` (2 x 30): [v - hi; lo - v] of the unscaled rates v. See the module
+        rates ``v0 + C alpha`` (n joints, C n x 6) within their windows, and the ``joint_names``
+        index of the joint that set each scale (-1: none). ``bounds`` (2 x n): [hi; -lo];
+        ``excess`` (2 x n): [v - hi; lo - v] of the unscaled rates v. See the module
         docstring. The few joints involved are handled as floats."""
         n_t, n_j = C.shape[1], C.shape[0]
         alpha, joint = [1.0] * n_t, [-1] * n_t
@@ -762,6 +804,7 @@ def zmp_from_momentum(com: np.ndarray, P_dot: np.ndarray, mass: float, ground_he
     return np.array([com[0] - h * float(P_dot[0]) / fz, com[1] - h * float(P_dot[1]) / fz])
 
 
-__all__ = ["ResolvedMomentumControl", "RmcSolution", "Limb", "LIMBS", "LIMB_NAMES", "HELD_JOINTS",
+__all__ = ["ResolvedMomentumControl", "RmcSolution", "Limb", "LIMBS", "LIMB_NAMES", "HELD_JOINTS", "limbs_of",
+           "held_joints", "unsupported_structure",
            "MOMENTUM_COMPONENTS", "MOMENTUM_ROW", "DEFAULT_SELECTION", "selection_rows",
            "quaternion_step", "zmp_from_momentum"]

@@ -15,8 +15,9 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from systems.capture_step import REANCHOR_SIZE, ReanchorRequest
-from systems.humanoid_model import BASE_BODY, HAND_FRAMES, JOINT_NAMES, NUM_JOINTS, SOLE_FRAMES, make_reference_plant
+from models.robot_description import HUMANOID, RobotDescription
+from systems.capture_step import ReanchorRequest
+from systems.humanoid_model import make_reference_plant
 from systems.joystick import NUM_TARGETS, TARGETS, TWIST_SIZE
 from systems.rmc import GRAVITY, ResolvedMomentumControl, zmp_from_momentum
 from systems.sole_poses import SolePoses
@@ -33,10 +34,9 @@ class ReferenceKinematics:
     """Kinematics of the reference model at the state's q (W, SI units).
 
     ``com`` (3, m); ``waist_rpy`` (3, rad); ``sole_poses`` (8): [x, y, z (m), yaw (rad)]
-    of the left, then the right sole; ``zmp`` (2, m); ``X_WB``: the waist's pose;
-    ``X_WHead``: the ``head`` body's pose; ``X_WHands``, ``X_WSoles``: ``{"left",
-    "right"}`` -> the hand (``l_hand``, ``r_hand``) and sole (``l_sole``, ``r_sole``)
-    frames' poses (RigidTransform in W).
+    of the left, then the right sole; ``zmp`` (2, m); ``X_WB``: the base body's (waist's)
+    pose; ``X_WHead``: the robot's head frame's pose; ``X_WHands``, ``X_WSoles``:
+    ``{"left", "right"}`` -> the hand and sole frames' poses (RigidTransform in W).
     """
     com: np.ndarray = field(default_factory=lambda: np.zeros(3))
     waist_rpy: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -70,10 +70,12 @@ class RmcMotionGenerator(LeafSystem):
     Ly Lz), ``L_ref`` (3, N m s), ``damping`` (m), and optionally ``rotation_weight``,
     ``idle_hands``, ``limit_joints``, ``joint_margin`` (rad), ``joint_band`` (rad) and
     ``joint_speed_fraction``, e.g. ``diagrams.scenario.RmcConfig``;
-    ``q0`` (37): initial generalized positions of the reference model
-    [qw qx qy qz, x y z, 30 joints]; ``period`` (s).
+    ``q0`` (n + 7): initial generalized positions of the reference model
+    [qw qx qy qz, x y z, n joints]; ``period`` (s); ``robot``: the robot description
+    whose model is the reference (default the project's model; n = ``robot.num_joints``,
+    30 for it).
 
-    Discrete state: ``q`` (37, the reference positions after the last tick), ``v`` (36,
+    Discrete state: ``q`` (n + 7, the reference positions after the last tick), ``v`` (n + 6,
     the generalized velocities realized by the last tick, [w_B; v_B; joint rates]; zero
     before the first), ``momentum`` (9: [L; P] (6) realized by the last tick and Pdot (3),
     the backward difference of P over the last tick, kg m/s^2), ``twist_scale`` (6) and
@@ -86,13 +88,14 @@ class RmcMotionGenerator(LeafSystem):
       - ``r_ref`` (3, m): CoM reference in W.
       - ``support_feet`` (2): [left, right], 1.0 = support foot (held still), 0.0 = free
         (values > 0.5 count as support).
-      - ``reanchor`` (``ReanchorRequest.SIZE``, optional): a ``capture_step.ReanchorRequest`` (count, q, CoM), the stabilizer's capture
-        step stance; when the count goes up, the tick adopts q as the reference
+      - ``reanchor`` (``ReanchorRequest.size_for(n + 7)``, optional): a
+        ``capture_step.ReanchorRequest`` (count, q, CoM), the stabilizer's capture step
+        stance; when the count goes up, the tick adopts q as the reference
         configuration (velocities and momentum zero) instead of integrating.
     Output ports (all from the state; kinematics from one cache entry):
-      - ``q_ref`` (30, rad): joint positions in JOINT_NAMES (actuator) order.
-      - ``v_ref`` (30, rad/s): joint rates of the last tick.
-      - ``desired_state`` (60): [q_ref; v_ref], for MultibodyPlant's desired-state port.
+      - ``q_ref`` (n, rad): joint positions in ``robot.joint_names`` (actuator) order.
+      - ``v_ref`` (n, rad/s): joint rates of the last tick.
+      - ``desired_state`` (2 n): [q_ref; v_ref], for MultibodyPlant's desired-state port.
       - ``base_pose_ref`` (7): waist pose [qw qx qy qz (unit quaternion), x y z (m)] in W.
       - ``waist_rpy_ref`` (3, rad): waist roll, pitch, yaw.
       - ``com_ref`` (3, m): the reference model's CoM.
@@ -107,7 +110,7 @@ class RmcMotionGenerator(LeafSystem):
         twist, in TARGETS order (head, right_hand, left_hand, torso, right_foot,
         left_foot); 1 = unlimited (also before the first tick and after a reanchor).
       - ``limiting_joint`` (6): for each target, the index into
-        ``systems.humanoid_model.JOINT_NAMES`` of the joint that set its scale; -1 if none.
+        ``robot.joint_names`` of the joint that set its scale; -1 if none.
       - ``momentum_at_limit`` (1): 1.0 when the last tick's momentum term (eq. 5's CoM
         motion, with every operator twist scaled away) still drove a joint past its rate
         window or into its position limit; the supervisor then holds the CoM shift
@@ -118,15 +121,17 @@ class RmcMotionGenerator(LeafSystem):
         the object is shared with the cache.
     """
 
-    def __init__(self, config, q0, period: float = 0.005, *, ground_height: float = 0.0):
+    def __init__(self, config, q0, period: float = 0.005, *, ground_height: float = 0.0,
+                 robot: RobotDescription = HUMANOID):
         super().__init__()
         if not (period > 0 and np.isfinite(period)):
             raise ValueError(f"period: must be a positive time in s, got {period!r}")
         self._period = float(period)
         self._ground_height = float(ground_height)
-        plant = make_reference_plant()
+        self._robot = robot
+        plant = make_reference_plant(robot)
         self._plant = plant
-        self._rmc = ResolvedMomentumControl.from_config(plant, config)
+        self._rmc = ResolvedMomentumControl.from_config(plant, config, robot=robot)
         nq, nv = plant.num_positions(), plant.num_velocities()
         q0 = np.asarray(q0, dtype=float).reshape(-1)
         if q0.shape != (nq,) or not np.all(np.isfinite(q0)):
@@ -135,10 +140,10 @@ class RmcMotionGenerator(LeafSystem):
         q0[:4] /= np.linalg.norm(q0[:4])
         self._q0 = q0
         self._out_context = plant.CreateDefaultContext()
-        self._soles = [plant.GetFrameByName(SOLE_FRAMES[s]) for s in _SIDES]
-        self._hands = [plant.GetFrameByName(HAND_FRAMES[s]) for s in _SIDES]
-        self._base_frame = plant.GetBodyByName(BASE_BODY).body_frame()
-        self._head_frame = plant.GetBodyByName("head").body_frame()
+        self._soles = [plant.GetFrameByName(robot.sole_frames[s]) for s in _SIDES]
+        self._hands = [plant.GetFrameByName(robot.hand_frames[s]) for s in _SIDES]
+        self._base_frame = plant.GetBodyByName(robot.base_body).body_frame()
+        self._head_frame = plant.GetFrameByName(robot.head_frame)
         self._mass = plant.CalcTotalMass(self._out_context)
 
         self._q_state = self.DeclareDiscreteState(q0)
@@ -148,14 +153,14 @@ class RmcMotionGenerator(LeafSystem):
         self._twist_scale_state = self.DeclareDiscreteState(np.ones(NUM_TARGETS))
         self._limiting_joint_state = self.DeclareDiscreteState(np.full(NUM_TARGETS, -1.0))
         self._momentum_at_limit_state = self.DeclareDiscreteState(1)
-        self._joint_index = {name: float(i) for i, name in enumerate(JOINT_NAMES)}
+        self._joint_index = {name: float(i) for i, name in enumerate(robot.joint_names)}
         self._joint_index[""] = -1.0
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period, offset_sec=0.0, update=self._update)
 
         self._target_twists_port = self.DeclareVectorInputPort("target_twists", TWIST_SIZE)
         self._r_ref_port = self.DeclareVectorInputPort("r_ref", 3)
         self._support_feet_port = self.DeclareVectorInputPort("support_feet", 2)
-        self._reanchor_port = self.DeclareVectorInputPort("reanchor", REANCHOR_SIZE)
+        self._reanchor_port = self.DeclareVectorInputPort("reanchor", ReanchorRequest.size_for(nq))
 
         self._kinematics_cache = self.DeclareCacheEntry(
             description="reference kinematics",
@@ -163,7 +168,7 @@ class RmcMotionGenerator(LeafSystem):
                                          calc=self._calc_kinematics),
             prerequisites_of_calc={self.xd_ticket()})
 
-        nj = NUM_JOINTS
+        nj = robot.num_joints
         self._q_ref_port = self.DeclareVectorOutputPort(
             "q_ref", nj, lambda c, o: o.SetFromVector(self._q(c)[7:]), prerequisites_of_calc={self.xd_ticket()})
         self._v_ref_port = self.DeclareVectorOutputPort(
@@ -255,9 +260,10 @@ class RmcMotionGenerator(LeafSystem):
         return self._kinematics_cache.Eval(context)
 
     def _calc_desired_state(self, context, output) -> None:
-        x = np.empty(2 * NUM_JOINTS)
-        x[:NUM_JOINTS] = self._q(context)[7:]
-        x[NUM_JOINTS:] = self._v(context)[6:]
+        n = self._robot.num_joints
+        x = np.empty(2 * n)
+        x[:n] = self._q(context)[7:]
+        x[n:] = self._v(context)[6:]
         output.SetFromVector(x)
 
     def _calc_kinematics(self, context, value) -> None:
@@ -341,6 +347,11 @@ class RmcMotionGenerator(LeafSystem):
         return self._plant
 
     @property
+    def robot(self) -> RobotDescription:
+        """The robot description whose model is the reference."""
+        return self._robot
+
+    @property
     def period(self) -> float:
         return self._period
 
@@ -349,5 +360,5 @@ class RmcMotionGenerator(LeafSystem):
         return self._q0.copy()
 
     def reference_positions(self, context) -> np.ndarray:
-        """The reference model's full generalized positions (37) in this system's ``context``."""
+        """The reference model's full generalized positions (n + 7) in this system's ``context``."""
         return self._q(context).copy()

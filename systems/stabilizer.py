@@ -8,11 +8,11 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
+from models.robot_description import HUMANOID, RobotDescription
 from systems import capture_step
-from systems.capture_step import REANCHOR_SIZE, CaptureStepState, ReanchorRequest
-from systems.humanoid_model import (ANKLE_HEIGHT, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, joint_position_limits,
-                                    joint_velocity_limits, make_reference_plant)
-from systems.leg_ik import leg_ik
+from systems.capture_step import CaptureStepState, ReanchorRequest
+from systems.humanoid_model import joint_position_limits, joint_velocity_limits, make_reference_plant
+from systems.leg_solver import make_leg_solver
 from systems.stabilizer_laws import (SIDES, StabilizerGains, StabilizerInputs, StabilizerState, dcm_push_active,
                                      dcm_zmp_target, limit_joints, modified_poses, step)
 from systems.sole_poses import SolePoses
@@ -28,8 +28,10 @@ class Stabilizer(LeafSystem):
 
     Every ``period`` s a periodic discrete update reads the ports, steps the laws, and
     turns the modified waist and sole poses into leg joint commands with the legs'
-    analytic IK, on its own copy of the reference model; the output copies the state.
-    Arms, chest, neck and hands pass through unchanged.
+    inverse kinematics (``systems/leg_solver.py``: the closed form if ``robot`` has one),
+    on its own copy of the reference model of ``robot`` (a robot description, default
+    the project's model); the output copies the state. Arms, chest, neck and hands pass
+    through unchanged. Below, ``n`` is ``robot.num_joints`` (30 for the project's model).
 
     Capture step (law 5, beyond the paper): ``systems/step_reflex.py`` (``StepReflex``)
     commands it within this tick, on top of the laws' modified poses; its state is the
@@ -65,7 +67,7 @@ class Stabilizer(LeafSystem):
     follows its path.
 
     Input ports:
-      - ``q_ref`` (30, rad), ``v_ref`` (30, rad/s): the motion generator's joints.
+      - ``q_ref`` (n, rad), ``v_ref`` (n, rad/s): the motion generator's joints.
       - ``base_pose_ref`` (7): reference waist pose [qw qx qy qz x y z] (m).
       - ``waist_rpy_ref`` (3, rad): reference waist attitude.
       - ``zmp_ref`` (2, m): reference ZMP in W.
@@ -78,40 +80,50 @@ class Stabilizer(LeafSystem):
       - ``com`` (3, m), ``com_velocity`` (3, m/s): the measured CoM (capture step).
       - ``sole_poses`` (``SolePoses``, 8): measured [x, y, z (m), yaw (rad)] of the left,
         then the right sole (capture step: where the swing foot really landed).
-      - ``joint_positions`` (30, rad, optional): the measured joints; without it the
+      - ``joint_positions`` (n, rad, optional): the measured joints; without it the
         landing leg does not yield (``landing_yield``).
     Output ports:
-      - ``desired_state`` (60): [q_cmd; v_cmd] for the plant's PD actuators.
+      - ``desired_state`` (2 n): [q_cmd; v_cmd] for the plant's PD actuators.
       - ``stabilizer_state`` (13): the laws' integrators (see StabilizerState.to_vector).
       - ``capture_step_state`` (44, ``CaptureStepState.SIZE``): the capture step (``CaptureStepState.to_vector``):
         phase (0 idle, 1 swing, 2 landed, 3 re-anchor), side (0 left, 1 right), time in
         phase (s), swing start and landing sole origins (m), and the touchdown's records.
       - ``zmp_reference`` (2, m): the ZMP reference the ZMP control regulates to, in W:
         ``zmp_ref``, mapped into W after a capture step's touchdown.
-      - ``reanchor`` (``ReanchorRequest.SIZE``): a ``capture_step.ReanchorRequest`` (count, q, CoM in m): the count goes up by one when a
-        capture step's stance is published as the reference model's configuration q in
-        W (``systems.capture_step`` rule 5); zero before the first.
+      - ``reanchor`` (``ReanchorRequest.size_for(n + 7)``): a ``capture_step.ReanchorRequest``
+        (count, q, CoM in m): the count goes up by one when a capture step's stance is
+        published as the reference model's configuration q in W (``systems.capture_step``
+        rule 5); zero before the first.
       - ``dcm_feedback`` (1): law 4's DCM feedback this tick, ``DCM_OFF`` (0),
         ``DCM_AFTER_STEP`` (1) or ``DCM_AFTER_PUSH`` (2): its ZMP target is set (the
         soles follow it while both are loaded and the ZMP is inside the polygon).
     """
 
-    def __init__(self, gains: StabilizerGains, q0: np.ndarray, period: float = 0.005):
+    def __init__(self, gains: StabilizerGains, q0: np.ndarray, period: float = 0.005, *,
+                 robot: RobotDescription = HUMANOID):
         super().__init__()
         gains.validate()
         self._gains = gains
+        self._robot = robot
         # after a crossover's touchdown, until a follow-up step, the ankles of the narrow
         # crossed stance yield faster (step.D_foot_crossed)
         self._crossed_gains = dataclasses.replace(gains, foot=dataclasses.replace(gains.foot, D=gains.step.D_foot_crossed))
         self._period = float(period)
-        self._plant = make_reference_plant()
+        self._plant = make_reference_plant(robot)
         self._plant_context = self._plant.CreateDefaultContext()
-        self._soles = {s: self._plant.GetFrameByName(SOLE_FRAMES[s]) for s in SIDES}
+        self._soles = {s: self._plant.GetFrameByName(robot.sole_frames[s]) for s in SIDES}
+        self._legs = make_leg_solver(self._plant, robot)
+        self._leg_slices = {s: robot.limb_slice(f"{s}_leg") for s in SIDES}
         self._max_joint_rate = gains.joints.speed_fraction * joint_velocity_limits(self._plant)
         self._q_lower, self._q_upper = joint_position_limits(self._plant)
-        self._step = StepReflex(gains, self._plant, self._plant_context, self._q_lower, self._q_upper, self._period)
+        self._step = StepReflex(gains, self._plant, self._plant_context, self._q_lower, self._q_upper, self._period,
+                                robot=robot)
 
-        n = NUM_JOINTS
+        n = robot.num_joints
+        q0 = np.asarray(q0, dtype=float)
+        if q0.shape != (robot.num_positions,):
+            raise ValueError(f"q0: expected {robot.num_positions} generalized positions of {robot.name}, "
+                             f"got shape {q0.shape}")
         self._ports = {}
         for name, size in (("q_ref", n), ("v_ref", n), ("base_pose_ref", 7), ("waist_rpy_ref", 3),
                            ("zmp_ref", 2), ("support_feet", 2), ("wrench_l", 6), ("wrench_r", 6),
@@ -126,7 +138,7 @@ class Stabilizer(LeafSystem):
         self._zmp_reference_state = self.DeclareDiscreteState(
             self._plant.CalcCenterOfMassPositionInWorld(self._plant_context)[:2])
         self._command_state = self.DeclareDiscreteState(np.r_[q0[7:], np.zeros(n)])
-        self._reanchor_state = self.DeclareDiscreteState(np.zeros(REANCHOR_SIZE))
+        self._reanchor_state = self.DeclareDiscreteState(np.zeros(ReanchorRequest.size_for(robot.num_positions)))
         #: law 4's DCM feedback this tick: DCM_OFF, DCM_AFTER_STEP or DCM_AFTER_PUSH (the latch)
         self._dcm_state = self.DeclareDiscreteState(np.zeros(1))
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period, offset_sec=0.0, update=self._update)
@@ -158,6 +170,16 @@ class Stabilizer(LeafSystem):
     @property
     def gains(self) -> StabilizerGains:
         return self._gains
+
+    @property
+    def robot(self) -> RobotDescription:
+        """The robot description the stabilizer commands."""
+        return self._robot
+
+    @property
+    def legs(self):
+        """The leg solver of its joint commands (``systems/leg_solver.py``)."""
+        return self._legs
 
     def _update(self, context, discrete_state) -> None:
         u = {name: port.Eval(context) for name, port in self._ports.items()}
@@ -193,9 +215,9 @@ class Stabilizer(LeafSystem):
         discrete_state.get_mutable_value(self._dcm_state)[:] = self._dcm_feedback(context, step_state, inputs, u)
         # 5. laws 1-4 and the modified poses
         crossed = capture_step.crossed_stance_holds(step_state, u["com"], u["com_velocity"],
-                                                    self._gains.step.D_foot_crossed_margin)
-        new = step(self._crossed_gains if crossed else self._gains, state, inputs, self._period)
-        p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, ANKLE_HEIGHT)
+                                                    self._gains.step.D_foot_crossed_margin, self._robot)
+        new = step(self._crossed_gains if crossed else self._gains, state, inputs, self._period, self._robot)
+        p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, self._legs.ankle_height)
         # 6. the step reflex's commands
         if step_state.phase == capture_step.SWING:
             p_B, soles = self._step.swing_command(step_state, u, inputs, p_B, R_B, soles)
@@ -211,9 +233,9 @@ class Stabilizer(LeafSystem):
         # 7. leg IK, the landing leg's yield, joint limits
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
-            q_cmd[LEG_SLICES[s]] = leg_ik(s, p_B, R_B, *soles[s])
+            q_cmd[self._leg_slices[s]] = self._legs.solve(s, p_B, R_B, *soles[s])
         self._step.yield_landing_leg(step_state, q_cmd, lambda: self._measured_joints(context))
-        q_previous = context.get_discrete_state(self._command_state).get_value()[:NUM_JOINTS]
+        q_previous = context.get_discrete_state(self._command_state).get_value()[:self._robot.num_joints]
         if self._gains.joints.enabled:
             q_cmd = limit_joints(q_previous, q_cmd, self._q_lower, self._q_upper, self._max_joint_rate,
                                  self._period)

@@ -107,13 +107,15 @@ the fields.
 
    (:func:`limit_joints`). Teleoperation reaches neither limit; a capture step reaches
    both (``docs/design_notes.md``).
+
+The sole polygons are the robot description's (``robot``, default the project's model).
 """
 import functools
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from systems.humanoid_model import SOLE_X, SOLE_Y
+from models.robot_description import HUMANOID, RobotDescription
 from systems.leg_ik import rot_x, rot_y
 from systems.scalar import clamp
 from systems.step_config import CaptureStepConfig
@@ -286,40 +288,42 @@ def limit_rate(q_prev: np.ndarray, q: np.ndarray, max_rate: np.ndarray, dt: floa
     return q_prev + np.clip(np.asarray(q, float) - q_prev, -limit, limit)
 
 
-def support_hull(inp: StabilizerInputs) -> np.ndarray:
-    """The support polygon (counter-clockwise corners, m, W): hull of the support soles."""
+def support_hull(inp: StabilizerInputs, robot: RobotDescription = HUMANOID) -> np.ndarray:
+    """The support polygon (counter-clockwise corners, m, W): hull of ``robot``'s support soles."""
     sides = [s for s in SIDES if inp.support[s]]
     if not sides:
-        return _support_hull(())
+        return _support_hull((), robot)
     # the cache key: each support sole's plan-view pose, rounded (one np.round per kind)
     xy = np.round(np.concatenate([inp.p_WS[s][:2] for s in sides]), 7).tolist()
     rot = np.round(np.concatenate([inp.R_WS[s][:2, :2].ravel() for s in sides]), 9).tolist()
-    return _support_hull(tuple((s, xy[2 * i], xy[2 * i + 1], *rot[4 * i:4 * i + 4]) for i, s in enumerate(sides)))
+    return _support_hull(tuple((s, xy[2 * i], xy[2 * i + 1], *rot[4 * i:4 * i + 4]) for i, s in enumerate(sides)),
+                         robot)
 
 
-def support_margin(p_xy: np.ndarray, inp: StabilizerInputs) -> float:
+def support_margin(p_xy: np.ndarray, inp: StabilizerInputs, robot: RobotDescription = HUMANOID) -> float:
     """Signed distance (m) of ``p_xy`` inside the support polygon (hull of the support soles)."""
-    hull = support_hull(inp)
+    hull = support_hull(inp, robot)
     if len(hull) < 3:
         return -np.inf
     return distance_inside_polygon(p_xy, hull)
 
 
 @functools.lru_cache(maxsize=64)
-def _support_hull(soles: tuple) -> np.ndarray:
-    """Hull of the soles (side, x, y, R[:2,:2] row-major): cached, since the support soles
-    stand still for many ticks while the hull costs tens of microseconds in Python."""
+def _support_hull(soles: tuple, robot: RobotDescription) -> np.ndarray:
+    """Hull of ``robot``'s soles (side, x, y, R[:2,:2] row-major): cached, since the support
+    soles stand still for many ticks while the hull costs tens of microseconds in Python."""
     if not soles:
         return np.zeros((0, 2))
-    corners = np.vstack([sole_polygon(sole[0], np.array(sole[1:3]), np.array(sole[3:]).reshape(2, 2))
+    corners = np.vstack([sole_polygon(sole[0], np.array(sole[1:3]), np.array(sole[3:]).reshape(2, 2), robot)
                          for sole in soles])
     return convex_hull(corners)
 
 
-def clamp_into_sole(p_xy: np.ndarray, side: str, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
-    """The point of ``side``'s sole polygon nearest to ``p_xy`` (m, W), and it in the sole frame."""
+def clamp_into_sole(p_xy: np.ndarray, side: str, p_WS: np.ndarray, R_WS: np.ndarray,
+                    robot: RobotDescription = HUMANOID) -> np.ndarray:
+    """The point of ``robot``'s ``side`` sole polygon nearest to ``p_xy`` (m, W), and it in the sole frame."""
     local = R_WS[:2, :2].T @ (np.asarray(p_xy) - p_WS[:2])
-    local = np.array([clamp(local[0], *SOLE_X), clamp(local[1], *SOLE_Y[side])])
+    local = np.array([clamp(local[0], *robot.sole_x), clamp(local[1], *robot.sole_y[side])])
     return p_WS[:2] + R_WS[:2, :2] @ local, local
 
 
@@ -352,8 +356,9 @@ def dcm_push_active(active: bool, xi: np.ndarray, p_ref: np.ndarray, p_ref_previ
     return bool(active) or float(np.hypot(*(np.asarray(xi, float) - np.asarray(p_ref, float)))) > on
 
 
-def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains", settled: bool = True):
-    """Target normal forces (N) and CoPs (sole frame, m) of both soles.
+def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains", settled: bool = True,
+                robot: RobotDescription = HUMANOID):
+    """Target normal forces (N) and CoPs (sole frame, m) of both of ``robot``'s soles.
 
     Double support: the reference ZMP splits the weight along the segment between the
     sole centres (alpha); each sole's target CoP is its centre plus the common offset
@@ -366,7 +371,7 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains", settled: bool =
     kept ``force.edge_margin`` inside the sole's edges (the ankle yields only when the sole
     is about to roll over an edge).
     """
-    centres = {s: sole_centre(s, inp.p_WS[s], inp.R_WS[s]) for s in SIDES}
+    centres = {s: sole_centre(s, inp.p_WS[s], inp.R_WS[s], robot) for s in SIDES}
     fz = {s: max(float(inp.wrench[s][5]), 0.0) for s in SIDES}
     f_total = fz["left"] + fz["right"]
     cop_local, force = {}, {s: 0.0 for s in SIDES}
@@ -388,8 +393,8 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains", settled: bool =
         else:
             offset = np.zeros(2)
         for s in SIDES:
-            _, cop = clamp_into_sole(centres[s] + offset, s, inp.p_WS[s], inp.R_WS[s])
-            cop_local[s] = _inside_edges(cop, s, gains.force.edge_margin)
+            _, cop = clamp_into_sole(centres[s] + offset, s, inp.p_WS[s], inp.R_WS[s], robot)
+            cop_local[s] = _inside_edges(cop, s, gains.force.edge_margin, robot)
     else:
         for s in SIDES:
             cop_local[s] = np.zeros(2)
@@ -398,18 +403,21 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains", settled: bool =
                 if fz[s] > gains.contact_force:
                     tau_S = inp.R_WS[s].T @ np.asarray(inp.wrench[s][:3])
                     measured = np.array([-tau_S[1], tau_S[0]]) / fz[s]
-                    cop_local[s] = _inside_edges(measured, s, gains.force.edge_margin)
+                    cop_local[s] = _inside_edges(measured, s, gains.force.edge_margin, robot)
     return force, cop_local
 
 
-def _inside_edges(cop_local: np.ndarray, side: str, margin: float) -> np.ndarray:
-    """``cop_local`` (sole frame, m) kept ``margin`` inside the sole's edges."""
-    return np.array([clamp(cop_local[0], SOLE_X[0] + margin, SOLE_X[1] - margin),
-                     clamp(cop_local[1], SOLE_Y[side][0] + margin, SOLE_Y[side][1] - margin)])
+def _inside_edges(cop_local: np.ndarray, side: str, margin: float, robot: RobotDescription) -> np.ndarray:
+    """``cop_local`` (sole frame, m) kept ``margin`` inside the edges of ``robot``'s ``side`` sole."""
+    x0, x1 = robot.sole_x
+    y0, y1 = robot.sole_y[side]
+    return np.array([clamp(cop_local[0], x0 + margin, x1 - margin), clamp(cop_local[1], y0 + margin, y1 - margin)])
 
 
-def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, dt: float) -> StabilizerState:
-    """One tick of every law; returns the new state (the input state is not modified)."""
+def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, dt: float,
+         robot: RobotDescription = HUMANOID) -> StabilizerState:
+    """One tick of every law for ``robot``'s soles; returns the new state (the input state
+    is not modified)."""
     new = StabilizerState.from_vector(state.to_vector())
     g = gains
 
@@ -418,7 +426,7 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
     # Anti-windup for laws 1, 2 and 4: a ZMP at the support polygon's edge means the soles
     # are tipping (a push); the errors then say nothing about a static offset, and
     # integrating them pumps the rocking instead of damping it.
-    settled = zmp_valid and (not g.edge_freeze or support_margin(np.asarray(inp.zmp), inp) > g.zmp_edge_margin)
+    settled = zmp_valid and (not g.edge_freeze or support_margin(np.asarray(inp.zmp), inp, robot) > g.zmp_edge_margin)
 
     # 1. body inclination
     if g.inclination.enabled:
@@ -446,7 +454,7 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
 
     # 3. and 4. foot adjustment with force distribution
     fz = {s: float(inp.wrench[s][5]) for s in SIDES}
-    force_d, cop_d = cop_targets(inp, g, settled)
+    force_d, cop_d = cop_targets(inp, g, settled, robot)
     for s in SIDES:
         in_contact = fz[s] > g.contact_force
         if g.foot.enabled and in_contact:

@@ -55,11 +55,11 @@ import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 
-from models.robot_description import HUMANOID
+from models.robot_description import HUMANOID, RobotDescription
 from systems import capture_step
 from systems.capture_step import CaptureStepState
-from systems.humanoid_model import ANKLE_HEIGHT, LEG_SLICES
-from systems.leg_ik import hip_point, leg_ik, rot_x, rot_y, rot_z
+from systems.leg_ik import rot_x, rot_y, rot_z
+from systems.leg_solver import make_leg_solver
 from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs
 
 #: A sole carrying more than this (N) after a capture step stands where it is measured.
@@ -76,22 +76,29 @@ class StepReflex:
 
     ``plant`` and ``plant_context`` are the Stabilizer's reference model (shared: the
     stance configurations are evaluated on it); ``q_lower``, ``q_upper`` (rad) its joint
-    position limits; ``period`` (s) the tick.
+    position limits; ``period`` (s) the tick; ``robot`` the description of the robot in
+    ``plant`` (its soles and legs; the legs solved by a leg solver of the reflex's own,
+    ``systems/leg_solver.py``).
     """
 
     def __init__(self, gains: StabilizerGains, plant, plant_context, q_lower: np.ndarray, q_upper: np.ndarray,
-                 period: float):
+                 period: float, *, robot: RobotDescription = HUMANOID):
         self._gains = gains
         self._plant = plant
         self._plant_context = plant_context
         self._period = float(period)
         self._q_lower, self._q_upper = q_lower, q_upper
-        self._leg_reach = gains.step.reach * (HUMANOID.leg.thigh + HUMANOID.leg.shank)
+        self._robot = robot
+        self._legs = make_leg_solver(plant, robot)
+        self._leg_slices = {s: robot.limb_slice(f"{s}_leg") for s in SIDES}
+        self._leg_reach = gains.step.reach * self._legs.leg_length
+        roll, pitch = robot.leg_index("hip_roll"), robot.leg_index("ankle_pitch")
         #: each hip roll's range (rad), HIP_ROLL_MARGIN inside its limits
-        self._hip_roll_range = {s: (q_lower[LEG_SLICES[s]][1] + HIP_ROLL_MARGIN,
-                                    q_upper[LEG_SLICES[s]][1] - HIP_ROLL_MARGIN) for s in SIDES}
+        self._hip_roll_range = {s: (q_lower[self._leg_slices[s]][roll] + HIP_ROLL_MARGIN,
+                                    q_upper[self._leg_slices[s]][roll] - HIP_ROLL_MARGIN) for s in SIDES}
         #: each ankle pitch's limits (rad)
-        self._ankle_pitch_range = {s: (q_lower[LEG_SLICES[s]][4], q_upper[LEG_SLICES[s]][4]) for s in SIDES}
+        self._ankle_pitch_range = {s: (q_lower[self._leg_slices[s]][pitch], q_upper[self._leg_slices[s]][pitch])
+                                   for s in SIDES}
 
     # -- phase and records --------------------------------------------------------------------
 
@@ -100,7 +107,8 @@ class StepReflex:
         law in ``inputs`` and, once landed, the landed soles; at touchdown records it
         (:meth:`record`: ``R_WB`` the reference waist attitude, ``tilt`` the laws' waist
         correction phi, roll and pitch in rad)."""
-        step_state = capture_step.update(self._gains, previous, inputs, u["com"], u["com_velocity"], self._period)
+        step_state = capture_step.update(self._gains, previous, inputs, u["com"], u["com_velocity"], self._period,
+                                         self._robot)
         if step_state.phase == capture_step.IDLE:
             return step_state
         swing = step_state.swing_side
@@ -127,7 +135,7 @@ class StepReflex:
         """Records the touchdown: both soles where they really are (the stance sole may have
         slid while the body tipped about its edge), the commanded waist against the measured
         one, and the CoM's rest point; the landed soles go into ``inputs``."""
-        g = self._gains
+        g, robot = self._gains, self._robot
         swing, stance = step_state.swing_side, step_state.stance_side
         measured = u["sole_poses"]
         step_state.p_land[:2] = measured.position(swing)[:2]
@@ -141,22 +149,23 @@ class StepReflex:
         step_state.p_waist_land = np.asarray(u["p_waist"], float).copy()
         step_state.tilt_land = capture_step.rotation_vector(R_B @ R_meas.T)
         xi, _ = capture_step.capture_point(u["com"], u["com_velocity"], z_ground=step_state.p_land[2])
-        step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS, g.step.rest_margin)
+        step_state.com_rest = capture_step.rest_point(xi, inputs.p_WS, inputs.R_WS, g.step.rest_margin, robot)
         step_state.settle_fraction = capture_step.settle_fraction(step_state, g)
         step_state.settle_time = capture_step.settle_duration(
             step_state.com_rest, inputs.p_WS, inputs.R_WS, g.step.settle_time,
-            g.step.settle_distance, step_state.settle_fraction)
+            g.step.settle_distance, step_state.settle_fraction, robot)
         step_state.waist_offset = u["p_waist"][:2] - u["com"][:2]
         step_state.crouch = capture_step.crouch_for_reach(
-            inputs.p_WS, inputs.R_WS, float(u["p_waist"][2]) - min(p[2] for p in inputs.p_WS.values()))
+            inputs.p_WS, inputs.R_WS, float(u["p_waist"][2]) - min(p[2] for p in inputs.p_WS.values()),
+            robot=robot, legs=self._legs)
         # ... but not so far that an ankle, with the waist upright at the end of its path,
         # stands at its pitch limit (the rear ankle of a long split stance)
         p_waist = np.r_[capture_step.settle_point(step_state.com_rest, inputs.p_WS, inputs.R_WS,
-                                                  step_state.settle_fraction) + step_state.waist_offset,
+                                                  step_state.settle_fraction, robot) + step_state.waist_offset,
                         u["p_waist"][2]]
         step_state.crouch = capture_step.crouch_within_ankle_range(
             step_state.crouch, p_waist, rot_z(math.atan2(R_B[1, 0], R_B[0, 0])), inputs.p_WS, inputs.R_WS,
-            self._ankle_pitch_range, g.step.ankle_margin)
+            self._ankle_pitch_range, g.step.ankle_margin, robot=robot, legs=self._legs)
 
     def _follow_loaded_soles(self, step_state: CaptureStepState, u: dict) -> None:
         """A loaded sole's recorded pose follows the measured one (time constant
@@ -180,7 +189,7 @@ class StepReflex:
         (``capture_step.landed_correction``)."""
         g = self._gains
         return capture_step.landed_correction(step_state, p_WB_ref, g.step.upright_time, g.step.rest_time,
-                                              step_state.settle_time, inputs.p_WS, inputs.R_WS)
+                                              step_state.settle_time, inputs.p_WS, inputs.R_WS, self._robot)
 
     @staticmethod
     def landed_zmp_reference(previous: CaptureStepState, correction, zmp_ref, last_reference) -> np.ndarray:
@@ -212,8 +221,8 @@ class StepReflex:
         R_target = soles[swing][1]
         apex = capture_step.swing_apex(step_state, g.step.swing_height, g.step.swing_height_side)
         p_target = capture_step.swing_position(step_state, duration, apex)
-        p_hip = hip_point(swing, u["p_waist"], R_meas)
-        to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
+        p_hip = self._legs.hip_point(swing, u["p_waist"], R_meas)
+        to_ankle = R_target @ np.array([0.0, 0.0, self._legs.ankle_height])
         # a crossover's sole keeps the line to the hip (docs/design_notes.md)
         top = math.inf if step_state.crossover else capture_step.swing_top(step_state, apex) + to_ankle[2]
         p_ankle = capture_step.within_reach(p_hip, p_target + to_ankle, self._leg_reach, top)
@@ -251,7 +260,7 @@ class StepReflex:
         com = capture_step.to_world(correction, self._plant.CalcCenterOfMassPositionInWorld(self._plant_context))
         # ... moved by the planned CoM acceleration: the ZMP of the planned path
         accel = capture_step.landed_acceleration(step_state, g.step.rest_time, step_state.settle_time,
-                                                 inputs.p_WS, inputs.R_WS)
+                                                 inputs.p_WS, inputs.R_WS, self._robot)
         omega2 = capture_step.GRAVITY / max(com[2] - step_state.p_stance[2], 0.1)
         zmp_reference = com[:2] - accel / omega2
         steering = step_state.t > g.step.reanchor_time - g.step.steer_window
@@ -263,7 +272,7 @@ class StepReflex:
             # bring the handed-over stance's CoM onto the line through the sole centres,
             # where the supervisor's reference will be: no r_ref against CoM error for the
             # generator to correct at once
-            error = capture_step.off_segment(handover[1][:2], inputs.p_WS, inputs.R_WS)
+            error = capture_step.off_segment(handover[1][:2], inputs.p_WS, inputs.R_WS, self._robot)
             step_state.waist_offset = step_state.waist_offset + (self._period / g.step.steer_time) * error
         return soles, zmp_reference, handover if publishing else None
 
@@ -279,12 +288,12 @@ class StepReflex:
         measured = u["sole_poses"]
         step_state.follow_back = min(step_state.follow_back, capture_step.follow_back_off(
             side, step_state.follow_start, R_target,
-            crossed, measured.position(crossed), rot_z(measured.yaw(crossed))))
+            crossed, measured.position(crossed), rot_z(measured.yaw(crossed)), self._robot))
         follow = capture_step.follow_state(step_state)
         p_target = capture_step.swing_position(follow, g.step.swing_time, g.step.follow_height,
                                                soft=g.step.follow_soft_landing)
-        to_ankle = R_target @ np.array([0.0, 0.0, ANKLE_HEIGHT])
-        p_ankle = capture_step.within_reach(hip_point(side, u["p_waist"], R_meas), p_target + to_ankle,
+        to_ankle = R_target @ np.array([0.0, 0.0, self._legs.ankle_height])
+        p_ankle = capture_step.within_reach(self._legs.hip_point(side, u["p_waist"], R_meas), p_target + to_ankle,
                                             self._leg_reach)
         return capture_step.through_measured_waist(p_B, R_B, u["p_waist"], R_meas, p_ankle - to_ankle, R_target)
 
@@ -293,7 +302,7 @@ class StepReflex:
         (the commanded world); left in the reference plant's context."""
         q_static = q.copy()
         for s in SIDES:
-            q_static[7:][LEG_SLICES[s]] = leg_ik(s, q[4:7], R_B, *soles[s])
+            q_static[7:][self._leg_slices[s]] = self._legs.solve(s, q[4:7], R_B, *soles[s])
         self._plant.SetPositions(self._plant_context, q_static)
         return q_static
 
@@ -308,7 +317,7 @@ class StepReflex:
         q_W[:4] = RotationMatrix(R_W).ToQuaternion().wxyz()
         q_W[4:7] = p_W
         for s in SIDES:
-            q_W[7:][LEG_SLICES[s]] = leg_ik(s, p_W, R_W, inputs.p_WS[s], inputs.R_WS[s])
+            q_W[7:][self._leg_slices[s]] = self._legs.solve(s, p_W, R_W, inputs.p_WS[s], inputs.R_WS[s])
         q_W[7:] = np.clip(q_W[7:], self._q_lower, self._q_upper)  # as the generator would, at once
         self._plant.SetPositions(self._plant_context, q_W)
         return q_W, self._plant.CalcCenterOfMassPositionInWorld(self._plant_context)
@@ -349,7 +358,7 @@ class StepReflex:
             return
         q_measured = measured_joints()
         if q_measured is not None:
-            leg = LEG_SLICES[step_state.swing_side]
+            leg = self._leg_slices[step_state.swing_side]
             q_cmd[leg] = capture_step.yielded(q_cmd[leg], q_measured[leg], fraction)
 
     def swing_velocity(self, step_state: CaptureStepState, q_cmd, q_previous, v_cmd: np.ndarray) -> None:
@@ -357,5 +366,5 @@ class StepReflex:
         its command's own, (q_cmd - q_previous) / dt."""
         following = self.following(step_state)
         if self._gains.step.swing_feedforward and (step_state.phase == capture_step.SWING or following):
-            leg = LEG_SLICES[step_state.stance_side if following else step_state.swing_side]
+            leg = self._leg_slices[step_state.stance_side if following else step_state.swing_side]
             v_cmd[leg] = (q_cmd[leg] - q_previous[leg]) / self._period

@@ -1,6 +1,7 @@
 """ZMP and support-polygon math (plain numpy).
 
-Wrenches are 6-vectors in Drake's order [torque; force], world axes.
+Wrenches are 6-vectors in Drake's order [torque; force], world axes. A sole's polygon is
+its robot description's (``robot``, default the project's model).
 """
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import functools
 
 import numpy as np
 
-from systems.humanoid_model import sole_center, sole_corners
+from models.robot_description import HUMANOID, RobotDescription
 
 
 def shift_wrench(wrench_about_A: np.ndarray, p_WA: np.ndarray, p_WB: np.ndarray) -> np.ndarray:
@@ -43,22 +44,22 @@ def zmp_from_wrenches(wrenches, points, *, z_ground: float = 0.0, min_normal_for
     return np.array([-total[1] / fz, total[0] / fz]), fz
 
 
-def sole_polygon_in_world(side: str, p_WS: np.ndarray, yaw: float) -> np.ndarray:
-    """Corners (4x2, m, W) of ``side``'s sole polygon for a sole at ``p_WS`` with ``yaw`` (rad)."""
+def sole_polygon_in_world(side: str, p_WS: np.ndarray, yaw: float, robot: RobotDescription = HUMANOID) -> np.ndarray:
+    """Corners (4x2, m, W) of ``robot``'s ``side`` sole polygon for a sole at ``p_WS`` with ``yaw`` (rad)."""
     c, s = np.cos(yaw), np.sin(yaw)
     R = np.array([[c, -s], [s, c]])
-    return sole_corners(side) @ R.T + np.asarray(p_WS)[:2]
+    return robot.sole_corners(side) @ R.T + np.asarray(p_WS)[:2]
 
 
-def sole_polygon(side: str, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
-    """Corners (4x2, m, W) of ``side``'s sole polygon for a sole at ``p_WS`` with orientation
-    ``R_WS`` (its 2x2 top-left block: the sole's plan-view rotation)."""
-    return np.asarray(p_WS[:2]) + sole_corners(side) @ np.asarray(R_WS)[:2, :2].T
+def sole_polygon(side: str, p_WS: np.ndarray, R_WS: np.ndarray, robot: RobotDescription = HUMANOID) -> np.ndarray:
+    """Corners (4x2, m, W) of ``robot``'s ``side`` sole polygon for a sole at ``p_WS`` with
+    orientation ``R_WS`` (its 2x2 top-left block: the sole's plan-view rotation)."""
+    return np.asarray(p_WS[:2]) + robot.sole_corners(side) @ np.asarray(R_WS)[:2, :2].T
 
 
-def sole_centre(side: str, p_WS: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
-    """Centre (2, m, W) of ``side``'s sole polygon for a sole at ``p_WS`` with orientation ``R_WS``."""
-    return np.asarray(p_WS[:2]) + np.asarray(R_WS)[:2, :2] @ sole_center(side)
+def sole_centre(side: str, p_WS: np.ndarray, R_WS: np.ndarray, robot: RobotDescription = HUMANOID) -> np.ndarray:
+    """Centre (2, m, W) of ``robot``'s ``side`` sole polygon for a sole at ``p_WS`` with orientation ``R_WS``."""
+    return np.asarray(p_WS[:2]) + np.asarray(R_WS)[:2, :2] @ robot.sole_center(side)
 
 
 def distance_inside_polygon(p: np.ndarray, corners: np.ndarray) -> float:

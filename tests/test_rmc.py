@@ -67,7 +67,7 @@ def jacobians(plant, q):
     W = plant.world_frame()
     out = {}
     for limb in LIMBS:
-        frame = plant.GetBodyByName(limb.frame).body_frame() if limb.is_body else plant.GetFrameByName(limb.frame)
+        frame = plant.GetFrameByName(limb.frame)
         out[limb.name] = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, frame, np.zeros(3), W, W)
     return out
 
@@ -100,7 +100,7 @@ def test_base_columns_are_the_rigid_shift(plant, q_stand):
     plant.SetPositions(ctx, q_stand)
     for name, J in jacobians(plant, q_stand).items():
         limb = next(l for l in LIMBS if l.name == name)
-        frame = plant.GetBodyByName(limb.frame).body_frame() if limb.is_body else plant.GetFrameByName(limb.frame)
+        frame = plant.GetFrameByName(limb.frame)
         r = frame.CalcPoseInWorld(ctx).translation() - q_stand[4:7]
         X = np.block([[np.eye(3), np.zeros((3, 3))], [-skew(r), np.eye(3)]])
         np.testing.assert_allclose(J[:, :6], X, atol=1e-12)
