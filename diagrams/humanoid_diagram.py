@@ -8,6 +8,7 @@ system is built with its description (``station.robot``).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -23,7 +24,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, MatrixGain, VectorLogSink
 
-from diagrams.scenario import Scenario, effective_scenario
+from diagrams.scenario import Scenario, effective_scenario, resolved_stance
 from systems.balance_overlay import BalanceOverlay
 from systems.disturbance_forces import DisturbanceForces
 from systems.foot_state_machine import REASON_TEXT, SupervisorReason, SupportState
@@ -121,8 +122,9 @@ def apply_model_error(station: "HumanoidStation", plant_context) -> None:
 
 def initial_positions(plant: MultibodyPlant, scenario: Scenario, robot: RobotDescription = HUMANOID) -> np.ndarray:
     """The scenario's initial stance of ``robot`` (in ``plant``) as full generalized positions;
-    the joints other than the legs' are ``stance.joints``, or the robot's half-sitting."""
-    st = scenario.stance
+    the joints other than the legs' are ``stance.joints``, or the robot's half-sitting; an
+    unset foot or waist height is ``robot``'s (``diagrams.scenario.resolved_stance``)."""
+    st = resolved_stance(scenario.stance, robot)
     # On tilted ground the soles start level, lifted so that their highest corner on the
     # slope just touches it (the stabilizer's foot adjustment then lays them flat).
     lift = {}
@@ -147,6 +149,11 @@ def stance_joints(stance, robot: RobotDescription) -> dict[str, float]:
         return stance.joints
     legs = set(robot.joint_groups["legs"])
     return {k: v for k, v in robot.half_sitting.items() if k not in legs}
+
+
+def disturbances_of(scenario: Scenario, robot: RobotDescription) -> list:
+    """The scenario's disturbances, those with no ``body`` ("") on ``robot``'s floating base."""
+    return [d if d.body else dataclasses.replace(d, body=robot.base_body) for d in scenario.disturbances]
 
 
 def unsupported(robot: RobotDescription, scenario: Scenario) -> str:
@@ -198,7 +205,7 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
     builder.Connect(plant.get_state_output_port(), sensors.get_state_input_port())
     builder.Connect(plant.get_contact_results_output_port(), sensors.get_contact_results_input_port())
 
-    pushes = builder.AddSystem(DisturbanceForces(plant, scenario.disturbances))
+    pushes = builder.AddSystem(DisturbanceForces(plant, disturbances_of(scenario, robot)))
     pushes.set_name("disturbances")
     builder.Connect(pushes.get_spatial_forces_output_port(), plant.get_applied_spatial_force_input_port())
 

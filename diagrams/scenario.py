@@ -44,10 +44,12 @@ class PdGains:
 
 @dataclass
 class Disturbance:
-    """A force ``force`` (N, world axes) at the origin of ``body`` for ``start <= t < end`` (s)."""
+    """A force ``force`` (N, world axes) at the origin of ``body`` for ``start <= t < end`` (s).
+    ``body`` "" (the default when built in code; a YAML entry names it) is the scenario
+    robot's floating base (the project model's ``waist``, JVRC-1's ``PELVIS_S``)."""
     start: float = 0.0
     end: float = 0.0
-    body: str = "waist"
+    body: str = ""
     force: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
 
     REQUIRED: typing.ClassVar[tuple[str, ...]] = ("start", "end", "body", "force")
@@ -61,16 +63,33 @@ class Stance:
     ``right_foot_lift``/``left_foot_lift``: initial height of that sole above the ground (m);
     ``com_over``: where the CoM starts, ``center`` (midpoint of the two sole centres),
     ``left`` or ``right`` (that sole's centre); ``waist_height``: waist origin above the
-    ground (m); ``joints``: every joint but the legs' (rad), by name, the others 0; unset
-    (null), the scenario robot's half-sitting.
+    ground (m); ``joints``: every joint but the legs' (rad), by name, the others 0. Unset
+    (null), a field is the scenario robot's (:func:`resolved_stance`): the feet at
+    ``[0, +-stance_foot_y, 0]``, ``waist_height`` its ``stance_waist_height`` and the
+    joints its half-sitting (the project model: feet at y = +-0.095 m, waist 0.7275 m).
     """
-    left_foot: list[float] = field(default_factory=lambda: [0.0, 0.095, 0.0])
-    right_foot: list[float] = field(default_factory=lambda: [0.0, -0.095, 0.0])
+    left_foot: typing.Optional[list[float]] = None
+    right_foot: typing.Optional[list[float]] = None
     left_foot_lift: float = 0.0
     right_foot_lift: float = 0.0
     com_over: str = "center"
-    waist_height: float = 0.7275
+    waist_height: typing.Optional[float] = None
     joints: typing.Optional[dict[str, float]] = None
+
+
+def resolved_stance(stance: Stance, robot) -> Stance:
+    """A copy of ``stance`` whose unset (None) feet and waist height are ``robot``'s (a
+    RobotDescription): the feet at ``[0, +-robot.stance_foot_y, 0]``, the waist at
+    ``robot.stance_waist_height``. ``joints`` stays as it is (None: the half-sitting's,
+    ``diagrams.humanoid_diagram.stance_joints``)."""
+    st = copy.copy(stance)
+    if st.left_foot is None:
+        st.left_foot = [0.0, robot.stance_foot_y, 0.0]
+    if st.right_foot is None:
+        st.right_foot = [0.0, -robot.stance_foot_y, 0.0]
+    if st.waist_height is None:
+        st.waist_height = robot.stance_waist_height
+    return st
 
 
 @dataclass
@@ -337,7 +356,7 @@ def validate_scenario(s: Scenario) -> None:
              pc.contact_model)
     for name in ("penetration_allowance", "stiction_tolerance"):
         _require(getattr(pc, name) > 0, f"plant.{name}", "a positive number", getattr(pc, name))
-    st = s.stance
+    st = resolved_stance(s.stance, robot)
     for side in ("left_foot", "right_foot"):
         v = getattr(st, side)
         _require(len(v) == 3 and _finite(v), f"stance.{side}", "[x (m), y (m), yaw (rad)]", v)

@@ -61,6 +61,11 @@ class RobotDescription:
     body_box: tuple | None = None
     half_sitting: dict = field(default_factory=dict)   #: joint -> rad (others 0)
     waist_height_range: tuple = (0.5, 0.78)            #: open range a stance may ask for
+    #: a scenario's default stance (``diagrams/scenario.py``'s Stance, unset fields): the
+    #: soles at y = +-stance_foot_y (m, below the hips) and the base origin
+    #: ``stance_waist_height`` (m) above the ground, the half-sitting's
+    stance_foot_y: float = 0.095
+    stance_waist_height: float = 0.7275
     model_height: float = 0.0           #: standing straight, all joints zero
 
     def __hash__(self) -> int:
@@ -145,6 +150,8 @@ def _project_humanoid() -> RobotDescription:
                       "r_shoulder_pitch": -0.2, "r_shoulder_roll": -0.15, "r_elbow": -0.5,
                       "l_shoulder_pitch": -0.2, "l_shoulder_roll": 0.15, "l_elbow": -0.5},
         waist_height_range=(0.5, 0.78),
+        stance_foot_y=0.095,
+        stance_waist_height=0.7275,
         model_height=1.54)
 
 
@@ -178,6 +185,11 @@ def _jvrc1() -> RobotDescription:
         sole_x=(-0.0614, 0.1374),     # measured from the foot mesh by the generator, about the ankle
         sole_y={"left": sole_y, "right": (-sole_y[1], -sole_y[0])},
         leg_roles=("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_roll", "ankle_pitch"),
+        # measured from the visual meshes at half-sitting, in the PELVIS_S frame: x, y the
+        # pelvis and torso (PELVIS_S, WAIST_Y_S, WAIST_R_S: x -0.108..0.114, y +-0.177),
+        # z from the soles (-0.819) to the top of the torso (0.567); the knees (x up to
+        # 0.18 in half-sitting) are outside in x, as the project model's are
+        body_box=((-0.11, 0.12), (-0.18, 0.18), (-0.82, 0.57)),
         # knees bent, pelvis upright, soles flat (hip + knee + ankle pitch = 0), hip pitch
         # such that the CoM lies above the midpoint of the two sole centres (pelvis 0.819 m
         # above the soles); arms a little away from the body, elbows bent
@@ -187,6 +199,10 @@ def _jvrc1() -> RobotDescription:
         # pelvis origin above the ground: straight legs put it 0.8537 m above the soles;
         # the lower end is the project model's 0.5 m scaled by the leg lengths
         waist_height_range=(0.55, 0.85),
+        # the hips' lateral offset (the HIP_P joints at y = +-0.096 in PELVIS_S) and the
+        # half-sitting's pelvis height above the soles
+        stance_foot_y=0.096,
+        stance_waist_height=0.819,
         model_height=1.71)
 
 

@@ -21,8 +21,9 @@ The limbs (eq. 1)
     neck_pitch, with the 3x2 angular Jacobian of body ``head``; the head's linear
     command is ignored. The chest joints and the grippers are held (zero rate). The limbs'
     joints and frames are the robot description's (:func:`limbs_of`; the joints no limb
-    drives, :func:`held_joints`, are held); the solve needs that structure: four
-    six-joint limbs and a two-joint neck (:func:`unsupported_structure`).
+    drives, :func:`held_joints`, are held; for JVRC-1 that is its three-joint waist, its
+    "chest" limb, held like the project's chest). The limbs may have any number of joints
+    (below).
 
 Eq. (2)
     ``theta_dot_i = J_i^# (V_i_ref - X_i V_B)`` where ``X_i`` shifts the base twist to
@@ -44,6 +45,28 @@ Eq. (2)
     has orthonormal columns (yaw and pitch axes), so its ``J^#`` is the least-squares
     inverse: the head's angular velocity along the two neck axes follows the command,
     the third component is whatever the base gives.
+
+Limbs of any length
+    The project's model (four six-joint limbs, a two-joint neck) is solved as above, the
+    four 6x6 Jacobians in one stack. Any other robot (JVRC-1: seven-joint arms, a
+    three-joint neck) is solved limb by limb, with the same ``lambda^2`` schedule on the
+    limb's smallest singular value ``s_min`` (the smallest of its min(m, n) values; m = 6,
+    or 3 for the head's angular task, n the limb's joints):
+
+    * n = m: the square solve above (the exact inverse while ``s_min >= eps``);
+    * n > m (a seven-joint arm on the hand's 6-D twist): the damped minimum-norm inverse
+      ``J^# = J^T (J J^T + lambda^2 E_m)^-1``; undamped it is the pseudo-inverse, which
+      meets the twist exactly with the smallest joint rates (|theta_dot|, the rad/s of
+      every joint weighted alike); the arm's self-motion is left at zero;
+    * n < m (a two-joint neck): the damped least-squares inverse
+      ``J^# = (J^T J + lambda^2 E_n)^-1 J^T``.
+
+    ``damping`` (``lambda``'s maximum) and ``eps`` are the same lengths (m) as above: the
+    singular values of a 6-row Jacobian mix m/rad (linear rows) and 1 (angular rows), the
+    small ones of a stretched leg or arm being linear; the head's are dimensionless
+    (about 1 for orthogonal neck axes), so it is never damped in practice. A three-joint
+    neck on the 3-D head rotation is square: its ``J^#`` is the inverse and the head
+    follows all three components of its angular command.
 
 Eq. (3), in Drake's ``[angular; linear]`` order
     with ``A_G`` the centroidal momentum matrix (6 x nv), ``A_B`` its base columns and
@@ -78,7 +101,7 @@ Joint limits (``limit_joints``, default on)
     ``-J_i^# X_i`` in limb i's rows; u has ``J_i^# V_i_ref`` there (held joints: zero
     rows). For fixed ``q`` the solve is linear in the target twists. It splits into
     ``v = v_0 + sum_t v_t``: ``v_0 = T K S h_ref`` is the momentum term alone (all twists
-    zero), and ``v_t`` is target t's part. For the four 6-DOF limbs and the head,
+    zero), and ``v_t`` is target t's part. For the four full limbs and the head,
     ``v_t = u_t - T K S A_G u_t``, with ``u_t`` that limb's ``J_i^# V_i_ref`` rows; for
     the torso, ``v_t = T (E6 - K S A_bar) V_B_ref``. Here ``K = W^-1 (S A_bar)^T
     (S A_bar W^-1 (S A_bar)^T)^-1`` (6 x |S|) is eq. (3)'s weighted inverse. Each part
@@ -173,21 +196,17 @@ def held_joints(robot: RobotDescription) -> tuple[str, ...]:
     return tuple(j for j in robot.joint_names if j not in driven)
 
 
-_NUM_FULL = 4  # the four 6-DOF limbs come first in limbs_of's
+_NUM_FULL = 4  # the four full (6-D task) limbs come first in limbs_of's
 _HEAD_JOINTS = 2
 
 
 def unsupported_structure(robot: RobotDescription) -> str:
-    """Why the solve cannot run ``robot`` ("" if it can): it handles four six-joint limbs
-    (6x6 Jacobians, inverted in one stack) and a two-joint neck (a 3x2 angular Jacobian)."""
-    limbs = limbs_of(robot)
-    odd = [f"{l.name} has {len(l.joints)} joints" for l in limbs[:_NUM_FULL] if len(l.joints) != 6]
-    if len(limbs[_NUM_FULL].joints) != _HEAD_JOINTS:
-        odd.append(f"the neck has {len(limbs[_NUM_FULL].joints)} joints")
-    if not odd:
+    """Why the solve cannot run ``robot`` ("" if it can). Limbs of any length are solved
+    (module docstring, "Limbs of any length"); a limb needs at least one joint."""
+    empty = [l.name for l in limbs_of(robot) if not l.joints]
+    if not empty:
         return ""
-    return (f"{robot.name}: the RMC solve handles six-joint legs and arms and a two-joint neck; "
-            + ", ".join(odd))
+    return f"{robot.name}: the RMC solve needs a joint in every limb; none in " + ", ".join(empty)
 
 
 #: The project's model's limbs, their names and its held joints.
@@ -382,17 +401,25 @@ class ResolvedMomentumControl:
         self._frames = [plant.GetFrameByName(l.frame) for l in self.limbs]
         self._world = plant.world_frame()
         self._cols = [np.array([plant.GetJointByName(n).velocity_start() for n in l.joints]) for l in self.limbs]
-        # Columns of the 6-DOF limbs, stacked: (4, 6).
-        self._full_cols = np.array(self._cols[:_NUM_FULL])
+        # The stacked solve (four six-joint limbs, a two-joint neck: the project's model)
+        # or the per-limb one (any other lengths; module docstring, "Limbs of any length").
+        self._stacked = (all(len(c) == 6 for c in self._cols[:_NUM_FULL])
+                         and len(self._cols[_NUM_FULL]) == _HEAD_JOINTS)
         self._head_cols = self._cols[_NUM_FULL]
-        # Fancy indices picking J_i = J_full[i][:, cols_i] out of the (4, 6, nv) stack.
-        self._I0 = np.arange(_NUM_FULL)[:, None, None]
-        self._I1 = np.arange(6)[None, :, None]
-        self._I2 = self._full_cols[:, None, :]
+        if self._stacked:
+            # Columns of the 6-DOF limbs, stacked: (4, 6).
+            self._full_cols = np.array(self._cols[:_NUM_FULL])
+            # Fancy indices picking J_i = J_full[i][:, cols_i] out of the (4, 6, nv) stack.
+            self._I0 = np.arange(_NUM_FULL)[:, None, None]
+            self._I1 = np.arange(6)[None, :, None]
+            self._I2 = self._full_cols[:, None, :]
+        else:
+            self._full_cols = list(self._cols[:_NUM_FULL])
         self._twist_index = np.array([np.arange(6) + _TWIST_OFFSET[l.target] for l in self.limbs[:_NUM_FULL]])
         self._head_twist = np.arange(3) + _TWIST_OFFSET["head"]
         self._torso_twist = np.arange(6) + _TWIST_OFFSET["torso"]
-        self._limb_rows = self._full_cols.reshape(-1)
+        self._limb_rows = (self._full_cols.reshape(-1) if self._stacked
+                           else np.concatenate(self._full_cols))
         self._T = np.zeros((self.nv, 6))
         self._T[:6] = np.eye(6)
         self._u = np.zeros(self.nv)
@@ -427,7 +454,10 @@ class ResolvedMomentumControl:
         r0, r1 = int(self.selected_rows[0]), int(self.selected_rows[-1]) + 1
         self._rows_index = slice(r0, r1) if r1 - r0 == len(self.selected_rows) else self.selected_rows
         self._U = np.zeros((self.nv, n_u))
-        self._U_limb_index = (self._full_cols * n_u + self._limb_target[:, None]).reshape(-1)
+        if self._stacked:
+            self._U_limb_index = (self._full_cols * n_u + self._limb_target[:, None]).reshape(-1)
+        else:
+            self._U_limb_index = np.concatenate([c * n_u + t for c, t in zip(self._full_cols, self._limb_target)])
         self._U_head_index = self._head_cols * n_u + self._head_target
 
     @classmethod
@@ -519,6 +549,27 @@ class ResolvedMomentumControl:
         except np.linalg.LinAlgError:   # exactly singular and undamped (damping = 0)
             return self.damped_inverse(J)
 
+    def _limb_inverse(self, J: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """``(J^#, s_min, lambda^2)`` of one limb's (m x n) Jacobian, any n (module docstring,
+        "Limbs of any length"): n = m, :meth:`_damped_inverse_fast`'s square solve; n > m,
+        the damped minimum-norm inverse ``J^T (J J^T + lambda^2 E)^-1``; n < m, the damped
+        least-squares inverse ``(J^T J + lambda^2 E)^-1 J^T``. ``s_min`` is the smallest of
+        the min(m, n) singular values and ``lambda^2`` follows it as in the square case."""
+        m, n = J.shape
+        if m == n == 6:
+            Jinv, s_min, lam2 = self._damped_inverse_fast(J[None])
+            return Jinv[0], float(s_min[0]), float(lam2[0])
+        G = J @ J.T if n >= m else J.T @ J
+        s_min = math.sqrt(max(float(np.linalg.eigvalsh(G)[0]), 0.0))
+        lam2 = float(self._lambda_sq(np.array([s_min]))[0])
+        try:
+            if n == m and lam2 == 0.0:
+                return np.linalg.inv(J), s_min, lam2
+            Gd = G + lam2 * np.eye(G.shape[0])
+            return (J.T @ np.linalg.inv(Gd) if n >= m else np.linalg.solve(Gd, J.T)), s_min, lam2
+        except np.linalg.LinAlgError:   # exactly singular and undamped (damping = 0)
+            return np.linalg.pinv(J), s_min, lam2
+
     def _head_inverse(self, J: np.ndarray) -> tuple[np.ndarray, float, float]:
         """Damped least-squares inverse (2 x 3) of the head's 3x2 angular Jacobian, in floats."""
         a, b = J[:, 0], J[:, 1]
@@ -568,14 +619,22 @@ class ResolvedMomentumControl:
         # Jacobians of the end effectors: (6 x nv) each; their base columns are X_i.
         Js = [plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, f, self._zero3, W, W)
               for f in self._frames]
-        J_full = np.array(Js[:_NUM_FULL])                                # (4, 6, nv)
-        X = J_full[:, :, :6]                                             # (4, 6, 6)
-        J = J_full[self._I0, self._I1, self._I2]                         # (4, 6, 6) limb columns
-        J_head = Js[_NUM_FULL][:3, self._head_cols]                      # (3, 2)
+        J_head = Js[_NUM_FULL][:3, self._head_cols]                      # (3, n_head)
         X_head = Js[_NUM_FULL][:3, :6]                                   # (3, 6) = [E3 0]
-
-        Jinv, s_min, lam2 = self._damped_inverse_fast(J)
-        Jinv_head, s_min_h, lam2_h = self._head_inverse(J_head)
+        if self._stacked:
+            J_full = np.array(Js[:_NUM_FULL])                            # (4, 6, nv)
+            X = J_full[:, :, :6]                                         # (4, 6, 6)
+            J = J_full[self._I0, self._I1, self._I2]                     # (4, 6, 6) limb columns
+            Jinv, s_min, lam2 = self._damped_inverse_fast(J)
+            Jinv_head, s_min_h, lam2_h = self._head_inverse(J_head)
+        else:
+            X = [Js[i][:, :6] for i in range(_NUM_FULL)]                 # 4 x (6, 6)
+            Jinv, s_min, lam2 = [], np.empty(_NUM_FULL), np.empty(_NUM_FULL)
+            for i in range(_NUM_FULL):
+                Jinv_i, s_min[i], lam2[i] = self._limb_inverse(Js[i][:, self._full_cols[i]])
+                Jinv.append(Jinv_i)                                      # (n_i, 6)
+            Jinv_head, s_min_h, lam2_h = (self._head_inverse(J_head) if len(self._head_cols) == _HEAD_JOINTS
+                                          else self._limb_inverse(J_head))
 
         # Commands: support feet zeroed; the head's angular part; the torso is V_B_ref.
         V_ref = twists[self._twist_index]                                # (4, 6)
@@ -589,10 +648,16 @@ class ResolvedMomentumControl:
         # Eq. (2) as v = T V_B + u: T (nv x 6) has E6 in the base rows and -J_i^# X_i in
         # limb i's rows; u has J_i^# V_i_ref there (held joints: zero rows).
         T, u = self._T, self._u
-        T[self._limb_rows] = -np.matmul(Jinv, X).reshape(6 * _NUM_FULL, 6)
-        T[self._head_cols] = -(Jinv_head @ X_head)
-        u_limbs = np.matmul(Jinv, V_ref[:, :, None])                       # (4, 6, 1)
-        u[self._limb_rows] = u_limbs.reshape(6 * _NUM_FULL)
+        if self._stacked:
+            T[self._limb_rows] = -np.matmul(Jinv, X).reshape(6 * _NUM_FULL, 6)
+            T[self._head_cols] = -(Jinv_head @ X_head)
+            u_limbs = np.matmul(Jinv, V_ref[:, :, None])                   # (4, 6, 1)
+            u[self._limb_rows] = u_limbs.reshape(6 * _NUM_FULL)
+        else:
+            T[self._limb_rows] = -np.concatenate([Ji @ Xi for Ji, Xi in zip(Jinv, X)])
+            T[self._head_cols] = -(Jinv_head @ X_head)
+            u_limbs = np.concatenate([Ji @ V_ref[i] for i, Ji in enumerate(Jinv)])   # (sum n_i,)
+            u[self._limb_rows] = u_limbs
         if self.idle_hands == "ride":
             for i in (2, 3):                      # right_arm, left_arm
                 if not V_ref[i].any():
@@ -638,7 +703,7 @@ class ResolvedMomentumControl:
                 V_ref *= alpha[self._limb_target][:, None]
                 w_head_ref = w_head_ref * scale[self._head_target]
                 V_B_ref = V_B_ref * scale[self._torso_target]
-        theta = v[self._full_cols]
+        theta = v[self._full_cols] if self._stacked else [v[c] for c in self._full_cols]
         theta_head = v[self._head_cols]
         if not math.isfinite(float(v.sum())):   # a NaN/inf input propagates here: name it
             self._check_finite(q=q, twists36=twists, r_ref=r_ref)

@@ -97,11 +97,12 @@ def test_the_scenario_names_its_robot_and_is_checked_against_it(tmp_path):
     assert load_scenario(write(tmp_path, "base: standing\n" + margin)).supervisor.zmp_margin == 0.045
 
 
-def test_jvrc1_is_refused_by_the_diagram_with_what_it_still_lacks():
+def test_jvrc1_builds_the_diagram_now_that_rmc_solves_limbs_of_any_length():
     assert unsupported_structure(HUMANOID) == ""
-    with pytest.raises(ValueError, match=r"^robot: 'jvrc1' cannot run the diagram yet \(.*right_arm has 7 joints"
-                                         r".*the neck has 3 joints.*body_box.*\); the robot that runs it: humanoid"):
-        MakeHumanoidDiagram(Scenario(robot="jvrc1"))
+    assert unsupported_structure(JVRC1) == ""
+    assert JVRC1.body_box is not None
+    station = MakeHumanoidDiagram(Scenario(robot="jvrc1", duration=0.1))
+    assert station.robot is JVRC1
 
 
 def test_the_station_carries_the_scenarios_robot():
@@ -251,8 +252,7 @@ def test_the_stabilizer_for_jvrc1_has_its_32_joints_and_solves_its_legs(jvrc1_pl
     np.testing.assert_allclose(q_cmd, q0_jvrc1[7:], atol=1e-6)
 
 
-def test_the_rmc_generator_refuses_jvrc1_naming_what_its_solve_lacks(q0_jvrc1):
-    with pytest.raises(ValueError, match=r"^robot: jvrc1: the RMC solve handles six-joint legs and arms and a "
-                                         r"two-joint neck; right_arm has 7 joints, left_arm has 7 joints, "
-                                         r"the neck has 3 joints$"):
-        RmcMotionGenerator(RmcConfig(), q0_jvrc1, PERIOD, robot=JVRC1)
+def test_the_rmc_generator_builds_for_jvrc1(q0_jvrc1):
+    """Its 7-joint arms and 3-joint neck are solved limb by limb (tests/test_rmc_any_length.py)."""
+    generator = RmcMotionGenerator(RmcConfig(), q0_jvrc1, PERIOD, robot=JVRC1)
+    assert generator.robot is JVRC1
