@@ -40,6 +40,7 @@ import numpy as np
 
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, SimulationResult, simulate
 from diagrams.scenario import Disturbance, Scenario, load_scenario
+from models.robot_description import robot_description
 from systems.rmc import GRAVITY
 from systems.zmp import convex_hull, distance_to_edge_along, sole_polygon_in_world
 
@@ -72,7 +73,8 @@ def _base_scenario(base: str | Scenario) -> Scenario:
 def push_scenario(base: str | Scenario, direction: str, impulse: float, *, stabilizer: bool,
                   push_start: float = 1.5, push_duration: float = 0.1,
                   settle: float = 3.0) -> Scenario:
-    """The scenario of one waist push of ``impulse`` N s along ``direction``.
+    """The scenario of one push of ``impulse`` N s along ``direction`` on the scenario robot's
+    floating base (the project model's ``waist``).
 
     ``base`` is a scenario (copied, not modified) or the name of a shipped one. Its
     disturbances are replaced by the single push, its operator timeline is cleared, the
@@ -85,7 +87,9 @@ def push_scenario(base: str | Scenario, direction: str, impulse: float, *, stabi
         raise ValueError("push_duration > 0, push_start >= 0 and settle >= 0 are required")
     s = _base_scenario(base)
     force = impulse / push_duration
-    s.disturbances = [Disturbance(start=push_start, end=push_start + push_duration, body="waist",
+    # on the scenario robot's floating base (the project model's ``waist``, JVRC-1's ``PELVIS_S``)
+    s.disturbances = [Disturbance(start=push_start, end=push_start + push_duration,
+                                  body=robot_description(s.robot).base_body,
                                   force=[force * c for c in DIRECTIONS[direction]])]
     s.operator = []
     s.stabilizer.enabled = bool(stabilizer)

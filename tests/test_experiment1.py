@@ -4,20 +4,27 @@ import pytest
 
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import load_scenario
+from models.robot_description import robot_description
+from systems.humanoid_model import joint_velocity_limits, make_reference_plant
 from systems.capture_step import CaptureStepState
 
 pytestmark = pytest.mark.slow   # every test reads the module's 14 s closed-loop runs
 
 MOTION_START = 1.0  # s, the first operator segment of the scenario
+#: the experiment on each robot: the project model's and JVRC-1's (the same operator timeline)
+SCENARIOS = ["experiment1", "jvrc1_experiment1"]
+RUNS = [(scenario, method) for scenario in SCENARIOS for method in ("full", "paper")]
 
 
-@pytest.fixture(scope="module", params=["full", "paper"])
+@pytest.fixture(scope="module", params=RUNS, ids=[f"{s}-{m}" for s, m in RUNS])
 def run(request):
-    """The experiment with every system (``full``) and with the paper's method alone."""
-    scenario = load_scenario("experiment1")
-    scenario.method = request.param
+    """The experiment on each robot with every system (``full``) and with the paper's method alone."""
+    name, method = request.param
+    scenario = load_scenario(name)
+    scenario.method = method
     assert scenario.rmc.k == 10.0 and scenario.rmc.selection == ["Px", "Py", "Pz", "Lz"]
     assert scenario.input_device.filter_cutoff == 200.0
+    assert scenario.operator == load_scenario("experiment1").operator   # the paper's timeline
     return simulate(MakeHumanoidDiagram(scenario))
 
 
@@ -68,8 +75,9 @@ def test_left_support_foot_did_not_move(run):
 
 
 def test_the_joint_speed_limit_never_binds_while_the_operator_drives_the_foot(run):
-    """The stabilizer's law 6 (joint commands at most 6 rad/s, the model's declared limit)
-    is a safety clamp: Experiment 1's teleoperation stays far below it."""
+    """The stabilizer's law 6 (joint commands at most the model's declared velocity limits,
+    6 rad/s on the project model) is a safety clamp: Experiment 1's teleoperation stays far below it."""
+    limits = joint_velocity_limits(make_reference_plant(robot_description(str(run.log["robot"]))))
     rates = np.abs(np.diff(run.log["q_cmd"], axis=0)) / 0.005
-    assert rates.max() < 0.25 * 6.0
-    assert np.abs(run.log["v_joints"]).max() < 0.25 * 6.0
+    assert np.all(rates < 0.25 * limits)
+    assert np.all(np.abs(run.log["v_joints"]) < 0.25 * limits)

@@ -1,5 +1,6 @@
 """JVRC-1 standing in closed loop: the project model's standing numbers (tests/test_humanoid_diagram.py)
-for another robot, from ``foot-teleop simulate jvrc1_standing --duration 5``.
+for another robot, from ``foot-teleop simulate jvrc1_standing --duration 5``, and the same
+criteria on the project model's ``standing``.
 
 Parametrised by (scenario, robot name) so that other robots' standing scenarios can join.
 Criteria over t in [1, 5] s: the waist drifts < 5 mm, the total normal force is within
@@ -19,7 +20,7 @@ from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_wo
 G = 9.81
 DURATION = 5.0
 T0 = 1.0
-STANDING = [("jvrc1_standing", "jvrc1")]
+STANDING = [("standing", "humanoid"), ("jvrc1_standing", "jvrc1")]
 
 
 @pytest.fixture(scope="module", params=STANDING, ids=[s for s, _ in STANDING])
