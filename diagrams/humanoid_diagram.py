@@ -1,4 +1,4 @@
-"""The humanoid diagram: plant, sensors, controllers and loggers, built from a Scenario.
+"""The humanoid diagram: plant, sensors, controllers and the logger, built from a Scenario.
 
 ``MakeHumanoidDiagram(scenario, meshcat=None)`` returns a :class:`HumanoidStation`
 with the diagram and the handles a script needs; ``simulate(station, ...)`` runs it
@@ -22,7 +22,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, Multibod
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, MatrixGain, VectorLogSink
+from pydrake.systems.primitives import LogVectorOutput, MatrixGain, Multiplexer, VectorLogSink
 
 from diagrams.scenario import Scenario, effective_scenario, resolved_stance
 from systems.balance_overlay import BalanceOverlay
@@ -69,7 +69,8 @@ class HumanoidStation:
     instance: object
     sensors: FootSensors
     q0: np.ndarray                       # initial generalized positions
-    loggers: dict[str, VectorLogSink] = field(default_factory=dict)
+    logger: VectorLogSink = None         #: one logger of every logged signal, multiplexed
+    log_columns: dict[str, slice] = field(default_factory=dict)  #: log key -> its rows in ``logger``'s data
     systems: dict[str, object] = field(default_factory=dict)
     meshcat: object = None
     robot: RobotDescription = HUMANOID   #: the humanoid the plant holds and the controllers are built for
@@ -215,15 +216,13 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
     log_ports = {name: sensors.GetOutputPort(name) for name in (
         "zmp", "com", "wrench_l", "wrench_r", "p_l_sole", "p_r_sole", "p_waist",
         "rpy_l_sole", "rpy_r_sole", "rpy_waist", "waist_angular_velocity")}
-    log_ports["q_joints"] = _select(builder, plant.get_state_output_port(instance), 7, n, "joint_positions")
-    log_ports["v_joints"] = _select(builder, plant.get_state_output_port(instance),
-                                    plant.num_positions(instance) + 6, n, "joint_velocities")
-    log_ports.update(_add_controllers(builder, station, live=live, operator_source=operator_source,
-                                      joint_positions=log_ports["q_joints"]))
-    for name, port in log_ports.items():
-        logger = LogVectorOutput(port, builder, publish_period=CONTROL_PERIOD)
-        logger.set_name(f"log_{name}")
-        station.loggers[name] = logger
+    state = plant.get_state_output_port(instance)
+    log_ranges = {"q_joints": (state, 7, n), "v_joints": (state, plant.num_positions(instance) + 6, n)}
+    joint_positions = _select(builder, state, 7, n, "joint_positions")
+    log_ranges.update({name: (port, 0, port.size()) for name, port in log_ports.items()})
+    log_ranges.update(_add_controllers(builder, station, live=live, operator_source=operator_source,
+                                       joint_positions=joint_positions))
+    station.logger, station.log_columns = _add_logger(builder, log_ranges)
 
     if meshcat is not None:
         # MeshcatVisualizer alone: AddDefaultVisualization would also publish LCM
@@ -251,7 +250,7 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
     """The control chain: InputDevice -> FootStateSupervisor -> RMC generator -> plant PD actuators.
     ``joint_positions``: the plant's measured joint positions (the stabilizer's landing yield).
 
-    Returns the extra ports to log, by log key.
+    Returns what else to log, by log key: (output port, first entry, size).
     """
     scenario, plant, sensors, robot = station.scenario, station.plant, station.sensors, station.robot
     n = robot.num_joints
@@ -315,7 +314,7 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
                         plant.get_desired_state_input_port(station.instance))
         if joint_positions is not None:
             builder.Connect(joint_positions, stabilizer.GetInputPort("joint_positions"))
-        extra_logs["q_cmd"] = _select(builder, stabilizer.get_desired_state_output_port(), 0, n, "q_cmd")
+        extra_logs["q_cmd"] = (stabilizer.get_desired_state_output_port(), 0, n)
         # after a capture step the stabilizer hands the new stance to the generator and the supervisor
         builder.Connect(stabilizer.get_reanchor_output_port(), rmc.get_reanchor_input_port())
         builder.Connect(stabilizer.get_reanchor_output_port(), supervisor.get_reanchor_input_port())
@@ -328,10 +327,10 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
         extra_logs["dcm_feedback"] = stabilizer.get_dcm_feedback_output_port()
     else:
         builder.Connect(rmc.GetOutputPort("desired_state"), plant.get_desired_state_input_port(station.instance))
-        extra_logs["q_cmd"] = _select(builder, rmc.GetOutputPort("desired_state"), 0, n, "q_cmd")
+        extra_logs["q_cmd"] = (rmc.GetOutputPort("desired_state"), 0, n)
 
     station.systems.update(input_device=device, supervisor=supervisor, rmc=rmc)
-    return extra_logs | {
+    logged = extra_logs | {
         "com_ref": rmc.GetOutputPort("com_ref"),
         "zmp_ref": rmc.GetOutputPort("zmp_ref"),
         "momentum_ref": rmc.GetOutputPort("momentum_ref"),
@@ -347,6 +346,31 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
         "lever_raw": device.get_lever_raw_output_port(),
         "bad_input_count": device.get_bad_input_count_output_port(),
     }
+    return {name: entry if isinstance(entry, tuple) else (entry, 0, entry.size()) for name, entry in logged.items()}
+
+
+def _add_logger(builder: DiagramBuilder, ranges: dict) -> tuple[VectorLogSink, dict[str, slice]]:
+    """One logger, sampled every control period, of every logged signal: ``ranges`` maps
+    a log key to (output port, first entry, size). Each port enters a Multiplexer once;
+    returns the logger and each key's rows in its data."""
+    inputs: dict[tuple, int] = {}   # (system id, port index) -> first row of that port
+    ports = []
+    rows = 0
+    columns = {}
+    for key, (port, start, size) in ranges.items():
+        which = (id(port.get_system()), int(port.get_index()))
+        if which not in inputs:
+            inputs[which] = rows
+            ports.append(port)
+            rows += port.size()
+        columns[key] = slice(inputs[which] + start, inputs[which] + start + size)
+    mux = builder.AddSystem(Multiplexer([port.size() for port in ports]))
+    mux.set_name("logged_signals")
+    for i, port in enumerate(ports):
+        builder.Connect(port, mux.get_input_port(i))
+    logger = LogVectorOutput(mux.get_output_port(0), builder, publish_period=CONTROL_PERIOD)
+    logger.set_name("log")
+    return logger, columns
 
 
 def _select(builder, port, start: int, size: int, name: str):
@@ -421,19 +445,15 @@ def supervisor_status(station: HumanoidStation, root_context) -> str:
 
 
 def collect_log(station: HumanoidStation, root_context) -> dict[str, np.ndarray]:
-    """The loggers' contents as named arrays (N rows, time first); see README for keys."""
-    log: dict[str, np.ndarray] = {}
-    for name, logger in station.loggers.items():
-        data = logger.FindLog(root_context)
-        if "t" not in log:
-            log["t"] = data.sample_times().copy()
-        log[name] = data.data().T.copy()
+    """The logger's contents as named arrays (N rows, time first); see README for keys."""
+    data = station.logger.FindLog(root_context)
     # The t = 0 sample precedes the plant's first step: its contact results are still
     # empty (no foot force, no ZMP). The log starts at the first step, t = 5 ms.
-    # Every logger has the same period and triggers, hence the same sample times.
-    keep = log["t"] > 0.0
-    for name in list(log):
-        log[name] = log[name][keep]
+    keep = data.sample_times() > 0.0
+    samples = data.data()[:, keep]
+    log: dict[str, np.ndarray] = {"t": data.sample_times()[keep].copy()}
+    for name, rows in station.log_columns.items():
+        log[name] = samples[rows].T.copy()
     log["fz_l"] = log["wrench_l"][:, 5].copy()
     log["fz_r"] = log["wrench_r"][:, 5].copy()
     codes = log.pop("support_state_code")[:, 0].astype(int)

@@ -1,4 +1,4 @@
-"""Renders docs/diagram.png: the humanoid diagram without its loggers (needs graphviz's `dot`).
+"""Renders docs/diagram.png: the humanoid diagram without its logger (needs graphviz's `dot`).
 
     python docs/make_diagram.py
 """
@@ -11,9 +11,11 @@ from diagrams.scenario import load_scenario
 
 
 def without_loggers(dot: str) -> str:
-    """Drops the VectorLogSink nodes, and the edges into them, from a Drake graphviz string."""
+    """Drops the logger (its VectorLogSink and the Multiplexer ``logged_signals`` that
+    feeds it), and the edges into them, from a Drake graphviz string."""
     node = re.compile(r"^s(\d+) \[shape=none.*?^>\];\n", re.S | re.M)
-    loggers = [m for m in node.finditer(dot) if "<B>VectorLogSink</B>" in m.group(0)]
+    loggers = [m for m in node.finditer(dot)
+               if "<B>VectorLogSink</B>" in m.group(0) or "name=logged_signals" in m.group(0)]
     ids = {m.group(1) for m in loggers}
     for m in loggers:
         dot = dot.replace(m.group(0), "")
