@@ -1,12 +1,15 @@
 """Operator fuzz campaign: random joystick timelines in closed loop, failures by cause.
 
-Run: ``python benchmarks/fuzz_operator.py [--start {standing,experiment1,both}] [--count N]
-[--first-seed S] [--duration SEC] [--workers N] [--out DIR]``.
+Run: ``python benchmarks/fuzz_operator.py [--robot {humanoid,jvrc1}]
+[--start {standing,experiment1,both}] [--count N] [--first-seed S] [--duration SEC]
+[--workers N] [--out DIR]``.
 
 For each start, runs seeds ``first_seed .. first_seed + count - 1`` of
 ``diagrams.operator_fuzz.random_timeline`` (``duration`` s each, in ``workers`` processes),
-checks every log (``diagrams.operator_fuzz.find_failures``) and writes each failing
-timeline to ``DIR/<start>_seed<N>.yaml`` (replay: ``foot-teleop simulate DIR/<file>``).
+on ``robot`` from that robot's own start scenario (``standing``/``experiment1`` for the
+project model, ``jvrc1_standing``/``jvrc1_experiment1`` for JVRC-1), checks every log
+(``diagrams.operator_fuzz.find_failures``, with the robot's soles and joint limits) and
+writes each failing timeline to ``DIR/<scenario>_seed<N>.yaml`` (replay: ``foot-teleop simulate DIR/<file>``).
 Progress on stderr; on stdout a markdown table by cause per start (a timeline counts once
 under every cause it shows), how many timelines reached single support and put a free
 foot down, the total wall time and timelines per minute. Exit code 1 if any timeline failed.
@@ -19,11 +22,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from diagrams.operator_fuzz import STARTS, cause_table, run_campaign  # noqa: E402
+from diagrams.operator_fuzz import START_SCENARIOS, STARTS, cause_table, run_campaign, start_scenario  # noqa: E402
 
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--robot", choices=tuple(START_SCENARIOS), default="humanoid",
+                   help="the robot model (default humanoid, the project model)")
     p.add_argument("--start", choices=(*STARTS, "both"), default="both",
                    help="the scenario the timelines start from (default both)")
     p.add_argument("--count", type=int, default=200, help="timelines per start (default 200)")
@@ -50,19 +55,19 @@ def main(argv=None) -> int:
     def report(r):
         done[0] += 1
         what = ", ".join(f"{f.cause} at {f.t:.2f} s" for f in r.failures) or "clean"
-        print(f"[{done[0]}/{total}] {r.start} seed {r.seed}: {what} ({r.wall_time:.1f} s; "
+        print(f"[{done[0]}/{total}] {start_scenario(r.start, args.robot)} seed {r.seed}: {what} ({r.wall_time:.1f} s; "
               f"{'single support' if r.reached_single_support else 'no single support'})",
               file=sys.stderr, flush=True)
 
     tables, failed = [], False
     for start in starts:
         results = run_campaign(seeds, start=start, duration=args.duration, workers=args.workers,
-                               out_dir=args.out, save_logs=args.logs, progress=report)
+                               out_dir=args.out, save_logs=args.logs, progress=report, robot=args.robot)
         failed |= any(r.causes for r in results)
         single = sum(r.reached_single_support for r in results)
         down = sum(r.touched_down for r in results)
         wall = sum(r.wall_time for r in results) / len(results)
-        tables.append(f"### {start}: {len(results)} timelines of {args.duration:g} s, seeds "
+        tables.append(f"### {start_scenario(start, args.robot)}: {len(results)} timelines of {args.duration:g} s, seeds "
                       f"{seeds.start}-{seeds.stop - 1}\n\n{cause_table(results)}\n\n"
                       f"{single} of {len(results)} reached single support, {down} put a free foot "
                       f"down (LS -> LBS or RS -> RBS); "

@@ -12,7 +12,10 @@ each one (``diagrams.humanoid_diagram``, no Meshcat) and checks its log for fail
 
 Two starts (:data:`STARTS`): ``standing`` (CS, both feet down) and ``experiment1``
 (its LS stance: left support, the right foot free 3 cm up; its own operator timeline is
-replaced by the random one).
+replaced by the random one), for either robot (:data:`START_SCENARIOS`: the project's
+model loads the shipped ``standing``/``experiment1``, JVRC-1 ``jvrc1_standing``/
+``jvrc1_experiment1``). The checks take the soles from the log (its ``sole_polygon_*``
+keys) and the joint limits from the robot's model (:func:`model_limits`).
 
 **The timelines.** Each joystick plays a sequence of segments 0.3-5 s long with gaps
 between them, so at most two segments overlap at any time, and the second joystick never
@@ -71,12 +74,17 @@ from typing import Callable, Iterable
 import numpy as np
 
 from systems.capture_step import CaptureStepState
-from systems.humanoid_model import JOINT_NAMES, sole_center, sole_corners
+from models.robot_description import ROBOTS, RobotDescription, robot_description
 from systems.joystick import MODES, TARGETS
 from systems.zmp import convex_hull
 
-#: The campaign's starts: the shipped scenario each one loads as its ``base``.
+#: The campaign's starts.
 STARTS: tuple[str, ...] = ("standing", "experiment1")
+#: The shipped scenario each start loads as its ``base``, per robot.
+START_SCENARIOS: dict[str, dict[str, str]] = {
+    "humanoid": {"standing": "standing", "experiment1": "experiment1"},
+    "jvrc1": {"standing": "jvrc1_standing", "experiment1": "jvrc1_experiment1"},
+}
 
 #: Failure causes, in the order :func:`check_log` reports them.
 CAUSES: tuple[str, ...] = ("fell", "nan", "flight", "loaded_foot_lifted", "zmp_outside",
@@ -95,10 +103,27 @@ ANGULAR_SPEED = 0.2      # rad/s at full lever (input_device.max_angular_speed)
 COM_SHIFT_SPEED = 0.03   # m/s of r_ref at a full foot z lever (supervisor.com_shift_speed)
 LANDING_SPEED = 0.005    # m/s, the last LANDING_HEIGHT of a landing (supervisor.landing_speed)
 LANDING_HEIGHT = 0.005   # m (supervisor.landing_height)
-#: Distance (m) between the sole centres in the standard stance (y = +-0.095 m ankles).
-CENTRE_DISTANCE = float(abs((0.095 + sole_center("left")[1]) - (-0.095 + sole_center("right")[1])))
-#: Rate of r_ref's segment parameter (0 left sole centre, 1 right) per lever second.
-SHIFT_RATE = COM_SHIFT_SPEED / CENTRE_DISTANCE
+
+
+def centre_distance(robot: RobotDescription) -> float:
+    """Distance (m) between the sole centres in ``robot``'s default stance (soles at
+    y = +-``robot.stance_foot_y``)."""
+    y = robot.stance_foot_y
+    return float(abs((y + robot.sole_center("left")[1]) - (-y + robot.sole_center("right")[1])))
+
+
+def shift_rate(robot: RobotDescription) -> float:
+    """Rate of r_ref's segment parameter (0 left sole centre, 1 right) per lever second."""
+    return COM_SHIFT_SPEED / centre_distance(robot)
+
+
+def start_scenario(start: str, robot: str = "humanoid") -> str:
+    """The shipped scenario that ``start`` (of :data:`STARTS`) loads for ``robot``."""
+    if start not in STARTS:
+        raise ValueError(f"start {start!r}: must be one of {', '.join(STARTS)}")
+    if robot not in START_SCENARIOS:
+        raise ValueError(f"robot {robot!r}: must be one of {', '.join(START_SCENARIOS)}")
+    return START_SCENARIOS[robot][start]
 #: Lever seconds of foot lift beyond the predicted CoM shift: (least, most).
 LIFT_EXTRA = (1.3, 2.0)
 #: Lever seconds of the lift that the unloading of the free foot may take (LBS -> LS).
@@ -172,10 +197,11 @@ class _Builder:
     """Builds one timeline: the first joystick's foot plans and fillers, then the second
     joystick's fillers, then the extra events."""
 
-    def __init__(self, rng: np.random.Generator, duration: float, start: str):
+    def __init__(self, rng: np.random.Generator, duration: float, start: str, shift_rate: float):
         self.rng = rng
         self.duration = duration
         self.start = start
+        self.shift_rate = shift_rate
         self.pred = _initial_prediction(start)
         self.first: list[dict] = []      # first joystick's segments
         self.second: list[dict] = []     # second joystick's segments
@@ -234,11 +260,11 @@ class _Builder:
                 z = -self.uniform(0.5, 1.0)
                 length = self.length(hi=2.5)
                 self.first.append(_segment(t, t + length, f"{p.support}_foot", "translate", [0, 0, z]))
-                p.u = float(np.clip(p.u + (SHIFT_RATE * abs(z) * length) * (-1 if p.support == "left" else 1),
+                p.u = float(np.clip(p.u + (self.shift_rate * abs(z) * length) * (-1 if p.support == "left" else 1),
                                     0.0, 1.0))
                 t = _ms(t + length + self.gap(p_none=0.5, hi=1.0))
         target_u = 0.0 if p.support == "left" else 1.0
-        need = abs(p.u - target_u) / SHIFT_RATE
+        need = abs(p.u - target_u) / self.shift_rate
         extra = self.uniform(*LIFT_EXTRA)
 
         def lever():
@@ -299,13 +325,13 @@ class _Builder:
         # Pressing on after the touchdown moves r_ref toward the landed foot (Transition 9).
         pressed = spare + max(0.0, p.height[1] - p.height[0]) / (2 * LINEAR_SPEED * abs(z))
         toward = 1.0 if p.free == "right" else -1.0
-        p.u = float(np.clip(p.u + toward * SHIFT_RATE * abs(z) * pressed, 0.0, 1.0))
+        p.u = float(np.clip(p.u + toward * self.shift_rate * abs(z) * pressed, 0.0, 1.0))
         p.state, p.height = "BS", (0.0, 0.0)
         if self.rng.random() < 0.5:
             at = _ms(t + self.uniform(0.2, 1.5))
             self.events.append({"at": at, "event": "return_to_cs"})
             # r_ref returns to the middle at com_shift_speed; foot commands wait for it.
-            t = _ms(at + abs(p.u - 0.5) / SHIFT_RATE + 0.2)
+            t = _ms(at + abs(p.u - 0.5) / self.shift_rate + 0.2)
             p.state, p.support, p.u = "CS", "", 0.5
             self.event_windows.append((at, t))
         return t
@@ -364,18 +390,22 @@ def _clipped(segments: list[dict], events: list[dict], duration: float) -> list[
     return sorted(out, key=lambda e: (e.get("start", e.get("at")), "at" in e))
 
 
-def random_timeline(seed: int, *, duration: float = 20.0, start: str = "standing") -> list[dict]:
+def random_timeline(seed: int, *, duration: float = 20.0, start: str = "standing",
+                    robot: str = "humanoid") -> list[dict]:
     """A seeded random operator timeline for ``duration`` s from ``start`` (one of
-    :data:`STARTS`), in the scenario ``operator:`` contract: segments ``{start, end (s),
-    target, mode, lever}`` and events ``{at (s), event: return_to_cs}``, sorted by time.
+    :data:`STARTS`) on ``robot`` (a name of ``models.robot_description.ROBOTS``: its stance
+    sets how long a lift must shift the CoM), in the scenario ``operator:`` contract:
+    segments ``{start, end (s), target, mode, lever}`` and events ``{at (s), event:
+    return_to_cs}``, sorted by time.
 
     The same seed and arguments give the same timeline. See the module docstring for the
     distribution and its explicit bias toward foot plans that reach single support.
     """
     if duration <= 0:
         raise ValueError(f"duration {duration!r}: must be > 0 s")
+    start_scenario(start, robot)
     rng = np.random.default_rng(int(seed))
-    return _Builder(rng, float(duration), start).build()
+    return _Builder(rng, float(duration), start, shift_rate(robot_description(robot))).build()
 
 
 def _yaml_entry(e: dict) -> str:
@@ -386,15 +416,16 @@ def _yaml_entry(e: dict) -> str:
             f"mode: {e['mode']}, lever: [{lever}]}}")
 
 
-def scenario_yaml(start: str, timeline: list[dict], *, duration: float, seed: int | None = None) -> str:
-    """The scenario YAML of a fuzz run: ``base: <start>``, ``duration`` (s) and the
-    ``operator`` timeline (replacing the base's); replays with ``foot-teleop simulate``."""
-    if start not in STARTS:
-        raise ValueError(f"start {start!r}: must be one of {', '.join(STARTS)}")
+def scenario_yaml(start: str, timeline: list[dict], *, duration: float, seed: int | None = None,
+                  robot: str = "humanoid") -> str:
+    """The scenario YAML of a fuzz run: ``base:`` the start's scenario for ``robot``
+    (:func:`start_scenario`), ``duration`` (s) and the ``operator`` timeline (replacing
+    the base's); replays with ``foot-teleop simulate``."""
+    base = start_scenario(start, robot)
     what = f"seed {seed} " if seed is not None else ""
-    lines = [f"# Operator fuzz: {what}from {start} (diagrams/operator_fuzz.py).",
-             f"base: {start}",
-             f"description: operator fuzz {what}from {start}",
+    lines = [f"# Operator fuzz: {what}from {base} (diagrams/operator_fuzz.py).",
+             f"base: {base}",
+             f"description: operator fuzz {what}from {base}",
              f"duration: {float(duration)!r}",
              "operator:" if timeline else "operator: []"]
     lines += [_yaml_entry(e) for e in timeline]
@@ -408,7 +439,8 @@ class FuzzLimits:
     """What :func:`find_failures` checks a log against.
 
     Attributes:
-        q_lower, q_upper: (30,) joint position limits (rad), JOINT_NAMES order.
+        q_lower, q_upper: joint position limits (rad), in the robot's joint order.
+        joint_names: the joints, in that order (for the failure's text).
         joint_tolerance: rad beyond a limit before ``joint_limit``.
         flight_force: N; both soles (or their sum) below it is ``flight``.
         flight_after: s; ``flight`` is checked from this time on (the first contacts settle).
@@ -425,6 +457,7 @@ class FuzzLimits:
     """
     q_lower: np.ndarray
     q_upper: np.ndarray
+    joint_names: tuple = ()
     joint_tolerance: float = 1e-3
     flight_force: float = 5.0
     flight_after: float = 0.5
@@ -436,20 +469,21 @@ class FuzzLimits:
     max_tilt_deg: float = 30.0
 
 
-@lru_cache(maxsize=1)
-def _model_joint_limits() -> tuple[np.ndarray, np.ndarray]:
+@lru_cache(maxsize=None)
+def _model_joint_limits(robot: str) -> tuple[np.ndarray, np.ndarray]:
     from systems.humanoid_model import joint_position_limits, make_reference_plant
-    lower, upper = joint_position_limits(make_reference_plant())
+    lower, upper = joint_position_limits(make_reference_plant(robot_description(robot)))
     lower.setflags(write=False)
     upper.setflags(write=False)
     return lower, upper
 
 
-def model_limits(**overrides) -> FuzzLimits:
-    """:class:`FuzzLimits` with the model's joint position limits (parsed once from the
-    SDF by pydrake) and the default thresholds, any of them overridden by keyword."""
-    lower, upper = _model_joint_limits()
-    return FuzzLimits(**{"q_lower": lower, "q_upper": upper, **overrides})
+def model_limits(robot: str = "humanoid", **overrides) -> FuzzLimits:
+    """:class:`FuzzLimits` with ``robot``'s joint position limits (parsed once from its
+    model by pydrake) and the default thresholds, any of them overridden by keyword."""
+    lower, upper = _model_joint_limits(robot)
+    names = robot_description(robot).joint_names
+    return FuzzLimits(**{"q_lower": lower, "q_upper": upper, "joint_names": names, **overrides})
 
 
 @dataclass
@@ -470,10 +504,10 @@ def rotation_matrices(rpy: np.ndarray) -> np.ndarray:
                      np.stack([-sp, cp * sr, cp * cr], -1)], -2)
 
 
-def sole_corners_in_world(side: str, p: np.ndarray, rpy: np.ndarray) -> np.ndarray:
-    """(N, 4, 3) world positions (m) of ``side``'s sole polygon corners
-    (:func:`systems.humanoid_model.sole_corners`) for sole poses ``p`` (N, 3) and ``rpy`` (N, 3)."""
-    corners = np.c_[sole_corners(side), np.zeros(4)]                 # (4, 3) in the sole frame
+def sole_corners_in_world(polygon: np.ndarray, p: np.ndarray, rpy: np.ndarray) -> np.ndarray:
+    """(N, K, 3) world positions (m) of a sole's polygon corners ``polygon`` ((K, 2), in
+    its sole frame) for sole poses ``p`` (N, 3) and ``rpy`` (N, 3)."""
+    corners = np.c_[polygon, np.zeros(len(polygon))]                 # (K, 3) in the sole frame
     return np.asarray(p, float)[:, None, :] + np.einsum("nij,kj->nki", rotation_matrices(rpy), corners)
 
 
@@ -501,6 +535,13 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """[start, end) index ranges of the True runs of a boolean array."""
     edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(np.int8), 0]))
     return list(zip(edges[::2], edges[1::2]))
+
+
+def sole_polygon(log: dict, side: str) -> np.ndarray:
+    """``side``'s sole polygon ((K, 2) m in its sole frame) as the log names it
+    (``sole_polygon_l``/``_r``); a log without those keys is the project's model's."""
+    key = "sole_polygon_l" if side == "left" else "sole_polygon_r"
+    return np.asarray(log[key], float) if key in log else ROBOTS["humanoid"].sole_corners(side)
 
 
 def _at(log, k: int) -> str:
@@ -531,7 +572,7 @@ def find_failures(log: dict, *, limits: FuzzLimits, fell: bool = False, fall_rea
       edge is not lifted (``zmp_outside`` or ``fell`` tell that story).
     * ``zmp_outside``: the measured ZMP farther than ``zmp_tolerance`` outside the convex
       hull of the soles carrying more than ``contact_force`` (their polygons from
-      ``sole_corners`` at the logged ``p_*_sole``, ``rpy_*_sole``, projected on the ground).
+      :func:`sole_polygon` at the logged ``p_*_sole``, ``rpy_*_sole``, projected on the ground).
     * ``joint_limit``: ``q_joints`` beyond ``[q_lower, q_upper]`` by more than ``joint_tolerance``.
     """
     t = np.asarray(log["t"], float)
@@ -579,7 +620,7 @@ def find_failures(log: dict, *, limits: FuzzLimits, fell: bool = False, fall_rea
     stepping = (np.asarray(log["capture_step_state"])[:, CaptureStepState.column("phase")] != 0) if "capture_step_state" in log \
         else np.zeros(len(t), bool)
     pose = {"left": ("p_l_sole", "rpy_l_sole"), "right": ("p_r_sole", "rpy_r_sole")}
-    corners = {side: sole_corners_in_world(side, log[p], log[r]) for side, (p, r) in pose.items()}
+    corners = {side: sole_corners_in_world(sole_polygon(log, side), log[p], log[r]) for side, (p, r) in pose.items()}
     for side in FEET:
         lowest = corners[side][:, :, 2].min(axis=1)
         support = np.array([side in _support_feet(s) for s in states]) & ~stepping
@@ -614,7 +655,8 @@ def find_failures(log: dict, *, limits: FuzzLimits, fell: bool = False, fall_rea
         k, j = (int(v) for v in bad[0])
         side = "below" if q[k, j] < limits.q_lower[j] else "above"
         bound = limits.q_lower[j] if side == "below" else limits.q_upper[j]
-        add("joint_limit", k, f"{JOINT_NAMES[j]} {q[k, j]:.4f} rad, {side} its limit {bound:.4f} rad")
+        name = limits.joint_names[j] if j < len(limits.joint_names) else f"joint {j}"
+        add("joint_limit", k, f"{name} {q[k, j]:.4f} rad, {side} its limit {bound:.4f} rad")
 
     return [found[c] for c in CAUSES if c in found]
 
@@ -649,6 +691,7 @@ class FuzzResult:
     sim_time: float
     transitions: list[tuple[float, str]]
     log: dict | None = None
+    robot: str = "humanoid"
 
     @property
     def states(self) -> list[str]:
@@ -681,22 +724,24 @@ def active_entries(timeline: list[dict], t: float) -> list[dict]:
 
 
 def run_one(seed: int, *, start: str = "standing", duration: float = 20.0,
-            limits: FuzzLimits | None = None, keep_log: bool = False) -> FuzzResult:
-    """Builds the scenario ``base: <start>`` with the random timeline of ``seed`` (via
-    ``diagrams.scenario.load_scenario`` of its YAML), simulates it for ``duration`` s
-    (stopping at a fall) and checks the log (``limits``: :func:`model_limits` by default).
-    An exception in building or simulating is the cause ``error``."""
+            limits: FuzzLimits | None = None, keep_log: bool = False, robot: str = "humanoid") -> FuzzResult:
+    """Builds the scenario ``base: <start's scenario for robot>`` with the random timeline
+    of ``seed`` (via ``diagrams.scenario.load_scenario`` of its YAML), simulates it for
+    ``duration`` s (stopping at a fall) and checks the log (``limits``: ``robot``'s
+    :func:`model_limits` by default). An exception in building or simulating is the
+    cause ``error``."""
     from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
     from diagrams.scenario import load_scenario
 
-    limits = model_limits() if limits is None else limits
-    timeline = random_timeline(seed, duration=duration, start=start)
-    text = scenario_yaml(start, timeline, duration=duration, seed=seed)
+    limits = model_limits(robot) if limits is None else limits
+    timeline = random_timeline(seed, duration=duration, start=start, robot=robot)
+    text = scenario_yaml(start, timeline, duration=duration, seed=seed, robot=robot)
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / f"{start}_seed{seed}.yaml"
         path.write_text(text)
         scenario = load_scenario(str(path))
-    common = dict(seed=int(seed), start=start, duration=float(duration), timeline=timeline, yaml=text)
+    common = dict(seed=int(seed), start=start, duration=float(duration), timeline=timeline, yaml=text,
+                  robot=robot)
     t0 = time.perf_counter()
     try:
         result = simulate(MakeHumanoidDiagram(scenario))
@@ -716,37 +761,36 @@ def run_one(seed: int, *, start: str = "standing", duration: float = 20.0,
 
 
 def _run_job(job: tuple) -> FuzzResult:
-    seed, start, duration, keep_log = job
-    return run_one(seed, start=start, duration=duration, keep_log=keep_log)
+    seed, start, duration, keep_log, robot = job
+    return run_one(seed, start=start, duration=duration, keep_log=keep_log, robot=robot)
 
 
 def run_campaign(seeds: Iterable[int], *, start: str = "standing", duration: float = 20.0,
                  workers: int | None = None, out_dir: str | os.PathLike = "fuzz_failures",
-                 save_logs: bool = False,
+                 save_logs: bool = False, robot: str = "humanoid",
                  progress: Callable[[FuzzResult], None] | None = None) -> list[FuzzResult]:
-    """Runs :func:`run_one` for every seed, in ``workers`` processes (spawned; default the
-    machine's cores; 1: in this process), and returns the results by seed.
+    """Runs :func:`run_one` for every seed on ``robot``, in ``workers`` processes (spawned;
+    default the machine's cores; 1: in this process), and returns the results by seed.
 
-    Every failing timeline is written to ``<out_dir>/<start>_seed<N>.yaml`` (with
-    ``base:`` and ``duration:``, so ``foot-teleop simulate`` replays it), and with
-    ``save_logs`` its log beside it as ``<start>_seed<N>.npz``. ``progress`` is called
-    with each result as it comes."""
+    Every failing timeline is written to ``<out_dir>/<base>_seed<N>.yaml`` (``base`` the
+    start's scenario, :func:`start_scenario`; the file has ``base:`` and ``duration:``, so
+    ``foot-teleop simulate`` replays it), and with ``save_logs`` its log beside it as
+    ``<base>_seed<N>.npz``. ``progress`` is called with each result as it comes."""
     from diagrams.humanoid_diagram import save_log
 
-    if start not in STARTS:
-        raise ValueError(f"start {start!r}: must be one of {', '.join(STARTS)}")
+    base = start_scenario(start, robot)
     seeds = [int(s) for s in seeds]
     out = Path(out_dir)
-    jobs = [(s, start, float(duration), save_logs) for s in seeds]
+    jobs = [(s, start, float(duration), save_logs, robot) for s in seeds]
     workers = (os.cpu_count() or 1) if workers is None else max(1, int(workers))
     results: list[FuzzResult] = []
 
     def take(r: FuzzResult) -> None:
         if r.causes:
             out.mkdir(parents=True, exist_ok=True)
-            (out / f"{r.start}_seed{r.seed}.yaml").write_text(r.yaml)
+            (out / f"{base}_seed{r.seed}.yaml").write_text(r.yaml)
             if save_logs and r.log is not None:
-                save_log(r.log, str(out / f"{r.start}_seed{r.seed}.npz"))
+                save_log(r.log, str(out / f"{base}_seed{r.seed}.npz"))
         r.log = None
         results.append(r)
         if progress is not None:
@@ -781,7 +825,7 @@ def cause_table(results: list[FuzzResult]) -> str:
 def describe(result: FuzzResult) -> str:
     """A few lines on one result: its causes with their time and detail, and the segments
     active at the first failure."""
-    lines = [f"{result.start} seed {result.seed}: " + (", ".join(result.causes) or "clean")
+    lines = [f"{start_scenario(result.start, result.robot)} seed {result.seed}: " + (", ".join(result.causes) or "clean")
              + f" ({result.wall_time:.1f} s wall)",
              "  states: " + ", ".join(f"{s} {t:.2f}" for t, s in result.transitions)]
     for f in result.failures:

@@ -8,13 +8,16 @@ import numpy as np
 import pytest
 from pydrake.math import RollPitchYaw
 
-from diagrams.operator_fuzz import (CAUSES, FuzzLimits, MAX_SEGMENT, MIN_SEGMENT, STARTS, check_log,
-                                    distance_outside, find_failures, model_limits, random_timeline,
-                                    rotation_matrices, run_one, scenario_yaml, sole_corners_in_world)
+from diagrams.operator_fuzz import (CAUSES, FuzzLimits, MAX_SEGMENT, MIN_SEGMENT, STARTS, centre_distance,
+                                    check_log, distance_outside, find_failures, model_limits, random_timeline,
+                                    rotation_matrices, run_one, scenario_yaml, shift_rate, sole_corners_in_world,
+                                    start_scenario)
+from diagrams import operator_fuzz
 from diagrams.scenario import load_scenario
 from systems.capture_step import CaptureStepState
 from systems.humanoid_model import HALF_SITTING, JOINT_NAMES, joint_vector, sole_corners
 from systems.joystick import TARGETS
+from models.robot_description import HUMANOID, JVRC1
 
 WEIGHT = 58.0 * 9.81   # N
 DT = 0.005             # s, the log's sample period
@@ -248,12 +251,34 @@ def test_geometry_helpers():
     for k in range(2):
         expected = RollPitchYaw(rpy[k]).ToRotationMatrix().matrix()
         np.testing.assert_allclose(rotation_matrices(rpy)[k], expected, atol=1e-12)
-    corners = sole_corners_in_world("right", np.array([[1.0, 2.0, 0.0]]), np.zeros((1, 3)))
+    corners = sole_corners_in_world(sole_corners("right"), np.array([[1.0, 2.0, 0.0]]), np.zeros((1, 3)))
     np.testing.assert_allclose(corners[0, :, :2], sole_corners("right") + [1.0, 2.0])
     square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     assert distance_outside(np.array([0.5, 0.5]), square) == 0.0
     assert distance_outside(np.array([1.5, 0.5]), square) == pytest.approx(0.5)
     assert distance_outside(np.array([1.3, 1.4]), square) == pytest.approx(0.5)   # beyond a corner
+
+
+def test_the_soles_are_the_log_s_own():
+    """A ZMP 2 cm beyond the project model's left sole front edge is outside for a log of
+    that model (no polygon keys, or its own), and inside for a log that names soles 1.5
+    times as long: the check judges a log by the polygons it carries."""
+    log = synthetic_log(state="LS")
+    front = sole_corners("left")[:, 0].max()
+    log["zmp"][:, 0] = front + 0.02
+    limits = model_limits()
+    assert check_log(log, limits=limits) == ["zmp_outside"]
+    log["sole_polygon_l"], log["sole_polygon_r"] = sole_corners("left"), sole_corners("right")
+    assert check_log(log, limits=limits) == ["zmp_outside"]
+    log["sole_polygon_l"], log["sole_polygon_r"] = 1.5 * sole_corners("left"), 1.5 * sole_corners("right")
+    assert check_log(log, limits=limits) == []
+
+
+def test_joint_limits_and_names_are_the_robot_s():
+    humanoid, jvrc1 = model_limits(), model_limits("jvrc1")
+    assert len(humanoid.q_lower) == HUMANOID.num_joints and humanoid.joint_names == HUMANOID.joint_names
+    assert len(jvrc1.q_lower) == JVRC1.num_joints and jvrc1.joint_names == JVRC1.joint_names
+    assert np.all(jvrc1.q_lower < jvrc1.q_upper)
 
 
 # ------------------------------------------------------------------ random_timeline
@@ -263,6 +288,40 @@ SEEDS = range(40)
 
 def segments_of(timeline):
     return [e for e in timeline if "start" in e]
+
+
+def test_each_robot_starts_from_its_own_scenarios(tmp_path):
+    assert [start_scenario(s) for s in STARTS] == ["standing", "experiment1"]
+    assert [start_scenario(s, "jvrc1") for s in STARTS] == ["jvrc1_standing", "jvrc1_experiment1"]
+    timeline = random_timeline(3, start="experiment1", robot="jvrc1")
+    path = tmp_path / "jvrc1.yaml"
+    path.write_text(scenario_yaml("experiment1", timeline, duration=20.0, seed=3, robot="jvrc1"))
+    scenario = load_scenario(str(path))
+    assert scenario.robot == "jvrc1" and scenario.base == "jvrc1_experiment1"
+    with pytest.raises(ValueError, match="robot 'hrp2'.*humanoid, jvrc1"):
+        random_timeline(3, robot="hrp2")
+    with pytest.raises(ValueError, match="start 'walking'.*standing, experiment1"):
+        scenario_yaml("walking", [], duration=1.0)
+
+
+def test_a_lift_lasts_as_long_as_the_robot_s_com_shift_takes(monkeypatch):
+    """The generator times a lift by the distance between the sole centres: r_ref moves
+    from the middle to the support sole centre at COM_SHIFT_SPEED per lever second, so
+    with no extra lever time the lift's lever seconds differ between the two robots by
+    half the difference of their centre distances over that speed (same seed, same draws)."""
+    assert centre_distance(HUMANOID) == pytest.approx(2 * 0.095, abs=0.03)
+    assert centre_distance(JVRC1) == pytest.approx(2 * 0.096, abs=0.03)
+    monkeypatch.setattr(operator_fuzz, "LIFT_EXTRA", (0.0, 0.0))
+
+    def lift_lever_seconds(robot):
+        builder = operator_fuzz._Builder(np.random.default_rng(0), 20.0, "standing", shift_rate(robot))
+        builder.lift(0.0)
+        up = [s for s in builder.first if s["lever"][2] > 0]
+        assert up and all(s["target"] == f"{builder.pred.free}_foot" for s in up)
+        return sum(s["lever"][2] * (s["end"] - s["start"]) for s in up)
+
+    expected = 0.5 * (centre_distance(JVRC1) - centre_distance(HUMANOID)) / operator_fuzz.COM_SHIFT_SPEED
+    assert lift_lever_seconds(JVRC1) - lift_lever_seconds(HUMANOID) == pytest.approx(expected, abs=0.02)
 
 
 def test_timeline_is_deterministic_per_seed():
@@ -360,5 +419,15 @@ def test_a_handful_of_campaign_timelines_run_clean(start, seed):
     each: no fall, no flight, no loaded foot lifted, the ZMP inside the soles in contact, no
     NaN, no joint past its limit."""
     result = run_one(seed, start=start, duration=20.0)
+    assert result.sim_time == pytest.approx(20.0, abs=0.01)
+    assert result.causes == [], "\n".join(f"{f.cause} at {f.t:.2f} s: {f.detail}" for f in result.failures)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("start, seed", [("standing", 0), ("experiment1", 0)])
+def test_jvrc1_campaign_timelines_run_clean(start, seed):
+    """The campaign on JVRC-1 (``--robot jvrc1``): the first seed of each start, 20 s,
+    by the same checks with JVRC-1's soles (from its log) and joint limits."""
+    result = run_one(seed, start=start, duration=20.0, robot="jvrc1")
     assert result.sim_time == pytest.approx(20.0, abs=0.01)
     assert result.causes == [], "\n".join(f"{f.cause} at {f.t:.2f} s: {f.detail}" for f in result.failures)
