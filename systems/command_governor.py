@@ -252,7 +252,7 @@ def support_polygon(inputs: GovernorInputs, sole_corners: dict) -> list:
     support sole, or both soles' convex hull. Plain floats: it runs every tick."""
     points = []
     for side in inputs.support_feet:
-        x, y, _, yaw = (float(v) for v in inputs.measured_soles[side])
+        x, y, _, yaw = np.asarray(inputs.measured_soles[side], dtype=float).tolist()
         c, s = math.cos(yaw), math.sin(yaw)
         points += [(x + c * px - s * py, y + s * px + c * py) for px, py in sole_corners[side]]
     return points if len(inputs.support_feet) == 1 else _hull(points)
@@ -265,8 +265,7 @@ def _hull(points: list) -> list:
     def half(sequence):
         chain = []
         for p in sequence:
-            while len(chain) >= 2 and ((chain[-1][0] - chain[-2][0]) * (p[1] - chain[-2][1])
-                                       - (chain[-1][1] - chain[-2][1]) * (p[0] - chain[-2][0])) <= 0.0:
+            while len(chain) >= 2 and _cross(chain[-2], chain[-1], p) <= 0.0:
                 chain.pop()
             chain.append(p)
         return chain[:-1]
@@ -274,14 +273,18 @@ def _hull(points: list) -> list:
     return half(pts) + half(reversed(pts))
 
 
+def _cross(o, a, b) -> float:
+    """z of (a - o) x (b - o) for 2-D points: > 0 when o, a, b turn counter-clockwise."""
+    (ox, oy), (ax, ay), (bx, by) = o, a, b
+    return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
+
+
 def depth_inside(p, corners: list) -> float:
     """Signed distance (m) of the point ``p`` inside a convex counter-clockwise polygon
     (negative outside): the smallest distance to an edge's line."""
     px, py = float(p[0]), float(p[1])
     depth = math.inf
-    for i in range(len(corners)):
-        ax, ay = corners[i]
-        bx, by = corners[(i + 1) % len(corners)]
+    for (ax, ay), (bx, by) in zip(corners, [*corners[1:], *corners[:1]]):
         ex, ey = bx - ax, by - ay
         depth = min(depth, (ex * (py - ay) - ey * (px - ax)) / math.hypot(ex, ey))
     return depth

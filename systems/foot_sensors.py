@@ -63,7 +63,7 @@ class FootSensors(LeafSystem):
         self._ground_height = ground_height
         self._waist = plant.GetBodyByName(robot.base_body)
         self._soles = {side: plant.GetFrameByName(name) for side, name in robot.sole_frames.items()}
-        self._foot_bodies = {side: f.body().index() for side, f in self._soles.items()}
+        self._foot_bodies = {side: int(f.body().index()) for side, f in self._soles.items()}
         nx = plant.num_positions() + plant.num_velocities()
         self._state_port = self.DeclareVectorInputPort("state", nx)
         self._contact_port = self.DeclareAbstractInputPort(
@@ -77,14 +77,11 @@ class FootSensors(LeafSystem):
         m = self._measurement
         self.DeclareVectorOutputPort("wrench_l", 6, lambda c, o: o.SetFromVector(m(c).wrench["left"]))
         self.DeclareVectorOutputPort("wrench_r", 6, lambda c, o: o.SetFromVector(m(c).wrench["right"]))
-        self.DeclareVectorOutputPort("foot_normal_forces", 2, lambda c, o: o.SetFromVector(
-            [m(c).wrench["left"][5], m(c).wrench["right"][5]]))
+        self.DeclareVectorOutputPort("foot_normal_forces", 2, self._calc_normal_forces)
         self.DeclareVectorOutputPort("zmp", 2, lambda c, o: o.SetFromVector(m(c).zmp))
         self.DeclareVectorOutputPort("com", 3, lambda c, o: o.SetFromVector(m(c).com))
         self.DeclareVectorOutputPort("com_velocity", 3, lambda c, o: o.SetFromVector(m(c).com_velocity))
-        self.DeclareVectorOutputPort("sole_poses", SolePoses.SIZE, lambda c, o: o.SetFromVector(SolePoses(
-            left_position=m(c).p_sole["left"], left_yaw=m(c).rpy_sole["left"][2],
-            right_position=m(c).p_sole["right"], right_yaw=m(c).rpy_sole["right"][2]).to_vector()))
+        self.DeclareVectorOutputPort("sole_poses", SolePoses.SIZE, self._calc_sole_poses)
         self.DeclareVectorOutputPort("p_l_sole", 3, lambda c, o: o.SetFromVector(m(c).p_sole["left"]))
         self.DeclareVectorOutputPort("p_r_sole", 3, lambda c, o: o.SetFromVector(m(c).p_sole["right"]))
         self.DeclareVectorOutputPort("p_waist", 3, lambda c, o: o.SetFromVector(m(c).p_waist))
@@ -102,41 +99,58 @@ class FootSensors(LeafSystem):
     def _measurement(self, context) -> Measurement:
         return self._measurement_cache.Eval(context)
 
+    def _calc_normal_forces(self, context, output) -> None:
+        wrench = self._measurement(context).wrench
+        output.SetFromVector([wrench["left"][5], wrench["right"][5]])
+
+    def _calc_sole_poses(self, context, output) -> None:
+        m = self._measurement(context)
+        output.SetFromVector(SolePoses(
+            left_position=m.p_sole["left"], left_yaw=m.rpy_sole["left"][2],
+            right_position=m.p_sole["right"], right_yaw=m.rpy_sole["right"][2]).to_vector())
+
     def _calc_measurement(self, context, value) -> None:
         plant, pc = self._plant, self._plant_context
         plant.SetPositionsAndVelocities(pc, self._state_port.Eval(context))
         contacts: ContactResults = self._contact_port.Eval(context)
-        out = Measurement()
-        X = {side: f.CalcPoseInWorld(pc) for side, f in self._soles.items()}
-        for side in ("left", "right"):
-            out.p_sole[side] = X[side].translation().copy()
-            out.rpy_sole[side] = RollPitchYaw(X[side].rotation()).vector()
-        # each point force at its contact, moved to its sole's origin, summed in plain floats
-        # (the same additions, in the same order, as on numpy 6-vectors; a tenth of the cost)
+        p_sole, rpy_sole = {}, {}
+        for side, frame in self._soles.items():
+            X = frame.CalcPoseInWorld(pc)
+            p_sole[side] = X.translation().copy()
+            rpy_sole[side] = RollPitchYaw(X.rotation()).vector()
+        sums = self._sole_wrench_sums(contacts, {side: p.tolist() for side, p in p_sole.items()})
+        wrench = {side: np.array(acc) for side, acc in sums.items()}
+        zmp, _ = zmp_from_wrenches([wrench["left"], wrench["right"]], [p_sole["left"], p_sole["right"]],
+                                   z_ground=self._ground_height)
+        X_WB = self._waist.EvalPoseInWorld(pc)
+        value.set_value(Measurement(
+            wrench=wrench, zmp=zmp,
+            com=plant.CalcCenterOfMassPositionInWorld(pc),
+            com_velocity=plant.CalcCenterOfMassTranslationalVelocityInWorld(pc),
+            p_sole=p_sole, rpy_sole=rpy_sole,
+            p_waist=X_WB.translation().copy(),
+            rpy_waist=RollPitchYaw(X_WB.rotation()).vector(),
+            w_waist=self._waist.EvalSpatialVelocityInWorld(pc).rotational().copy()))
+
+    def _sole_wrench_sums(self, contacts: ContactResults, origins: dict) -> dict:
+        """side -> the sole's wrench [torque (N m); force (N)] about ``origins[side]`` (3
+        floats, m), as 6 floats: each point force at its contact, moved to the sole's origin,
+        summed in plain floats (the same additions, in the same order, as on numpy
+        6-vectors; a tenth of the cost)."""
         sums = {side: [0.0] * 6 for side in self._foot_bodies}
-        origins = {side: out.p_sole[side].tolist() for side in self._foot_bodies}
         for i in range(contacts.num_point_pair_contacts()):
             info = contacts.point_pair_contact_info(i)
+            body_a, body_b = int(info.bodyA_index()), int(info.bodyB_index())
+            force = point = None
             for side, body in self._foot_bodies.items():
-                if info.bodyB_index() == body:
+                if body == body_b:
                     sign = 1.0
-                elif info.bodyA_index() == body:
+                elif body == body_a:
                     sign = -1.0
                 else:
                     continue
-                force = [sign * v for v in info.contact_force().tolist()]
-                shifted = shift_wrench_floats([0.0, 0.0, 0.0, *force], info.contact_point().tolist(), origins[side])
-                acc = sums[side]
-                for k, v in enumerate(shifted):
-                    acc[k] += v
-        for side, acc in sums.items():
-            out.wrench[side] = np.array(acc)
-        out.zmp, _ = zmp_from_wrenches([out.wrench["left"], out.wrench["right"]],
-                                       [out.p_sole["left"], out.p_sole["right"]], z_ground=self._ground_height)
-        out.com = plant.CalcCenterOfMassPositionInWorld(pc)
-        out.com_velocity = plant.CalcCenterOfMassTranslationalVelocityInWorld(pc)
-        X_WB = self._waist.EvalPoseInWorld(pc)
-        out.p_waist = X_WB.translation().copy()
-        out.rpy_waist = RollPitchYaw(X_WB.rotation()).vector()
-        out.w_waist = self._waist.EvalSpatialVelocityInWorld(pc).rotational().copy()
-        value.set_value(out)
+                if force is None:
+                    force, point = info.contact_force().tolist(), info.contact_point().tolist()
+                shifted = shift_wrench_floats([0.0, 0.0, 0.0] + [sign * f for f in force], point, origins[side])
+                sums[side] = [s + v for s, v in zip(sums[side], shifted)]
+        return sums

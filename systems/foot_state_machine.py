@@ -373,7 +373,7 @@ def sole_centre(sole_pose, foot: str, robot: RobotDescription = HUMANOID) -> np.
         foot: "left" or "right".
         robot: whose sole polygon.
     """
-    x, y, _, yaw = np.asarray(sole_pose, dtype=float)
+    x, y, _, yaw = np.asarray(sole_pose, dtype=float).tolist()
     cx = 0.5 * (robot.sole_x[0] + robot.sole_x[1])
     cy = 0.5 * (robot.sole_y[foot][0] + robot.sole_y[foot][1])
     c, s = math.cos(yaw), math.sin(yaw)
@@ -478,7 +478,7 @@ def step_machine(params: SupervisorParams, machine: MachineState,
     c_l = sole_centre(inputs.left_sole, "left", robot)
     c_r = sole_centre(inputs.right_sole, "right", robot)
     segment = c_r - c_l
-    length = float(np.linalg.norm(segment))
+    length = math.sqrt(segment.dot(segment))  # np.linalg.norm's own formula, without its overhead
     s = (machine.s if machine.initialised
          else _initial_s(machine.state, np.asarray(machine.r_ref[:2], float), c_l, segment, length))
     # Segment-parameter change per tick at com_shift_speed.
@@ -486,9 +486,9 @@ def step_machine(params: SupervisorParams, machine: MachineState,
                  if length > _MIN_SEGMENT_LENGTH else 0.0)
 
     deadband = params.command_deadband
-    foot = {name: twists[_FOOT_SLICE[name]] for name in ("left", "right")}
+    foot = {name: twists[_FOOT_SLICE[name]].tolist() for name in ("left", "right")}
     z_cmd = {name: (v[VZ] if abs(v[VZ]) > deadband else 0.0) for name, v in foot.items()}
-    moves = {name: bool(np.any(np.abs(v[:VZ]) > deadband)) for name, v in foot.items()}
+    moves = {name: any(abs(c) > deadband for c in v[:VZ]) for name, v in foot.items()}
     commanded = {name: moves[name] or z_cmd[name] != 0.0 for name in foot}
     fz = {"left": float(inputs.fz_l), "right": float(inputs.fz_r)}
     sole = {"left": inputs.left_sole, "right": inputs.right_sole}

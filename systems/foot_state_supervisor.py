@@ -8,7 +8,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from models.robot_description import HUMANOID, RobotDescription
 from systems import capture_step as capture
-from systems.capture_step import CaptureStepState, ReanchorRequest
+from systems.capture_step import SIDES, CaptureStepState, ReanchorRequest
 from systems.command_governor import CommandGovernor, GovernorInputs, GovernorLimit
 from systems.joystick import TARGETS
 from systems.rmc_motion_generator import ReferenceKinematics
@@ -191,29 +191,29 @@ class FootStateSupervisor(LeafSystem):
             s=float(s),
             r_ref=np.array(context.get_discrete_state(self._r_ref_index).value()),
             initialised=bool(initialised > 0.5))
-        sole_poses = SolePoses.from_vector(self._sole_poses_port.Eval(context))
+        left_sole, right_sole = _sole_poses(self._sole_poses_port.Eval(context))
         if self._reanchor_port.HasValue(context):
             packed = self._reanchor_port.Eval(context)
             adopted = context.get_discrete_state(self._reanchor_count_index).value()[0]
-            if packed[ReanchorRequest.column("count")] > adopted:
+            if packed[_REANCHOR_COUNT] > adopted:
                 request = ReanchorRequest.from_vector(packed)
                 # a capture step moved the feet: both are down; r_ref stays where the CoM is
                 # (xBS holds it anywhere on the segment, CS would move it to the middle), the
                 # designated support being the nearer foot
-                machine = MachineState(state=self._nearer_support(request.com, sole_poses),
+                machine = MachineState(state=self._nearer_support(request.com, left_sole, right_sole),
                                        s=np.nan, r_ref=request.com.copy(), initialised=False)
                 discrete_state.set_value(self._reanchor_count_index, [float(request.count)])
         forces = self._foot_normal_forces_port.Eval(context)
-        step = (CaptureStepState.from_vector(self._capture_step_port.Eval(context))
-                if self._capture_step_port.HasValue(context) else None)
+        capture_step, capture_swing = (
+            _capture_step_status(self._capture_step_port.Eval(context))
+            if self._capture_step_port.HasValue(context) else (False, ""))
         inputs = SupervisorInputs(
             twists=self._operator_twists_port.Eval(context),
             return_to_cs=bool(self._return_to_cs_port.Eval(context)[0] > 0.5),
             fz_l=forces[0], fz_r=forces[1],
             zmp=self._zmp_port.Eval(context),
-            left_sole=sole_poses.pose("left"), right_sole=sole_poses.pose("right"),
-            capture_step=step is not None and step.phase != capture.IDLE,
-            capture_swing=_swinging_foot(step),
+            left_sole=left_sole, right_sole=right_sole,
+            capture_step=capture_step, capture_swing=capture_swing,
             com_shift_held=bool(self._momentum_at_limit_port.HasValue(context)
                                 and self._momentum_at_limit_port.Eval(context)[0] > 0.5))
         machine, outputs = step_machine(self._params, machine, inputs, self._period_sec,
@@ -226,7 +226,7 @@ class FootStateSupervisor(LeafSystem):
             if reason == SupervisorReason.NONE:
                 reason = _governor_reason(governed.limits)
         if reason == SupervisorReason.NONE and self._twist_scale_port.HasValue(context):
-            scale = self._twist_scale_port.Eval(context)
+            scale = self._twist_scale_port.Eval(context).tolist()
             if any(scale[i] < 0.999 and twists[TWIST_SIZE * i:TWIST_SIZE * (i + 1)].any()
                    for i in range(len(scale))):
                 reason = SupervisorReason.JOINT_LIMIT
@@ -255,9 +255,9 @@ class FootStateSupervisor(LeafSystem):
         previous = float(context.get_discrete_state(self._balance_factor_index).value()[0])
         return self._governor.apply(twists, governor_inputs, previous)
 
-    def _nearer_support(self, com, sole_poses: SolePoses) -> SupportState:
-        c_l = sole_centre(sole_poses.pose("left"), "left", self._robot)
-        c_r = sole_centre(sole_poses.pose("right"), "right", self._robot)
+    def _nearer_support(self, com, left_sole, right_sole) -> SupportState:
+        c_l = sole_centre(left_sole, "left", self._robot)
+        c_r = sole_centre(right_sole, "right", self._robot)
         nearer_left = np.hypot(*(com[:2] - c_l)) <= np.hypot(*(com[:2] - c_r))
         return SupportState.LBS if nearer_left else SupportState.RBS
 
@@ -346,6 +346,11 @@ _GOVERNOR_REASONS = (
 )
 
 
+_LEFT_POSE, _RIGHT_POSE = slice(0, 4), slice(4, 8)
+_STEP_COLUMNS = tuple(CaptureStepState.column(name) for name in ("phase", "side", "follow"))
+_REANCHOR_COUNT = ReanchorRequest.column("count")
+
+
 def _governor_reason(limits) -> SupervisorReason:
     held = {limit for limit, _, _ in limits}
     for limit, reason in _GOVERNOR_REASONS:
@@ -354,13 +359,19 @@ def _governor_reason(limits) -> SupervisorReason:
     return SupervisorReason.NONE
 
 
-def _swinging_foot(step: CaptureStepState | None) -> str:
-    """The foot a capture step swings now ("" when none): the step's swing foot in its
+def _sole_poses(packed) -> tuple[np.ndarray, np.ndarray]:
+    """The left and the right sole's [x, y, z (m), yaw (rad)] from a ``SolePoses`` vector
+    (laid out left pose, then right pose)."""
+    return packed[_LEFT_POSE].copy(), packed[_RIGHT_POSE].copy()
+
+
+def _capture_step_status(packed) -> tuple[bool, str]:
+    """From a ``CaptureStepState`` vector: whether a capture step is under way (its phase
+    is not idle), and the foot it swings now ("" when none): the step's swing foot in its
     swing phase, the stance foot during a crossover's follow-up swing."""
-    if step is None:
-        return ""
-    if step.phase == capture.SWING:
-        return step.swing_side
-    if step.phase == capture.LANDED and step.follow == 1:
-        return step.stance_side
-    return ""
+    phase, side, follow = (int(round(float(packed[column]))) for column in _STEP_COLUMNS)
+    if phase == capture.SWING:
+        return True, SIDES[side]
+    if phase == capture.LANDED and follow == 1:
+        return True, capture.other_side(SIDES[side])
+    return phase != capture.IDLE, ""

@@ -132,13 +132,11 @@ class InputDevice(LeafSystem):
         y_next = y + self._alpha * (mapped.twists - y)
         count = context.get_discrete_state(self._count_state).GetAtIndex(0)
 
-        discrete_state.get_mutable_vector(self._twists_state).SetFromVector(y_next)
-        discrete_state.get_mutable_vector(self._rtc_state).SetAtIndex(
-            0, 1.0 if reading.return_to_cs else 0.0)
-        discrete_state.get_mutable_vector(self._count_state).SetAtIndex(
-            0, count + mapped.bad_count)
-        discrete_state.get_mutable_vector(self._lever_state).SetFromVector(mapped.levers)
-        discrete_state.get_mutable_vector(self._tprev_state).SetAtIndex(0, t)
+        discrete_state.set_value(self._twists_state, y_next)
+        discrete_state.set_value(self._rtc_state, [1.0 if reading.return_to_cs else 0.0])
+        discrete_state.set_value(self._count_state, [count + mapped.bad_count])
+        discrete_state.set_value(self._lever_state, mapped.levers)
+        discrete_state.set_value(self._tprev_state, [t])
 
     # -- accessors -----------------------------------------------------------
 

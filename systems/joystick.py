@@ -334,10 +334,9 @@ def sanitize_lever(lever: Any) -> tuple[np.ndarray, int]:
         return np.zeros(LEVER_AXES), LEVER_AXES
     if x.shape != (LEVER_AXES,):
         return np.zeros(LEVER_AXES), LEVER_AXES
-    nonfinite = ~np.isfinite(x)
-    out_of_range = np.isfinite(x) & (np.abs(x) > 1.0)
-    clean = np.where(nonfinite, 0.0, np.clip(x, -1.0, 1.0))
-    return clean, int(nonfinite.sum() + out_of_range.sum())
+    raw = x.tolist()  # plain floats: numpy's ufuncs cost microseconds on 3 values
+    clean = [min(max(v, -1.0), 1.0) if math.isfinite(v) else 0.0 for v in raw]
+    return np.array(clean), sum(c != v for c, v in zip(clean, raw))
 
 
 @dataclass
@@ -381,10 +380,11 @@ def twists_from_levers(joysticks: Sequence[Joystick], max_linear_speed: float,
             raise ValueError(f"joystick {j}: mode {js.mode!r} is not one of {', '.join(MODES)}")
         base = 6 * TARGETS.index(js.target)
         if js.mode == "translate":
-            sl, vmax = slice(base + 3, base + 6), max_linear_speed
+            start, vmax = base + 3, max_linear_speed
         else:
-            sl, vmax = slice(base, base + 3), max_angular_speed
-        twists[sl] = np.clip(twists[sl] + clean * vmax, -vmax, vmax)
+            start, vmax = base, max_angular_speed
+        for k, c in enumerate(clean.tolist()):
+            twists[start + k] = min(max(twists[start + k] + c * vmax, -vmax), vmax)
     return LeverMapping(twists=twists, levers=levers, bad_count=bad)
 
 

@@ -111,6 +111,7 @@ the fields.
 The sole polygons are the robot description's (``robot``, default the project's model).
 """
 import functools
+import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -240,12 +241,9 @@ class StabilizerState:
 
     @staticmethod
     def from_vector(x: np.ndarray) -> "StabilizerState":  # noqa: D102
-        s = StabilizerState()
-        s.phi, s.dp, s.zmp_f = x[0:2].copy(), x[2:4].copy(), x[4:6].copy()
-        s.ankle = {"left": x[6:8].copy(), "right": x[8:10].copy()}
-        s.z = {"left": float(x[10]), "right": float(x[11])}
-        s.dz = float(x[12])
-        return s
+        return StabilizerState(phi=x[0:2].copy(), dp=x[2:4].copy(), zmp_f=x[4:6].copy(),
+                               ankle={"left": x[6:8].copy(), "right": x[8:10].copy()},
+                               z={"left": float(x[10]), "right": float(x[11])}, dz=float(x[12]))
 
     SIZE = 13
 
@@ -270,7 +268,13 @@ class StabilizerInputs:
 
 
 def _clip(x, limit):
-    return np.clip(x, -limit, limit)
+    """``x`` clipped to [-limit, limit], NaN kept: np.clip's values without its call overhead."""
+    return np.minimum(np.maximum(x, -limit), limit)
+
+
+def _finite(v) -> bool:
+    """Whether every element of the short vector ``v`` is finite (np.all(np.isfinite(v)))."""
+    return all(math.isfinite(x) for x in v)
 
 
 def limit_joints(q_prev: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
@@ -293,9 +297,9 @@ def support_hull(inp: StabilizerInputs, robot: RobotDescription = HUMANOID) -> n
     sides = [s for s in SIDES if inp.support[s]]
     if not sides:
         return _support_hull((), robot)
-    # the cache key: each support sole's plan-view pose, rounded (one np.round per kind)
-    xy = np.round(np.concatenate([inp.p_WS[s][:2] for s in sides]), 7).tolist()
-    rot = np.round(np.concatenate([inp.R_WS[s][:2, :2].ravel() for s in sides]), 9).tolist()
+    # the cache key: each support sole's plan-view pose, rounded (one round per kind)
+    xy = np.concatenate([inp.p_WS[s][:2] for s in sides]).round(7).tolist()
+    rot = np.concatenate([inp.R_WS[s][:2, :2].ravel() for s in sides]).round(9).tolist()
     return _support_hull(tuple((s, xy[2 * i], xy[2 * i + 1], *rot[4 * i:4 * i + 4]) for i, s in enumerate(sides)),
                          robot)
 
@@ -322,9 +326,15 @@ def _support_hull(soles: tuple, robot: RobotDescription) -> np.ndarray:
 def clamp_into_sole(p_xy: np.ndarray, side: str, p_WS: np.ndarray, R_WS: np.ndarray,
                     robot: RobotDescription = HUMANOID) -> np.ndarray:
     """The point of ``robot``'s ``side`` sole polygon nearest to ``p_xy`` (m, W), and it in the sole frame."""
-    local = R_WS[:2, :2].T @ (np.asarray(p_xy) - p_WS[:2])
-    local = np.array([clamp(local[0], *robot.sole_x), clamp(local[1], *robot.sole_y[side])])
+    local = _clamp_into_sole_local(p_xy, side, p_WS, R_WS, robot)
     return p_WS[:2] + R_WS[:2, :2] @ local, local
+
+
+def _clamp_into_sole_local(p_xy: np.ndarray, side: str, p_WS: np.ndarray, R_WS: np.ndarray,
+                           robot: RobotDescription) -> np.ndarray:
+    """:func:`clamp_into_sole`'s point in the sole frame (2, m) alone."""
+    local = R_WS[:2, :2].T @ (np.asarray(p_xy) - p_WS[:2])
+    return np.array([clamp(local[0], *robot.sole_x), clamp(local[1], *robot.sole_y[side])])
 
 
 def dcm_zmp_target(xi: np.ndarray, p_ref: np.ndarray, k_dcm: float, max_offset: float) -> np.ndarray:
@@ -388,12 +398,12 @@ def cop_targets(inp: StabilizerInputs, gains: "StabilizerGains", settled: bool =
         flat = settled and min(fz.values()) > gains.contact_force
         if inp.zmp_target is not None and flat:
             zmp = np.asarray(inp.zmp_target, float)
-        if f_total > gains.contact_force and np.all(np.isfinite(zmp)):
+        if f_total > gains.contact_force and _finite(zmp):
             offset = zmp - (fz["left"] * centres["left"] + fz["right"] * centres["right"]) / f_total
         else:
             offset = np.zeros(2)
         for s in SIDES:
-            _, cop = clamp_into_sole(centres[s] + offset, s, inp.p_WS[s], inp.R_WS[s], robot)
+            cop = _clamp_into_sole_local(centres[s] + offset, s, inp.p_WS[s], inp.R_WS[s], robot)
             cop_local[s] = _inside_edges(cop, s, gains.force.edge_margin, robot)
     else:
         for s in SIDES:
@@ -421,7 +431,7 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
     new = StabilizerState.from_vector(state.to_vector())
     g = gains
 
-    zmp_valid = bool(np.all(np.isfinite(inp.zmp)))
+    zmp_valid = _finite(inp.zmp)
     double = inp.support["left"] and inp.support["right"]
     # Anti-windup for laws 1, 2 and 4: a ZMP at the support polygon's edge means the soles
     # are tipping (a push); the errors then say nothing about a static offset, and
@@ -439,7 +449,7 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
 
     # 2. ZMP control
     if zmp_valid:
-        if not np.all(np.isfinite(state.zmp_f)):
+        if not _finite(state.zmp_f):
             new.zmp_f = np.asarray(inp.zmp, float).copy()
         else:
             a = 1.0 - np.exp(-(g.zmp.filter_double if double else g.zmp.filter) * dt)

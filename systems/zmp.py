@@ -6,6 +6,7 @@ its robot description's (``robot``, default the project's model).
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 
@@ -54,12 +55,29 @@ def sole_polygon_in_world(side: str, p_WS: np.ndarray, yaw: float, robot: RobotD
 def sole_polygon(side: str, p_WS: np.ndarray, R_WS: np.ndarray, robot: RobotDescription = HUMANOID) -> np.ndarray:
     """Corners (4x2, m, W) of ``robot``'s ``side`` sole polygon for a sole at ``p_WS`` with
     orientation ``R_WS`` (its 2x2 top-left block: the sole's plan-view rotation)."""
-    return np.asarray(p_WS[:2]) + robot.sole_corners(side) @ np.asarray(R_WS)[:2, :2].T
+    return np.asarray(p_WS[:2]) + sole_corners_local(side, robot) @ np.asarray(R_WS)[:2, :2].T
 
 
 def sole_centre(side: str, p_WS: np.ndarray, R_WS: np.ndarray, robot: RobotDescription = HUMANOID) -> np.ndarray:
     """Centre (2, m, W) of ``robot``'s ``side`` sole polygon for a sole at ``p_WS`` with orientation ``R_WS``."""
-    return np.asarray(p_WS[:2]) + np.asarray(R_WS)[:2, :2] @ robot.sole_center(side)
+    return np.asarray(p_WS[:2]) + np.asarray(R_WS)[:2, :2] @ sole_centre_local(side, robot)
+
+
+@functools.lru_cache(maxsize=16)
+def sole_corners_local(side: str, robot: RobotDescription = HUMANOID) -> np.ndarray:
+    """``robot.sole_corners(side)`` (4x2, m, sole frame), read-only: built once, not per tick."""
+    return _read_only(robot.sole_corners(side))
+
+
+@functools.lru_cache(maxsize=16)
+def sole_centre_local(side: str, robot: RobotDescription = HUMANOID) -> np.ndarray:
+    """``robot.sole_center(side)`` (2, m, sole frame), read-only: built once, not per tick."""
+    return _read_only(robot.sole_center(side))
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)  # shared by every caller
+    return a
 
 
 def distance_inside_polygon(p: np.ndarray, corners: np.ndarray) -> float:
@@ -87,21 +105,19 @@ def _polygon_edges(corners: bytes, n: int) -> tuple:
     """((corner, inward unit normal), ...) of each edge of the polygon whose ``n`` corners
     (float64, row-major) are ``corners``: cached, since the support polygon stands still
     for many ticks while its normals cost most of :func:`nearest_edge`."""
-    points = np.frombuffer(corners).reshape(n, 2)
+    points = np.frombuffer(corners).reshape(n, 2)  # read-only: shared by every caller
     edges = []
     for i in range(n):
-        a, b = points[i].copy(), points[(i + 1) % n]
-        edge = b - a
-        normal_in = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)
-        a.setflags(write=False)  # shared by every caller: read-only
-        normal_in.setflags(write=False)
-        edges.append((a, normal_in))
+        a = points[i]
+        edge = points[(i + 1) % n] - a
+        length = math.sqrt(edge.dot(edge))  # np.linalg.norm's own formula
+        edges.append((a, _read_only(np.array([-edge[1] / length, edge[0] / length]))))
     return tuple(edges)
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull (Andrew's monotone chain) of 2-D points."""
-    pts = sorted(map(tuple, np.asarray(points, float)))
+    pts = sorted(map(tuple, np.asarray(points, float).tolist()))
     if len(pts) <= 2:
         return np.array(pts)
 
