@@ -183,6 +183,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.math import RotationMatrix
 
 from models.robot_description import HUMANOID, RobotDescription
 from systems.flat_record import FlatRecord, flat_record
@@ -813,23 +815,17 @@ def _follow_up(gains, state: CaptureStepState, new: CaptureStepState, inp, com, 
 
 
 def rotation_vector(R: np.ndarray) -> np.ndarray:
-    """The rotation vector (3, rad) of the rotation matrix ``R``."""
-    c = min(max(0.5 * (np.trace(R) - 1.0), -1.0), 1.0)
-    angle = math.acos(c)
-    if angle < 1e-9:
-        return np.zeros(3)
-    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2.0 * math.sin(angle))
-    return angle * axis
+    """The rotation vector (3, rad) of the rotation matrix ``R``: angle times unit axis."""
+    angle_axis = RotationMatrix(np.asarray(R, float)).ToAngleAxis()
+    return angle_axis.angle() * angle_axis.axis()
 
 
 def rotation_matrix(v: np.ndarray) -> np.ndarray:
-    """The rotation matrix of the rotation vector ``v`` (rad), Rodrigues' formula."""
+    """The rotation matrix (3x3) of the rotation vector ``v`` (rad)."""
     angle = float(np.linalg.norm(v))
     if angle < 1e-12:
         return np.eye(3)
-    k = np.asarray(v, float) / angle
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
+    return RotationMatrix(AngleAxis(angle, np.asarray(v, float) / angle)).matrix()
 
 
 def soles_hull(p_WS: dict, R_WS: dict, robot: RobotDescription = HUMANOID) -> np.ndarray:
