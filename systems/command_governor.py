@@ -55,6 +55,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from models.robot_description import HUMANOID
 from systems.joystick import TARGETS, TWIST_SIZE, twist_slice
 from systems.scalar import clamp
+from systems.zmp import depth_inside, hull_of_points
 
 SLICE = {name: twist_slice(name) for name in TARGETS}
 UPPER_BODY = ("head", "right_hand", "left_hand", "torso")
@@ -255,39 +256,7 @@ def support_polygon(inputs: GovernorInputs, sole_corners: dict) -> list:
         x, y, _, yaw = np.asarray(inputs.measured_soles[side], dtype=float).tolist()
         c, s = math.cos(yaw), math.sin(yaw)
         points += [(x + c * px - s * py, y + s * px + c * py) for px, py in sole_corners[side]]
-    return points if len(inputs.support_feet) == 1 else _hull(points)
-
-
-def _hull(points: list) -> list:
-    """Counter-clockwise convex hull (Andrew's monotone chain) of a few 2-D points."""
-    pts = sorted(points)
-
-    def half(sequence):
-        chain = []
-        for p in sequence:
-            while len(chain) >= 2 and _cross(chain[-2], chain[-1], p) <= 0.0:
-                chain.pop()
-            chain.append(p)
-        return chain[:-1]
-
-    return half(pts) + half(reversed(pts))
-
-
-def _cross(o, a, b) -> float:
-    """z of (a - o) x (b - o) for 2-D points: > 0 when o, a, b turn counter-clockwise."""
-    (ox, oy), (ax, ay), (bx, by) = o, a, b
-    return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
-
-
-def depth_inside(p, corners: list) -> float:
-    """Signed distance (m) of the point ``p`` inside a convex counter-clockwise polygon
-    (negative outside): the smallest distance to an edge's line."""
-    px, py = float(p[0]), float(p[1])
-    depth = math.inf
-    for (ax, ay), (bx, by) in zip(corners, [*corners[1:], *corners[:1]]):
-        ex, ey = bx - ax, by - ay
-        depth = min(depth, (ex * (py - ay) - ey * (px - ax)) / math.hypot(ex, ey))
-    return depth
+    return points if len(inputs.support_feet) == 1 else hull_of_points(points)
 
 
 class CommandGovernor:

@@ -116,24 +116,44 @@ def _polygon_edges(corners: bytes, n: int) -> tuple:
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull (Andrew's monotone chain) of 2-D points."""
-    pts = sorted(map(tuple, np.asarray(points, float).tolist()))
+    """Counter-clockwise convex hull (Andrew's monotone chain) of 2-D points (N x 2, m)."""
+    return np.array(hull_of_points(map(tuple, np.asarray(points, float).tolist())))
+
+
+def hull_of_points(points) -> list:
+    """Counter-clockwise convex hull (Andrew's monotone chain) of 2-D points given as
+    ``(x, y)`` floats, as a list of them: plain floats, for the per-tick paths."""
+    pts = sorted(points)
     if len(pts) <= 2:
-        return np.array(pts)
+        return pts
 
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    def half(sequence):
+        chain = []
+        for p in sequence:
+            while len(chain) >= 2 and _cross(chain[-2], chain[-1], p) <= 0.0:
+                chain.pop()
+            chain.append(p)
+        return chain[:-1]
 
-    lower, upper = [], []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
+    return half(pts) + half(reversed(pts))
+
+
+def _cross(o, a, b) -> float:
+    """z of (a - o) x (b - o) for 2-D points: > 0 when o, a, b turn counter-clockwise."""
+    (ox, oy), (ax, ay), (bx, by) = o, a, b
+    return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
+
+
+def depth_inside(p, corners: list) -> float:
+    """Signed distance (m) of the point ``p`` inside a convex counter-clockwise polygon
+    given as ``(x, y)`` floats (negative outside): the smallest distance to an edge's
+    line (:func:`distance_inside_polygon` on plain floats)."""
+    px, py = float(p[0]), float(p[1])
+    depth = math.inf
+    for (ax, ay), (bx, by) in zip(corners, [*corners[1:], *corners[:1]]):
+        ex, ey = bx - ax, by - ay
+        depth = min(depth, (ex * (py - ay) - ey * (px - ax)) / math.hypot(ex, ey))
+    return depth
 
 
 def distance_to_edge_along(p: np.ndarray, direction: np.ndarray, corners: np.ndarray) -> float:
