@@ -15,6 +15,7 @@ from systems.stabilizer_laws import (REFERENCE_AT_REST, SIDES, FootGains, ForceG
                                      clamp_into_sole, cop_targets, dcm_push_active, dcm_zmp_target, limit_joints,
                                      limit_rate, modified_poses, step, support_margin)
 from systems.step_config import CaptureStepConfig
+from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon
 
 DT = 0.005
 G = StabilizerGains()
@@ -790,3 +791,20 @@ def test_without_the_edge_freeze_laws_1_and_2_integrate_at_the_polygon_edge(zmp)
     free = step(gains(edge_freeze=False), zero_state(), inp, DT)
     assert np.all(free.phi < 0.0), "the waist is turned back against its tilt"
     assert np.all(free.dp != 0.0)
+
+
+@pytest.mark.parametrize("support", [("left", "right"), ("left",), ("right",)])
+def test_support_margin_is_the_signed_distance_inside_the_support_soles_hull(support):
+    """The per-tick margin (plain floats) against the polygon path: the hull of the support
+    soles' corners in W (soles yawed 0.3 and -0.2 rad) and its edge distance, at points
+    inside, outside and beyond either sole; -inf with no support sole."""
+    yaw = {"left": 0.3, "right": -0.2}
+    R = {s: np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
+         for s, a in yaw.items()}
+    inp = inputs(support=support, R=R)
+    hull = convex_hull(np.vstack([sole_polygon(s, inp.p_WS[s], R[s]) for s in support]))
+    for p in ([0.0, 0.0], [0.02, 0.09], [0.3, 0.0], [0.0, -0.3], [-0.1, 0.12], [0.05, -0.1]):
+        assert support_margin(np.array(p), inp) == pytest.approx(distance_inside_polygon(np.array(p), hull),
+                                                                  abs=1e-12)
+    none = dataclasses.replace(inp, support={s: False for s in SIDES})
+    assert support_margin(np.zeros(2), none) == -np.inf
