@@ -15,7 +15,9 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
 
 1. Trigger (idle): xi more than ``step.trigger`` m outside the support polygon, or
    (the early trigger) less than ``step.early_margin`` m inside its edge
-   (``step.early_margin_side`` at a side edge in double support, :func:`early_margin`)
+   (``step.early_margin_side`` at a side edge in double support; in single support at
+   most ``step.early_fraction`` of the support sole's inscribed half-width, so that a
+   robot at rest on a narrow sole does not step; :func:`early_margin`)
    if the step can catch the robot there (:func:`_step_reaches`: the landed sole reaches
    ``MIN_STEP_REACH`` beyond the polygon's edge that xi is at; in single support only a
    crossover reaches beyond the support foot's outer edge, and it starts only once xi is
@@ -620,14 +622,28 @@ def early_margin(gains, xi: np.ndarray, inp, double: bool, robot: RobotDescripti
     body onto the outer edge of the foot it goes toward and lifts the other foot; once
     that is off the ground the loaded foot cannot step, and the body rides the push out
     on the edge and rocks back onto the other foot's edge, slower than a step would catch
-    it. A forward push lifts no foot."""
+    it. A forward push lifts no foot.
+
+    In single support the margin is at most ``step.early_fraction`` of the support sole's
+    inscribed half-width (:func:`sole_inradius`): the capture point of a robot at rest
+    lies near the sole's centre, give or take the offset between the measured and the
+    reference sole and the operator's lean, and on a narrow sole (JVRC-1's is 84 mm wide)
+    an early margin of 30 mm would leave it 12 mm from a step nobody asked for."""
     if not double:
-        return gains.step.early_margin
+        side = next(s for s in SIDES if inp.support[s])
+        return min(gains.step.early_margin, gains.step.early_fraction * sole_inradius(side, robot))
     _, normal_in, _ = nearest_edge(xi, support_hull(inp, robot))
     y_axis = sum(inp.R_WS[s][:2, 1] for s in SIDES)
     y_axis = y_axis / max(float(np.hypot(*y_axis)), 1e-9)
     side = normal_in is not None and abs(float(normal_in @ y_axis)) > math.sqrt(0.5)
     return gains.step.early_margin_side if side else gains.step.early_margin
+
+
+def sole_inradius(side: str, robot: RobotDescription = HUMANOID) -> float:
+    """Half the smaller side (m) of ``robot``'s ``side`` sole rectangle: how deep inside
+    the sole its deepest point lies."""
+    y_lo, y_hi = robot.sole_y[side]
+    return 0.5 * min(robot.sole_x[1] - robot.sole_x[0], y_hi - y_lo)
 
 
 def pushed(gains, xi: np.ndarray, inp) -> bool:

@@ -12,6 +12,8 @@ import numpy as np
 FRACTIONS_FROM_ZERO = ("landing_yield",)
 #: fields that place a point between the two soles: in (0, 0.5], 0.5 the middle
 SETTLE_FRACTIONS = ("settle_fraction", "follow_settle_fraction")
+#: fields that are fractions in (0, 1]
+UNIT_FRACTIONS = ("early_fraction",)
 
 
 @dataclass
@@ -23,6 +25,7 @@ class CaptureStepConfig:
     trigger: float = 0.02            # [m] capture point this far outside the support polygon: step
     early_margin: float = 0.03       # [m] ... or less than this inside its edge, if the step reaches beyond that edge
     early_margin_side: float = 0.06  # [m] ... at a side edge in double support (a lateral push lifts the far foot)
+    early_fraction: float = 0.5      # [-] ... in single support at most this fraction of the sole's inscribed half-width
     early_push: float = 0.04         # [m] ... in double support only once xi is this far from the reference ZMP
     lift_gate: bool = False          # a foot lifts only while the other carries lift_load (capture_step rule 1)
     lift_load: float = 100.0         # [N] ... that load
@@ -89,6 +92,9 @@ class CaptureStepConfig:
             value = getattr(self, name)
             if not (np.isfinite(value) and 0.0 <= value < 1.0):
                 raise ValueError(f"{prefix}.{name}: {value!r} is not allowed; must be in [0, 1) (0: off)")
+        for name in UNIT_FRACTIONS:
+            if getattr(self, name) > 1.0:
+                raise ValueError(f"{prefix}.{name}: {getattr(self, name)!r} is not allowed; must be in (0, 1]")
         for name in SETTLE_FRACTIONS:
             if getattr(self, name) > 0.5:
                 raise ValueError(f"{prefix}.{name}: {getattr(self, name)!r} is not allowed; "

@@ -1031,3 +1031,24 @@ def test_the_state_vector_has_one_named_column_range_per_field_and_round_trips()
     assert isinstance(back.phase, int) and isinstance(back.follow, int)
     with pytest.raises(ValueError, match="p_land spans columns"):
         CaptureStepState.column("p_land")
+
+
+def test_on_a_narrow_sole_the_early_trigger_keeps_clear_of_the_sole_s_centre():
+    """Single support: the early margin is at most early_fraction (0.5) of the support
+    sole's inscribed half-width: the project model's sole (0.14 m wide) keeps the 3 cm
+    margin, JVRC-1's (84 mm wide) gets 21 mm. On JVRC-1's right sole at rest, a capture
+    point 15 mm inward of the sole centre (27 mm inside the edge) does not step; 25 mm
+    inward (17 mm inside, within the margin, where the free foot can land beyond) does."""
+    from models.robot_description import HUMANOID, JVRC1
+    g = StabilizerGains()
+    assert cs.sole_inradius("left", HUMANOID) == pytest.approx(0.07)
+    assert cs.sole_inradius("right", JVRC1) == pytest.approx(0.042)
+    single = {"left": False, "right": True}
+    assert cs.early_margin(g, np.zeros(2), inputs(single), False, HUMANOID) == g.step.early_margin
+    assert cs.early_margin(g, np.zeros(2), inputs(single), False, JVRC1) == pytest.approx(0.021)
+    inp = inputs(single, fz=(0.0, 610.0), left=(0.0, 0.096), right=(0.0, -0.096))
+    com = np.array([JVRC1.sole_center("right")[0], -0.096, 0.86])
+    omega = math.sqrt(G / com[2])
+    v = lambda dy: np.array([0.0, dy * omega, 0.0])  # noqa: E731
+    assert cs.update(g, CaptureStepState(), inp, com, v(0.015), 0.005, JVRC1).phase == IDLE
+    assert cs.update(g, CaptureStepState(), inp, com, v(0.025), 0.005, JVRC1).phase == SWING

@@ -96,3 +96,19 @@ def test_a_rolled_torso_holds_the_com_shift_at_the_hip_roll_limit_instead_of_dra
     hip = JOINT_NAMES.index("l_hip_roll")
     lower, upper = model_limits().q_lower[hip], model_limits().q_upper[hip]
     assert lower < log["q_ref"][:, hip].min() and log["q_ref"][:, hip].max() < upper, "never clamped at its limit"
+
+
+def test_jvrc1_at_rest_on_one_narrow_sole_does_not_step():
+    """JVRC-1 on its right foot, the left one rising, the torso rolled and pitched: its
+    capture point stays near the sole's centre, and the early trigger (at most half the
+    sole's 42 mm inscribed half-width from the edge) never fires: no capture step, both
+    feet never unloaded, the stance foot where it landed."""
+    scenario, result = run("jvrc1_at_rest_on_a_narrow_sole")
+    log = result.log
+    assert scenario.robot == "jvrc1"
+    assert find_failures(log, limits=model_limits("jvrc1"), fell=result.fell, fall_reason=result.fall_reason) == []
+    assert "RS" in set(log["support_state"]) and log["support_state"][-1] == "RS"
+    assert not log["capture_step_state"][:, CaptureStepState.column("phase")].any()
+    after_cs = log["t"] > 8.0
+    p = log["p_r_sole"][after_cs, :2]
+    assert np.max(np.abs(p - p[0])) < 0.002, "the stance foot did not move"

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from diagrams.scenario import ScenarioError, load_scenario, validate_scenario
-from systems.step_config import FRACTIONS_FROM_ZERO, SETTLE_FRACTIONS, CaptureStepConfig
+from systems.step_config import FRACTIONS_FROM_ZERO, SETTLE_FRACTIONS, UNIT_FRACTIONS, CaptureStepConfig
 
 _NUMBERS = [f.name for f in dataclasses.fields(CaptureStepConfig) if f.type in (float, "float")]
 _POSITIVE = [n for n in _NUMBERS if n not in FRACTIONS_FROM_ZERO]
@@ -19,7 +19,7 @@ def test_the_defaults_are_valid_and_every_field_is_a_switch_or_a_number():
     CaptureStepConfig().validate()
     switches = [f.name for f in dataclasses.fields(CaptureStepConfig) if f.type in (bool, "bool")]
     assert sorted(_NUMBERS + switches) == sorted(f.name for f in dataclasses.fields(CaptureStepConfig))
-    assert set(FRACTIONS_FROM_ZERO) | set(SETTLE_FRACTIONS) <= set(_NUMBERS)
+    assert set(FRACTIONS_FROM_ZERO) | set(SETTLE_FRACTIONS) | set(UNIT_FRACTIONS) <= set(_NUMBERS)
 
 
 # one row per validation rule: (the fields it covers, values it rejects, values it accepts, the allowed text)
@@ -27,6 +27,7 @@ _RULES = {
     "positive": (_POSITIVE, [0.0, -1.0, np.nan, np.inf], [], r"must be a positive number"),
     "fraction from zero": (list(FRACTIONS_FROM_ZERO), [-0.1, 1.0, np.nan], [0.0, 0.5], r"must be in \[0, 1\) \(0: off\)"),
     "settle fraction": (list(SETTLE_FRACTIONS), [0.6], [0.5], r"must be in \(0, 0\.5\]"),
+    "unit fraction": (list(UNIT_FRACTIONS), [1.5], [1.0, 0.25], r"must be in \(0, 1\]"),
 }
 
 
