@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
-from diagrams.operator_fuzz import find_failures, model_limits, sole_corners_in_world
+from diagrams.operator_fuzz import find_failures, model_limits, sole_corners_in_world, sole_polygon
 from diagrams.scenario import load_scenario
 from systems.capture_step import CaptureStepState
 
@@ -67,7 +67,7 @@ def test_a_free_foot_rotated_toward_the_ground_never_touches_it(rotated_into_gro
     assert np.all(log["support_state"] == "LS"), "no capture step, no touchdown"
     assert log["fz_r"].max() < 1.0, "the free foot never carries load"
     assert not log["capture_step_state"][:, CaptureStepState.column("phase")].any()
-    corners = sole_corners_in_world("right", log["p_r_sole"], log["rpy_r_sole"])[:, :, 2]
+    corners = sole_corners_in_world(sole_polygon(log, "right"), log["p_r_sole"], log["rpy_r_sole"])[:, :, 2]
     assert corners.min() > 0.5 * scenario.governor.foot_corner_clearance
     assert any(r.startswith("free foot held above the ground") for r in log["supervisor_reason"])
 
@@ -79,7 +79,8 @@ def test_a_lifted_left_foot_rotated_toward_the_ground_keeps_its_clearance():
     assert "RS" in set(log["support_state"])
     after_lift = log["t"] > 4.5
     assert log["fz_l"][after_lift].max() < 1.0
-    corners = sole_corners_in_world("left", log["p_l_sole"][after_lift], log["rpy_l_sole"][after_lift])[:, :, 2]
+    corners = sole_corners_in_world(sole_polygon(log, "left"), log["p_l_sole"][after_lift],
+                                     log["rpy_l_sole"][after_lift])[:, :, 2]
     assert corners.min() > 0.5 * scenario.governor.foot_corner_clearance
 
 
