@@ -1,3 +1,4 @@
+import collections
 import os
 
 import pytest
@@ -32,3 +33,11 @@ def plant():
     from systems.humanoid_model import make_reference_plant
 
     return make_reference_plant()
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """Modules with the most closed-loop (``slow``) tests first, each module's tests in
+    their order: pytest-xdist hands whole modules to its workers in this order
+    (``--dist loadscope``), and a long module collected last would run alone at the end."""
+    slow = collections.Counter(item.module.__name__ for item in items if item.get_closest_marker("slow"))
+    items.sort(key=lambda item: -slow[item.module.__name__])
