@@ -104,6 +104,14 @@ COM_SHIFT_SPEED = 0.03   # m/s of r_ref at a full foot z lever (supervisor.com_s
 LANDING_SPEED = 0.005    # m/s, the last LANDING_HEIGHT of a landing (supervisor.landing_speed)
 LANDING_HEIGHT = 0.005   # m (supervisor.landing_height)
 
+#: Lever seconds of foot lift beyond the predicted CoM shift: (least, most).
+LIFT_EXTRA = (1.3, 2.0)
+#: Lever seconds of the lift that the unloading of the free foot may take (LBS -> LS).
+UNLOAD_ALLOWANCE = 0.8
+#: Where a free foot is kept by its plan's moves (predicted): x, y offsets from where it
+#: lifted (m), height above the ground (m), |roll|, |pitch| and |yaw| from level (rad).
+FREE_FOOT_BOX = {"x": 0.20, "y": 0.12, "z": (0.02, 0.15), "tilt": 0.15, "yaw": 0.6}
+
 
 def centre_distance(robot: RobotDescription) -> float:
     """Distance (m) between the sole centres in ``robot``'s default stance (soles at
@@ -124,13 +132,6 @@ def start_scenario(start: str, robot: str = "humanoid") -> str:
     if robot not in START_SCENARIOS:
         raise ValueError(f"robot {robot!r}: must be one of {', '.join(START_SCENARIOS)}")
     return START_SCENARIOS[robot][start]
-#: Lever seconds of foot lift beyond the predicted CoM shift: (least, most).
-LIFT_EXTRA = (1.3, 2.0)
-#: Lever seconds of the lift that the unloading of the free foot may take (LBS -> LS).
-UNLOAD_ALLOWANCE = 0.8
-#: Where a free foot is kept by its plan's moves (predicted): x, y offsets from where it
-#: lifted (m), height above the ground (m), |roll|, |pitch| and |yaw| from level (rad).
-FREE_FOOT_BOX = {"x": 0.20, "y": 0.12, "z": (0.02, 0.15), "tilt": 0.15, "yaw": 0.6}
 
 
 # ------------------------------------------------------------------ the generator
@@ -620,7 +621,8 @@ def find_failures(log: dict, *, limits: FuzzLimits, fell: bool = False, fall_rea
     stepping = (np.asarray(log["capture_step_state"])[:, CaptureStepState.column("phase")] != 0) if "capture_step_state" in log \
         else np.zeros(len(t), bool)
     pose = {"left": ("p_l_sole", "rpy_l_sole"), "right": ("p_r_sole", "rpy_r_sole")}
-    corners = {side: sole_corners_in_world(sole_polygon(log, side), log[p], log[r]) for side, (p, r) in pose.items()}
+    corners = {side: sole_corners_in_world(sole_polygon(log, side), log[p], log[r])
+               for side, (p, r) in pose.items()}
     for side in FEET:
         lowest = corners[side][:, :, 2].min(axis=1)
         support = np.array([side in _support_feet(s) for s in states]) & ~stepping
@@ -825,7 +827,8 @@ def cause_table(results: list[FuzzResult]) -> str:
 def describe(result: FuzzResult) -> str:
     """A few lines on one result: its causes with their time and detail, and the segments
     active at the first failure."""
-    lines = [f"{start_scenario(result.start, result.robot)} seed {result.seed}: " + (", ".join(result.causes) or "clean")
+    base = start_scenario(result.start, result.robot)
+    lines = [f"{base} seed {result.seed}: " + (", ".join(result.causes) or "clean")
              + f" ({result.wall_time:.1f} s wall)",
              "  states: " + ", ".join(f"{s} {t:.2f}" for t, s in result.transitions)]
     for f in result.failures:

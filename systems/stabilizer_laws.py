@@ -120,7 +120,7 @@ from models.robot_description import HUMANOID, RobotDescription
 from systems.leg_ik import rot_x, rot_y
 from systems.scalar import clamp
 from systems.step_config import CaptureStepConfig
-from systems.zmp import convex_hull, depth_inside, hull_of_points, sole_centre, sole_polygon
+from systems.zmp import convex_hull, depth_inside, hull_of_points, sole_centre, sole_corner_points, sole_polygon
 
 SIDES = ("left", "right")
 
@@ -314,14 +314,8 @@ def support_margin(p_xy: np.ndarray, inp: StabilizerInputs, robot: RobotDescript
     for s in sides:
         x, y = inp.p_WS[s][:2].tolist()
         r00, r01, r10, r11 = inp.R_WS[s][:2, :2].ravel().tolist()
-        points += [(x + r00 * cx + r01 * cy, y + r10 * cx + r11 * cy) for cx, cy in _sole_corners(s, robot)]
+        points += [(x + r00 * cx + r01 * cy, y + r10 * cx + r11 * cy) for cx, cy in sole_corner_points(s, robot)]
     return depth_inside(p_xy, points if len(sides) == 1 else hull_of_points(points))
-
-
-@functools.lru_cache(maxsize=16)
-def _sole_corners(side: str, robot: RobotDescription) -> tuple:
-    """``robot``'s ``side`` sole corners ((x, y), ...) in the sole frame, counter-clockwise."""
-    return tuple(map(tuple, robot.sole_corners(side).tolist()))
 
 
 @functools.lru_cache(maxsize=64)

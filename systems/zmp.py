@@ -70,6 +70,13 @@ def sole_corners_local(side: str, robot: RobotDescription = HUMANOID) -> np.ndar
 
 
 @functools.lru_cache(maxsize=16)
+def sole_corner_points(side: str, robot: RobotDescription = HUMANOID) -> tuple:
+    """:func:`sole_corners_local` as ``((x, y), ...)`` floats (m, sole frame,
+    counter-clockwise), for the plain-float per-tick paths."""
+    return tuple(map(tuple, sole_corners_local(side, robot).tolist()))
+
+
+@functools.lru_cache(maxsize=16)
 def sole_centre_local(side: str, robot: RobotDescription = HUMANOID) -> np.ndarray:
     """``robot.sole_center(side)`` (2, m, sole frame), read-only: built once, not per tick."""
     return _read_only(robot.sole_center(side))
