@@ -2,7 +2,7 @@
 
 Run: ``PYTHONPATH=. python benchmarks/bench_stabilizer.py [--ticks 2000]``. Prints median and
 99th percentile (µs) of: the Stabilizer's full tick in a Simulator that holds only that
-system, its inputs fixed (one periodic discrete update per AdvanceTo: port evaluation,
+system (the laws, without a step reflex), its inputs fixed (one periodic discrete update per AdvanceTo: port evaluation,
 forward kinematics of the reference soles, the laws, both legs' IK, state write); the
 discrete update alone (``EvalUniquePeriodicDiscreteUpdate``; the system declares no forced
 update, so ``CalcForcedDiscreteVariableUpdate`` would not run it); the laws' ``step``
@@ -46,9 +46,8 @@ def _inputs(plant, q0):
     zmp = (f["left"] * cop["left"][:2] + f["right"] * cop["right"][:2]) / weight
     X_WB = plant.GetBodyByName("waist").EvalPoseInWorld(context)
     rpy_ref = RollPitchYaw(X_WB.rotation()).vector()
-    sole_poses = np.concatenate([np.r_[X_WS[s].translation(), 0.0] for s in SIDES])
     return {"p_waist": X_WB.translation(), "com": plant.CalcCenterOfMassPositionInWorld(context),
-            "com_velocity": np.zeros(3), "sole_poses": sole_poses,
+            "com_velocity": np.zeros(3),
             "q_ref": q0[7:], "v_ref": np.zeros(NUM_JOINTS), "base_pose_ref": q0[:7], "waist_rpy_ref": rpy_ref,
             "zmp_ref": 0.7 * centre["left"][:2] + 0.3 * centre["right"][:2], "support_feet": np.array([1.0, 1.0]),
             "wrench_l": wrench["left"], "wrench_r": wrench["right"], "zmp": zmp,

@@ -30,13 +30,19 @@ from pydrake.systems.primitives import ConstantVectorSource
 from diagrams.humanoid_diagram import CONTROL_PERIOD, MakeHumanoidDiagram, simulate
 from diagrams.scenario import Scenario, load_scenario
 
-#: (label, class, method name) of every per-tick callback of the controllers
+#: (label, module, class, method name) of every per-tick callback of the controllers (a
+#: system's output and cache calculations are charged to it, also when another system's
+#: update evaluates them)
 TIMED_CALLBACKS = (
     ("input device", "systems.input_device", "InputDevice", "_update"),
     ("supervisor", "systems.foot_state_supervisor", "FootStateSupervisor", "_update"),
     ("rmc generator", "systems.rmc_motion_generator", "RmcMotionGenerator", "_update"),
     ("rmc kinematics", "systems.rmc_motion_generator", "RmcMotionGenerator", "_calc_kinematics"),
     ("stabilizer", "systems.stabilizer", "Stabilizer", "_update"),
+    ("stabilizer", "systems.stabilizer", "Stabilizer", "_calc_laws"),
+    ("step reflex", "systems.step_reflex_system", "StepReflexSystem", "_calc_plan"),
+    ("step reflex", "systems.step_reflex_system", "StepReflexSystem", "_calc_command"),
+    ("step reflex", "systems.step_reflex_system", "StepReflexSystem", "_update"),
     ("sensors", "systems.foot_sensors", "FootSensors", "_calc_measurement"),
 )
 
@@ -148,7 +154,7 @@ def print_report(rows: list[BenchRow], out=None) -> None:
     print(f"{'scenario':<13} {'full (x rt)':>11} {'plant (x rt)':>12} {'ratio':>6}", file=out)
     for r in rows:
         print(f"{r.scenario:<13} {r.full:>11.2f} {r.plant:>12.2f} {r.ratio:>6.2f}", file=out)
-    systems = [label for label, *_ in TIMED_CALLBACKS] + ["controller"]
+    systems = list(dict.fromkeys(label for label, *_ in TIMED_CALLBACKS)) + ["controller"]
     print("\nper 5 ms tick, median / p99 (µs)", file=out)
     print(f"{'system':<15}" + "".join(f"{r.scenario:>20}" for r in rows), file=out)
     for system in systems:

@@ -35,6 +35,7 @@ from systems.joystick import TimelineSource
 from systems.meshcat_joystick import MeshcatJoystickSource
 from systems.rmc_motion_generator import RmcMotionGenerator
 from systems.stabilizer import Stabilizer
+from systems.step_reflex_system import StepReflexSystem
 from systems.foot_sensors import FootSensors
 from models.robot_description import HUMANOID, RobotDescription, robot_description
 from systems.humanoid_model import add_humanoid
@@ -174,6 +175,27 @@ def ground_height_at(tilt_deg, p_xy) -> float:
     return float(-(n[0] * p_xy[0] + n[1] * p_xy[1]) / n[2])
 
 
+def _add_step_reflex(builder, scenario: Scenario, robot, rmc, static_zmp, supervisor, sensors, stabilizer):
+    """The capture step (``StepReflexSystem``) beside the stabilizer: it reads the same
+    references and measurements, plans before the laws and commands on their poses; after
+    a step it hands the new stance to the generator and the supervisor."""
+    step_reflex = builder.AddSystem(StepReflexSystem(scenario.stabilizer, period=CONTROL_PERIOD, robot=robot))
+    step_reflex.set_name("step_reflex")
+    builder.Connect(stabilizer.get_reference_poses_output_port(), step_reflex.GetInputPort("reference_poses"))
+    builder.Connect(static_zmp.get_output_port(), step_reflex.GetInputPort("zmp_ref"))
+    builder.Connect(supervisor.get_support_feet_output_port(), step_reflex.GetInputPort("support_feet"))
+    builder.Connect(sensors.GetOutputPort("measurement"), step_reflex.get_measurement_input_port())
+    builder.Connect(stabilizer.get_stabilizer_state_output_port(), step_reflex.GetInputPort("stabilizer_state"))
+    builder.Connect(stabilizer.get_zmp_reference_output_port(), step_reflex.GetInputPort("zmp_reference"))
+    builder.Connect(stabilizer.get_modified_poses_output_port(), step_reflex.get_modified_poses_input_port())
+    builder.Connect(step_reflex.get_step_plan_output_port(), stabilizer.get_step_plan_input_port())
+    builder.Connect(step_reflex.get_step_command_output_port(), stabilizer.get_step_command_input_port())
+    builder.Connect(step_reflex.get_reanchor_output_port(), rmc.get_reanchor_input_port())
+    builder.Connect(step_reflex.get_reanchor_output_port(), supervisor.get_reanchor_input_port())
+    builder.Connect(step_reflex.get_capture_step_state_output_port(), supervisor.get_capture_step_state_input_port())
+    return step_reflex
+
+
 def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
                         operator_source=None) -> HumanoidStation:
     """Builds the humanoid diagram for ``scenario``; visualizes in ``meshcat`` if given.
@@ -307,22 +329,19 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
         builder.Connect(supervisor.get_support_feet_output_port(), stabilizer.GetInputPort("support_feet"))
         for sensor_port, stabilizer_port in (("wrench_l",) * 2, ("wrench_r",) * 2, ("zmp",) * 2,
                                              ("rpy_waist", "waist_rpy"), ("waist_angular_velocity",) * 2,
-                                             ("p_waist",) * 2, ("com",) * 2, ("com_velocity",) * 2,
-                                             ("sole_poses",) * 2):
+                                             ("p_waist",) * 2, ("com",) * 2, ("com_velocity",) * 2):
             builder.Connect(sensors.GetOutputPort(sensor_port), stabilizer.GetInputPort(stabilizer_port))
         builder.Connect(stabilizer.get_desired_state_output_port(),
                         plant.get_desired_state_input_port(station.instance))
         if joint_positions is not None:
             builder.Connect(joint_positions, stabilizer.GetInputPort("joint_positions"))
         extra_logs["q_cmd"] = (stabilizer.get_desired_state_output_port(), 0, n)
-        # after a capture step the stabilizer hands the new stance to the generator and the supervisor
-        builder.Connect(stabilizer.get_reanchor_output_port(), rmc.get_reanchor_input_port())
-        builder.Connect(stabilizer.get_reanchor_output_port(), supervisor.get_reanchor_input_port())
-        builder.Connect(stabilizer.get_capture_step_state_output_port(),
-                        supervisor.get_capture_step_state_input_port())
+        if scenario.stabilizer.step.enabled:
+            step_reflex = _add_step_reflex(builder, scenario, robot, rmc, static_zmp, supervisor, sensors, stabilizer)
+            station.systems["step_reflex"] = step_reflex
+            extra_logs["capture_step_state"] = step_reflex.get_capture_step_state_output_port()
         station.systems["stabilizer"] = stabilizer
         extra_logs["stabilizer_state"] = stabilizer.get_stabilizer_state_output_port()
-        extra_logs["capture_step_state"] = stabilizer.get_capture_step_state_output_port()
         extra_logs["stabilizer_zmp_ref"] = stabilizer.get_zmp_reference_output_port()
         extra_logs["dcm_feedback"] = stabilizer.get_dcm_feedback_output_port()
     else:

@@ -162,7 +162,7 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    sole centres from its ends (:func:`settle_point`): a path to the middle, planned for
    two feet, would ask the one loaded sole for a ZMP beyond its heel and rock the body
    over to the crossed foot and back.
-5. Re-anchor (``step.reanchor_time`` s after touchdown): the stabilizer publishes the
+5. Re-anchor (``step.reanchor_time`` s after touchdown): the step reflex publishes the
    commanded stance as a configuration of the reference model in W (``reanchor``: a
    count, q, its CoM); the RMC generator adopts it as its reference configuration and
    the supervisor goes to LBS or RBS (both feet down, the nearer one designated) with
@@ -248,7 +248,7 @@ class CaptureStepState(FlatRecord):
 @flat_record
 @dataclass
 class ReanchorRequest(FlatRecord):
-    """The stance a capture step hands over (the stabilizer's ``reanchor`` port): ``count``
+    """The stance a capture step hands over (the step reflex's ``reanchor`` port): ``count``
     goes up by one with each request; ``q``, the reference model's positions in W
     (floating base quaternion and position, then the joints: any robot's, the default the
     project's model's); ``com`` (m, W). Flat: [count, q, com], :meth:`size_for` long."""

@@ -26,10 +26,20 @@ class FlatRecord:
                 out[cols.start] = getattr(self, name)
         return out
 
+    def copy(self):
+        """An equal record whose arrays are copies."""
+        values = self.__dict__.copy()
+        for name, _, kind in self.LAYOUT:
+            if kind is np.ndarray:
+                values[name] = values[name].copy()
+        new = object.__new__(type(self))
+        new.__dict__.update(values)
+        return new
+
     @classmethod
     def from_vector(cls, x: np.ndarray):
-        """The record :meth:`to_vector` wrote (int fields rounded)."""
-        x = np.asarray(x, float)
+        """The record :meth:`to_vector` wrote (int fields rounded; its arrays are views of one copy of ``x``)."""
+        x = np.array(x, float)
         scalars = x.tolist()  # plain floats: cheaper to read one by one than numpy scalars
         values = {}
         for name, cols, kind in cls.LAYOUT:
@@ -38,7 +48,7 @@ class FlatRecord:
             elif kind is float:
                 values[name] = scalars[cols.start]
             else:
-                values[name] = x[cols].copy()
+                values[name] = x[cols]
         return cls(**values)
 
     @classmethod

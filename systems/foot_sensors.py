@@ -49,6 +49,7 @@ class FootSensors(LeafSystem):
       - ``p_l_sole``, ``p_r_sole``, ``p_waist`` (3, m) and ``rpy_l_sole``,
         ``rpy_r_sole``, ``rpy_waist`` (3, rad roll-pitch-yaw).
       - ``waist_angular_velocity`` (3, rad/s): the IMU's gyro, in world axes.
+      - ``measurement`` (abstract ``Measurement``): all of the above in one value.
 
     All outputs come from one cached Measurement whose prerequisites are the two
     inputs only, so one plant-kinematics pass serves every port.
@@ -75,6 +76,9 @@ class FootSensors(LeafSystem):
             prerequisites_of_calc={self.input_port_ticket(self._state_port.get_index()),
                                    self.input_port_ticket(self._contact_port.get_index())})
         m = self._measurement
+        self.DeclareAbstractOutputPort(
+            "measurement", lambda: AbstractValue.Make(Measurement()),
+            lambda c, o: o.set_value(m(c)), prerequisites_of_calc={self._measurement_cache.ticket()})
         self.DeclareVectorOutputPort("wrench_l", 6, lambda c, o: o.SetFromVector(m(c).wrench["left"]))
         self.DeclareVectorOutputPort("wrench_r", 6, lambda c, o: o.SetFromVector(m(c).wrench["right"]))
         self.DeclareVectorOutputPort("foot_normal_forces", 2, self._calc_normal_forces)

@@ -55,7 +55,7 @@ class FootStateSupervisor(LeafSystem):
         zmp (2): measured ZMP [x, y] (m) in W.
         sole_poses (8): [x, y, z, yaw] of the left then the right sole frame
             in W (m, rad).
-        capture_step_state (CaptureStepState.SIZE, optional): the stabilizer's capture step
+        capture_step_state (CaptureStepState.SIZE, optional): the step reflex's capture step
             (``CaptureStepState.to_vector``); while its phase is not idle the
             machine holds (reason CAPTURE_STEP).
         reference_kinematics (abstract, optional): the RMC generator's
@@ -303,7 +303,7 @@ class FootStateSupervisor(LeafSystem):
         return self._robot
 
     def get_capture_step_state_input_port(self):
-        """Input port capture_step_state (CaptureStepState.SIZE, optional: the stabilizer's capture step)."""
+        """Input port capture_step_state (CaptureStepState.SIZE, optional: the step reflex's capture step)."""
         return self._capture_step_port
 
     def get_reanchor_input_port(self):

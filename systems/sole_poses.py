@@ -1,7 +1,7 @@
 """The ``sole_poses`` ports' record: each sole frame's position and yaw in W.
 
 ``FootSensors`` measures it, ``RmcMotionGenerator`` computes it for its reference model
-(``sole_poses_ref``); the supervisor, the stabilizer's step reflex and the overlay read it.
+(``sole_poses_ref``); the supervisor, the step reflex and the overlay read it.
 The ports and the logs carry it flat, [x, y, z (m), yaw (rad)] of the left sole, then of
 the right (``SolePoses.columns()`` names the columns).
 """

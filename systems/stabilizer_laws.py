@@ -246,6 +246,7 @@ class StabilizerState:
                                z={"left": float(x[10]), "right": float(x[11])}, dz=float(x[12]))
 
     SIZE = 13
+    PHI = slice(0, 2)  # phi's columns in to_vector
 
 
 @dataclass
@@ -497,6 +498,23 @@ def step(gains: StabilizerGains, state: StabilizerState, inp: StabilizerInputs, 
     else:
         new.dz = state.dz * max(0.0, 1.0 - dt / g.foot.T_free)
     return new
+
+
+@dataclass
+class ReferencePoses:
+    """The reference model at one tick's ``q_ref`` (the Stabilizer's ``reference_poses`` port, W)."""
+    q: np.ndarray = field(default_factory=lambda: np.zeros(0))  # generalized positions, base quaternion normalized
+    R_WB: np.ndarray = field(default_factory=lambda: np.eye(3))  # waist orientation
+    p_WS: dict = field(default_factory=dict)                     # side -> sole origin (3, m)
+    R_WS: dict = field(default_factory=dict)                     # side -> sole orientation (3x3)
+
+
+@dataclass
+class ModifiedPoses:
+    """The laws' commanded waist and soles (W) of one tick (the Stabilizer's ``modified_poses`` port)."""
+    p_B: np.ndarray = field(default_factory=lambda: np.zeros(3))  # waist origin (m)
+    R_B: np.ndarray = field(default_factory=lambda: np.eye(3))    # waist orientation
+    soles: dict = field(default_factory=dict)                      # side -> (origin (3) m, orientation (3x3))
 
 
 def modified_poses(state: StabilizerState, p_WB, R_WB, p_WS: dict, R_WS: dict, ankle_height: float):

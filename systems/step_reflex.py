@@ -1,17 +1,20 @@
-"""The step reflex: the capture step's commands within the Stabilizer's tick (law 5, beyond
-the paper).
+"""The step reflex's kernel: the capture step's commands around the Stabilizer's laws (law 5,
+beyond the paper).
 
 ``systems/capture_step.py`` holds the step's math (trigger, landing plan, swing path,
-landed map, follow-up, crouch); this module turns it into sole and waist commands on top
-of the paper's laws. :class:`StepReflex` is a plain class, tested through the Stabilizer
-(``tests/test_stabilizer.py``) and the closed-loop push tests: the Stabilizer calls its
-methods in the order its tick lists them (``Stabilizer._update``).
+landed map, follow-up, crouch); :class:`StepReflex` turns it into sole and waist commands
+on top of the paper's laws, in two halves of one 5 ms tick that
+``systems/step_reflex_system.py`` (the LeafSystem) publishes on its ports:
 
-The reflex runs inside the Stabilizer's tick rather than as a LeafSystem of its own
-because its swing and landed commands are computed from the laws' modified waist and
-soles of the same tick (``stabilizer_laws.modified_poses``), and the laws in turn take
-their support feet, soles and ZMP reference from the step's phase of that tick. As a
-separate system one of the two would act one 5 ms tick late.
+1. :meth:`StepReflex.plan` (a :class:`StepPlan`, before the laws): this tick's phase, the
+   laws' support feet and soles (the landed soles once landed), the landed map and the
+   ZMP reference mapped by it, whether law 2 holds and whether a crossed stance holds.
+2. :meth:`StepReflex.command` (a :class:`StepCommand`, on the laws' modified poses): the
+   swing or landed sole and waist commands, the lowered lifted soles, the landing leg's
+   yield, the swing leg's feed-forward, the re-anchor hand-over and the state to keep.
+
+The Stabilizer applies the plan to its inputs, steps its laws, and turns the command into
+joints (its IK, the yield, law 6). Plain numpy and Drake math; no ports.
 
 What it commands, by phase (``capture_step.IDLE``, ``SWING``, ``LANDED``, ``REANCHOR``):
 
@@ -42,14 +45,15 @@ What it commands, by phase (``capture_step.IDLE``, ``SWING``, ``LANDED``, ``REAN
   (``capture_step.landing_yield``): the leg bent by the impact is not sprung back, which
   would throw the body off both feet.
 - **Re-anchor.** ``step.reanchor_time`` s after touchdown the commanded stance is
-  published as a configuration of the reference model in W (the Stabilizer's ``reanchor``
-  port) for the RMC generator and the supervisor to adopt (a departure from the paper,
-  where only the operator moves feet); in the ``step.steer_window`` before, the CoM of the
-  handed-over stance is steered onto the line through the sole centres.
+  published as a configuration of the reference model in W (the step reflex's
+  ``reanchor`` port) for the RMC generator and the supervisor to adopt (a departure from
+  the paper, where only the operator moves feet); in the ``step.steer_window`` before, the
+  CoM of the handed-over stance is steered onto the line through the sole centres.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
@@ -60,7 +64,7 @@ from systems import capture_step
 from systems.capture_step import CaptureStepState
 from systems.leg_ik import rot_x, rot_y, rot_z
 from systems.leg_solver import make_leg_solver
-from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs
+from systems.stabilizer_laws import SIDES, StabilizerGains
 
 #: A sole carrying more than this (N) after a capture step stands where it is measured.
 LOADED_SOLE = 100.0
@@ -69,13 +73,52 @@ LOADED_SOLE = 100.0
 HIP_ROLL_MARGIN = 0.02
 
 
+@dataclass
+class StepInputs:
+    """What the step reads of one tick's references and measurements (W, SI units)."""
+    zmp_ref: np.ndarray            # (2) m, the static ZMP reference
+    support: dict                  # side -> bool, the supervisor's support feet
+    wrench: dict                   # side -> (6) [torque; force] about the sole origin, W axes
+    R_WS: dict                     # side -> (3x3) reference sole orientation
+    p_WS: dict                     # side -> (3) reference sole origin (m)
+
+
+@dataclass
+class StepPlan:
+    """What the laws take from the step reflex this tick (the ``step_plan`` port)."""
+    previous: CaptureStepState = field(default_factory=CaptureStepState)  # at the tick's start
+    state: CaptureStepState = field(default_factory=CaptureStepState)     # after this tick's transition
+    support: dict | None = None    # side -> bool: the laws' support feet (None: the supervisor's)
+    p_WS: dict | None = None       # side -> (3) m: the soles the laws hold (None: the reference model's)
+    R_WS: dict | None = None       # side -> (3x3)
+    correction: tuple | None = None  # once landed, the landed map (R_c, p_c) from the reference world into W
+    zmp_ref: np.ndarray | None = None  # once landed, the ZMP reference (W, m) the laws regulate to
+    hold_zmp: bool = False         # law 2 holds its offset (the planned CoM path does its work)
+    crossed: bool = False          # a crossed stance holds the push: the ankles yield faster (step.D_foot_crossed)
+
+
+@dataclass
+class StepCommand:
+    """The step reflex's commands on top of the laws' modified poses (the ``step_command`` port)."""
+    p_B: np.ndarray = field(default_factory=lambda: np.zeros(3))  # commanded waist origin (m, W)
+    soles: dict | None = None      # side -> (p (3) m, R (3x3)): commanded sole poses (W)
+    state: CaptureStepState = field(default_factory=CaptureStepState)  # the step's state to keep
+    zmp_reference: np.ndarray | None = None  # once landed, next tick's ZMP reference (W, m)
+    handover: tuple | None = None  # (q, CoM) in W on the tick the new stance is published
+    yield_side: str | None = None  # the leg whose joint commands move toward the measured joints ...
+    yield_fraction: float = 0.0    # ... by this fraction (capture_step.landing_yield)
+    feedforward_side: str | None = None  # the leg whose velocity command is its command's rate
+
+
 class StepReflex:
-    """The capture step's commands, one method per step of the Stabilizer's tick.
+    """The capture step's plan and commands for one tick (:meth:`plan`, :meth:`command`).
 
-    ``u`` is the Stabilizer's inputs by port name (``sole_poses`` as a ``SolePoses``).
+    ``u`` is the tick's measurements by port name: ``com``, ``com_velocity`` (m, m/s),
+    ``sole_poses`` (a ``SolePoses``), ``waist_rpy`` (rad), ``p_waist`` (m), ``wrench_l``,
+    ``wrench_r``; ``inputs`` a :class:`StepInputs`.
 
-    ``plant`` and ``plant_context`` are the Stabilizer's reference model (shared: the
-    stance configurations are evaluated on it); ``q_lower``, ``q_upper`` (rad) its joint
+    ``plant`` and ``plant_context`` are a reference model of ``robot`` (the stance
+    configurations are evaluated on it); ``q_lower``, ``q_upper`` (rad) its joint
     position limits; ``period`` (s) the tick; ``robot`` the description of the robot in
     ``plant`` (its soles and legs; the legs solved by a leg solver of the reflex's own,
     ``systems/leg_solver.py``).
@@ -100,9 +143,56 @@ class StepReflex:
         self._ankle_pitch_range = {s: (q_lower[self._leg_slices[s]][pitch], q_upper[self._leg_slices[s]][pitch])
                                    for s in SIDES}
 
+    # -- the tick's two halves -----------------------------------------------------------------
+
+    def plan(self, previous: CaptureStepState, inputs: StepInputs, u: dict, tilt, R_WB, q,
+             last_reference) -> StepPlan:
+        """Before the laws: this tick's step state (:meth:`advance`) and what the laws take
+        from it. ``q`` is the reference configuration (base quaternion normalized), ``R_WB``
+        its waist attitude, ``tilt`` the laws' waist correction phi (rad), ``last_reference``
+        the ZMP reference (W, m) the laws regulated to last tick. Sets ``inputs``' support
+        feet and, once landed, its soles."""
+        state = self.advance(previous, inputs, u, tilt, R_WB)
+        plan = StepPlan(previous=previous, state=state)
+        if state.phase == capture_step.IDLE:
+            return plan
+        plan.support, plan.p_WS, plan.R_WS = dict(inputs.support), dict(inputs.p_WS), dict(inputs.R_WS)
+        if capture_step.landed(state):
+            plan.correction = self.correction(state, q[4:7], inputs)
+            plan.zmp_ref = self.landed_zmp_reference(previous, plan.correction, inputs.zmp_ref, last_reference)
+            # from touchdown until its planned CoM path is at rest, the capture step does the
+            # ZMP control's work (stabilizer_laws, law 2)
+            plan.hold_zmp = state.t < state.settle_time
+        plan.crossed = capture_step.crossed_stance_holds(state, u["com"], u["com_velocity"],
+                                                         self._gains.step.D_foot_crossed_margin, self._robot)
+        return plan
+
+    def command(self, plan: StepPlan, inputs: StepInputs, u: dict, q, p_B, R_B, soles: dict) -> StepCommand:
+        """On the laws' modified waist (``p_B``, ``R_B``) and ``soles`` (side -> (p, R), W):
+        the swing or landed commands, the lifted soles lowered, the landing leg's yield and
+        the swing leg's feed-forward (``plan`` and ``inputs`` as :meth:`plan` left them)."""
+        state = plan.state.copy()
+        soles = dict(soles)
+        out = StepCommand(state=state)
+        if state.phase == capture_step.SWING:
+            p_B, soles = self.swing_command(state, u, inputs, p_B, R_B, soles)
+        elif plan.correction is not None:
+            soles, out.zmp_reference, out.handover = self.landed_command(state, u, inputs, q, p_B, R_B, soles,
+                                                                         plan.correction)
+        out.p_B = p_B
+        out.soles = self.lower_lifted_soles(plan.previous, state, u, plan.correction, soles)
+        step = self._gains.step
+        out.yield_fraction = capture_step.landing_yield(state, step.landing_yield, step.landing_yield_time)
+        if out.yield_fraction > 0.0:
+            out.yield_side = state.swing_side
+        following = self.following(state)
+        if step.swing_feedforward and (state.phase == capture_step.SWING or following):
+            out.feedforward_side = state.stance_side if following else state.swing_side
+        return out
+
     # -- phase and records --------------------------------------------------------------------
 
-    def advance(self, previous: CaptureStepState, inputs: StabilizerInputs, u: dict, tilt, R_WB) -> CaptureStepState:
+    def advance(self, previous: CaptureStepState, inputs: StepInputs, u: dict, tilt, R_WB) -> CaptureStepState:
         """This tick's step state (``capture_step.update``); sets the support feet of every
         law in ``inputs`` and, once landed, the landed soles; at touchdown records it
         (:meth:`record`: ``R_WB`` the reference waist attitude, ``tilt`` the laws' waist
@@ -131,7 +221,7 @@ class StepReflex:
         """A crossover's follow-up step swings the stance foot (within the landed phase)."""
         return step_state.phase == capture_step.LANDED and step_state.follow == 1
 
-    def record(self, step_state: CaptureStepState, u: dict, inputs: StabilizerInputs, R_B) -> None:
+    def record(self, step_state: CaptureStepState, u: dict, inputs: StepInputs, R_B) -> None:
         """Records the touchdown: both soles where they really are (the stance sole may have
         slid while the body tipped about its edge), the commanded waist against the measured
         one, and the CoM's rest point; the landed soles go into ``inputs``."""
@@ -179,12 +269,12 @@ class StepReflex:
                 step_state.yaw_land[k] += a * (u["sole_poses"].yaw(side) - step_state.yaw_land[k])
 
     @staticmethod
-    def _landed_soles(step_state: CaptureStepState, inputs: StabilizerInputs) -> None:
+    def _landed_soles(step_state: CaptureStepState, inputs: StepInputs) -> None:
         p_WS, R_WS = capture_step.landed_soles(step_state)
         inputs.p_WS.update(p_WS)
         inputs.R_WS.update(R_WS)
 
-    def correction(self, step_state: CaptureStepState, p_WB_ref, inputs: StabilizerInputs):
+    def correction(self, step_state: CaptureStepState, p_WB_ref, inputs: StepInputs):
         """The landed map (R_c, p_c) from the reference world into the commanded one
         (``capture_step.landed_correction``)."""
         g = self._gains
@@ -202,7 +292,7 @@ class StepReflex:
 
     # -- commands -----------------------------------------------------------------------------
 
-    def swing_command(self, step_state: CaptureStepState, u: dict, inputs: StabilizerInputs, p_B, R_B,
+    def swing_command(self, step_state: CaptureStepState, u: dict, inputs: StepInputs, p_B, R_B,
                       soles: dict):
         """(p_B, soles) during the swing: the waist crouched (and leaning, in a crossover),
         the swing sole on its path through the measured waist, its ankle within reach; or,
@@ -240,7 +330,7 @@ class StepReflex:
                                                                 inputs.R_WS[stance])
         return p_B, soles
 
-    def landed_command(self, step_state: CaptureStepState, u: dict, inputs: StabilizerInputs, q, p_B, R_B,
+    def landed_command(self, step_state: CaptureStepState, u: dict, inputs: StepInputs, q, p_B, R_B,
                        soles: dict, correction):
         """(soles, ZMP reference, hand-over) once landed: every sole through the landed map
         (the follow-up step's on its swing); the ZMP reference is the static ZMP of the
@@ -347,24 +437,3 @@ class StepReflex:
                                                             self._gains.step.reach_time)
             lowered[s] = (p - step_state.reach[k] * down, R)
         return lowered
-
-    def yield_landing_leg(self, step_state: CaptureStepState, q_cmd: np.ndarray, measured_joints) -> None:
-        """The landing leg's joint commands (in ``q_cmd``) moved toward its measured joints
-        (``capture_step.landing_yield``). ``measured_joints()`` returns them (rad), or None
-        when they are not measured; it is called only while the leg yields."""
-        step = self._gains.step
-        fraction = capture_step.landing_yield(step_state, step.landing_yield, step.landing_yield_time)
-        if fraction <= 0.0:
-            return
-        q_measured = measured_joints()
-        if q_measured is not None:
-            leg = self._leg_slices[step_state.swing_side]
-            q_cmd[leg] = capture_step.yielded(q_cmd[leg], q_measured[leg], fraction)
-
-    def swing_velocity(self, step_state: CaptureStepState, q_cmd, q_previous, v_cmd: np.ndarray) -> None:
-        """With ``swing_feedforward``, the swinging leg's velocity command (in ``v_cmd``) is
-        its command's own, (q_cmd - q_previous) / dt."""
-        following = self.following(step_state)
-        if self._gains.step.swing_feedforward and (step_state.phase == capture_step.SWING or following):
-            leg = self._leg_slices[step_state.stance_side if following else step_state.swing_side]
-            v_cmd[leg] = (q_cmd[leg] - q_previous[leg]) / self._period

@@ -32,13 +32,17 @@ def motion(log):
     return (log["t"] >= MOTION_START) & (log["t"] <= 13.5)
 
 
-def test_no_fall_and_the_right_foot_stays_in_the_air(run):
+def test_no_fall_and_the_right_foot_stays_in_the_air(run, request):
     assert not run.fell, run.fall_reason
     log = run.log
     assert set(log["support_state"]) == {"LS"}
     assert np.all(log["fz_r"] == 0.0)
     assert np.all(log["p_r_sole"][:, 2] > 0.02)
-    assert np.all(log["capture_step_state"][:, CaptureStepState.column("phase")] == 0), "no capture step while the operator drives the foot"
+    if request.node.callspec.id.endswith("-paper"):
+        assert "capture_step_state" not in log, "the paper's method has no step reflex"
+    else:
+        assert np.all(log["capture_step_state"][:, CaptureStepState.column("phase")] == 0), \
+            "no capture step while the operator drives the foot"
 
 
 def test_right_foot_travels_at_least_10_cm_each_way(run):

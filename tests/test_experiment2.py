@@ -167,9 +167,13 @@ def test_support_foot_never_moved(log, request):
     assert np.min(log["fz_l"]) > 10.0
 
 
-def test_no_capture_step_in_the_operators_step(log):
-    # the operator's slow step never throws the capture point out of the polygon
-    assert np.all(log["capture_step_state"][:, CaptureStepState.column("phase")] == 0)
+def test_no_capture_step_in_the_operators_step(log, request):
+    # the operator's slow step never throws the capture point out of the polygon; the
+    # paper's method has no step reflex at all
+    if request.node.callspec.id.endswith("-paper"):
+        assert "capture_step_state" not in log
+    else:
+        assert np.all(log["capture_step_state"][:, CaptureStepState.column("phase")] == 0)
 
 
 @pytest.mark.parametrize("name", SCENARIOS)

@@ -22,6 +22,7 @@ from systems.leg_solver import ClosedFormLegSolver, NumericLegSolver, make_leg_s
 from systems.rmc import unsupported_structure
 from systems.rmc_motion_generator import RmcMotionGenerator
 from systems.stabilizer import Stabilizer
+from systems.step_reflex_system import StepReflexSystem
 from systems.stabilizer_laws import StabilizerGains
 
 PERIOD = 0.005
@@ -224,8 +225,9 @@ def test_the_stabilizer_for_jvrc1_has_its_32_joints_and_solves_its_legs(jvrc1_pl
     for name in ("q_ref", "v_ref", "joint_positions"):
         assert stabilizer.GetInputPort(name).size() == 32
     assert stabilizer.get_desired_state_output_port().size() == 64
-    assert stabilizer.get_reanchor_output_port().size() == 1 + 39 + 3
-    assert stabilizer.get_capture_step_state_output_port().size() == CaptureStepState.SIZE
+    step_reflex = StepReflexSystem(StabilizerGains(), PERIOD, robot=JVRC1)
+    assert step_reflex.get_reanchor_output_port().size() == 1 + 39 + 3
+    assert step_reflex.get_capture_step_state_output_port().size() == CaptureStepState.SIZE
     with pytest.raises(ValueError, match="q0: expected 39 generalized positions of jvrc1"):
         Stabilizer(StabilizerGains(), q0_jvrc1[:37], PERIOD, robot=JVRC1)
     # at rest, the laws' offsets zero: the legs' IK gives back the reference legs
@@ -242,8 +244,7 @@ def test_the_stabilizer_for_jvrc1_has_its_32_joints_and_solves_its_legs(jvrc1_pl
     values = {"q_ref": q0_jvrc1[7:], "v_ref": np.zeros(32), "base_pose_ref": q0_jvrc1[:7], "waist_rpy_ref": rpy,
               "zmp_ref": zmp, "support_feet": [1.0, 1.0], "wrench_l": wrench["left"], "wrench_r": wrench["right"],
               "zmp": zmp, "waist_rpy": rpy, "waist_angular_velocity": np.zeros(3), "p_waist": X_WB.translation(),
-              "com": jvrc1_plant.CalcCenterOfMassPositionInWorld(context), "com_velocity": np.zeros(3),
-              "sole_poses": np.concatenate([np.r_[X_WS[s].translation(), 0.0] for s in SIDES])}
+              "com": jvrc1_plant.CalcCenterOfMassPositionInWorld(context), "com_velocity": np.zeros(3)}
     stabilizer_context = stabilizer.CreateDefaultContext()
     for name, value in values.items():
         stabilizer.GetInputPort(name).FixValue(stabilizer_context, np.asarray(value, float))

@@ -11,40 +11,34 @@ the state as it is.
 """
 import numpy as np
 import pytest
+from pydrake.common.value import AbstractValue
 from pydrake.math import RollPitchYaw
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import PortDataType
 
-from diagrams.humanoid_diagram import initial_positions
-from diagrams.scenario import load_scenario
-from systems.humanoid_model import JOINT_NAMES, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, sole_center
+from stabilizer_inputs import (PERIOD, consistent_inputs, desired, fixed_context, held_waist, plant_sole_in_waist,
+                               sole_wrench, standing_q0, standing_reference, tick)
+from systems.humanoid_model import JOINT_NAMES, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES
 from systems.stabilizer import DCM_AFTER_PUSH, DCM_OFF, Stabilizer
-from systems.capture_step import IDLE, SWING, CaptureStepState
 from systems.stabilizer_laws import (SIDES, DcmFeedbackGains, InclinationGains, JointLimitGains, StabilizerGains,
                                      StabilizerState)
-from systems.step_config import CaptureStepConfig
+from systems.step_reflex import StepCommand
 
-PERIOD = 0.005
 INPUTS = {"q_ref": 30, "v_ref": 30, "base_pose_ref": 7, "waist_rpy_ref": 3, "zmp_ref": 2, "support_feet": 2,
           "wrench_l": 6, "wrench_r": 6, "zmp": 2, "waist_rpy": 3, "waist_angular_velocity": 3,
-          "p_waist": 3, "com": 3, "com_velocity": 3, "sole_poses": 8, "joint_positions": 30}
+          "p_waist": 3, "com": 3, "com_velocity": 3, "joint_positions": 30}
+ABSTRACT_INPUTS = ("step_plan", "step_command")
 LEGS = slice(0, 12)
 
 
 @pytest.fixture(scope="module")
 def q0(plant):
-    return initial_positions(plant, load_scenario("standing"))
+    return standing_q0(plant)
 
 
 @pytest.fixture(scope="module")
 def reference(plant, q0):
-    """Sole poses, sole centres (W) and the waist pose of q0, and the weight."""
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, q0)
-    X_WS = {s: plant.GetFrameByName(SOLE_FRAMES[s]).CalcPoseInWorld(context) for s in SIDES}
-    centres = {s: X_WS[s].multiply(np.r_[sole_center(s), 0.0]) for s in SIDES}
-    X_WB = plant.GetBodyByName("waist").EvalPoseInWorld(context)
-    return dict(X_WS=X_WS, centres=centres, X_WB=X_WB, weight=plant.CalcTotalMass(context) * 9.81,
-                p_WCom=plant.CalcCenterOfMassPositionInWorld(context))
+    return standing_reference(plant, q0)
 
 
 @pytest.fixture(scope="module")
@@ -52,71 +46,23 @@ def stabilizer(q0):
     return Stabilizer(StabilizerGains(), q0, PERIOD)
 
 
-def sole_wrench(X_WS, cop_W, f):
-    """[torque; force] (W axes) about the sole origin of a vertical force f at the W point cop_W."""
-    force = np.array([0.0, 0.0, f])
-    return np.r_[np.cross(cop_W - X_WS.translation(), force), force]
-
-
-def consistent_inputs(q0, ref, v_ref=None, shift=np.zeros(2)):
-    """Every port's value: the reference, half the weight at each sole's centre (+ shift), level IMU."""
-    cop = {s: ref["centres"][s] + np.r_[shift, 0.0] for s in SIDES}
-    zmp = 0.5 * (cop["left"][:2] + cop["right"][:2])
-    return {
-        "q_ref": q0[7:].copy(), "v_ref": np.zeros(NUM_JOINTS) if v_ref is None else v_ref,
-        "base_pose_ref": q0[:7].copy(),
-        "waist_rpy_ref": RollPitchYaw(ref["X_WB"].rotation()).vector(),
-        "zmp_ref": 0.5 * (ref["centres"]["left"][:2] + ref["centres"]["right"][:2]),
-        "support_feet": np.array([1.0, 1.0]),
-        "wrench_l": sole_wrench(ref["X_WS"]["left"], cop["left"], ref["weight"] / 2),
-        "wrench_r": sole_wrench(ref["X_WS"]["right"], cop["right"], ref["weight"] / 2),
-        "zmp": zmp, "waist_rpy": RollPitchYaw(ref["X_WB"].rotation()).vector(),
-        "waist_angular_velocity": np.zeros(3),
-        "p_waist": ref["X_WB"].translation(), "com": ref["p_WCom"], "com_velocity": np.zeros(3),
-        "sole_poses": np.concatenate([np.r_[ref["X_WS"][s].translation(), 0.0] for s in SIDES]),
-    }
-
-
-def fixed_context(system, values):
-    context = system.CreateDefaultContext()
-    for name, value in values.items():
-        system.GetInputPort(name).FixValue(context, np.asarray(value, float))
-    return context
-
-
-def tick(system, context, n=1):
-    for _ in range(n):
-        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
-
-
-def desired(system, context):
-    return system.get_desired_state_output_port().Eval(context)
-
-
-def held_waist(plant, q0, q_cmd, ref, side):
-    """The waist pose of the commanded joints when ``side``'s sole is held at its reference pose."""
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, np.r_[q0[:7], q_cmd])
-    X_WB = plant.GetBodyByName("waist").EvalPoseInWorld(context)
-    X_WS = plant.GetFrameByName(SOLE_FRAMES[side]).CalcPoseInWorld(context)
-    return ref["X_WS"][side].multiply(X_WS.inverse().multiply(X_WB))
-
-
 # ---------------------------------------------------------------------------------------------
 
 def test_ports(stabilizer):
-    assert stabilizer.num_input_ports() == len(INPUTS)
+    assert stabilizer.num_input_ports() == len(INPUTS) + len(ABSTRACT_INPUTS)
     for name, size in INPUTS.items():
         assert stabilizer.GetInputPort(name).size() == size
+    for name in ABSTRACT_INPUTS:
+        assert stabilizer.GetInputPort(name).get_data_type() == PortDataType.kAbstractValued
     assert stabilizer.num_output_ports() == 6
     assert stabilizer.get_dcm_feedback_output_port().size() == 1
-    assert stabilizer.get_reanchor_output_port().size() == 41
+    assert stabilizer.get_modified_poses_output_port().get_name() == "modified_poses"
+    assert stabilizer.get_reference_poses_output_port().get_name() == "reference_poses"
     assert stabilizer.get_desired_state_output_port().get_name() == "desired_state"
     assert stabilizer.get_desired_state_output_port().size() == 2 * NUM_JOINTS
     assert stabilizer.get_stabilizer_state_output_port().get_name() == "stabilizer_state"
     assert stabilizer.get_stabilizer_state_output_port().size() == StabilizerState.SIZE
     assert stabilizer.GetOutputPort("desired_state").size() == 60
-    assert stabilizer.get_capture_step_state_output_port().size() == CaptureStepState.SIZE
     assert stabilizer.get_zmp_reference_output_port().size() == 2
 
 
@@ -272,33 +218,6 @@ def test_unnormalized_base_quaternion_is_accepted(stabilizer, q0, reference):
     np.testing.assert_allclose(desired(stabilizer, context)[:NUM_JOINTS], q0[7:], atol=1e-9)
 
 
-def test_a_capture_point_outside_the_feet_starts_a_step_with_the_lighter_foot(stabilizer, q0, reference, plant):
-    values = consistent_inputs(q0, reference)
-    context = fixed_context(stabilizer, values)
-    tick(stabilizer, context, 3)
-    assert stabilizer.get_capture_step_state_output_port().Eval(context)[0] == IDLE
-    # the CoM runs forward at 0.8 m/s (capture point 22 cm ahead), the left foot is the lighter
-    values["com_velocity"] = np.array([0.8, 0.0, 0.0])
-    values["wrench_l"] = sole_wrench(reference["X_WS"]["left"], reference["centres"]["left"], 100.0)
-    context = fixed_context(stabilizer, values)
-    tick(stabilizer, context, 20)      # 0.1 s: the middle of the swing
-    step_state = CaptureStepState.from_vector(stabilizer.get_capture_step_state_output_port().Eval(context))
-    assert step_state.phase == SWING and step_state.swing_side == "left"
-    assert step_state.p_land[0] > 0.25
-    q_cmd = desired(stabilizer, context)[:NUM_JOINTS]
-    X_WB = held_waist(plant, q0, q_cmd, reference, "right")
-    p_WS = {s: X_WB.multiply(plant_sole_in_waist(plant, q0, q_cmd, s)) for s in SIDES}
-    # with the right sole held where it is, the waist has come down by the swing's crouch
-    # (half of it at mid-swing) and the left sole is up and on its way forward; the swing
-    # sole goes through the measured waist, which these fixed inputs hold at the reference
-    # height, so it is commanded that much lower than its target in W
-    crouch = 0.5 * StabilizerGains().step.crouch
-    assert X_WB.translation()[2] == pytest.approx(reference["X_WB"].translation()[2] - crouch, abs=3e-3)
-    assert p_WS["left"][2] + crouch > 0.015
-    assert p_WS["left"][0] > reference["X_WS"]["left"].translation()[0] + 0.05
-    np.testing.assert_allclose(p_WS["right"], reference["X_WS"]["right"].translation(), atol=1e-6)
-
-
 def test_a_jump_of_the_reference_reaches_the_joints_at_their_velocity_limit(stabilizer, q0, reference):
     """Law 6: an arm's reference jumping by 0.3 rad is commanded at 6 rad/s, the model's
     declared limit (0.03 rad per 5 ms tick), and arrives after 10 ticks."""
@@ -334,14 +253,6 @@ def test_without_law_6_a_jump_of_the_reference_is_commanded_at_once(q0, referenc
     assert desired(stabilizer, context)[arm] - start == pytest.approx(0.3, abs=1e-12)
 
 
-def plant_sole_in_waist(plant, q0, q_cmd, side):
-    """``side``'s sole origin in the waist frame for the commanded joints."""
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, np.r_[q0[:7], q_cmd])
-    X_WB = plant.GetBodyByName("waist").EvalPoseInWorld(context)
-    return X_WB.inverse().multiply(plant.GetFrameByName(SOLE_FRAMES[side]).CalcPoseInWorld(context).translation())
-
-
 def test_a_reference_beyond_a_joint_limit_is_commanded_at_the_limit(stabilizer, q0, reference, plant):
     """Law 6: an arm joint referenced 0.1 rad below its lower limit is commanded down to
     the limit at the joint's speed limit, and never beyond it."""
@@ -360,33 +271,29 @@ def test_a_reference_beyond_a_joint_limit_is_commanded_at_the_limit(stabilizer, 
     assert commanded[-1] == pytest.approx(lower, abs=1e-12)
 
 
-def swing_context(stabilizer, q0, reference, ticks):
-    """The inputs of the lighter-foot forward step above, ``ticks`` ticks in."""
+def test_a_step_command_replaces_the_laws_poses_and_yields_and_feeds_forward_the_legs_it_names(q0, reference):
+    """The Stabilizer turns a step command into joints: the commanded soles through its
+    IK, the named leg moved its fraction toward the measured joints, the other leg's
+    velocity its command's rate; without a command, the laws' own poses."""
+    stabilizer = Stabilizer(StabilizerGains(joints=JointLimitGains(enabled=False)), q0, PERIOD)
     values = consistent_inputs(q0, reference)
-    values["com_velocity"] = np.array([0.8, 0.0, 0.0])
-    values["wrench_l"] = sole_wrench(reference["X_WS"]["left"], reference["centres"]["left"], 100.0)
     context = fixed_context(stabilizer, values)
-    tick(stabilizer, context, ticks)
-    return context
-
-
-@pytest.mark.parametrize("feedforward", [False, True])
-def test_the_swing_leg_gets_its_command_velocity_only_with_swing_feedforward(q0, reference, feedforward):
-    """With ``swing_feedforward`` the swing leg's desired velocity is its command's rate over
-    the tick (the stance leg and the rest keep v_ref, here zero); without it every joint
-    gets v_ref and the plant's PD pulls the swing leg toward rest."""
-    stabilizer = Stabilizer(StabilizerGains(step=CaptureStepConfig(swing_feedforward=feedforward)), q0, PERIOD)
-    context = swing_context(stabilizer, q0, reference, 15)
+    tick(stabilizer, context)
+    poses = stabilizer.get_modified_poses_output_port().Eval(context)
+    laws_only = desired(stabilizer, context)[:NUM_JOINTS].copy()
+    soles = dict(poses.soles)
+    p_left, R_left = soles["left"]
+    soles["left"] = (p_left + np.array([0.0, 0.0, 0.03]), R_left)   # the left sole 3 cm up
+    q_measured = q0[7:] + 0.1
+    stabilizer.GetInputPort("joint_positions").FixValue(context, q_measured)
+    stabilizer.get_step_command_input_port().FixValue(context, AbstractValue.Make(StepCommand(
+        p_B=poses.p_B, soles=soles, yield_side="right", yield_fraction=0.5, feedforward_side="left")))
     previous = desired(stabilizer, context)[:NUM_JOINTS].copy()
     tick(stabilizer, context)
-    step_state = CaptureStepState.from_vector(stabilizer.get_capture_step_state_output_port().Eval(context))
-    assert step_state.phase == SWING and step_state.swing_side == "left"
     q_cmd, v_cmd = desired(stabilizer, context)[:NUM_JOINTS], desired(stabilizer, context)[NUM_JOINTS:]
-    left = LEG_SLICES["left"]
-    rate = (q_cmd[left] - previous[left]) / PERIOD
-    assert np.abs(rate).max() > 0.5             # rad/s: the swing leg moves
-    if feedforward:
-        np.testing.assert_allclose(v_cmd[left], rate, atol=1e-9)
-    else:
-        np.testing.assert_array_equal(v_cmd[left], 0.0)
-    np.testing.assert_array_equal(np.delete(v_cmd, np.arange(NUM_JOINTS)[left]), 0.0)
+    left, right = LEG_SLICES["left"], LEG_SLICES["right"]
+    assert q_cmd[left][3] > laws_only[left][3] + 0.05, "the left knee bends to lift its sole"
+    np.testing.assert_allclose(q_cmd[right], laws_only[right] + 0.5 * (q_measured[right] - laws_only[right]),
+                               atol=1e-6)
+    np.testing.assert_allclose(v_cmd[left], (q_cmd[left] - previous[left]) / PERIOD)
+    np.testing.assert_array_equal(v_cmd[right], 0.0)

@@ -8,18 +8,23 @@ from systems.capture_step import LANDED, SWING, CaptureStepState
 from systems.humanoid_model import LEG_SLICES, NUM_JOINTS, joint_position_limits, make_reference_plant
 from systems.leg_ik import hip_point
 from systems.sole_poses import SolePoses
-from systems.stabilizer_laws import StabilizerGains, StabilizerInputs
+from systems.stabilizer_laws import StabilizerGains
 from systems.step_config import CaptureStepConfig
-from systems.step_reflex import StepReflex
+from systems.step_reflex import StepInputs, StepPlan, StepReflex
 
 DT = 0.005
 
 
-@pytest.fixture(scope="module")
-def reflex():
+def reflex_parts():
+    """(plant, context, lower, upper, period) of a StepReflex on the project's model."""
     plant = make_reference_plant()
     lower, upper = joint_position_limits(plant)
-    return StepReflex(StabilizerGains(), plant, plant.CreateDefaultContext(), lower, upper, DT)
+    return plant, plant.CreateDefaultContext(), lower, upper, DT
+
+
+@pytest.fixture(scope="module")
+def reflex():
+    return StepReflex(StabilizerGains(), *reflex_parts())
 
 
 def _soles():
@@ -29,10 +34,10 @@ def _soles():
 
 def _inputs(fz=(300.0, 0.0)):
     p_WS, R_WS = _soles()
-    return StabilizerInputs(
-        zmp_ref=np.zeros(2), waist_rpy_ref=np.zeros(3), support={"left": True, "right": False},
+    return StepInputs(
+        zmp_ref=np.zeros(2), support={"left": True, "right": False},
         wrench={"left": np.r_[0, 0, 0, 0, 0, fz[0]], "right": np.r_[0, 0, 0, 0, 0, fz[1]]},
-        zmp=np.zeros(2), waist_rpy=np.zeros(3), waist_rate=np.zeros(3), R_WS=R_WS, p_WS=p_WS)
+        R_WS=R_WS, p_WS=p_WS)
 
 
 def _measured(p_waist=(0.0, 0.0, 0.70), sole_z=(0.0, 0.0), fz=(300.0, 0.0)):
@@ -65,9 +70,7 @@ def test_the_swing_crouches_the_waist_and_keeps_the_swing_ankle_within_the_legs_
 
 def test_the_stance_sole_is_pressed_onto_its_ground_while_the_swing_waits_to_lift(reflex):
     g = StabilizerGains(step=CaptureStepConfig(lift_gate=True))
-    plant = make_reference_plant()
-    lower, upper = joint_position_limits(plant)
-    gated = StepReflex(g, plant, plant.CreateDefaultContext(), lower, upper, DT)
+    gated = StepReflex(g, *reflex_parts())
     state = _swing(0.0)
     assert cs.waiting_to_lift(state, g)
     p_WS, R_WS = _soles()
@@ -111,40 +114,29 @@ def test_without_a_landed_map_nothing_is_lowered_and_the_lowering_is_reset(refle
     np.testing.assert_array_equal(state.reach, 0.0)
 
 
-def test_the_measured_joints_are_read_only_while_the_landing_leg_yields(reflex):
+def _command(reflex, state, previous=None):
+    """The reflex's command for ``state`` (a plan with the reference soles, no landed map)."""
+    p_WS, R_WS = _soles()
+    plan = StepPlan(previous=previous or state, state=state)
+    soles = {s: (p_WS[s].copy(), R_WS[s].copy()) for s in p_WS}
+    return reflex.command(plan, _inputs(), _measured(), None, np.array([0.0, 0.0, 0.70]), np.eye(3), soles)
+
+
+def test_the_landing_leg_yields_from_its_first_contact_for_as_long_as_configured(reflex):
     g = StabilizerGains()
-    q_cmd, q_meas = np.zeros(NUM_JOINTS), np.full(NUM_JOINTS, 0.1)
-    reads = []
-
-    def measured():
-        reads.append(1)
-        return q_meas
-
     before_contact = CaptureStepState(phase=LANDED, side=1, t=0.01, contact_t=-1.0)
-    assert cs.landing_yield(before_contact, g.step.landing_yield, g.step.landing_yield_time) == 0.0
-    reflex.yield_landing_leg(before_contact, q_cmd, measured)
-    assert not reads and np.all(q_cmd == 0.0)
+    assert _command(reflex, before_contact).yield_fraction == 0.0
     landing = CaptureStepState(phase=LANDED, side=1, t=0.02, contact_t=0.0)
-    fraction = cs.landing_yield(landing, g.step.landing_yield, g.step.landing_yield_time)
-    assert fraction > 0.0
-    reflex.yield_landing_leg(landing, q_cmd, measured)
-    assert reads
-    leg = LEG_SLICES["right"]
-    np.testing.assert_allclose(q_cmd[leg], fraction * 0.1)
-    other = np.ones(NUM_JOINTS, bool)
-    other[leg] = False
-    assert np.all(q_cmd[other] == 0.0), "only the landing leg yields"
-    reflex.yield_landing_leg(landing, np.zeros(NUM_JOINTS), lambda: None)  # not measured: no yield, no error
+    command = _command(reflex, landing)
+    assert command.yield_side == "right"
+    assert command.yield_fraction == cs.landing_yield(landing, g.step.landing_yield, g.step.landing_yield_time) > 0.0
+    late = CaptureStepState(phase=LANDED, side=1, t=0.2, contact_t=2 * g.step.landing_yield_time)
+    assert _command(reflex, late).yield_fraction == 0.0
 
 
 def test_the_swing_leg_alone_gets_its_commands_velocity(reflex):
-    q_prev, q_cmd = np.zeros(NUM_JOINTS), np.linspace(0.0, 0.029, NUM_JOINTS)
-    v = np.zeros(NUM_JOINTS)
-    reflex.swing_velocity(_swing(0.1), q_cmd, q_prev, v)
-    leg = LEG_SLICES["right"]
-    np.testing.assert_allclose(v[leg], q_cmd[leg] / DT)
-    v[leg] = 0.0
-    assert np.all(v == 0.0)
-    idle = np.zeros(NUM_JOINTS)
-    reflex.swing_velocity(CaptureStepState(), q_cmd, q_prev, idle)
-    assert np.all(idle == 0.0)
+    assert _command(reflex, _swing(0.1), previous=_swing(0.095)).feedforward_side == "right"
+    assert _command(reflex, CaptureStepState()).feedforward_side is None
+    no_feedforward = StepReflex(StabilizerGains(step=CaptureStepConfig(swing_feedforward=False)),
+                                *reflex_parts())
+    assert _command(no_feedforward, _swing(0.1), previous=_swing(0.095)).feedforward_side is None
