@@ -127,13 +127,19 @@ SIDES = ("left", "right")
 
 
 def _validate_positive(section, prefix: str) -> None:
-    """Every number of the dataclass ``section`` must be positive and finite (its
-    switches, bools, are not checked); the message names ``prefix.<field>``."""
+    """Every number of the dataclass ``section`` must be positive and finite, or 0 if it
+    is one of the section's ``OFF_AT_ZERO`` fields (a gain or clamp whose 0 switches its
+    term off); switches, bools, are not checked. The message names ``prefix.<field>``."""
+    off_at_zero = getattr(section, "OFF_AT_ZERO", ())
     for f in fields(section):
         value = getattr(section, f.name)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             continue
-        if not (np.isfinite(value) and value > 0):
+        if f.name in off_at_zero:
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"{prefix}.{f.name}: {value!r} is not allowed; must be a positive number "
+                                 "or 0 (its term off)")
+        elif not (np.isfinite(value) and value > 0):
             raise ValueError(f"{prefix}.{f.name}: {value!r} is not allowed; must be a positive number")
 
 
@@ -141,21 +147,23 @@ def _validate_positive(section, prefix: str) -> None:
 class InclinationGains:
     """Law 1, body inclination control."""
     enabled: bool = True
-    k: float = 4.0             # [1/s] inclination error -> waist correction rate
-    d: float = 0.3             # [-] inclination rate -> waist correction rate
+    k: float = 4.0             # [1/s] inclination error -> waist correction rate (0: off)
+    d: float = 0.3             # [-] inclination rate -> waist correction rate (0: off)
     T: float = 2.0             # [s] leak of the correction
-    max_tilt: float = 0.15     # [rad] clamp of the waist correction phi
+    max_tilt: float = 0.15     # [rad] clamp of the waist correction phi (0: no correction)
+    OFF_AT_ZERO = ("k", "d", "max_tilt")
 
 
 @dataclass
 class ZmpGains:
     """Law 2, ZMP control."""
     enabled: bool = True
-    k: float = 1.0             # [1/s] ZMP error -> waist offset rate
+    k: float = 1.0             # [1/s] ZMP error -> waist offset rate (0: off)
     filter: float = 2.5        # [rad/s] measured ZMP low-pass, single support (k * filter << g / z_c)
     filter_double: float = 4.0  # [rad/s] the same in double support (a wide polygon: a faster return)
     T: float = 10.0            # [s] leak of the waist offset dp
-    max_offset: float = 0.05   # [m] clamp of the waist offset dp
+    max_offset: float = 0.05   # [m] clamp of the waist offset dp (0: no offset)
+    OFF_AT_ZERO = ("k", "max_offset")
 
 
 @dataclass
@@ -165,10 +173,11 @@ class FootGains:
     D: float = 120.0           # [N m s/rad] ankle damping, double support
     D_single: float = 150.0    # [N m s/rad] ankle damping, single support
     T: float = 10.0            # [s] leak of the ankle offsets
-    max_ankle: float = 0.2     # [rad] clamp of the ankle offsets
+    max_ankle: float = 0.2     # [rad] clamp of the ankle offsets (0: no ankle offsets)
     D_z: float = 3000.0        # [N s/m] free-foot vertical damping
     T_free: float = 0.3        # [s] return of a free foot's offsets
-    max_z: float = 0.03        # [m] clamp of a free foot's yield z and of law 4's dz
+    max_z: float = 0.03        # [m] clamp of a free foot's yield z and of law 4's dz (0: neither)
+    OFF_AT_ZERO = ("max_ankle", "max_z")
 
 
 @dataclass
@@ -176,10 +185,11 @@ class ForceGains:
     """Law 4, force distribution: double-support CoP targets and the foot force difference
     (with ``foot.enabled``; off: each ankle complies toward zero torque)."""
     enabled: bool = True
-    k: float = 1.0e-4          # [m/(N s)] foot force difference gain
+    k: float = 1.0e-4          # [m/(N s)] foot force difference gain (0: off)
     T: float = 10.0            # [s] leak of the force difference offset dz
     min_support_force: float = 30.0  # [N] double support: least normal force targeted on each sole
     edge_margin: float = 0.02  # [m] how far inside its edges a sole's CoP is kept
+    OFF_AT_ZERO = ("k", "min_support_force", "edge_margin")
 
 
 @dataclass
@@ -191,6 +201,7 @@ class DcmFeedbackGains:
     max_offset: float = 0.05   # [m] |p_d - p_ref| at most this
     push: bool = True          # ... and after a push ridden out in double support (no step)
     push_on: float = 0.04      # [m] ... from when the capture point is this far from the reference ZMP
+    OFF_AT_ZERO = ()           # k = 0 is not off: the CoPs would then hold the reference ZMP
 
 
 @dataclass
@@ -198,6 +209,7 @@ class JointLimitGains:
     """Law 6 (beyond the paper): joint commands within the model's position and velocity limits."""
     enabled: bool = True
     speed_fraction: float = 1.0  # [-] joint commands move at most this fraction of each velocity limit
+    OFF_AT_ZERO = ()
 
 
 @dataclass

@@ -509,6 +509,26 @@ def test_toggles_zero_their_laws_offsets(support):
     np.testing.assert_array_equal(off.dp, full.dp)
 
 
+@pytest.mark.parametrize("support", [("left", "right"), ("left",)])
+def test_a_gain_of_zero_switches_its_term_off(support):
+    """inclination.k = d = 0 and zmp.k = 0 leave their laws' offsets where the leaks take
+    them (here at zero); force.k = 0 leaves the force difference alone; the other laws
+    act as with the full gains."""
+    inp = _disturbed(support)
+    full = step(G, zero_state(), inp, DT)
+    off = step(gains(inclination=dataclasses.replace(G.inclination, k=0.0, d=0.0),
+                     zmp=dataclasses.replace(G.zmp, k=0.0), force=dataclasses.replace(G.force, k=0.0)),
+               zero_state(), inp, DT)
+    np.testing.assert_array_equal(off.phi, 0.0)
+    np.testing.assert_array_equal(off.dp, 0.0)
+    assert off.dz == 0.0
+    for s in SIDES:
+        np.testing.assert_array_equal(off.ankle[s], full.ankle[s])
+    only_rate = step(gains(inclination=dataclasses.replace(G.inclination, k=0.0)), zero_state(),
+                     inputs(waist_rpy=(0.04, 0.0, 0.0), waist_rate=(0.0, 0.5, 0.0)), DT)
+    assert only_rate.phi[0] == 0.0 and only_rate.phi[1] == pytest.approx(-G.inclination.d * 0.5 * DT, rel=1e-12)
+
+
 def test_toggles_off_from_a_nonzero_state():
     state = StabilizerState.from_vector(np.r_[0.1, -0.1, 0.02, -0.02, 0.0, 0.0, 0.1, -0.1, 0.1, -0.1,
                                               0.01, 0.02, 0.02])
@@ -666,16 +686,32 @@ def test_every_law_is_a_section_with_its_switch_and_every_gain_a_switch_or_a_num
 
 @pytest.mark.parametrize("value", [0.0, -1.0, np.nan, np.inf])
 def test_gains_validate_names_the_field_and_that_it_must_be_positive(value):
-    """One rule for every number of the laws: positive; the message names its path."""
+    """One rule for every number of the laws: positive, or also 0 for a section's
+    ``OFF_AT_ZERO`` gains and clamps; the message names its path."""
     for name in _numbers(StabilizerGains):
         with pytest.raises(ValueError, match=rf"^stabilizer\.{name}: .* is not allowed; must be a positive number"):
             gains(**{name: value}).validate()
     for section in _LAW_SECTIONS:
-        for name in _numbers(type(getattr(G, section))):
+        kind = type(getattr(G, section))
+        for name in _numbers(kind):
             bad = gains(**{section: dataclasses.replace(getattr(G, section), **{name: value})})
+            if value == 0.0 and name in kind.OFF_AT_ZERO:
+                bad.validate()
+                continue
             with pytest.raises(ValueError,
                                match=rf"^stabilizer\.{section}\.{name}: .* is not allowed; must be a positive number"):
                 bad.validate()
+
+
+def test_only_gains_and_clamps_whose_zero_means_off_may_be_zero():
+    """A leak time constant, a damping that divides or a filter cannot be 0; a gain that
+    multiplies an error, or a clamp, can."""
+    allowed = {section: set(type(getattr(G, section)).OFF_AT_ZERO) for section in _LAW_SECTIONS}
+    assert allowed["inclination"] == {"k", "d", "max_tilt"}
+    assert allowed["zmp"] == {"k", "max_offset"}
+    assert "D" not in allowed["foot"] and "T" not in allowed["force"] and "filter" not in allowed["zmp"]
+    for section, names in allowed.items():
+        assert names <= set(_numbers(type(getattr(G, section)))), section
 
 
 def test_gains_validate_checks_the_step_section_under_its_own_name():
