@@ -179,7 +179,8 @@ def _add_step_reflex(builder, scenario: Scenario, robot, rmc, static_zmp, superv
     """The capture step (``StepReflexSystem``) beside the stabilizer: it reads the same
     references and measurements, plans before the laws and commands on their poses; after
     a step it hands the new stance to the generator and the supervisor."""
-    step_reflex = builder.AddSystem(StepReflexSystem(scenario.stabilizer, period=CONTROL_PERIOD, robot=robot))
+    step_reflex = builder.AddSystem(StepReflexSystem(scenario.stabilizer.step, period=CONTROL_PERIOD,
+                                                     contact_force=scenario.stabilizer.contact_force, robot=robot))
     step_reflex.set_name("step_reflex")
     builder.Connect(stabilizer.get_reference_poses_output_port(), step_reflex.GetInputPort("reference_poses"))
     builder.Connect(static_zmp.get_output_port(), step_reflex.GetInputPort("zmp_ref"))

@@ -11,6 +11,7 @@ from systems.foot_sensors import Measurement
 from systems.humanoid_model import joint_position_limits, make_reference_plant
 from systems.sole_poses import SolePoses
 from systems.stabilizer_laws import SIDES, ModifiedPoses, ReferencePoses, StabilizerGains, StabilizerState
+from systems.step_config import CaptureStepConfig
 from systems.step_reflex import StepCommand, StepInputs, StepPlan, StepReflex
 
 
@@ -60,13 +61,20 @@ class StepReflexSystem(LeafSystem):
         the reference model's configuration q in W (``systems.capture_step`` rule 5) for the
         generator and the supervisor; zero before the first.
 
-    ``gains`` is the Stabilizer's configuration (the step reads its ``step`` section and
-    ``contact_force``); ``period`` the tick (s).
+    ``config`` is the scenario's ``stabilizer.step`` section (``systems/step_config.py``);
+    ``contact_force`` (N) the load above which a sole counts as in contact, the Stabilizer's
+    (``stabilizer.contact_force``); ``period`` the tick (s).
     """
 
-    def __init__(self, gains: StabilizerGains, period: float = 0.005, *, robot: RobotDescription = HUMANOID):
+    def __init__(self, config: CaptureStepConfig, period: float = 0.005, *, contact_force: float = 20.0,
+                 robot: RobotDescription = HUMANOID):
         super().__init__()
-        gains.validate()
+        config.validate()
+        if not (np.isfinite(contact_force) and contact_force > 0):
+            raise ValueError(f"contact_force: {contact_force!r} is not allowed; must be a positive number (N)")
+        # the kernel reads the step section and contact_force of a StabilizerGains
+        gains = StabilizerGains(step=config, contact_force=float(contact_force))
+        self._config = config
         self._gains = gains
         self._robot = robot
         self._period = float(period)
@@ -127,8 +135,8 @@ class StepReflexSystem(LeafSystem):
         return self._reanchor_port
 
     @property
-    def gains(self) -> StabilizerGains:
-        return self._gains
+    def config(self) -> CaptureStepConfig:
+        return self._config
 
     @property
     def robot(self) -> RobotDescription:

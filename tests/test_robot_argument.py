@@ -22,6 +22,7 @@ from systems.leg_solver import ClosedFormLegSolver, NumericLegSolver, make_leg_s
 from systems.rmc import unsupported_structure
 from systems.rmc_motion_generator import RmcMotionGenerator
 from systems.stabilizer import Stabilizer
+from systems.step_config import CaptureStepConfig
 from systems.step_reflex_system import StepReflexSystem
 from systems.stabilizer_laws import StabilizerGains
 
@@ -225,7 +226,7 @@ def test_the_stabilizer_for_jvrc1_has_its_32_joints_and_solves_its_legs(jvrc1_pl
     for name in ("q_ref", "v_ref", "joint_positions"):
         assert stabilizer.GetInputPort(name).size() == 32
     assert stabilizer.get_desired_state_output_port().size() == 64
-    step_reflex = StepReflexSystem(StabilizerGains(), PERIOD, robot=JVRC1)
+    step_reflex = StepReflexSystem(CaptureStepConfig(), PERIOD, robot=JVRC1)
     assert step_reflex.get_reanchor_output_port().size() == 1 + 39 + 3
     assert step_reflex.get_capture_step_state_output_port().size() == CaptureStepState.SIZE
     with pytest.raises(ValueError, match="q0: expected 39 generalized positions of jvrc1"):

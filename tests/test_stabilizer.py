@@ -67,8 +67,8 @@ def test_ports(stabilizer):
 
 
 def test_rejects_invalid_gains(q0):
-    with pytest.raises(ValueError, match=r"stabilizer\.inclination\.k: 0\.0"):
-        Stabilizer(StabilizerGains(inclination=InclinationGains(k=0.0)), q0)
+    with pytest.raises(ValueError, match=r"stabilizer\.inclination\.T: 0\.0"):
+        Stabilizer(StabilizerGains(inclination=InclinationGains(T=0.0)), q0)
 
 
 def test_one_periodic_update_every_period(stabilizer):

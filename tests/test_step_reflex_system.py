@@ -34,7 +34,9 @@ class Pair:
         gains = gains or StabilizerGains()
         builder = DiagramBuilder()
         self.stabilizer = builder.AddSystem(Stabilizer(gains, q0, PERIOD))
-        self.step = builder.AddSystem(StepReflexSystem(gains, PERIOD)) if with_step else None
+        self.step = None
+        if with_step:
+            self.step = builder.AddSystem(StepReflexSystem(gains.step, PERIOD, contact_force=gains.contact_force))
         if with_step:
             s, r = self.stabilizer, self.step
             builder.Connect(s.get_reference_poses_output_port(), r.GetInputPort("reference_poses"))
@@ -81,7 +83,7 @@ def pushed_forward(q0, reference):
 
 
 def test_ports():
-    step = StepReflexSystem(StabilizerGains(), PERIOD)
+    step = StepReflexSystem(CaptureStepConfig(), PERIOD)
     assert {step.get_input_port(i).get_name() for i in range(step.num_input_ports())} == {
         "reference_poses", "zmp_ref", "support_feet", "measurement", "stabilizer_state", "zmp_reference",
         "modified_poses"}
@@ -96,10 +98,17 @@ def test_ports():
     assert event.period_sec() == PERIOD and event.offset_sec() == 0.0
 
 
+def test_a_bad_configuration_is_refused_with_the_field_named():
+    with pytest.raises(ValueError, match=r"stabilizer\.step\.swing_time: 0\.0 is not allowed"):
+        StepReflexSystem(CaptureStepConfig(swing_time=0.0), PERIOD)
+    with pytest.raises(ValueError, match=r"contact_force: -1\.0 is not allowed; must be a positive number"):
+        StepReflexSystem(CaptureStepConfig(), PERIOD, contact_force=-1.0)
+
+
 def test_the_plan_does_not_depend_on_the_laws_poses():
     """The loop through the Stabilizer is not algebraic: the plan feeds through from the
     measurements only, the command from the laws' poses."""
-    step = StepReflexSystem(StabilizerGains(), PERIOD)
+    step = StepReflexSystem(CaptureStepConfig(), PERIOD)
     poses = step.get_modified_poses_input_port().get_index()
     plan, command = step.get_step_plan_output_port().get_index(), step.get_step_command_output_port().get_index()
     assert not step.HasDirectFeedthrough(poses, plan)
