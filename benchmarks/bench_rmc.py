@@ -16,9 +16,9 @@ from pydrake.systems.primitives import ConstantVectorSource
 from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import RmcConfig, Scenario
 from systems.humanoid_model import make_reference_plant
-from systems.joystick import twist_slice
-from systems.rmc import ResolvedMomentumControl
-from systems.rmc_motion_generator import RmcMotionGenerator
+from systems.operator.joystick import twist_slice
+from systems.motion.rmc import ResolvedMomentumControl
+from systems.motion.rmc_motion_generator import RmcMotionGenerator
 
 from timing import print_table, time_calls as _time, time_simulator_ticks  # noqa: E402  (sibling module)
 

@@ -21,11 +21,11 @@ from pydrake.systems.analysis import Simulator
 from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import load_scenario
 from systems.humanoid_model import ANKLE_HEIGHT, NUM_JOINTS, SOLE_FRAMES, make_reference_plant, sole_center
-from systems import capture_step
-from systems.capture_step import CaptureStepState
-from systems.leg_ik import leg_ik
-from systems.stabilizer import Stabilizer
-from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
+from systems.stepping import capture_step
+from systems.stepping.capture_step import CaptureStepState
+from systems.balance.leg_ik import leg_ik
+from systems.balance.stabilizer import Stabilizer
+from systems.balance.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
 
 from timing import print_table, time_calls as _time, time_simulator_ticks  # noqa: E402  (sibling module)
 

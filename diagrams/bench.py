@@ -34,16 +34,16 @@ from diagrams.scenario import Scenario, load_scenario
 #: system's output and cache calculations are charged to it, also when another system's
 #: update evaluates them)
 TIMED_CALLBACKS = (
-    ("input device", "systems.input_device", "InputDevice", "_update"),
-    ("supervisor", "systems.foot_state_supervisor", "FootStateSupervisor", "_update"),
-    ("rmc generator", "systems.rmc_motion_generator", "RmcMotionGenerator", "_update"),
-    ("rmc kinematics", "systems.rmc_motion_generator", "RmcMotionGenerator", "_calc_kinematics"),
-    ("stabilizer", "systems.stabilizer", "Stabilizer", "_update"),
-    ("stabilizer", "systems.stabilizer", "Stabilizer", "_calc_laws"),
-    ("step reflex", "systems.step_reflex_system", "StepReflexSystem", "_calc_plan"),
-    ("step reflex", "systems.step_reflex_system", "StepReflexSystem", "_calc_command"),
-    ("step reflex", "systems.step_reflex_system", "StepReflexSystem", "_update"),
-    ("sensors", "systems.foot_sensors", "FootSensors", "_calc_measurement"),
+    ("input device", "systems.operator.input_device", "InputDevice", "_update"),
+    ("supervisor", "systems.supervision.foot_state_supervisor", "FootStateSupervisor", "_update"),
+    ("rmc generator", "systems.motion.rmc_motion_generator", "RmcMotionGenerator", "_update"),
+    ("rmc kinematics", "systems.motion.rmc_motion_generator", "RmcMotionGenerator", "_calc_kinematics"),
+    ("stabilizer", "systems.balance.stabilizer", "Stabilizer", "_update"),
+    ("stabilizer", "systems.balance.stabilizer", "Stabilizer", "_calc_laws"),
+    ("step reflex", "systems.stepping.step_reflex_system", "StepReflexSystem", "_calc_plan"),
+    ("step reflex", "systems.stepping.step_reflex_system", "StepReflexSystem", "_calc_command"),
+    ("step reflex", "systems.stepping.step_reflex_system", "StepReflexSystem", "_update"),
+    ("sensors", "systems.sensing.foot_sensors", "FootSensors", "_calc_measurement"),
 )
 
 

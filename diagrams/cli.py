@@ -36,7 +36,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="visualize in Meshcat (localhost) at real time and drive the robot live")
     sim.add_argument("--lcm", metavar="URL",
                      help="take the operator from a remote station over LCM at URL (channel "
-                          "FOOT_TELEOP_JOYSTICK; see systems/lcm_joystick.py), at real time")
+                          "FOOT_TELEOP_JOYSTICK; see systems/operator/lcm_joystick.py), at real time")
     sim.add_argument("--quiet", action="store_true", help="no progress output")
     sim.add_argument("--method", choices=("full", "paper"),
                      help="full: every system as the scenario sets it; paper: the paper's method alone "
@@ -129,7 +129,7 @@ def _simulate(args, scenario) -> int:
     source = None
     if args.lcm:
         from pydrake.lcm import DrakeLcm
-        from systems.lcm_joystick import LcmJoystickSource
+        from systems.operator.lcm_joystick import LcmJoystickSource
         try:
             source = LcmJoystickSource(DrakeLcm(args.lcm))
         except RuntimeError as e:
@@ -160,7 +160,7 @@ def _push(args, scenario) -> int:
     """One push without and with the stabilizer: a line each; exit 1 if the stabilized robot fell."""
     import math
     from diagrams import push_recovery as pr
-    from systems.capture_step import LANDED, CaptureStepState
+    from systems.stepping.capture_step import LANDED, CaptureStepState
     push = dict(push_duration=args.push_duration)
     end = 1.5 + args.push_duration
     bound = pr.ankle_strategy_bound(scenario, args.direction, push_duration=args.push_duration)

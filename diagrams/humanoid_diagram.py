@@ -27,19 +27,19 @@ from pydrake.systems.primitives import LogVectorOutput, MatrixGain, Multiplexer,
 from diagrams.scenario import Scenario, effective_scenario, resolved_stance
 from systems.balance_overlay import BalanceOverlay
 from systems.disturbance_forces import DisturbanceForces
-from systems.foot_state_machine import REASON_TEXT, SupervisorReason, SupportState
-from systems.command_governor import CommandGovernor
-from systems.foot_state_supervisor import FootStateSupervisor
-from systems.input_device import InputDevice
-from systems.joystick import TimelineSource
-from systems.meshcat_joystick import MeshcatJoystickSource
-from systems.rmc_motion_generator import RmcMotionGenerator
-from systems.stabilizer import Stabilizer
-from systems.step_reflex_system import StepReflexSystem
-from systems.foot_sensors import FootSensors
+from systems.supervision.foot_state_machine import REASON_TEXT, SupervisorReason, SupportState
+from systems.supervision.command_governor import CommandGovernor
+from systems.supervision.foot_state_supervisor import FootStateSupervisor
+from systems.operator.input_device import InputDevice
+from systems.operator.joystick import TimelineSource
+from systems.operator.meshcat_joystick import MeshcatJoystickSource
+from systems.motion.rmc_motion_generator import RmcMotionGenerator
+from systems.balance.stabilizer import Stabilizer
+from systems.stepping.step_reflex_system import StepReflexSystem
+from systems.sensing.foot_sensors import FootSensors
 from models.robot_description import HUMANOID, RobotDescription, robot_description
 from systems.humanoid_model import add_humanoid
-from systems.rmc import unsupported_structure
+from systems.motion.rmc import unsupported_structure
 from systems.stance import com_target, sole_pose, solve_stance
 from systems.zmp import sole_polygon_in_world
 

@@ -1,7 +1,7 @@
 """Operator fuzzing: seeded random joystick timelines, run in closed loop and checked.
 
 An operator fuzz campaign drives the humanoid with random but plausible operator
-timelines (the scenario ``operator:`` contract, see ``systems/joystick.py``), simulates
+timelines (the scenario ``operator:`` contract, see ``systems/operator/joystick.py``), simulates
 each one (``diagrams.humanoid_diagram``, no Meshcat) and checks its log for failures:
 
 * :func:`random_timeline` -- a seeded random timeline for two joysticks;
@@ -73,9 +73,9 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from systems.capture_step import CaptureStepState
+from systems.stepping.capture_step import CaptureStepState
 from models.robot_description import ROBOTS, RobotDescription, robot_description
-from systems.joystick import MODES, TARGETS
+from systems.operator.joystick import MODES, TARGETS
 from systems.zmp import convex_hull
 
 #: The campaign's starts.

@@ -282,7 +282,7 @@ def capture_step_figure(log: dict, title: str = ""):
     import matplotlib.pyplot as plt
     from matplotlib.patches import Polygon
 
-    from systems.capture_step import GRAVITY, LANDED, PHASE_NAMES, SWING, CaptureStepState
+    from systems.stepping.capture_step import GRAVITY, LANDED, PHASE_NAMES, SWING, CaptureStepState
     from systems.zmp import sole_polygon_in_world
 
     step = log.get("capture_step_state")

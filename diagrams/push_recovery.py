@@ -41,7 +41,7 @@ import numpy as np
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, SimulationResult, simulate
 from diagrams.scenario import Disturbance, Scenario, load_scenario
 from models.robot_description import robot_description
-from systems.rmc import GRAVITY
+from systems.motion.rmc import GRAVITY
 from systems.zmp import convex_hull, distance_to_edge_along, sole_polygon_in_world
 
 #: N: both soles below this force is a flight (no foot on the ground).

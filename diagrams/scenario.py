@@ -19,10 +19,10 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load, yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from models.robot_description import ROBOTS, robot_description
-from systems.command_governor import GovernorLimits
-from systems.foot_state_machine import SupervisorParams
-from systems.joystick import OperatorEntry, TimelineError, validate_timeline
-from systems.stabilizer_laws import StabilizerGains
+from systems.supervision.command_governor import GovernorLimits
+from systems.supervision.foot_state_machine import SupervisorParams
+from systems.operator.joystick import OperatorEntry, TimelineError, validate_timeline
+from systems.balance.stabilizer_laws import StabilizerGains
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 CONTACT_APPROXIMATIONS = ("lagged", "sap", "similar")

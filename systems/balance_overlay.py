@@ -9,7 +9,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 
 from models.robot_description import HUMANOID, RobotDescription
-from systems.capture_step import capture_point
+from systems.stepping.capture_step import capture_point
 from systems.sole_poses import SolePoses
 from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_world
 

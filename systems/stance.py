@@ -6,7 +6,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 
 from models.robot_description import HUMANOID, RobotDescription
-from systems.leg_solver import make_leg_solver
+from systems.balance.leg_solver import make_leg_solver
 
 
 def sole_pose(xy_yaw, lift: float = 0.0) -> RigidTransform:
@@ -20,7 +20,7 @@ def solve_stance(plant: MultibodyPlant, context, *, X_WSl: RigidTransform, X_WSr
                  other_joints: dict[str, float] | None = None, iterations: int = 30,
                  robot: RobotDescription = HUMANOID) -> np.ndarray:
     """Generalized positions [quat; p_WB; joints] of ``robot`` (in ``plant``) with the soles
-    at the given poses, the legs solved by the robot's leg solver (``systems/leg_solver.py``).
+    at the given poses, the legs solved by the robot's leg solver (``systems/balance/leg_solver.py``).
 
     The waist is upright at ``waist_height`` with yaw ``waist_yaw``; its x, y are
     iterated so that the CoM's ground projection is at ``com_target_xy`` (m, W), or,

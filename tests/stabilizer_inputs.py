@@ -6,9 +6,9 @@ from pydrake.math import RollPitchYaw
 
 from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import load_scenario
-from systems.foot_sensors import Measurement
+from systems.sensing.foot_sensors import Measurement
 from systems.humanoid_model import NUM_JOINTS, SOLE_FRAMES, sole_center
-from systems.stabilizer_laws import SIDES
+from systems.balance.stabilizer_laws import SIDES
 
 PERIOD = 0.005
 

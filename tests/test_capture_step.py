@@ -1,18 +1,18 @@
-"""The capture step's math (systems/capture_step.py), without a diagram."""
+"""The capture step's math (systems/stepping/capture_step.py), without a diagram."""
 import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from systems import capture_step as cs
-from systems.capture_step import (IDLE, LANDED, SWING, CaptureStepState, capture_point, choose_swing_side,
+from systems.stepping import capture_step as cs
+from systems.stepping.capture_step import (IDLE, LANDED, SWING, CaptureStepState, capture_point, choose_swing_side,
                                   landed_correction, landing_point, nearest_point_in_polygon,
                                   rotation_matrix, rotation_vector, swing_position, through_measured_waist)
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
-from systems.leg_ik import rot_x, rot_y, rot_z
-from systems.stabilizer_laws import StabilizerGains, StabilizerInputs
-from systems.step_config import CaptureStepConfig
+from systems.balance.leg_ik import rot_x, rot_y, rot_z
+from systems.balance.stabilizer_laws import StabilizerGains, StabilizerInputs
+from systems.stepping.step_config import CaptureStepConfig
 from systems.zmp import convex_hull, distance_inside_polygon, sole_centre, sole_polygon
 
 G = 9.81
@@ -440,7 +440,7 @@ def test_the_crouch_keeps_each_ankle_inside_its_pitch_range():
     waist upright above the middle, the rear (right) ankle would bend to -1.23 rad, past its
     -1.2 rad limit; the crouch is reduced, in 2.5 mm steps, until both ankles keep the
     margin (0.1 rad) inside their ranges, and not further. A crouch that fits is kept."""
-    from systems.leg_ik import leg_ik
+    from systems.balance.leg_ik import leg_ik
     p_WS, R_WS = soles(left=(0.40, 0.09), right=(0.0, -0.09))
     mid = cs.soles_midpoint(p_WS, R_WS)
     waist = np.array([*mid, 0.686])

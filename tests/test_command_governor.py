@@ -6,7 +6,7 @@ import pytest
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-from systems.command_governor import (BODY_BOX, SLICE, CommandGovernor, GovernorInputs, GovernorLimit,
+from systems.supervision.command_governor import (BODY_BOX, SLICE, CommandGovernor, GovernorInputs, GovernorLimit,
                                       GovernorLimits, box_distance, wall_scale)
 from systems.humanoid_model import sole_corners
 
@@ -264,7 +264,7 @@ def test_a_down_command_levels_a_tilted_free_sole_and_then_lets_it_land():
 
 
 def test_the_support_polygon_depth_matches_the_hull_of_the_soles():
-    from systems.command_governor import depth_inside, support_polygon
+    from systems.supervision.command_governor import depth_inside, support_polygon
     from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon_in_world
     inputs = standing(measured_soles={"left": np.array([0.05, 0.1, 0.0, 0.3]),
                                       "right": np.array([-0.02, -0.12, 0.0, -0.2])})

@@ -6,7 +6,7 @@ from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import load_scenario
 from models.robot_description import robot_description
 from systems.humanoid_model import joint_velocity_limits, make_reference_plant
-from systems.capture_step import CaptureStepState
+from systems.stepping.capture_step import CaptureStepState
 
 pytestmark = pytest.mark.slow   # every test reads the module's 14 s closed-loop runs
 

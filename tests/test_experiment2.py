@@ -5,7 +5,7 @@ import pytest
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import load_scenario
 from systems.zmp import distance_inside_polygon
-from systems.capture_step import CaptureStepState
+from systems.stepping.capture_step import CaptureStepState
 
 pytestmark = pytest.mark.slow   # every test reads the module's 32 s closed-loop runs
 

@@ -4,7 +4,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from systems.capture_step import REANCHOR_SIZE, ReanchorRequest
+from systems.stepping.capture_step import REANCHOR_SIZE, ReanchorRequest
 from systems.flat_record import FlatRecord, flat_record
 
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from systems.foot_state_machine import (
+from systems.supervision.foot_state_machine import (
     NUM_TWISTS,
     REASON_TEXT,
     TARGETS,

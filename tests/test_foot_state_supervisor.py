@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from systems.foot_state_machine import (
+from systems.supervision.foot_state_machine import (
     NUM_TWISTS,
     FootStateMachine,
     SupervisorInputs,
@@ -14,8 +14,8 @@ from systems.foot_state_machine import (
     SupportState,
     sole_centre,
 )
-from systems.capture_step import CaptureStepState
-from systems.foot_state_supervisor import FootStateSupervisor
+from systems.stepping.capture_step import CaptureStepState
+from systems.supervision.foot_state_supervisor import FootStateSupervisor
 
 DT = 0.005
 PARAMS = SupervisorParams()
@@ -174,7 +174,7 @@ def _drive_right_foot(lever, end: float, *, supervisor: dict, foot_adjustment: b
     to ``end`` s, 0.5 s more simulated, the ``supervisor`` fields set."""
     from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
     from diagrams.scenario import load_scenario
-    from systems.joystick import OperatorEntry
+    from systems.operator.joystick import OperatorEntry
     scenario = load_scenario("experiment1")
     scenario.operator = [OperatorEntry(start=1.0, end=end, target="right_foot", mode="translate", lever=lever)]
     scenario.duration = end + 0.5
@@ -238,7 +238,7 @@ def test_without_the_landing_speed_the_foot_hits_and_bounces(touchdowns):
 
 def _drive_right_foot_inward(foot_clearance: float):
     """The right foot driven toward the left one at full lever for 2 s."""
-    from systems.foot_state_machine import sole_gap
+    from systems.supervision.foot_state_machine import sole_gap
     result = _drive_right_foot([0.0, 1.0, 0.0], 3.0, supervisor={"foot_clearance": foot_clearance})
     log = result.log
     poses = lambda key: np.c_[log[key], log[f"rpy_{key[2]}_sole"][:, 2]]  # noqa: E731
@@ -296,7 +296,7 @@ def test_while_a_capture_step_swings_a_foot_the_support_state_names_the_foot_tha
     """CS, then a capture step swings the right foot (LS shown, both feet still the machine's
     support), its crossover's follow-up swings the left foot (RS shown), and once landed the
     held state (CS) shows again."""
-    from systems import capture_step as capture
+    from systems.stepping import capture_step as capture
     system = FootStateSupervisor(PARAMS, R_REF_INITIAL, initial_state=SupportState.CS)
     context = system.CreateDefaultContext()
     fix_inputs(system, context, np.zeros(36), 0.0, [580.0, 0.0], [0.0, 0.09])
@@ -324,9 +324,9 @@ def test_a_free_foot_that_meets_the_ground_unasked_is_held_and_is_no_touchdown()
     the same load with a down command is the touchdown the operator asked for (LBS)."""
     from pydrake.common.value import AbstractValue
     from pydrake.math import RigidTransform
-    from systems.command_governor import CommandGovernor, GovernorLimits
+    from systems.supervision.command_governor import CommandGovernor, GovernorLimits
     from systems.humanoid_model import sole_corners
-    from systems.rmc_motion_generator import ReferenceKinematics
+    from systems.motion.rmc_motion_generator import ReferenceKinematics
     governor = CommandGovernor(GovernorLimits(), {"right": [0, -0.21, 0.42], "left": [0, 0.21, 0.42]},
                                {s: sole_corners(s) for s in ("left", "right")})
     system = FootStateSupervisor(PARAMS, R_REF_INITIAL, initial_state=SupportState.LS, governor=governor)

@@ -120,7 +120,7 @@ def test_forward_push_moves_zmp_and_robot_stays_up():
 def test_live_operation_through_meshcat_runs_the_same_chain():
     """--meshcat: the operator is the Meshcat keyboard/gamepad source behind the same ports."""
     from conftest import make_local_meshcat
-    from systems.meshcat_joystick import MeshcatJoystickSource
+    from systems.operator.meshcat_joystick import MeshcatJoystickSource
 
     meshcat = make_local_meshcat()
     station = MakeHumanoidDiagram(load_scenario("standing"), meshcat=meshcat, live=True)

@@ -9,15 +9,15 @@ from conftest import make_local_meshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from systems.input_device import InputDevice
-from systems.joystick import (
+from systems.operator.input_device import InputDevice
+from systems.operator.joystick import (
     TARGETS,
     Joystick,
     OperatorEntry,
     SourceReading,
     TimelineSource,
 )
-from systems.meshcat_joystick import MeshcatJoystickSource
+from systems.operator.meshcat_joystick import MeshcatJoystickSource
 
 H = 0.005
 RF_VZ = 6 * TARGETS.index("right_foot") + 5

@@ -1,4 +1,4 @@
-"""Tests of systems/joystick.py: timeline contract, validation, mapping."""
+"""Tests of systems/operator/joystick.py: timeline contract, validation, mapping."""
 
 import math
 from dataclasses import dataclass, field
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from pydrake.common.yaml import yaml_load_typed
 
-from systems.joystick import (
+from systems.operator.joystick import (
     TARGETS,
     Joystick,
     OperatorEntry,

@@ -5,9 +5,9 @@ from pydrake.lcm import DrakeLcm
 
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import load_scenario
-from systems.input_device import InputDevice
-from systems.joystick import Joystick, SourceReading, twist_slice
-from systems.lcm_joystick import MESSAGE_SIZE, LcmJoystickSource, decode_reading, encode_reading
+from systems.operator.input_device import InputDevice
+from systems.operator.joystick import Joystick, SourceReading, twist_slice
+from systems.operator.lcm_joystick import MESSAGE_SIZE, LcmJoystickSource, decode_reading, encode_reading
 
 
 def reading(target="right_foot", mode="translate", lever=(0.0, 0.0, 0.5), other=("", "rotate", (0, 0, 0)),

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from pydrake.math import RollPitchYaw
 
-from systems.leg_ik import hip_point, leg_ik
+from systems.balance.leg_ik import hip_point, leg_ik
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -30,7 +30,7 @@ def test_out_of_reach_stretches_the_knee():
 
 
 def test_rot_z():
-    from systems.leg_ik import rot_z
+    from systems.balance.leg_ik import rot_z
     np.testing.assert_allclose(rot_z(0.3)[:2, :2], [[np.cos(0.3), -np.sin(0.3)], [np.sin(0.3), np.cos(0.3)]])
     np.testing.assert_allclose(rot_z(0.3)[2], [0.0, 0.0, 1.0])
 

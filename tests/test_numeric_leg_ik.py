@@ -1,4 +1,4 @@
-"""The numeric leg IK (systems/numeric_leg_ik.py) against the closed form on the project's
+"""The numeric leg IK (systems/balance/numeric_leg_ik.py) against the closed form on the project's
 model and against forward kinematics on JVRC-1; and the robot registry
 (models/robot_description.py: ROBOTS, robot_description, JVRC1) against JVRC-1's plant."""
 import numpy as np
@@ -6,8 +6,8 @@ import pytest
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
 from models.robot_description import HUMANOID, JVRC1, ROBOTS, LegGeometry, robot_description
-from systems.leg_ik import leg_ik
-from systems.numeric_leg_ik import LegIK, leg_iks, make_robot_plant
+from systems.balance.leg_ik import leg_ik
+from systems.balance.numeric_leg_ik import LegIK, leg_iks, make_robot_plant
 
 SIDES = ("right", "left")
 

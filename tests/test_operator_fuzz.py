@@ -14,9 +14,9 @@ from diagrams.operator_fuzz import (CAUSES, FuzzLimits, MAX_SEGMENT, MIN_SEGMENT
                                     start_scenario)
 from diagrams import operator_fuzz
 from diagrams.scenario import load_scenario
-from systems.capture_step import CaptureStepState
+from systems.stepping.capture_step import CaptureStepState
 from systems.humanoid_model import HALF_SITTING, JOINT_NAMES, joint_vector, sole_corners
-from systems.joystick import TARGETS
+from systems.operator.joystick import TARGETS
 from models.robot_description import HUMANOID, JVRC1
 
 WEIGHT = 58.0 * 9.81   # N

@@ -14,12 +14,12 @@ from diagrams.push_recovery import (RECOVERY_TARGET, ankle_strategy_bound, lip_p
                                     sloped, summarize_profile, survives, sweep_impulses, zmp_recovery_time)
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import Disturbance, load_scenario, validate_scenario
-from systems.capture_step import LANDED, SETTLE_SCALE, CaptureStepState
+from systems.stepping.capture_step import LANDED, SETTLE_SCALE, CaptureStepState
 from systems.humanoid_model import SOLE_X, joint_position_limits
-from systems.joystick import OperatorEntry
-from systems.leg_ik import rot_z
-from systems.stabilizer_laws import StabilizerGains
-from systems.step_config import CaptureStepConfig
+from systems.operator.joystick import OperatorEntry
+from systems.balance.leg_ik import rot_z
+from systems.balance.stabilizer_laws import StabilizerGains
+from systems.stepping.step_config import CaptureStepConfig
 from systems.zmp import convex_hull, distance_inside_polygon, sole_centre, sole_polygon_in_world
 
 
@@ -352,7 +352,7 @@ def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset
     with narrower, lower steps to the side than the defaults (4 cm early margin, 2 cm
     apex, 45 cm reach): with the defaults the step aimed at the stance sole's height lands
     farther and the clamp does not bind (1.28 s)."""
-    from systems import capture_step
+    from systems.stepping import capture_step
 
     def run(clamp, dcm_feedback):
         base = _with_gains(sloped("standing", 3.0), early_margin_side=0.04, swing_height_side=0.02,
@@ -386,7 +386,7 @@ def test_on_the_slope_a_long_step_is_not_lowered_onto_its_rear_ankles_limit(monk
     back only after 1.68 s). The crouch kept so that each ankle stays
     ``step.ankle_margin`` (0.1 rad) inside its range: 7.5 cm, back in 1.15 s, and the
     rear ankle never reaches its limit."""
-    from systems import capture_step
+    from systems.stepping import capture_step
     from systems.humanoid_model import JOINT_NAMES
 
     def run():
@@ -421,7 +421,7 @@ def test_on_the_slope_a_step_uphill_lands_where_it_was_aimed(monkeypatch):
     stance sole's height instead, it strikes the slope at half its swing (0.1 s), 7 cm
     short, and the robot rocks over it: back after 1.68 s (with a 2 cm apex and a 45 cm
     reach: at y = 0.29 m, 2.05 s)."""
-    from systems import capture_step
+    from systems.stepping import capture_step
 
     def run():
         scenario = push_scenario(sloped("standing", 3.0), "lateral", 66.0, stabilizer=True, push_start=4.0)

@@ -1,4 +1,4 @@
-"""Tests of systems/rmc.py: Resolved Momentum Control on the reference model (no diagram)."""
+"""Tests of systems/motion/rmc.py: Resolved Momentum Control on the reference model (no diagram)."""
 
 from types import SimpleNamespace
 
@@ -10,8 +10,8 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from diagrams.scenario import MOMENTUM_COMPONENTS as SCENARIO_COMPONENTS, RmcConfig, Scenario
 from diagrams.humanoid_diagram import initial_positions
 from systems.humanoid_model import HALF_SITTING, JOINT_NAMES, add_humanoid, joint_vector
-from systems.joystick import TARGETS, twist_slice
-from systems.rmc import (HELD_JOINTS, LIMB_NAMES, LIMBS, MOMENTUM_COMPONENTS, MOMENTUM_ROW, ResolvedMomentumControl,
+from systems.operator.joystick import TARGETS, twist_slice
+from systems.motion.rmc import (HELD_JOINTS, LIMB_NAMES, LIMBS, MOMENTUM_COMPONENTS, MOMENTUM_ROW, ResolvedMomentumControl,
                          quaternion_step, selection_rows, zmp_from_momentum)
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix

@@ -1,4 +1,4 @@
-"""RMC on limbs of any length (systems/rmc.py, "Limbs of any length"): JVRC-1's seven-joint
+"""RMC on limbs of any length (systems/motion/rmc.py, "Limbs of any length"): JVRC-1's seven-joint
 arms (damped minimum-norm inverse), three-joint neck (square) and six-joint legs, checked
 against Drake's Jacobians; the project's model keeps its stacked square solve."""
 import numpy as np
@@ -9,8 +9,8 @@ from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import Scenario
 from models.robot_description import HUMANOID, JVRC1
 from systems.humanoid_model import make_reference_plant
-from systems.joystick import twist_slice
-from systems.rmc import MOMENTUM_ROW, ResolvedMomentumControl, held_joints, limbs_of
+from systems.operator.joystick import twist_slice
+from systems.motion.rmc import MOMENTUM_ROW, ResolvedMomentumControl, held_joints, limbs_of
 
 
 @pytest.fixture(scope="module")

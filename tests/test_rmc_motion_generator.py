@@ -1,4 +1,4 @@
-"""Tests of systems/rmc_motion_generator.py: the RMC LeafSystem with fixed inputs."""
+"""Tests of systems/motion/rmc_motion_generator.py: the RMC LeafSystem with fixed inputs."""
 
 import math
 
@@ -11,9 +11,9 @@ from pydrake.systems.analysis import Simulator
 from diagrams.humanoid_diagram import initial_positions
 from diagrams.scenario import RmcConfig, Scenario
 from systems.humanoid_model import JOINT_NAMES
-from systems.joystick import TARGETS, twist_slice
-from systems.rmc import ResolvedMomentumControl, zmp_from_momentum
-from systems.rmc_motion_generator import ReferenceKinematics, RmcMotionGenerator
+from systems.operator.joystick import TARGETS, twist_slice
+from systems.motion.rmc import ResolvedMomentumControl, zmp_from_momentum
+from systems.motion.rmc_motion_generator import ReferenceKinematics, RmcMotionGenerator
 
 PERIOD = 0.005
 

@@ -12,19 +12,19 @@ from diagrams.humanoid_diagram import MakeHumanoidDiagram, initial_positions
 from diagrams.scenario import RmcConfig, Scenario, ScenarioError, load_scenario
 from models.robot_description import HUMANOID, JVRC1, SIDES, robot_description
 from systems.balance_overlay import BalanceOverlay
-from systems.capture_step import CaptureStepState, ReanchorRequest
-from systems.foot_sensors import FootSensors
-from systems.foot_state_machine import SupervisorParams
-from systems.foot_state_supervisor import FootStateSupervisor
+from systems.stepping.capture_step import CaptureStepState, ReanchorRequest
+from systems.sensing.foot_sensors import FootSensors
+from systems.supervision.foot_state_machine import SupervisorParams
+from systems.supervision.foot_state_supervisor import FootStateSupervisor
 from systems.humanoid_model import add_humanoid, make_reference_plant
-from systems.leg_ik import leg_ik
-from systems.leg_solver import ClosedFormLegSolver, NumericLegSolver, make_leg_solver, measure_leg
-from systems.rmc import unsupported_structure
-from systems.rmc_motion_generator import RmcMotionGenerator
-from systems.stabilizer import Stabilizer
-from systems.step_config import CaptureStepConfig
-from systems.step_reflex_system import StepReflexSystem
-from systems.stabilizer_laws import StabilizerGains
+from systems.balance.leg_ik import leg_ik
+from systems.balance.leg_solver import ClosedFormLegSolver, NumericLegSolver, make_leg_solver, measure_leg
+from systems.motion.rmc import unsupported_structure
+from systems.motion.rmc_motion_generator import RmcMotionGenerator
+from systems.balance.stabilizer import Stabilizer
+from systems.stepping.step_config import CaptureStepConfig
+from systems.stepping.step_reflex_system import StepReflexSystem
+from systems.balance.stabilizer_laws import StabilizerGains
 
 PERIOD = 0.005
 

@@ -9,7 +9,7 @@ import pytest
 from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.operator_fuzz import find_failures, model_limits, sole_corners_in_world, sole_polygon
 from diagrams.scenario import load_scenario
-from systems.capture_step import CaptureStepState
+from systems.stepping.capture_step import CaptureStepState
 
 pytestmark = pytest.mark.slow   # every test is a closed-loop run of seconds
 

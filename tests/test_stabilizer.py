@@ -1,4 +1,4 @@
-"""Tests of systems/stabilizer.py: the Stabilizer LeafSystem alone, every input fixed.
+"""Tests of systems/balance/stabilizer.py: the Stabilizer LeafSystem alone, every input fixed.
 
 The reference is the standing scenario's configuration q0; the wrenches put half the
 weight at each sole centre and the ZMP at their midpoint, so the inputs are consistent
@@ -19,10 +19,10 @@ from pydrake.systems.framework import PortDataType
 from stabilizer_inputs import (PERIOD, consistent_inputs, desired, fixed_context, held_waist, plant_sole_in_waist,
                                sole_wrench, standing_q0, standing_reference, tick)
 from systems.humanoid_model import JOINT_NAMES, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES
-from systems.stabilizer import DCM_AFTER_PUSH, DCM_OFF, Stabilizer
-from systems.stabilizer_laws import (SIDES, DcmFeedbackGains, InclinationGains, JointLimitGains, StabilizerGains,
+from systems.balance.stabilizer import DCM_AFTER_PUSH, DCM_OFF, Stabilizer
+from systems.balance.stabilizer_laws import (SIDES, DcmFeedbackGains, InclinationGains, JointLimitGains, StabilizerGains,
                                      StabilizerState)
-from systems.step_reflex import StepCommand
+from systems.stepping.step_reflex import StepCommand
 
 INPUTS = {"q_ref": 30, "v_ref": 30, "base_pose_ref": 7, "waist_rpy_ref": 3, "zmp_ref": 2, "support_feet": 2,
           "wrench_l": 6, "wrench_r": 6, "zmp": 2, "waist_rpy": 3, "waist_angular_velocity": 3,

@@ -8,7 +8,7 @@ from diagrams.humanoid_diagram import MakeHumanoidDiagram, simulate
 from diagrams.scenario import load_scenario
 from systems.humanoid_model import sole_center
 from systems.zmp import shift_wrench
-from systems.capture_step import CaptureStepState
+from systems.stepping.capture_step import CaptureStepState
 
 pytestmark = pytest.mark.slow   # every test is a closed-loop run of seconds
 

@@ -1,4 +1,4 @@
-"""Tests of systems/stabilizer_laws.py: each law's sign, rate and clamp on hand-made inputs.
+"""Tests of systems/balance/stabilizer_laws.py: each law's sign, rate and clamp on hand-made inputs.
 
 No simulation: the soles are level (or yawed where said) at the standing stance's
 placements, and the wrenches are those of a sole pressed at a chosen CoP, so every
@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
-from systems.stabilizer_laws import (REFERENCE_AT_REST, SIDES, FootGains, ForceGains, InclinationGains, StabilizerGains,
+from systems.balance.stabilizer_laws import (REFERENCE_AT_REST, SIDES, FootGains, ForceGains, InclinationGains, StabilizerGains,
                                      StabilizerInputs, StabilizerState, ZmpGains,
                                      clamp_into_sole, cop_targets, dcm_push_active, dcm_zmp_target, limit_joints,
                                      limit_rate, modified_poses, step, support_margin)
-from systems.step_config import CaptureStepConfig
+from systems.stepping.step_config import CaptureStepConfig
 from systems.zmp import convex_hull, distance_inside_polygon, sole_polygon
 
 DT = 0.005

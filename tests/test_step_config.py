@@ -1,11 +1,11 @@
-"""The capture step's configuration (systems/step_config.py): one test per validation rule."""
+"""The capture step's configuration (systems/stepping/step_config.py): one test per validation rule."""
 import dataclasses
 
 import numpy as np
 import pytest
 
 from diagrams.scenario import ScenarioError, load_scenario, validate_scenario
-from systems.step_config import FRACTIONS_FROM_ZERO, SETTLE_FRACTIONS, UNIT_FRACTIONS, CaptureStepConfig
+from systems.stepping.step_config import FRACTIONS_FROM_ZERO, SETTLE_FRACTIONS, UNIT_FRACTIONS, CaptureStepConfig
 
 _NUMBERS = [f.name for f in dataclasses.fields(CaptureStepConfig) if f.type in (float, "float")]
 _POSITIVE = [n for n in _NUMBERS if n not in FRACTIONS_FROM_ZERO]

@@ -1,16 +1,16 @@
-"""The step reflex's commands (systems/step_reflex.py), without a diagram."""
+"""The step reflex's commands (systems/stepping/step_reflex.py), without a diagram."""
 import numpy as np
 import pytest
 
 from models.robot_description import HUMANOID
-from systems import capture_step as cs
-from systems.capture_step import LANDED, SWING, CaptureStepState
+from systems.stepping import capture_step as cs
+from systems.stepping.capture_step import LANDED, SWING, CaptureStepState
 from systems.humanoid_model import LEG_SLICES, NUM_JOINTS, joint_position_limits, make_reference_plant
-from systems.leg_ik import hip_point
+from systems.balance.leg_ik import hip_point
 from systems.sole_poses import SolePoses
-from systems.stabilizer_laws import StabilizerGains
-from systems.step_config import CaptureStepConfig
-from systems.step_reflex import StepInputs, StepPlan, StepReflex
+from systems.balance.stabilizer_laws import StabilizerGains
+from systems.stepping.step_config import CaptureStepConfig
+from systems.stepping.step_reflex import StepInputs, StepPlan, StepReflex
 
 DT = 0.005
 

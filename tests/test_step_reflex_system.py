@@ -1,4 +1,4 @@
-"""Tests of systems/step_reflex_system.py: the step reflex beside a Stabilizer, every outside
+"""Tests of systems/stepping/step_reflex_system.py: the step reflex beside a Stabilizer, every outside
 input fixed (the standing reference of ``stabilizer_inputs``), without a plant."""
 import numpy as np
 import pytest
@@ -7,13 +7,13 @@ from pydrake.systems.framework import DiagramBuilder, PortDataType
 
 from stabilizer_inputs import (PERIOD, consistent_inputs, desired, held_waist, measurement, plant_sole_in_waist,
                                sole_wrench, standing_q0, standing_reference)
-from systems.capture_step import IDLE, SWING, CaptureStepState, ReanchorRequest
+from systems.stepping.capture_step import IDLE, SWING, CaptureStepState, ReanchorRequest
 from systems.humanoid_model import LEG_SLICES, NUM_JOINTS
-from systems.stabilizer import Stabilizer
-from systems.stabilizer_laws import SIDES, StabilizerGains, StabilizerState
-from systems.step_config import CaptureStepConfig
-from systems.step_reflex import StepPlan
-from systems.step_reflex_system import StepReflexSystem
+from systems.balance.stabilizer import Stabilizer
+from systems.balance.stabilizer_laws import SIDES, StabilizerGains, StabilizerState
+from systems.stepping.step_config import CaptureStepConfig
+from systems.stepping.step_reflex import StepPlan
+from systems.stepping.step_reflex_system import StepReflexSystem
 
 
 @pytest.fixture(scope="module")

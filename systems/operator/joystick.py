@@ -20,7 +20,7 @@ This module holds
 * :class:`TimelineSource`, the scripted operator: ``read(t)`` gives the two
   joysticks and whether ``return_to_cs`` is requested at that tick. It has the
   same small interface (:class:`JoystickSource`) as the live Meshcat source in
-  ``systems/meshcat_joystick.py``; ``systems/input_device.py`` turns either into
+  ``systems/operator/meshcat_joystick.py``; ``systems/operator/input_device.py`` turns either into
   Drake output ports.
 
 Twist layout (fixed, shared): target k = ``TARGETS.index(name)`` owns
@@ -311,7 +311,7 @@ class SourceReading:
 
 
 class JoystickSource(Protocol):
-    """The interface :class:`~systems.input_device.InputDevice` reads.
+    """The interface :class:`~systems.operator.input_device.InputDevice` reads.
 
     ``read(t, t_prev)`` is called once per tick; ``t_prev`` is the time of the
     previous tick (``None`` or ``-inf`` on the first one). Sources that fire
@@ -406,7 +406,7 @@ class TimelineSource:
     in ``(t_prev, t]``, so each event fires on exactly one tick. If ``t_prev``
     is not given, the time of this source's previous ``read`` is used
     (``-inf`` before the first), which is right for a single forward pass;
-    :class:`~systems.input_device.InputDevice` passes ``t_prev`` from its
+    :class:`~systems.operator.input_device.InputDevice` passes ``t_prev`` from its
     Context so that re-running a simulation from a fresh Context repeats it.
 
     Raises:

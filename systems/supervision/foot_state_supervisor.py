@@ -7,13 +7,13 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from models.robot_description import HUMANOID, RobotDescription
-from systems import capture_step as capture
-from systems.capture_step import SIDES, CaptureStepState, ReanchorRequest
-from systems.command_governor import CommandGovernor, GovernorInputs, GovernorLimit
-from systems.joystick import TARGETS
-from systems.rmc_motion_generator import ReferenceKinematics
+from systems.stepping import capture_step as capture
+from systems.stepping.capture_step import SIDES, CaptureStepState, ReanchorRequest
+from systems.supervision.command_governor import CommandGovernor, GovernorInputs, GovernorLimit
+from systems.operator.joystick import TARGETS
+from systems.motion.rmc_motion_generator import ReferenceKinematics
 from systems.sole_poses import SolePoses
-from systems.foot_state_machine import (
+from systems.supervision.foot_state_machine import (
     NUM_TWISTS,
     MachineState,
     SupervisorInputs,
@@ -30,7 +30,7 @@ from systems.foot_state_machine import (
 class FootStateSupervisor(LeafSystem):
     """Support states CS/LBS/LS/RBS/RS and transitions 1-10 of section III-B.
 
-    A thin wrapper of ``systems.foot_state_machine.step_machine`` (see that
+    A thin wrapper of ``systems.supervision.foot_state_machine.step_machine`` (see that
     module for the exact reading of the transitions): every ``period_sec`` a
     periodic discrete update reads the inputs, steps the machine and writes
     the discrete state; the output ports are the discrete state groups, so
@@ -82,7 +82,7 @@ class FootStateSupervisor(LeafSystem):
         balance_factor (1): the governor's upper-body speed factor in [0, 1]
             (1 without a governor).
 
-    Command governor (beyond the paper; ``systems/command_governor.py``): when one is
+    Command governor (beyond the paper; ``systems/supervision/command_governor.py``): when one is
     given, every tick's gated twists pass its walls (torso and head attitude, hand
     reach and body clearance, the free foot's workspace, tilt and ground clearance, an
     unexpected contact of the free foot, the upper body slowed near the polygon's

@@ -1,6 +1,6 @@
 """Numeric inverse kinematics of one leg, for any robot description: :class:`LegIK`.
 
-The closed form (``systems/leg_ik.py``) needs hip axes that meet in a point and straight
+The closed form (``systems/balance/leg_ik.py``) needs hip axes that meet in a point and straight
 links; JVRC-1's knee and ankle are offset, so its legs are solved here by damped Newton
 (Levenberg-Marquardt: Sugihara's damping ``E(q) + w``, IEEE T-RO 2011, scaled by a
 factor that follows Nielsen's gain-ratio rule) on Drake's kinematics of the sole frame

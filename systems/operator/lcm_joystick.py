@@ -1,8 +1,8 @@
 """The remote operator station over LCM: the paper's input-device server on another PC.
 
-:class:`LcmJoystickSource` has the interface of :class:`systems.joystick.TimelineSource`
+:class:`LcmJoystickSource` has the interface of :class:`systems.operator.joystick.TimelineSource`
 (``read(t, t_prev) -> SourceReading``), so it plugs into
-:class:`systems.input_device.InputDevice`; an operator station publishes the two
+:class:`systems.operator.input_device.InputDevice`; an operator station publishes the two
 joysticks' state with :func:`encode_reading` on ``channel``.
 
 Wire format (57 bytes, little endian; no LCM type generation needed)::
@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import struct
 
-from systems.joystick import MODES, TARGETS, Joystick, SourceReading
+from systems.operator.joystick import MODES, TARGETS, Joystick, SourceReading
 
 MAGIC = b"FTJ1"
 _FORMAT = "<4sB" + "bB3d" * 2

@@ -1,10 +1,10 @@
 """The step reflex's kernel: the capture step's commands around the Stabilizer's laws (law 5,
 beyond the paper).
 
-``systems/capture_step.py`` holds the step's math (trigger, landing plan, swing path,
+``systems/stepping/capture_step.py`` holds the step's math (trigger, landing plan, swing path,
 landed map, follow-up, crouch); :class:`StepReflex` turns it into sole and waist commands
 on top of the paper's laws, in two halves of one 5 ms tick that
-``systems/step_reflex_system.py`` (the LeafSystem) publishes on its ports:
+``systems/stepping/step_reflex_system.py`` (the LeafSystem) publishes on its ports:
 
 1. :meth:`StepReflex.plan` (a :class:`StepPlan`, before the laws): this tick's phase, the
    laws' support feet and soles (the landed soles once landed), the landed map and the
@@ -60,11 +60,11 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 
 from models.robot_description import HUMANOID, RobotDescription
-from systems import capture_step
-from systems.capture_step import CaptureStepState
-from systems.leg_ik import rot_x, rot_y, rot_z
-from systems.leg_solver import make_leg_solver
-from systems.stabilizer_laws import SIDES, StabilizerGains
+from systems.stepping import capture_step
+from systems.stepping.capture_step import CaptureStepState
+from systems.balance.leg_ik import rot_x, rot_y, rot_z
+from systems.balance.leg_solver import make_leg_solver
+from systems.balance.stabilizer_laws import SIDES, StabilizerGains
 
 #: A sole carrying more than this (N) after a capture step stands where it is measured.
 LOADED_SOLE = 100.0
@@ -121,7 +121,7 @@ class StepReflex:
     configurations are evaluated on it); ``q_lower``, ``q_upper`` (rad) its joint
     position limits; ``period`` (s) the tick; ``robot`` the description of the robot in
     ``plant`` (its soles and legs; the legs solved by a leg solver of the reflex's own,
-    ``systems/leg_solver.py``).
+    ``systems/balance/leg_solver.py``).
     """
 
     def __init__(self, gains: StabilizerGains, plant, plant_context, q_lower: np.ndarray, q_upper: np.ndarray,

@@ -1,6 +1,6 @@
 """Resolved Momentum Control (RMC): the paper's eqs. (1)-(5) on a reference model.
 
-This module is the math of the RMC motion generator (``systems/rmc_motion_generator.py``
+This module is the math of the RMC motion generator (``systems/motion/rmc_motion_generator.py``
 is the thin LeafSystem around it). It works on a *reference* MultibodyPlant of its own
 (continuous, ``time_step = 0``, the humanoid only) and never on the measured state.
 
@@ -10,7 +10,7 @@ Conventions:
   waist's angular velocity and its origin's translational velocity, both in W.
 * Twists are 6-vectors in Drake's SpatialVelocity order ``[w; v]`` in W; momentum is
   ``h = [L; P]`` (Drake's SpatialMomentum order): L about the CoM (N m s), P (kg m/s).
-* The 36-vector of target twists holds, in :data:`systems.joystick.TARGETS` order,
+* The 36-vector of target twists holds, in :data:`systems.operator.joystick.TARGETS` order,
   ``head, right_hand, left_hand, torso, right_foot, left_foot``, each ``[w; v]``.
 
 The limbs (eq. 1)
@@ -156,7 +156,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from models.robot_description import HUMANOID, RobotDescription
-from systems.joystick import TARGETS
+from systems.operator.joystick import TARGETS
 
 #: Momentum component names (same set as the scenario's ``rmc.selection``).
 MOMENTUM_COMPONENTS: tuple[str, ...] = ("Px", "Py", "Pz", "Lx", "Ly", "Lz")

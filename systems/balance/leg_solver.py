@@ -2,8 +2,8 @@
 
 A robot whose legs have the closed form (``robot.leg``, a
 :class:`~models.robot_description.LegGeometry`: hip axes meeting in a point, straight
-links) gets :class:`ClosedFormLegSolver`, ``systems/leg_ik.py``'s Kajita solution; any
-other six-joint leg gets :class:`NumericLegSolver`, ``systems/numeric_leg_ik.py``'s damped
+links) gets :class:`ClosedFormLegSolver`, ``systems/balance/leg_ik.py``'s Kajita solution; any
+other six-joint leg gets :class:`NumericLegSolver`, ``systems/balance/numeric_leg_ik.py``'s damped
 Newton on the plant's kinematics. Both answer the same questions:
 
 * ``solve(side, p_WB, R_WB, p_WS, R_WS)``: the leg's joints (6, rad, in the order of
@@ -22,13 +22,13 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from models.robot_description import KAJITA_LEG_ROLES, SIDES, RobotDescription
-from systems.leg_ik import hip_offset, hip_point, leg_ik
-from systems.numeric_leg_ik import leg_iks
+from systems.balance.leg_ik import hip_offset, hip_point, leg_ik
+from systems.balance.numeric_leg_ik import leg_iks
 
 
 class ClosedFormLegSolver:
     """The legs of ``robot`` (its ``leg`` geometry, joints in Kajita's order) in closed form
-    (``systems/leg_ik.py``); stateless."""
+    (``systems/balance/leg_ik.py``); stateless."""
 
     def __init__(self, robot: RobotDescription):
         if robot.leg is None:
@@ -56,8 +56,8 @@ class ClosedFormLegSolver:
 
 
 class NumericLegSolver:
-    """The legs of ``robot`` solved numerically (``systems/numeric_leg_ik.py``'s
-    :class:`~systems.numeric_leg_ik.LegIK`, one per side, each warm-started from its last
+    """The legs of ``robot`` solved numerically (``systems/balance/numeric_leg_ik.py``'s
+    :class:`~systems.balance.numeric_leg_ik.LegIK`, one per side, each warm-started from its last
     solution: give each caller a solver of its own). ``plant``: a finalized plant holding
     the robot (read once: the legs' chains, limits and the geometry below). ``options``:
     LegIK's keywords."""
@@ -86,7 +86,7 @@ class NumericLegSolver:
 
     @property
     def iks(self) -> dict:
-        """The per-side :class:`~systems.numeric_leg_ik.LegIK` (their convergence reports)."""
+        """The per-side :class:`~systems.balance.numeric_leg_ik.LegIK` (their convergence reports)."""
         return self._ik
 
 

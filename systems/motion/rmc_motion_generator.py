@@ -1,6 +1,6 @@
 """RmcMotionGenerator: the Resolved Momentum Control motion generator as a LeafSystem.
 
-A thin wrapper of :class:`systems.rmc.ResolvedMomentumControl` (the math, tested
+A thin wrapper of :class:`systems.motion.rmc.ResolvedMomentumControl` (the math, tested
 without a diagram): every ``period`` it reads the ports, solves eqs. (2), (3), (5) on its
 own reference model and integrates that model's configuration one step.
 """
@@ -16,10 +16,10 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from models.robot_description import HUMANOID, RobotDescription
-from systems.capture_step import ReanchorRequest
+from systems.stepping.capture_step import ReanchorRequest
 from systems.humanoid_model import make_reference_plant
-from systems.joystick import NUM_TARGETS, TARGETS, TWIST_SIZE
-from systems.rmc import GRAVITY, ResolvedMomentumControl, zmp_from_momentum
+from systems.operator.joystick import NUM_TARGETS, TARGETS, TWIST_SIZE
+from systems.motion.rmc import GRAVITY, ResolvedMomentumControl, zmp_from_momentum
 from systems.sole_poses import SolePoses
 
 _SIDES = ("left", "right")
@@ -64,7 +64,7 @@ class RmcMotionGenerator(LeafSystem):
     clamp to the position limits after the step is then only the last resort (when the
     momentum term alone drives a joint there).
     It computes on its own reference model, never on the measured state. See
-    ``systems/rmc.py`` for conventions, the damped inverse and the CMM.
+    ``systems/motion/rmc.py`` for conventions, the damped inverse and the CMM.
 
     Parameters: ``config`` has fields ``k`` (1/s), ``selection`` (names among Px Py Pz Lx
     Ly Lz), ``L_ref`` (3, N m s), ``damping`` (m), and optionally ``rotation_weight``,
@@ -83,7 +83,7 @@ class RmcMotionGenerator(LeafSystem):
 
     Input ports:
       - ``target_twists`` (36): target-point twists [w (rad/s); v (m/s)] in W, in
-        ``systems.joystick.TARGETS`` order (head, right_hand, left_hand, torso,
+        ``systems.operator.joystick.TARGETS`` order (head, right_hand, left_hand, torso,
         right_foot, left_foot). The head uses its angular part only.
       - ``r_ref`` (3, m): CoM reference in W.
       - ``support_feet`` (2): [left, right], 1.0 = support foot (held still), 0.0 = free

@@ -1,7 +1,7 @@
 """The capture step's configuration: the scenario's ``stabilizer.step`` section.
 
-The step (law 5, beyond the paper) has its math in ``systems/capture_step.py`` and its
-commands in ``systems/step_reflex.py`` (the LeafSystem: ``systems/step_reflex_system.py``); ``docs/design_notes.md`` gives the reason for
+The step (law 5, beyond the paper) has its math in ``systems/stepping/capture_step.py`` and its
+commands in ``systems/stepping/step_reflex.py`` (the LeafSystem: ``systems/stepping/step_reflex_system.py``); ``docs/design_notes.md`` gives the reason for
 each value. ``enabled: false`` switches it off: the diagram then has no step reflex (the paper's method has none).
 """
 from dataclasses import dataclass, fields

@@ -10,32 +10,32 @@ from pydrake.math import RotationMatrix
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from models.robot_description import HUMANOID, RobotDescription
-from systems import capture_step
-from systems.capture_step import CaptureStepState
+from systems.stepping import capture_step
+from systems.stepping.capture_step import CaptureStepState
 from systems.humanoid_model import joint_position_limits, joint_velocity_limits, make_reference_plant
-from systems.leg_solver import make_leg_solver
-from systems.stabilizer_laws import (SIDES, ModifiedPoses, ReferencePoses, StabilizerGains, StabilizerInputs,
+from systems.balance.leg_solver import make_leg_solver
+from systems.balance.stabilizer_laws import (SIDES, ModifiedPoses, ReferencePoses, StabilizerGains, StabilizerInputs,
                                      StabilizerState, dcm_push_active, dcm_zmp_target, limit_joints, modified_poses,
                                      step)
-from systems.step_reflex import StepCommand, StepPlan, StepReflex
+from systems.stepping.step_reflex import StepCommand, StepPlan, StepReflex
 
 #: the ``dcm_feedback`` output: law 4's DCM feedback off, after a capture step, after a push ridden out
 DCM_OFF, DCM_AFTER_STEP, DCM_AFTER_PUSH = 0.0, 1.0, 2.0
 
 
 class Stabilizer(LeafSystem):
-    """Body inclination, ZMP and foot adjustment control (``systems/stabilizer_laws.py``
+    """Body inclination, ZMP and foot adjustment control (``systems/balance/stabilizer_laws.py``
     has every law, with units and clamps).
 
     Every ``period`` s a periodic discrete update reads the ports, steps the laws, and
     turns the modified waist and sole poses into leg joint commands with the legs'
-    inverse kinematics (``systems/leg_solver.py``: the closed form if ``robot`` has one),
+    inverse kinematics (``systems/balance/leg_solver.py``: the closed form if ``robot`` has one),
     on its own copy of the reference model of ``robot`` (a robot description, default
     the project's model); the output copies the state. Arms, chest, neck and hands pass
     through unchanged. Below, ``n`` is ``robot.num_joints`` (30 for the project's model).
 
     Capture step (law 5, beyond the paper): a ``StepReflexSystem``
-    (``systems/step_reflex_system.py``) on the optional ``step_plan`` and ``step_command``
+    (``systems/stepping/step_reflex_system.py``) on the optional ``step_plan`` and ``step_command``
     ports; unconnected, the Stabilizer runs the laws alone. Both are evaluated within
     this tick: the plan before the laws, the command on the laws' modified poses (the
     ``modified_poses`` output, which the step reflex reads). Once the step's planned path
@@ -201,7 +201,7 @@ class Stabilizer(LeafSystem):
 
     @property
     def legs(self):
-        """The leg solver of its joint commands (``systems/leg_solver.py``)."""
+        """The leg solver of its joint commands (``systems/balance/leg_solver.py``)."""
         return self._legs
 
     def _calc_reference(self, context, value) -> None:

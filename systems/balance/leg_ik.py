@@ -4,7 +4,7 @@ The three hip axes intersect at the hip point and the two ankle axes at the
 ankle point, so the leg has Kajita's closed form (Kajita et al., *Introduction
 to Humanoid Robotics*, sec. 2.5). The leg's numbers are a
 :class:`~models.robot_description.LegGeometry` (default: the project's model's); the
-callers reach it through ``systems/leg_solver.py``, which picks this closed form or the
+callers reach it through ``systems/balance/leg_solver.py``, which picks this closed form or the
 numeric one by the robot description. The RMC generator uses differential kinematics instead.
 """
 from __future__ import annotations

@@ -46,7 +46,7 @@ the fields.
    yields at its edge there shrinks the only polygon the robot has); after a crossover's
    touchdown, while the crossed stance holds the capture point (more than
    ``step.D_foot_crossed_margin`` inside both soles' hull, no follow-up step), ``step.D_foot_crossed``
-   (:func:`systems.capture_step.crossed_stance_holds`).
+   (:func:`systems.stepping.capture_step.crossed_stance_holds`).
 
    a (roll, pitch) rotates that sole's reference about its ankle: a sole pressed at its
    toe (tau_y < tau_y_d) turns toe-up until the torque is the target, so each sole
@@ -89,7 +89,7 @@ the fields.
    against the reference ZMP p_ref: latched from the tick the capture point is
    ``dcm.push_on`` from it until a step starts, a foot is no support, or p_ref moves
    (the operator; :func:`dcm_push_active`).
-5. Capture step (``step``, ``systems/step_config.py``, ``systems/capture_step.py``; not in the paper): when the
+5. Capture step (``step``, ``systems/stepping/step_config.py``, ``systems/stepping/capture_step.py``; not in the paper): when the
    capture point of the measured CoM leaves the support polygon by ``step.trigger``, or
    comes within ``step.early_margin`` of an edge that a step can reach beyond, a
    foot is put down where the linear inverted pendulum predicts it at the end of a
@@ -117,9 +117,9 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from models.robot_description import HUMANOID, RobotDescription
-from systems.leg_ik import rot_x, rot_y
+from systems.balance.leg_ik import rot_x, rot_y
 from systems.scalar import clamp
-from systems.step_config import CaptureStepConfig
+from systems.stepping.step_config import CaptureStepConfig
 from systems.zmp import convex_hull, depth_inside, hull_of_points, sole_centre, sole_corner_points, sole_polygon
 
 SIDES = ("left", "right")
@@ -226,7 +226,7 @@ class StabilizerGains:
     edge_freeze: bool = True       # laws 1, 2, 4 integrate only with the ZMP zmp_edge_margin inside (beyond the paper)
     zmp_edge_margin: float = 0.015 # [m] ... this far inside the support polygon
     contact_force: float = 20.0    # [N] a foot below this is out of contact
-    step: CaptureStepConfig = field(default_factory=CaptureStepConfig)  # the capture step (systems/step_config.py), beyond the paper
+    step: CaptureStepConfig = field(default_factory=CaptureStepConfig)  # the capture step (systems/stepping/step_config.py), beyond the paper
 
     def validate(self) -> None:
         """Raises ValueError naming the first field (``stabilizer.<section>.<field>``) out

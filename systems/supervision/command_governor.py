@@ -1,6 +1,6 @@
 """Command governor: every operator twist limited to what the robot can do, plain numpy.
 
-The supervisor (``systems/foot_state_supervisor.py``) runs it every tick on the twists
+The supervisor (``systems/supervision/foot_state_supervisor.py``) runs it every tick on the twists
 that its state machine let through, so that the live keyboard, the gamepad, LCM and a
 scripted timeline all pass the same limits. It is beyond the paper (whose operator was
 trusted) and switched off by ``GovernorLimits.enabled = False``.
@@ -39,10 +39,10 @@ moves away from the wall always passes. The walls, each with its reason:
   upper body is held (the stabilizer owns the balance then).
 
 Joint position and velocity limits are enforced inside the RMC solve (a twist scale per
-target, ``systems/rmc.py``); the governor reports them with the others.
+target, ``systems/motion/rmc.py``); the governor reports them with the others.
 
 Twists are ``[wx, wy, wz, vx, vy, vz]`` (rad/s, m/s) in W, stacked in
-``systems.joystick.TARGETS`` order. Poses are Drake ``RigidTransform`` in W.
+``systems.operator.joystick.TARGETS`` order. Poses are Drake ``RigidTransform`` in W.
 """
 
 import dataclasses
@@ -53,7 +53,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from models.robot_description import HUMANOID
-from systems.joystick import TARGETS, TWIST_SIZE, twist_slice
+from systems.operator.joystick import TARGETS, TWIST_SIZE, twist_slice
 from systems.scalar import clamp
 from systems.zmp import depth_inside, hull_of_points
 

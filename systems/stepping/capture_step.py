@@ -177,7 +177,7 @@ stabilizer therefore commands the sole through the *measured* waist pose (see
 
 The sole polygons are the robot description's (every function's ``robot``, default the
 project's model), the legs' geometry its leg solver's (``legs``,
-``systems/leg_solver.py``).
+``systems/balance/leg_solver.py``).
 """
 from __future__ import annotations
 
@@ -190,11 +190,11 @@ from pydrake.math import RotationMatrix
 
 from models.robot_description import HUMANOID, RobotDescription
 from systems.flat_record import FlatRecord, flat_record
-from systems.leg_ik import rot_z
-from systems.leg_solver import make_leg_solver
-from systems.rmc import GRAVITY
+from systems.balance.leg_ik import rot_z
+from systems.balance.leg_solver import make_leg_solver
+from systems.motion.rmc import GRAVITY
 from systems.scalar import clamp
-from systems.stabilizer_laws import SIDES, support_hull, support_margin
+from systems.balance.stabilizer_laws import SIDES, support_hull, support_margin
 from systems.zmp import convex_hull, distance_inside_polygon, nearest_edge, sole_centre, sole_polygon
 
 IDLE, SWING, LANDED, REANCHOR = 0, 1, 2, 3
@@ -987,7 +987,7 @@ def crouch_for_reach(p_WS: dict, R_WS: dict, waist_height: float, *, reach: floa
     leg reaches its sole with the waist above the *other* sole's centre, its hip-to-ankle
     distance at most ``reach`` of the leg's length: after a long step the operator may
     move the CoM onto either foot and lift the other (at most ``max_crouch``). ``legs``:
-    the robot's leg solver (``systems/leg_solver.py``: hip offsets, ankle height, leg
+    the robot's leg solver (``systems/balance/leg_solver.py``: hip offsets, ankle height, leg
     length; default the closed form's, for a robot that has one)."""
     legs = make_leg_solver(None, robot) if legs is None else legs
     longest = reach * legs.leg_length

@@ -6,29 +6,29 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from models.robot_description import HUMANOID, RobotDescription
-from systems.capture_step import CaptureStepState, ReanchorRequest
-from systems.foot_sensors import Measurement
+from systems.stepping.capture_step import CaptureStepState, ReanchorRequest
+from systems.sensing.foot_sensors import Measurement
 from systems.humanoid_model import joint_position_limits, make_reference_plant
 from systems.sole_poses import SolePoses
-from systems.stabilizer_laws import SIDES, ModifiedPoses, ReferencePoses, StabilizerGains, StabilizerState
-from systems.step_config import CaptureStepConfig
-from systems.step_reflex import StepCommand, StepInputs, StepPlan, StepReflex
+from systems.balance.stabilizer_laws import SIDES, ModifiedPoses, ReferencePoses, StabilizerGains, StabilizerState
+from systems.stepping.step_config import CaptureStepConfig
+from systems.stepping.step_reflex import StepCommand, StepInputs, StepPlan, StepReflex
 
 
 class StepReflexSystem(LeafSystem):
     """The capture step: when the capture point nears the support polygon's edge, a foot
-    steps where the robot is falling (``systems/capture_step.py`` has the trigger, the
-    landing plan and the swing; ``systems/step_reflex.py`` the commands). In hrpsys's
+    steps where the robot is falling (``systems/stepping/capture_step.py`` has the trigger, the
+    landing plan and the swing; ``systems/stepping/step_reflex.py`` the commands). In hrpsys's
     terms it sits where the AutoBalancer does, in front of the Stabilizer, and again
     after its laws, on their modified poses.
 
     Within each 5 ms tick, from the same measurements as the Stabilizer:
 
-    - ``step_plan`` (abstract :class:`~systems.step_reflex.StepPlan`): this tick's phase
+    - ``step_plan`` (abstract :class:`~systems.stepping.step_reflex.StepPlan`): this tick's phase
       (idle, swing, landed, re-anchor) and what the laws take from it: support feet, the
       landed soles, the landed map's ZMP reference, whether law 2 holds and whether a
       crossed stance holds. The Stabilizer reads it before its laws.
-    - ``step_command`` (abstract :class:`~systems.step_reflex.StepCommand`): on the
+    - ``step_command`` (abstract :class:`~systems.stepping.step_reflex.StepCommand`): on the
       Stabilizer's ``modified_poses`` of this tick, the swing or landed waist and sole
       commands, the landing leg's yield and the swing leg's feed-forward. The Stabilizer
       turns it into joints.
@@ -58,10 +58,10 @@ class StepReflexSystem(LeafSystem):
         start and landing sole origins (m), the touchdown's records.
       - ``reanchor`` (``ReanchorRequest.size_for(n + 7)``): a ``ReanchorRequest`` (count, q,
         CoM in m): the count goes up by one when a capture step's stance is published as
-        the reference model's configuration q in W (``systems.capture_step`` rule 5) for the
+        the reference model's configuration q in W (``systems.stepping.capture_step`` rule 5) for the
         generator and the supervisor; zero before the first.
 
-    ``config`` is the scenario's ``stabilizer.step`` section (``systems/step_config.py``);
+    ``config`` is the scenario's ``stabilizer.step`` section (``systems/stepping/step_config.py``);
     ``contact_force`` (N) the load above which a sole counts as in contact, the Stabilizer's
     (``stabilizer.contact_force``); ``period`` the tick (s).
     """

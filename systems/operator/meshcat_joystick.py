@@ -1,8 +1,8 @@
 """The live operator: keyboard and gamepad through Drake's Meshcat.
 
 :class:`MeshcatJoystickSource` has the same interface as
-:class:`systems.joystick.TimelineSource` (``read(t, t_prev) ->
-SourceReading``), so it plugs into :class:`systems.input_device.InputDevice`.
+:class:`systems.operator.joystick.TimelineSource` (``read(t, t_prev) ->
+SourceReading``), so it plugs into :class:`systems.operator.input_device.InputDevice`.
 It models the paper's two 3-DOF joysticks: joystick 0 ("left") and joystick 1
 ("right") each have a selected target, a mode (translate/rotate) and a 3-axis
 lever.
@@ -68,7 +68,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from systems.joystick import (
+from systems.operator.joystick import (
     LEVER_AXES,
     MODES,
     NUM_JOYSTICKS,

@@ -75,7 +75,7 @@ import math
 import numpy as np
 
 from models.robot_description import HUMANOID, RobotDescription
-from systems.joystick import TARGETS  # target points in the order of the stacked twist vector
+from systems.operator.joystick import TARGETS  # target points in the order of the stacked twist vector
 from systems.zmp import sole_polygon_in_world
 from systems.scalar import clamp
 

@@ -1,7 +1,7 @@
 """InputDevice: the operator's two joysticks as a Drake LeafSystem.
 
-See ``systems/joystick.py`` for the conventions (target order, twist layout)
-and for the scripted source; ``systems/meshcat_joystick.py`` for the live
+See ``systems/operator/joystick.py`` for the conventions (target order, twist layout)
+and for the scripted source; ``systems/operator/meshcat_joystick.py`` for the live
 keyboard/gamepad source.
 """
 
@@ -11,7 +11,7 @@ import math
 
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from systems.joystick import (
+from systems.operator.joystick import (
     LEVER_AXES,
     NUM_JOYSTICKS,
     TWIST_SIZE,
@@ -36,8 +36,8 @@ class InputDevice(LeafSystem):
 
     Every ``period`` seconds (5 ms, the HRP-2 control cycle) a discrete
     update reads ``source.read(t, t_prev)`` (a
-    :class:`~systems.joystick.TimelineSource`, a
-    :class:`~systems.meshcat_joystick.MeshcatJoystickSource`, or anything
+    :class:`~systems.operator.joystick.TimelineSource`, a
+    :class:`~systems.operator.meshcat_joystick.MeshcatJoystickSource`, or anything
     with that interface), sanitises the two levers (NaN/inf -> 0, values
     outside [-1, 1] clamped; every changed component is counted), maps them
     to the raw 36-vector of target twists (``translate``: v = lever *
