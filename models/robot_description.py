@@ -7,13 +7,13 @@ the sole, hand and head frames, each sole's support polygon in its sole frame, w
 leg joint does (``leg_roles``), the leg geometry the closed-form leg IK uses (if the legs
 have one), the box a hand keeps out of, the half-sitting posture and the stance ranges a
 scenario may ask for. Mass and joint limits are not here: they are read from the plant,
-and so is the geometry of legs without a closed form (``systems/leg_solver.py``).
+and so is the geometry of legs without a closed form (``systems/balance/leg_solver.py``).
 
 :data:`HUMANOID` is the project's own HRP-2-class model (``models/humanoid``); its
 generator, ``models/make_humanoid.py``, writes the SDF from the same numbers.
 :data:`JVRC1` is AIST's JVRC-1 (``models/jvrc1``, written by ``models/make_jvrc1.py``),
 whose legs have offset knees and ankles and so no :class:`LegGeometry`: its legs are
-solved numerically (``systems/numeric_leg_ik.py``, which reads the chain from the plant).
+solved numerically (``systems/balance/numeric_leg_ik.py``, which reads the chain from the plant).
 :data:`ROBOTS` names them; :func:`robot_description` looks one up by name.
 """
 from dataclasses import dataclass, field
