@@ -15,6 +15,7 @@ import argparse
 import time
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.math import RollPitchYaw
 from pydrake.systems.analysis import Simulator
 
@@ -25,6 +26,7 @@ from systems.stepping import capture_step
 from systems.stepping.capture_step import CaptureStepState
 from systems.balance.leg_ik import leg_ik
 from systems.balance.stabilizer import Stabilizer
+from systems.sensing.foot_sensors import Measurement
 from systems.balance.stabilizer_laws import SIDES, StabilizerGains, StabilizerInputs, StabilizerState, modified_poses, step
 
 from timing import print_table, time_calls as _time, time_simulator_ticks  # noqa: E402  (sibling module)
@@ -68,8 +70,15 @@ def main():
     stab = Stabilizer(gains, q0, PERIOD)
     sim = Simulator(stab)
     context = sim.get_mutable_context()
+    sensors = {name: np.asarray(values.pop(name), float) for name in (
+        "wrench_l", "wrench_r", "zmp", "waist_rpy", "waist_angular_velocity", "p_waist", "com", "com_velocity")}
     for name, value in values.items():
         stab.GetInputPort(name).FixValue(context, np.asarray(value, float))
+    stab.GetInputPort("measurement").FixValue(context, AbstractValue.Make(Measurement(
+        wrench={"left": sensors["wrench_l"], "right": sensors["wrench_r"]}, zmp=sensors["zmp"], com=sensors["com"],
+        com_velocity=sensors["com_velocity"], p_waist=sensors["p_waist"], rpy_waist=sensors["waist_rpy"],
+        w_waist=sensors["waist_angular_velocity"])))
+    values.update(sensors)
     sim.Initialize()
     tick = time_simulator_ticks(sim, n, PERIOD)
 

@@ -328,10 +328,7 @@ def _add_controllers(builder: DiagramBuilder, station: HumanoidStation, *, live:
         builder.Connect(rmc.GetOutputPort("com_ref"), static_zmp.get_input_port())
         builder.Connect(static_zmp.get_output_port(), stabilizer.GetInputPort("zmp_ref"))
         builder.Connect(supervisor.get_support_feet_output_port(), stabilizer.GetInputPort("support_feet"))
-        for sensor_port, stabilizer_port in (("wrench_l",) * 2, ("wrench_r",) * 2, ("zmp",) * 2,
-                                             ("rpy_waist", "waist_rpy"), ("waist_angular_velocity",) * 2,
-                                             ("p_waist",) * 2, ("com",) * 2, ("com_velocity",) * 2):
-            builder.Connect(sensors.GetOutputPort(sensor_port), stabilizer.GetInputPort(stabilizer_port))
+        builder.Connect(sensors.GetOutputPort("measurement"), stabilizer.GetInputPort("measurement"))
         builder.Connect(stabilizer.get_desired_state_output_port(),
                         plant.get_desired_state_input_port(station.instance))
         if joint_positions is not None:

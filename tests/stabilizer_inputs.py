@@ -2,6 +2,7 @@
 consistent inputs (half the weight at each sole centre, the ZMP at their midpoint, a level
 IMU), and the helpers that tick a system on fixed inputs and read its command back."""
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.math import RollPitchYaw
 
 from diagrams.humanoid_diagram import initial_positions
@@ -52,10 +53,23 @@ def consistent_inputs(q0, ref, v_ref=None, shift=np.zeros(2)):
     }
 
 
-def fixed_context(system, values):
-    context = system.CreateDefaultContext()
+#: the keys of ``consistent_inputs`` that the ``measurement`` port carries
+SENSOR_KEYS = ("wrench_l", "wrench_r", "zmp", "waist_rpy", "waist_angular_velocity", "p_waist", "com",
+               "com_velocity")
+
+
+def fix_inputs(system, context, values, ref=None):
+    """Fixes ``system``'s input ports to ``values``; the sensor keys go into its
+    ``measurement`` port as one ``Measurement`` (:func:`measurement`)."""
     for name, value in values.items():
-        system.GetInputPort(name).FixValue(context, np.asarray(value, float))
+        if name not in SENSOR_KEYS:
+            system.GetInputPort(name).FixValue(context, np.asarray(value, float))
+    system.GetInputPort("measurement").FixValue(context, AbstractValue.Make(measurement(values, ref)))
+
+
+def fixed_context(system, values, ref=None):
+    context = system.CreateDefaultContext()
+    fix_inputs(system, context, values, ref)
     return context
 
 
@@ -77,15 +91,15 @@ def held_waist(plant, q0, q_cmd, ref, side):
     return ref["X_WS"][side].multiply(X_WS.inverse().multiply(X_WB))
 
 
-def measurement(values, ref) -> Measurement:
-    """The FootSensors ``measurement`` of the ``consistent_inputs`` ``values`` (soles level at
-    their reference poses)."""
+def measurement(values, ref=None) -> Measurement:
+    """The FootSensors ``measurement`` of the ``consistent_inputs`` ``values``, the soles
+    level at their reference poses in ``ref`` (at the origin without it)."""
     return Measurement(
         wrench={"left": np.asarray(values["wrench_l"], float), "right": np.asarray(values["wrench_r"], float)},
         zmp=np.asarray(values["zmp"], float), com=np.asarray(values["com"], float),
         com_velocity=np.asarray(values["com_velocity"], float),
-        p_sole={s: ref["X_WS"][s].translation().copy() for s in SIDES},
-        rpy_sole={s: RollPitchYaw(ref["X_WS"][s].rotation()).vector() for s in SIDES},
+        p_sole={s: ref["X_WS"][s].translation().copy() if ref else np.zeros(3) for s in SIDES},
+        rpy_sole={s: RollPitchYaw(ref["X_WS"][s].rotation()).vector() if ref else np.zeros(3) for s in SIDES},
         p_waist=np.asarray(values["p_waist"], float), rpy_waist=np.asarray(values["waist_rpy"], float),
         w_waist=np.asarray(values["waist_angular_velocity"], float))
 

@@ -21,6 +21,7 @@ from systems.balance.leg_ik import leg_ik
 from systems.balance.leg_solver import ClosedFormLegSolver, NumericLegSolver, make_leg_solver, measure_leg
 from systems.motion.rmc import unsupported_structure
 from systems.motion.rmc_motion_generator import RmcMotionGenerator
+from stabilizer_inputs import fixed_context
 from systems.balance.stabilizer import Stabilizer
 from systems.stepping.step_config import CaptureStepConfig
 from systems.stepping.step_reflex_system import StepReflexSystem
@@ -246,9 +247,7 @@ def test_the_stabilizer_for_jvrc1_has_its_32_joints_and_solves_its_legs(jvrc1_pl
               "zmp_ref": zmp, "support_feet": [1.0, 1.0], "wrench_l": wrench["left"], "wrench_r": wrench["right"],
               "zmp": zmp, "waist_rpy": rpy, "waist_angular_velocity": np.zeros(3), "p_waist": X_WB.translation(),
               "com": jvrc1_plant.CalcCenterOfMassPositionInWorld(context), "com_velocity": np.zeros(3)}
-    stabilizer_context = stabilizer.CreateDefaultContext()
-    for name, value in values.items():
-        stabilizer.GetInputPort(name).FixValue(stabilizer_context, np.asarray(value, float))
+    stabilizer_context = fixed_context(stabilizer, values)
     stabilizer_context.SetDiscreteState(stabilizer.EvalUniquePeriodicDiscreteUpdate(stabilizer_context))
     q_cmd = stabilizer.get_desired_state_output_port().Eval(stabilizer_context)[:32]
     np.testing.assert_allclose(q_cmd, q0_jvrc1[7:], atol=1e-6)

@@ -25,9 +25,8 @@ from systems.balance.stabilizer_laws import (SIDES, DcmFeedbackGains, Inclinatio
 from systems.stepping.step_reflex import StepCommand
 
 INPUTS = {"q_ref": 30, "v_ref": 30, "base_pose_ref": 7, "waist_rpy_ref": 3, "zmp_ref": 2, "support_feet": 2,
-          "wrench_l": 6, "wrench_r": 6, "zmp": 2, "waist_rpy": 3, "waist_angular_velocity": 3,
-          "p_waist": 3, "com": 3, "com_velocity": 3, "joint_positions": 30}
-ABSTRACT_INPUTS = ("step_plan", "step_command")
+          "joint_positions": 30}
+ABSTRACT_INPUTS = ("measurement", "step_plan", "step_command")
 LEGS = slice(0, 12)
 
 

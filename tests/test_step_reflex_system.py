@@ -5,8 +5,8 @@ import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import DiagramBuilder, PortDataType
 
-from stabilizer_inputs import (PERIOD, consistent_inputs, desired, held_waist, measurement, plant_sole_in_waist,
-                               sole_wrench, standing_q0, standing_reference)
+from stabilizer_inputs import (PERIOD, consistent_inputs, desired, fix_inputs, held_waist, measurement,
+                               plant_sole_in_waist, sole_wrench, standing_q0, standing_reference)
 from systems.stepping.capture_step import IDLE, SWING, CaptureStepState, ReanchorRequest
 from systems.humanoid_model import LEG_SLICES, NUM_JOINTS
 from systems.balance.stabilizer import Stabilizer
@@ -53,9 +53,7 @@ class Pair:
         return context
 
     def fix(self, context, values, reference):
-        sc = self.stabilizer.GetMyMutableContextFromRoot(context)
-        for name, value in values.items():
-            self.stabilizer.GetInputPort(name).FixValue(sc, np.asarray(value, float))
+        fix_inputs(self.stabilizer, self.stabilizer.GetMyMutableContextFromRoot(context), values, reference)
         if self.step is not None:
             rc = self.step.GetMyMutableContextFromRoot(context)
             for name in ("zmp_ref", "support_feet"):

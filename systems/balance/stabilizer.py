@@ -14,6 +14,7 @@ from systems.stepping import capture_step
 from systems.stepping.capture_step import CaptureStepState
 from systems.humanoid_model import joint_position_limits, joint_velocity_limits, make_reference_plant
 from systems.balance.leg_solver import make_leg_solver
+from systems.sensing.foot_sensors import Measurement
 from systems.balance.stabilizer_laws import (SIDES, ModifiedPoses, ReferencePoses, StabilizerGains, StabilizerInputs,
                                      StabilizerState, dcm_push_active, dcm_zmp_target, limit_joints, modified_poses,
                                      step)
@@ -76,12 +77,10 @@ class Stabilizer(LeafSystem):
       - ``waist_rpy_ref`` (3, rad): reference waist attitude.
       - ``zmp_ref`` (2, m): reference ZMP in W.
       - ``support_feet`` (2): [left, right], 1.0 = support.
-      - ``wrench_l``, ``wrench_r`` (6): measured [torque (N m); force (N)] about each
-        sole origin, W axes.
-      - ``zmp`` (2, m): measured ZMP (NaN when unloaded).
-      - ``waist_rpy`` (3, rad), ``waist_angular_velocity`` (3, rad/s): the IMU.
-      - ``p_waist`` (3, m): the measured waist origin (state estimator).
-      - ``com`` (3, m), ``com_velocity`` (3, m/s): the measured CoM (law 4's DCM feedback).
+      - ``measurement`` (abstract ``foot_sensors.Measurement``): each sole's wrench
+        [torque (N m); force (N)] about its origin (W axes), the measured ZMP (m, NaN when
+        unloaded), the IMU's waist attitude (rad) and rate (rad/s), the waist origin (m)
+        and the CoM (m, m/s; law 4's DCM feedback).
       - ``joint_positions`` (n, rad, optional): the measured joints; without it the
         landing leg does not yield.
       - ``step_plan`` (abstract ``StepPlan``, optional): the step reflex's plan.
@@ -123,10 +122,9 @@ class Stabilizer(LeafSystem):
                              f"got shape {q0.shape}")
         self._ports = {}
         for name, size in (("q_ref", n), ("v_ref", n), ("base_pose_ref", 7), ("waist_rpy_ref", 3),
-                           ("zmp_ref", 2), ("support_feet", 2), ("wrench_l", 6), ("wrench_r", 6),
-                           ("zmp", 2), ("waist_rpy", 3), ("waist_angular_velocity", 3),
-                           ("p_waist", 3), ("com", 3), ("com_velocity", 3)):
+                           ("zmp_ref", 2), ("support_feet", 2)):
             self._ports[name] = self.DeclareVectorInputPort(name, size)
+        self._measurement_port = self.DeclareAbstractInputPort("measurement", AbstractValue.Make(Measurement()))
         # optional: without it the landing leg does not yield
         self._joint_positions_port = self.DeclareVectorInputPort("joint_positions", n)
         self._step_plan_port = self.DeclareAbstractInputPort("step_plan", AbstractValue.Make(StepPlan()))
@@ -147,7 +145,8 @@ class Stabilizer(LeafSystem):
                                    for name in ("q_ref", "base_pose_ref")})
         # steps 1-4: everything but the step command and the measured joints
         laws_prerequisites = {self.input_port_ticket(p.get_index()) for p in self._ports.values()}
-        laws_prerequisites |= {self.input_port_ticket(self._step_plan_port.get_index()), self.xd_ticket()}
+        laws_prerequisites |= {self.input_port_ticket(self._measurement_port.get_index()),
+                               self.input_port_ticket(self._step_plan_port.get_index()), self.xd_ticket()}
         self._laws_cache = self.DeclareCacheEntry(
             description="laws tick",
             value_producer=ValueProducer(allocate=AbstractValue.Make(_LawsTick()).Clone, calc=self._calc_laws),
@@ -218,6 +217,9 @@ class Stabilizer(LeafSystem):
         """Steps 1-4 of the tick into the cache: the inputs, the laws' new state, the DCM
         feedback and the modified poses."""
         u = {name: port.Eval(context) for name, port in self._ports.items()}
+        m = self._measurement_port.Eval(context)
+        u.update(wrench_l=m.wrench["left"], wrench_r=m.wrench["right"], zmp=m.zmp, waist_rpy=m.rpy_waist,
+                 waist_angular_velocity=m.w_waist, p_waist=m.p_waist, com=m.com, com_velocity=m.com_velocity)
         # 1. the reference model's soles
         reference = self._reference_cache.Eval(context)
         q, R_WB = reference.q, reference.R_WB
