@@ -35,6 +35,22 @@ def plant():
     return make_reference_plant()
 
 
+@pytest.fixture(scope="session")
+def q0(plant):
+    """The standing scenario's configuration (a module may define its own ``q0``)."""
+    from stabilizer_inputs import standing_q0
+
+    return standing_q0(plant)
+
+
+@pytest.fixture(scope="session")
+def reference(plant, q0):
+    """Sole poses and centres, the waist pose, the weight and the CoM of the standing ``q0``."""
+    from stabilizer_inputs import standing_reference
+
+    return standing_reference(plant, q0)
+
+
 def pytest_collection_modifyitems(session, config, items):
     """Modules with the most closed-loop (``slow``) tests first, each module's tests in
     their order: pytest-xdist hands whole modules to its workers in this order

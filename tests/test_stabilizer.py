@@ -17,7 +17,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import PortDataType
 
 from stabilizer_inputs import (PERIOD, consistent_inputs, desired, fixed_context, held_waist, plant_sole_in_waist,
-                               sole_wrench, standing_q0, standing_reference, tick)
+                               sole_wrench, tick)
 from systems.humanoid_model import JOINT_NAMES, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES
 from systems.balance.stabilizer import DCM_AFTER_PUSH, DCM_OFF, Stabilizer
 from systems.balance.stabilizer_laws import (SIDES, DcmFeedbackGains, InclinationGains, JointLimitGains, StabilizerGains,
@@ -28,16 +28,6 @@ INPUTS = {"q_ref": 30, "v_ref": 30, "base_pose_ref": 7, "waist_rpy_ref": 3, "zmp
           "joint_positions": 30}
 ABSTRACT_INPUTS = ("measurement", "step_plan", "step_command")
 LEGS = slice(0, 12)
-
-
-@pytest.fixture(scope="module")
-def q0(plant):
-    return standing_q0(plant)
-
-
-@pytest.fixture(scope="module")
-def reference(plant, q0):
-    return standing_reference(plant, q0)
 
 
 @pytest.fixture(scope="module")

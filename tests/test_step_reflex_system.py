@@ -6,7 +6,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import DiagramBuilder, PortDataType
 
 from stabilizer_inputs import (PERIOD, consistent_inputs, desired, fix_inputs, held_waist, measurement,
-                               plant_sole_in_waist, sole_wrench, standing_q0, standing_reference)
+                               plant_sole_in_waist, sole_wrench)
 from systems.stepping.capture_step import IDLE, SWING, CaptureStepState, ReanchorRequest
 from systems.humanoid_model import LEG_SLICES, NUM_JOINTS
 from systems.balance.stabilizer import Stabilizer
@@ -14,16 +14,6 @@ from systems.balance.stabilizer_laws import SIDES, StabilizerGains, StabilizerSt
 from systems.stepping.step_config import CaptureStepConfig
 from systems.stepping.step_reflex import StepPlan
 from systems.stepping.step_reflex_system import StepReflexSystem
-
-
-@pytest.fixture(scope="module")
-def q0(plant):
-    return standing_q0(plant)
-
-
-@pytest.fixture(scope="module")
-def reference(plant, q0):
-    return standing_reference(plant, q0)
 
 
 class Pair:
