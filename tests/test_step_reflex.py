@@ -140,3 +140,30 @@ def test_the_swing_leg_alone_gets_its_commands_velocity(reflex):
     no_feedforward = StepReflex(StabilizerGains(step=CaptureStepConfig(swing_feedforward=False)),
                                 *reflex_parts())
     assert _command(no_feedforward, _swing(0.1), previous=_swing(0.095)).feedforward_side is None
+
+
+def _at_rest_over(side_y=0.095, fz=(300.0, 0.0)):
+    u = _measured(fz=fz)
+    u.update(com=np.array([0.0, side_y, 0.75]), com_velocity=np.zeros(3))
+    return u
+
+
+def test_an_idle_plan_leaves_the_laws_inputs_alone(reflex):
+    """At rest over the left sole nothing steps: no support feet, soles or ZMP reference
+    of the step's own for the laws."""
+    plan = reflex.plan(CaptureStepState(), _inputs(), _at_rest_over(), np.zeros(2), np.eye(3), np.zeros(37),
+                       np.zeros(2))
+    assert plan.state.phase == cs.IDLE
+    assert plan.support is None and plan.p_WS is None and plan.correction is None and plan.zmp_ref is None
+    assert not plan.hold_zmp and not plan.crossed
+
+
+def test_a_swinging_plan_takes_the_swing_foot_out_of_the_laws_support(reflex):
+    previous = _swing(0.05)
+    inputs = _inputs()
+    inputs.support = {"left": True, "right": True}      # the supervisor's, before the step
+    plan = reflex.plan(previous, inputs, _at_rest_over(), np.zeros(2), np.eye(3), np.zeros(37), np.zeros(2))
+    assert plan.state.phase == SWING and plan.state.t == pytest.approx(0.055)
+    assert plan.previous is previous
+    assert plan.support == {"left": True, "right": False}
+    assert plan.correction is None and plan.zmp_ref is None, "no landed map before touchdown"
