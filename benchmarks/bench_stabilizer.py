@@ -70,15 +70,10 @@ def main():
     stab = Stabilizer(gains, q0, PERIOD)
     sim = Simulator(stab)
     context = sim.get_mutable_context()
-    sensors = {name: np.asarray(values.pop(name), float) for name in (
-        "wrench_l", "wrench_r", "zmp", "waist_rpy", "waist_angular_velocity", "p_waist", "com", "com_velocity")}
     for name, value in values.items():
-        stab.GetInputPort(name).FixValue(context, np.asarray(value, float))
-    stab.GetInputPort("measurement").FixValue(context, AbstractValue.Make(Measurement(
-        wrench={"left": sensors["wrench_l"], "right": sensors["wrench_r"]}, zmp=sensors["zmp"], com=sensors["com"],
-        com_velocity=sensors["com_velocity"], p_waist=sensors["p_waist"], rpy_waist=sensors["waist_rpy"],
-        w_waist=sensors["waist_angular_velocity"])))
-    values.update(sensors)
+        if name not in Measurement.PORT_NAMES:
+            stab.GetInputPort(name).FixValue(context, np.asarray(value, float))
+    stab.GetInputPort("measurement").FixValue(context, AbstractValue.Make(Measurement.from_port_values(values)))
     sim.Initialize()
     tick = time_simulator_ticks(sim, n, PERIOD)
 

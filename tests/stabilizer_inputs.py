@@ -54,8 +54,7 @@ def consistent_inputs(q0, ref, v_ref=None, shift=np.zeros(2)):
 
 
 #: the keys of ``consistent_inputs`` that the ``measurement`` port carries
-SENSOR_KEYS = ("wrench_l", "wrench_r", "zmp", "waist_rpy", "waist_angular_velocity", "p_waist", "com",
-               "com_velocity")
+SENSOR_KEYS = Measurement.PORT_NAMES
 
 
 def fix_inputs(system, context, values, ref=None):
@@ -94,14 +93,10 @@ def held_waist(plant, q0, q_cmd, ref, side):
 def measurement(values, ref=None) -> Measurement:
     """The FootSensors ``measurement`` of the ``consistent_inputs`` ``values``, the soles
     level at their reference poses in ``ref`` (at the origin without it)."""
-    return Measurement(
-        wrench={"left": np.asarray(values["wrench_l"], float), "right": np.asarray(values["wrench_r"], float)},
-        zmp=np.asarray(values["zmp"], float), com=np.asarray(values["com"], float),
-        com_velocity=np.asarray(values["com_velocity"], float),
-        p_sole={s: ref["X_WS"][s].translation().copy() if ref else np.zeros(3) for s in SIDES},
-        rpy_sole={s: RollPitchYaw(ref["X_WS"][s].rotation()).vector() if ref else np.zeros(3) for s in SIDES},
-        p_waist=np.asarray(values["p_waist"], float), rpy_waist=np.asarray(values["waist_rpy"], float),
-        w_waist=np.asarray(values["waist_angular_velocity"], float))
+    if ref is None:
+        return Measurement.from_port_values(values)
+    return Measurement.from_port_values(values, p_sole={s: ref["X_WS"][s].translation().copy() for s in SIDES},
+                                        rpy_sole={s: RollPitchYaw(ref["X_WS"][s].rotation()).vector() for s in SIDES})
 
 
 def plant_sole_in_waist(plant, q0, q_cmd, side):

@@ -217,9 +217,7 @@ class Stabilizer(LeafSystem):
         """Steps 1-4 of the tick into the cache: the inputs, the laws' new state, the DCM
         feedback and the modified poses."""
         u = {name: port.Eval(context) for name, port in self._ports.items()}
-        m = self._measurement_port.Eval(context)
-        u.update(wrench_l=m.wrench["left"], wrench_r=m.wrench["right"], zmp=m.zmp, waist_rpy=m.rpy_waist,
-                 waist_angular_velocity=m.w_waist, p_waist=m.p_waist, com=m.com, com_velocity=m.com_velocity)
+        u.update(self._measurement_port.Eval(context).port_values())
         # 1. the reference model's soles
         reference = self._reference_cache.Eval(context)
         q, R_WB = reference.q, reference.R_WB

@@ -31,6 +31,34 @@ class Measurement:
     rpy_waist: np.ndarray = field(default_factory=lambda: np.zeros(3))
     w_waist: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
+    def port_values(self) -> dict:
+        """The measurement by the names of FootSensors' vector ports that the controllers
+        read (``wrench_l``, ``wrench_r``, ``zmp``, ``waist_rpy`` for ``rpy_waist``,
+        ``waist_angular_velocity``, ``p_waist``, ``com``, ``com_velocity``); the arrays are
+        this measurement's own, not copies."""
+        return {"wrench_l": self.wrench["left"], "wrench_r": self.wrench["right"], "zmp": self.zmp,
+                "waist_rpy": self.rpy_waist, "waist_angular_velocity": self.w_waist, "p_waist": self.p_waist,
+                "com": self.com, "com_velocity": self.com_velocity}
+
+    #: the keys of :meth:`port_values`
+    PORT_NAMES = ("wrench_l", "wrench_r", "zmp", "waist_rpy", "waist_angular_velocity", "p_waist", "com",
+                  "com_velocity")
+
+    @classmethod
+    def from_port_values(cls, values: dict, p_sole: dict | None = None, rpy_sole: dict | None = None) -> "Measurement":
+        """The measurement whose :meth:`port_values` are ``values`` (other keys ignored),
+        the soles at ``p_sole`` (m) and ``rpy_sole`` (rad) if given, else at the origin."""
+        v = {name: np.asarray(values[name], float) for name in cls.PORT_NAMES}
+        zeros = {"left": np.zeros(3), "right": np.zeros(3)}
+        return cls(wrench={"left": v["wrench_l"], "right": v["wrench_r"]}, zmp=v["zmp"], com=v["com"],
+                   com_velocity=v["com_velocity"], p_sole=p_sole or zeros, rpy_sole=rpy_sole or dict(zeros),
+                   p_waist=v["p_waist"], rpy_waist=v["waist_rpy"], w_waist=v["waist_angular_velocity"])
+
+    def sole_poses(self) -> SolePoses:
+        """Each sole's origin and yaw (the ``sole_poses`` port's record)."""
+        return SolePoses(left_position=self.p_sole["left"], left_yaw=self.rpy_sole["left"][2],
+                         right_position=self.p_sole["right"], right_yaw=self.rpy_sole["right"][2])
+
 
 class FootSensors(LeafSystem):
     """Foot F/T sensors, ZMP, waist IMU and CoM of the humanoid in ``plant``.
@@ -108,10 +136,7 @@ class FootSensors(LeafSystem):
         output.SetFromVector([wrench["left"][5], wrench["right"][5]])
 
     def _calc_sole_poses(self, context, output) -> None:
-        m = self._measurement(context)
-        output.SetFromVector(SolePoses(
-            left_position=m.p_sole["left"], left_yaw=m.rpy_sole["left"][2],
-            right_position=m.p_sole["right"], right_yaw=m.rpy_sole["right"][2]).to_vector())
+        output.SetFromVector(self._measurement(context).sole_poses().to_vector())
 
     def _calc_measurement(self, context, value) -> None:
         plant, pc = self._plant, self._plant_context

@@ -9,8 +9,7 @@ from models.robot_description import HUMANOID, RobotDescription
 from systems.stepping.capture_step import CaptureStepState, ReanchorRequest
 from systems.sensing.foot_sensors import Measurement
 from systems.humanoid_model import joint_position_limits, make_reference_plant
-from systems.sole_poses import SolePoses
-from systems.balance.stabilizer_laws import SIDES, ModifiedPoses, ReferencePoses, StabilizerGains, StabilizerState
+from systems.balance.stabilizer_laws import ModifiedPoses, ReferencePoses, StabilizerGains, StabilizerState
 from systems.stepping.step_config import CaptureStepConfig
 from systems.stepping.step_reflex import StepCommand, StepInputs, StepPlan, StepReflex
 
@@ -75,7 +74,6 @@ class StepReflexSystem(LeafSystem):
         # the kernel reads the step section and contact_force of a StabilizerGains
         gains = StabilizerGains(step=config, contact_force=float(contact_force))
         self._config = config
-        self._gains = gains
         self._robot = robot
         self._period = float(period)
         self._plant = make_reference_plant(robot)
@@ -145,11 +143,7 @@ class StepReflexSystem(LeafSystem):
     def _calc_plan(self, context, value) -> None:
         u = {name: port.Eval(context) for name, port in self._ports.items()}
         m = self._measurement_port.Eval(context)
-        u.update(com=m.com.copy(), com_velocity=m.com_velocity.copy(), waist_rpy=m.rpy_waist.copy(),
-                 p_waist=m.p_waist.copy(), wrench_l=m.wrench["left"].copy(), wrench_r=m.wrench["right"].copy(),
-                 sole_poses=SolePoses(left_position=m.p_sole["left"].copy(), left_yaw=float(m.rpy_sole["left"][2]),
-                                      right_position=m.p_sole["right"].copy(),
-                                      right_yaw=float(m.rpy_sole["right"][2])))
+        u.update(m.port_values(), sole_poses=m.sole_poses())
         reference = self._reference_port.Eval(context)
         q = reference.q
         inputs = StepInputs(

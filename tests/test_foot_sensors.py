@@ -1,0 +1,26 @@
+"""The Measurement record of systems/sensing/foot_sensors.py: its port-name view and back."""
+import numpy as np
+
+from systems.sensing.foot_sensors import Measurement
+
+
+def test_port_values_and_back_and_the_sole_poses():
+    rng = np.random.default_rng(3)
+    m = Measurement(wrench={"left": rng.normal(size=6), "right": rng.normal(size=6)}, zmp=rng.normal(size=2),
+                    com=rng.normal(size=3), com_velocity=rng.normal(size=3),
+                    p_sole={"left": rng.normal(size=3), "right": rng.normal(size=3)},
+                    rpy_sole={"left": rng.normal(size=3), "right": rng.normal(size=3)},
+                    p_waist=rng.normal(size=3), rpy_waist=rng.normal(size=3), w_waist=rng.normal(size=3))
+    values = m.port_values()
+    assert tuple(values) == Measurement.PORT_NAMES
+    assert values["waist_rpy"] is m.rpy_waist and values["wrench_r"] is m.wrench["right"], "no copies"
+    back = Measurement.from_port_values(values, p_sole=m.p_sole, rpy_sole=m.rpy_sole)
+    for name in ("zmp", "com", "com_velocity", "p_waist", "rpy_waist", "w_waist"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(m, name))
+    for side in ("left", "right"):
+        np.testing.assert_array_equal(back.wrench[side], m.wrench[side])
+    poses = m.sole_poses()
+    np.testing.assert_array_equal(poses.position("right"), m.p_sole["right"])
+    assert poses.yaw("left") == m.rpy_sole["left"][2]
+    at_origin = Measurement.from_port_values(values)
+    np.testing.assert_array_equal(at_origin.p_sole["left"], 0.0)
