@@ -36,7 +36,7 @@ from systems.operator.meshcat_joystick import MeshcatJoystickSource
 from systems.motion.rmc_motion_generator import RmcMotionGenerator
 from systems.balance.stabilizer import Stabilizer
 from systems.stepping.step_reflex_system import StepReflexSystem
-from systems.sensing.foot_sensors import FootSensors
+from systems.sensing.foot_sensors import FootSensors, Measurement
 from models.robot_description import HUMANOID, RobotDescription, robot_description
 from systems.humanoid_model import add_humanoid
 from systems.motion.rmc import unsupported_structure
@@ -236,13 +236,12 @@ def MakeHumanoidDiagram(scenario: Scenario, meshcat=None, *, live: bool = False,
     station = HumanoidStation(scenario=scenario, diagram=None, plant=plant, scene_graph=scene_graph,
                               instance=instance, sensors=sensors, q0=q0, meshcat=meshcat, robot=robot)
     n = robot.num_joints
-    log_ports = {name: sensors.GetOutputPort(name) for name in (
-        "zmp", "com", "wrench_l", "wrench_r", "p_l_sole", "p_r_sole", "p_waist",
-        "rpy_l_sole", "rpy_r_sole", "rpy_waist", "waist_angular_velocity")}
     state = plant.get_state_output_port(instance)
     log_ranges = {"q_joints": (state, 7, n), "v_joints": (state, plant.num_positions(instance) + 6, n)}
     joint_positions = _select(builder, state, 7, n, "joint_positions")
-    log_ranges.update({name: (port, 0, port.size()) for name, port in log_ports.items()})
+    signals = sensors.GetOutputPort("measured_signals")
+    log_ranges.update({name: (signals, rows.start, rows.stop - rows.start)
+                       for name, rows in Measurement.signal_slices().items()})
     log_ranges.update(_add_controllers(builder, station, live=live, operator_source=operator_source,
                                        joint_positions=joint_positions))
     station.logger, station.log_columns = _add_logger(builder, log_ranges)

@@ -1,4 +1,4 @@
-"""The Measurement record of systems/sensing/foot_sensors.py: its port-name view and back."""
+"""The Measurement record of systems/sensing/foot_sensors.py: its port-name view and back, and the logged vector."""
 import numpy as np
 
 from systems.sensing.foot_sensors import Measurement
@@ -24,3 +24,23 @@ def test_port_values_and_back_and_the_sole_poses():
     assert poses.yaw("left") == m.rpy_sole["left"][2]
     at_origin = Measurement.from_port_values(values)
     np.testing.assert_array_equal(at_origin.p_sole["left"], 0.0)
+
+
+def test_measured_signals_port_is_the_vector_ports_end_to_end():
+    """The ``measured_signals`` port (what the logger records) carries each named vector
+    port's value at its slice, in a standing robot's diagram with real contact."""
+    from diagrams.humanoid_diagram import MakeHumanoidDiagram
+    from diagrams.scenario import load_scenario
+    from pydrake.systems.analysis import Simulator
+
+    station = MakeHumanoidDiagram(load_scenario("standing"))
+    simulator = Simulator(station.diagram)
+    simulator.AdvanceTo(0.2)
+    context = station.sensors.GetMyContextFromRoot(simulator.get_context())
+    signals = station.sensors.GetOutputPort("measured_signals").Eval(context)
+    slices = Measurement.signal_slices()
+    assert list(slices) == [name for name, _ in Measurement.SIGNALS]
+    assert len(signals) == slices["waist_angular_velocity"].stop
+    for name, rows in slices.items():
+        np.testing.assert_array_equal(signals[rows], station.sensors.GetOutputPort(name).Eval(context), err_msg=name)
+    assert signals[slices["wrench_l"]][5] > 100.0, "the left sole carries the robot"

@@ -77,9 +77,10 @@ class RmcMotionGenerator(LeafSystem):
 
     Discrete state: ``q`` (n + 7, the reference positions after the last tick), ``v`` (n + 6,
     the generalized velocities realized by the last tick, [w_B; v_B; joint rates]; zero
-    before the first), ``momentum`` (9: [L; P] (6) realized by the last tick and Pdot (3),
-    the backward difference of P over the last tick, kg m/s^2), ``twist_scale`` (6) and
-    ``limiting_joint`` (6) of the last tick (as the ports of those names).
+    before the first), ``momentum`` (6: [L; P] realized by the last tick), ``momentum_rate``
+    (3: Pdot, the backward difference of P over the last tick, kg m/s^2), ``twist_scale`` (6),
+    ``limiting_joint`` (6) and ``momentum_at_limit`` (1) of the last tick; the ports of those
+    names are that state.
 
     Input ports:
       - ``target_twists`` (36): target-point twists [w (rad/s); v (m/s)] in W, in
@@ -148,7 +149,8 @@ class RmcMotionGenerator(LeafSystem):
 
         self._q_state = self.DeclareDiscreteState(q0)
         self._v_state = self.DeclareDiscreteState(nv)
-        self._momentum_state = self.DeclareDiscreteState(9)
+        self._momentum_state = self.DeclareDiscreteState(6)       # [L; P] realized (N m s; N s)
+        self._momentum_rate_state = self.DeclareDiscreteState(3)  # dP/dt (N), its finite difference
         self._reanchor_count = self.DeclareDiscreteState(1)
         self._twist_scale_state = self.DeclareDiscreteState(np.ones(NUM_TARGETS))
         self._limiting_joint_state = self.DeclareDiscreteState(np.full(NUM_TARGETS, -1.0))
@@ -185,25 +187,14 @@ class RmcMotionGenerator(LeafSystem):
             "com_ref", 3, lambda c, o: o.SetFromVector(self._kin(c).com), prerequisites_of_calc={self.xd_ticket()})
         self._zmp_ref_port = self.DeclareVectorOutputPort(
             "zmp_ref", 2, lambda c, o: o.SetFromVector(self._kin(c).zmp), prerequisites_of_calc={self.xd_ticket()})
-        self._momentum_ref_port = self.DeclareVectorOutputPort(
-            "momentum_ref", 6, lambda c, o: o.SetFromVector(
-                c.get_discrete_state(self._momentum_state).get_value()[:6]),
-            prerequisites_of_calc={self.xd_ticket()})
+        self._momentum_ref_port = self.DeclareStateOutputPort("momentum_ref", self._momentum_state)
         self._sole_poses_ref_port = self.DeclareVectorOutputPort(
             "sole_poses_ref", 8, lambda c, o: o.SetFromVector(self._kin(c).sole_poses),
             prerequisites_of_calc={self.xd_ticket()})
-        self._twist_scale_port = self.DeclareVectorOutputPort(
-            "twist_scale", NUM_TARGETS, lambda c, o: o.SetFromVector(
-                c.get_discrete_state(self._twist_scale_state).get_value()),
-            prerequisites_of_calc={self.xd_ticket()})
-        self._limiting_joint_port = self.DeclareVectorOutputPort(
-            "limiting_joint", NUM_TARGETS, lambda c, o: o.SetFromVector(
-                c.get_discrete_state(self._limiting_joint_state).get_value()),
-            prerequisites_of_calc={self.xd_ticket()})
-        self._momentum_at_limit_port = self.DeclareVectorOutputPort(
-            "momentum_at_limit", 1, lambda c, o: o.SetFromVector(
-                c.get_discrete_state(self._momentum_at_limit_state).get_value()),
-            prerequisites_of_calc={self.xd_ticket()})
+        self._twist_scale_port = self.DeclareStateOutputPort("twist_scale", self._twist_scale_state)
+        self._limiting_joint_port = self.DeclareStateOutputPort("limiting_joint", self._limiting_joint_state)
+        self._momentum_at_limit_port = self.DeclareStateOutputPort("momentum_at_limit",
+                                                                   self._momentum_at_limit_state)
         self._reference_kinematics_port = self.DeclareAbstractOutputPort(
             "reference_kinematics", AbstractValue.Make(ReferenceKinematics()).Clone,
             lambda c, o: o.set_value(self._kin(c)), prerequisites_of_calc={self.xd_ticket()})
@@ -219,6 +210,7 @@ class RmcMotionGenerator(LeafSystem):
                 discrete_state.get_mutable_vector(self._q_state).SetFromVector(q)
                 discrete_state.get_mutable_vector(self._v_state).SetZero()
                 discrete_state.get_mutable_vector(self._momentum_state).SetZero()
+                discrete_state.get_mutable_vector(self._momentum_rate_state).SetZero()
                 discrete_state.get_mutable_vector(self._reanchor_count).SetFromVector([float(request.count)])
                 discrete_state.get_mutable_vector(self._twist_scale_state).SetFromVector(np.ones(NUM_TARGETS))
                 discrete_state.get_mutable_vector(self._limiting_joint_state).SetFromVector(
@@ -230,12 +222,10 @@ class RmcMotionGenerator(LeafSystem):
         feet = self._support_feet_port.Eval(context)
         q_next, sol = self._rmc.step(q, twists, r_ref, feet[0] > 0.5, feet[1] > 0.5, self._period)
         P_prev = context.get_discrete_state(self._momentum_state).get_value()[3:6]
-        momentum = np.empty(9)
-        momentum[:6] = sol.h_realized
-        momentum[6:] = (sol.h_realized[3:] - P_prev) / self._period
         discrete_state.get_mutable_vector(self._q_state).SetFromVector(q_next)
         discrete_state.get_mutable_vector(self._v_state).SetFromVector(sol.v_realized)
-        discrete_state.get_mutable_vector(self._momentum_state).SetFromVector(momentum)
+        discrete_state.set_value(self._momentum_state, sol.h_realized)
+        discrete_state.set_value(self._momentum_rate_state, (sol.h_realized[3:] - P_prev) / self._period)
         scale, joint = sol.twist_scale, sol.limiting_joint
         index = self._joint_index
         discrete_state.get_mutable_vector(self._twist_scale_state).SetFromVector(
@@ -283,7 +273,7 @@ class RmcMotionGenerator(LeafSystem):
             out.X_WHands[side] = frame.CalcPoseInWorld(pc)
         out.X_WB = self._base_frame.CalcPoseInWorld(pc)
         out.X_WHead = self._head_frame.CalcPoseInWorld(pc)
-        P_dot = context.get_discrete_state(self._momentum_state).get_value()[6:9]
+        P_dot = context.get_discrete_state(self._momentum_rate_state).get_value()
         out.zmp = zmp_from_momentum(out.com, P_dot, self._mass, self._ground_height, GRAVITY)
         value.set_value(out)
 

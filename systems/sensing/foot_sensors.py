@@ -54,6 +54,25 @@ class Measurement:
                    com_velocity=v["com_velocity"], p_sole=p_sole or zeros, rpy_sole=rpy_sole or dict(zeros),
                    p_waist=v["p_waist"], rpy_waist=v["waist_rpy"], w_waist=v["waist_angular_velocity"])
 
+    #: the ``measured_signals`` port's layout: (port name, size), in order
+    SIGNALS = (("zmp", 2), ("com", 3), ("wrench_l", 6), ("wrench_r", 6), ("p_l_sole", 3), ("p_r_sole", 3),
+               ("p_waist", 3), ("rpy_l_sole", 3), ("rpy_r_sole", 3), ("rpy_waist", 3), ("waist_angular_velocity", 3))
+
+    def signals(self) -> np.ndarray:
+        """The measurement as one vector, laid out as :attr:`SIGNALS` (a new array)."""
+        return np.concatenate((self.zmp, self.com, self.wrench["left"], self.wrench["right"], self.p_sole["left"],
+                               self.p_sole["right"], self.p_waist, self.rpy_sole["left"], self.rpy_sole["right"],
+                               self.rpy_waist, self.w_waist))
+
+    @classmethod
+    def signal_slices(cls) -> dict:
+        """Port name -> its entries (a slice) in :meth:`signals`."""
+        out, start = {}, 0
+        for name, size in cls.SIGNALS:
+            out[name] = slice(start, start + size)
+            start += size
+        return out
+
     def sole_poses(self) -> SolePoses:
         """Each sole's origin and yaw (the ``sole_poses`` port's record)."""
         return SolePoses(left_position=self.p_sole["left"], left_yaw=self.rpy_sole["left"][2],
@@ -78,6 +97,9 @@ class FootSensors(LeafSystem):
         ``rpy_r_sole``, ``rpy_waist`` (3, rad roll-pitch-yaw).
       - ``waist_angular_velocity`` (3, rad/s): the IMU's gyro, in world axes.
       - ``measurement`` (abstract ``Measurement``): all of the above in one value.
+      - ``measured_signals`` (38): the vector ports above but ``com_velocity``,
+        ``foot_normal_forces`` and ``sole_poses``, end to end (``Measurement.SIGNALS``):
+        what a logger records, in one evaluation instead of eleven.
 
     All outputs come from one cached Measurement whose prerequisites are the two
     inputs only, so one plant-kinematics pass serves every port.
@@ -107,6 +129,8 @@ class FootSensors(LeafSystem):
         self.DeclareAbstractOutputPort(
             "measurement", lambda: AbstractValue.Make(Measurement()),
             lambda c, o: o.set_value(m(c)), prerequisites_of_calc={self._measurement_cache.ticket()})
+        self.DeclareVectorOutputPort("measured_signals", sum(size for _, size in Measurement.SIGNALS),
+                                     lambda c, o: o.SetFromVector(m(c).signals()))
         self.DeclareVectorOutputPort("wrench_l", 6, lambda c, o: o.SetFromVector(m(c).wrench["left"]))
         self.DeclareVectorOutputPort("wrench_r", 6, lambda c, o: o.SetFromVector(m(c).wrench["right"]))
         self.DeclareVectorOutputPort("foot_normal_forces", 2, self._calc_normal_forces)
