@@ -10,6 +10,7 @@ from systems.stepping.capture_step import (IDLE, LANDED, SWING, CaptureStepState
                                   landed_correction, landing_point, nearest_point_in_polygon,
                                   rotation_matrix, rotation_vector, swing_position, through_measured_waist)
 from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
+from models.robot_description import HUMANOID
 from systems.balance.leg_ik import rot_x, rot_y, rot_z
 from systems.balance.stabilizer_laws import StabilizerGains, StabilizerInputs
 from systems.stepping.step_config import CaptureStepConfig
@@ -942,21 +943,35 @@ def test_the_crossed_stance_holds_the_capture_point_well_inside_both_soles_only(
     assert not cs.crossed_stance_holds(dataclasses.replace(_crossed(), phase=SWING), com, rest, 0.03)
 
 
-def test_a_swing_waits_at_its_start_until_the_stance_sole_carries_the_lift_load():
-    """A foot lifts only while the other carries ``step.lift_load``: the swing's clock
-    stays at 0 (its foot down, a support foot of every law) until then."""
-    g = StabilizerGains(step=CaptureStepConfig(lift_gate=True))
+def test_a_swing_from_double_support_waits_at_its_start_until_the_stance_sole_carries_the_lift_load():
+    """From double support a foot lifts only while the other carries ``step.lift_load``:
+    the swing's clock stays at 0 (its foot down, a support foot of every law) until then,
+    unless xi has left the support polygon (a wait would be a fall); from single support
+    it does not wait."""
+    g = StabilizerGains()
+    assert g.step.lift_gate, "on by default"
     start = CaptureStepState(phase=SWING, side=0, t=0.0, p_start=np.array([0.0, 0.095, 0.0]),
                              p_land=np.array([0.0, 0.35, -g.step.press]), double=1)
-    com, v = np.array([0.0, 0.05, 0.75]), np.array([0.0, 0.5, 0.0])
-    unloaded = inputs({"left": True, "right": True}, fz=(560.0, 0.5 * g.step.lift_load))
+    com, v = np.array([0.0, 0.05, 0.75]), np.array([0.0, 0.2, 0.0])
+    both = {"left": True, "right": True}
+    xi, _ = cs.capture_point(com, v)
+    assert 0.0 < cs.support_margin(xi, inputs(both), HUMANOID), "xi inside the polygon"
+    unloaded = inputs(both, fz=(560.0, 0.5 * g.step.lift_load))
     waiting = cs.update(g, start, unloaded, com, v, 0.005)
     assert waiting.phase == SWING and waiting.t == 0.0 and cs.waiting_to_lift(waiting, g)
-    loaded = inputs({"left": True, "right": True}, fz=(460.0, g.step.lift_load))
+    loaded = inputs(both, fz=(460.0, g.step.lift_load))
     lifting = cs.update(g, waiting, loaded, com, v, 0.005)
     assert lifting.t == pytest.approx(0.005) and not cs.waiting_to_lift(lifting, g)
     # once lifted, the clock runs whatever the stance carries
     assert cs.update(g, lifting, unloaded, com, v, 0.005).t == pytest.approx(0.010)
+    # xi outside the polygon: the foot steps out at once
+    fast = np.array([0.0, 0.5, 0.0])
+    assert cs.support_margin(cs.capture_point(com, fast)[0], inputs(both), HUMANOID) < 0.0
+    assert cs.update(g, start, unloaded, com, fast, 0.005).t == pytest.approx(0.005)
+    # from single support: no wait
+    single = dataclasses.replace(start, double=0)
+    assert not cs.waiting_to_lift(single, g)
+    assert cs.update(g, single, unloaded, com, v, 0.005).t == pytest.approx(0.005)
     g.step.lift_gate = False
     assert cs.update(g, start, unloaded, com, v, 0.005).t == pytest.approx(0.005)
 

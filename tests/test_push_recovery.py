@@ -301,7 +301,7 @@ def test_after_a_capture_step_the_zmp_is_back_within_10_mm_in_1_5_s():
     step_state = log["capture_step_state"]
     landed = step_state[:, 0] == LANDED
     assert np.any(landed), "no capture step"
-    settle = step_state[landed][0, 30]
+    settle = step_state[landed][0, CaptureStepState.column("settle_time")]
     g = StabilizerGains()
     assert g.step.settle_time * SETTLE_SCALE[0] <= settle <= g.step.settle_time * SETTLE_SCALE[1]
     held = landed & (step_state[:, 2] < settle)
@@ -316,11 +316,13 @@ def _stance_sole_height(p_xy, p_WS, z_soles, stance):
 
 
 def _first_step(result):
-    """(swing time s, swing side 0 left / 1 right, index of the touchdown) of the first step."""
+    """(swing time s, swing side 0 left / 1 right, index of the touchdown) of the first step;
+    the swing time is its clock's at touchdown (from the lift, after any wait of the lift gate)."""
     step, t = result.log["capture_step_state"], result.log["t"]
     swing, landed = np.flatnonzero(step[:, CaptureStepState.column("phase")] == 1), np.flatnonzero(step[:, CaptureStepState.column("phase")] == LANDED)
     assert len(swing) and len(landed), "a capture step was taken"
-    return t[landed[0]] - t[swing[0]], int(step[landed[0], CaptureStepState.column("side")]), int(landed[0])
+    clock = step[landed[0] - 1, CaptureStepState.column("t")] + (t[landed[0]] - t[landed[0] - 1])
+    return clock, int(step[landed[0], CaptureStepState.column("side")]), int(landed[0])
 
 
 def _with_gains(base, **gains):
@@ -512,10 +514,9 @@ def test_the_loaded_foot_steps_out_only_once_the_other_is_pressed_down_and_loade
     right foot; the capture step swings the left foot, which carries the weight. It lifts
     only once the right sole, pressed back onto the ground, carries ``step.lift_load``, so
     no sample has both soles unloaded. Without the gate the left foot lifts with the right
-    in the air and the robot flies (the gate is off by default: it costs the largest
-    lateral pushes)."""
+    in the air and the robot flies."""
     scenario = push_scenario("standing", "lateral", 40.0, stabilizer=True)
-    scenario.stabilizer.step.lift_gate = True
+    assert scenario.stabilizer.step.lift_gate, "on by default"
     result = simulate(MakeHumanoidDiagram(scenario))
     assert not result.fell, result.fall_reason
     log = result.log
@@ -529,6 +530,41 @@ def test_the_loaded_foot_steps_out_only_once_the_other_is_pressed_down_and_loade
     scenario.stabilizer.step.lift_gate = False
     ungated = simulate(MakeHumanoidDiagram(scenario))
     assert stepped_side(ungated.log) == 0 and np.any(_flight(ungated.log))
+
+
+@pytest.mark.slow
+def test_a_push_past_the_polygon_steps_out_at_once_under_the_lift_gate():
+    """76 N s along +y in CS: the right foot is in the air and the capture point leaves the
+    polygon of both soles within a few ticks of the trigger; a wait for the right foot
+    would be a fall, so the gate lets the left foot lift then (it waits only while xi is
+    inside), and the robot stands."""
+    result = simulate(MakeHumanoidDiagram(push_scenario("standing", "lateral", 76.0, stabilizer=True)))
+    assert not result.fell, result.fall_reason
+    step = result.log["capture_step_state"]
+    swing = np.flatnonzero(step[:, CaptureStepState.column("phase")] == 1)
+    waited = swing[step[swing, CaptureStepState.column("t")] == 0.0]
+    assert 1 <= len(waited) <= 5, len(waited)
+    assert result.log["fz_r"][waited[-1]] < StabilizerGains().step.lift_load, "it lifts with the right foot unloaded"
+
+
+@pytest.mark.slow
+def test_from_single_support_the_crouch_keeps_the_stance_sole_loaded():
+    """46 N s forward in LS (half the stabilized limit): the right foot steps out while the
+    left, on its toe, carries the robot. Lowering the waist on its plan (0.9 g at its peak),
+    the body falls faster than the toe can hold it and the left sole leaves the ground
+    for 30 ms with the right still in the air; the crouch held back while that sole carries
+    less than ``step.crouch_load`` + ``step.crouch_load_span`` of the weight keeps it
+    loaded."""
+    def run(crouch_load):
+        scenario = push_scenario("experiment1", "forward", 46.0, stabilizer=True)
+        scenario.stabilizer.step.crouch_load = crouch_load
+        result = simulate(MakeHumanoidDiagram(scenario))
+        assert not result.fell, result.fall_reason
+        assert stepped_side(result.log) == 1
+        return result.log
+
+    assert not np.any(_flight(run(StabilizerGains().step.crouch_load)))
+    assert np.sum(_flight(run(0.0))) >= 3
 
 
 @pytest.mark.slow
@@ -902,8 +938,8 @@ def test_a_small_crossover_settles_sooner_and_the_zmp_is_back_within_1_5_s(impul
     assert not result.fell, result.fall_reason
     step_state = result.log["capture_step_state"]
     landed = step_state[:, 0] == LANDED
-    assert np.any(step_state[:, 27] == 1) and np.any(landed), "a crossover"
-    settle = step_state[landed][0, 30]
+    assert np.any(step_state[:, CaptureStepState.column("crossover")] == 1) and np.any(landed), "a crossover"
+    settle = step_state[landed][0, CaptureStepState.column("settle_time")]
     assert settle < 0.75 * scenario.stabilizer.step.settle_time, settle
     assert zmp_recovery_time(result, 1.6) < RECOVERY_TARGET
 
@@ -1179,7 +1215,7 @@ def test_a_lifted_sole_reaching_down_onto_its_edge_does_not_chatter():
     left foot 6-8 mm; reaching down, it touches on its edge with its origin still 6 mm
     up. Switched off at once when that sole passes ``contact_force``, the lowering (4 mm)
     comes and goes every other tick and the knee's command reverses at its 6 rad/s limit
-    38 times in 0.3 s; followed with ``step.reach_time`` (20 ms), once."""
+    15 times in 0.3 s; followed with ``step.reach_time`` (20 ms), 3 times."""
     def run(reach_time):
         scenario = push_scenario("experiment1", "lateral", 26.0, stabilizer=True)
         scenario.stabilizer.step.follow_settle_fraction = 0.5
@@ -1190,8 +1226,8 @@ def test_a_lifted_sole_reaching_down_onto_its_edge_does_not_chatter():
     smooth, switched = run(StabilizerGains().step.reach_time), run(1e-6)   # 1 us: at once
     for result in (smooth, switched):
         assert not result.fell, result.fall_reason
-    assert _leg_command_reversals(smooth) <= 2
-    assert _leg_command_reversals(switched) > 20
+    assert _leg_command_reversals(smooth) <= 4
+    assert _leg_command_reversals(switched) > 4 * max(_leg_command_reversals(smooth), 1)
 
 
 @pytest.mark.slow

@@ -48,6 +48,13 @@ def test_validate_rejects_a_steering_window_longer_than_the_hand_over_delay():
     config(steer_window=1.9, reanchor_time=2.0).validate()
 
 
+def test_validate_rejects_a_crouch_load_band_beyond_the_weight():
+    with pytest.raises(ValueError, match=r"stabilizer\.step\.crouch_load_span: 0\.8 .*at most 1 \(the weight\)"):
+        config(crouch_load=0.3, crouch_load_span=0.8).validate()
+    config(crouch_load=0.3, crouch_load_span=0.7).validate()
+    config(crouch_load=0.0, crouch_load_span=1.0).validate()
+
+
 def test_a_scenario_sets_the_section_from_yaml_and_its_errors_name_the_path(tmp_path):
     path = tmp_path / "s.yaml"
     path.write_text("base: standing\nstabilizer:\n  step:\n    swing_time: 0.25\n    crossover: false\n")

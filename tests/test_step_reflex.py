@@ -47,9 +47,12 @@ def _measured(p_waist=(0.0, 0.0, 0.70), sole_z=(0.0, 0.0), fz=(300.0, 0.0)):
             "wrench_l": np.r_[0, 0, 0, 0, 0, fz[0]], "wrench_r": np.r_[0, 0, 0, 0, 0, fz[1]]}
 
 
-def _swing(t, p_land=(0.30, -0.12, 0.0)):
+def _swing(t, p_land=(0.30, -0.12, 0.0), double=0):
     return CaptureStepState(phase=SWING, side=1, t=t, p_start=np.array([0.0, -0.095, 0.0]),
-                            p_land=np.array(p_land), p_stance=np.array([0.0, 0.095, 0.0]))
+                            p_land=np.array(p_land), p_stance=np.array([0.0, 0.095, 0.0]), double=double)
+
+
+WEIGHT = 58.0 * 9.81  # N, about the project's model's (the test below reads the reflex's own)
 
 
 def test_the_swing_crouches_the_waist_and_keeps_the_swing_ankle_within_the_legs_reach(reflex):
@@ -58,9 +61,12 @@ def test_the_swing_crouches_the_waist_and_keeps_the_swing_ankle_within_the_legs_
     p_WS, R_WS = _soles()
     for t in (0.05, 0.1, 0.2):
         state = _swing(t, p_land=(0.60, -0.12, 0.0))  # beyond the leg's reach
+        # on its plan last tick, the stance sole carrying the robot: the planned crouch
+        state.crouch_swing = cs.swing_crouch(_swing(t - DT), g.step.swing_time, g.step.crouch)
         soles = {s: (p_WS[s].copy(), R_WS[s].copy()) for s in p_WS}
-        p_cmd, soles = reflex.swing_command(state, _measured(), _inputs(), p_B, R_B, soles)
+        p_cmd, soles = reflex.swing_command(state, _measured(), _inputs(fz=(600.0, 0.0)), p_B, R_B, soles)
         assert p_B[2] - p_cmd[2] == pytest.approx(cs.swing_crouch(state, g.step.swing_time, g.step.crouch))
+        assert state.crouch_swing == pytest.approx(p_B[2] - p_cmd[2]), "kept for the next tick"
         p_ankle = soles["right"][0] + np.array([0.0, 0.0, HUMANOID.leg.ankle_height])
         # commanded through the measured waist: it is the commanded one lowered by the crouch
         reach = np.linalg.norm(p_ankle - hip_point("right", p_cmd, R_B))
@@ -68,10 +74,43 @@ def test_the_swing_crouches_the_waist_and_keeps_the_swing_ankle_within_the_legs_
         np.testing.assert_array_equal(soles["left"][0], p_WS["left"]), "the stance sole is left to the laws"
 
 
+def test_the_crouch_waits_while_the_stance_sole_is_unloaded_and_catches_up_no_faster_than_planned(reflex):
+    """The waist comes down only while the stance sole carries the robot: with it unloaded
+    the crouch holds; loaded again it closes the gap to its plan at the plan's peak speed,
+    never in a jump."""
+    g = StabilizerGains()
+    p_B, R_B = np.array([0.0, 0.0, 0.70]), np.eye(3)
+    p_WS, R_WS = _soles()
+    weight = reflex._weight
+    assert weight == pytest.approx(WEIGHT, rel=0.2)
+    peak_step = cs.QUINTIC_PEAK_SPEED * g.step.crouch / g.step.swing_time * DT
+    state = _swing(0.1)
+    state.crouch_swing = 0.005
+    planned = cs.swing_crouch(state, g.step.swing_time, g.step.crouch)
+    unloaded = _inputs(fz=((g.step.crouch_load - 0.05) * weight, 0.0))
+    p_cmd, _ = reflex.swing_command(state, _measured(), unloaded, p_B, R_B, {s: (p_WS[s], R_WS[s]) for s in p_WS})
+    assert state.crouch_swing == pytest.approx(0.005) and p_B[2] - p_cmd[2] == pytest.approx(0.005)
+    half = _inputs(fz=((g.step.crouch_load + 0.5 * g.step.crouch_load_span) * weight, 0.0))
+    reflex.swing_command(state, _measured(), half, p_B, R_B, {s: (p_WS[s], R_WS[s]) for s in p_WS})
+    assert state.crouch_swing == pytest.approx(0.005 + 0.5 * peak_step), "half the rate, capped at the peak"
+    loaded = _inputs(fz=(weight, 0.0))
+    for _ in range(200):
+        before = state.crouch_swing
+        reflex.swing_command(state, _measured(), loaded, p_B, R_B, {s: (p_WS[s], R_WS[s]) for s in p_WS})
+        assert 0.0 <= state.crouch_swing - before <= peak_step + 1e-12
+    assert state.crouch_swing == pytest.approx(planned), "caught up with its plan"
+    off = StepReflex(StabilizerGains(step=CaptureStepConfig(crouch_load=0.0)), *reflex_parts())
+    state = _swing(0.1)
+    state.crouch_swing = cs.swing_crouch(_swing(0.1 - DT), g.step.swing_time, g.step.crouch)
+    off.swing_command(state, _measured(), _inputs(fz=(0.0, 0.0)), p_B, R_B, {s: (p_WS[s], R_WS[s]) for s in p_WS})
+    assert state.crouch_swing == pytest.approx(planned), "crouch_load 0: the plan whatever the load"
+
+
 def test_the_stance_sole_is_pressed_onto_its_ground_while_the_swing_waits_to_lift(reflex):
     g = StabilizerGains(step=CaptureStepConfig(lift_gate=True))
     gated = StepReflex(g, *reflex_parts())
-    state = _swing(0.0)
+    assert not cs.waiting_to_lift(_swing(0.0), g), "from single support the stance carries the robot"
+    state = _swing(0.0, double=1)
     assert cs.waiting_to_lift(state, g)
     p_WS, R_WS = _soles()
     soles = {s: (p_WS[s].copy(), R_WS[s].copy()) for s in p_WS}

@@ -67,6 +67,8 @@ def pushed_forward(q0, reference):
     values = consistent_inputs(q0, reference)
     values["com_velocity"] = np.array([0.8, 0.0, 0.0])
     values["wrench_l"] = sole_wrench(reference["X_WS"]["left"], reference["centres"]["left"], 100.0)
+    values["wrench_r"] = sole_wrench(reference["X_WS"]["right"], reference["centres"]["right"],
+                                     reference["weight"] - 100.0)
     return values
 
 

@@ -32,14 +32,17 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    falls toward it. A forward push swings the less loaded foot, the left if both carry
    the same to within ``SWING_LOAD_TIE`` (1 N), so that a symmetric stance does not leave
    the choice to rounding, which differs between machines and numpy builds. **Lift gate**
-   (``step.lift_gate``, off by default): a foot lifts only while the other carries
-   ``step.lift_load`` N (:func:`waiting_to_lift`). Until then the swing's clock stays at
-   0, its foot stays a support foot of every law, and the stabilizer presses the stance
-   sole onto its ground pose (``step.press`` below it, through the measured waist: the
-   body tipped about the swing foot's outer edge has lifted it). Without the gate a
-   lateral push's loaded foot can step out while the other is in the air, and both soles
-   leave the ground; the gate's wait costs the largest lateral pushes. A follow-up step
-   (rule 4b) waits for the crossed foot to carry that load too.
+   (``step.lift_gate``): in a step from double support the foot lifts only while the
+   other carries ``step.lift_load`` N, or once xi has left the support polygon
+   (:func:`waiting_to_lift`, :func:`keeps_waiting`). Until then the swing's clock stays
+   at 0, its foot stays a support foot of every law, and the stabilizer presses the
+   stance sole onto its ground pose (``step.press`` below it, through the measured waist:
+   the body tipped about the swing foot's outer edge has lifted it). A lateral push
+   lifts the far foot while it still acts, and the loaded foot stepping out at once
+   would leave both soles off the ground; while xi is still inside the polygon the
+   robot can wait for the far foot to come down, once it is outside a wait is a fall, and
+   the foot steps out (the one hop the gate allows). A follow-up step (rule 4b) waits
+   for the crossed foot to carry that load too.
 2. Landing point: xi predicted at the end of the swing with the ZMP pinned at the
    stance polygon's point p nearest to xi::
 
@@ -99,7 +102,12 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    swing sole loaded past ``contact_force`` after mid-swing lands where it is. Its
    ankle is kept within ``step.reach`` of the leg's length from the measured hip, and
    never higher than its path's top (:func:`within_reach`, :func:`swing_top`), and the waist comes down by ``step.crouch`` m over the swing
-   (:func:`swing_crouch`) so that the leg reaches the landing point; every joint
+   (:func:`swing_crouch`) so that the leg reaches the landing point; from single support
+   each tick only :func:`crouch_rate` of its way (:func:`next_crouch`) while the stance sole
+   carries less than ``step.crouch_load`` + ``step.crouch_load_span`` of the weight
+   (``crouch_swing``; from double support the lift gate has loaded it, and a crouch held
+   back there while the rocking body unloads it costs the reach a large lateral push
+   needs: at 78 N s in CS the ZMP is back after 1.6-1.9 s instead of 1.4 s); every joint
    command is rate limited (the stabilizer's law 6), and the swing leg's PD gets the
    command's velocity (``swing_feedforward``; without it the leg lags its command by
    kd / kp, 50 ms, and lands short).
@@ -223,6 +231,7 @@ class CaptureStepState(FlatRecord):
     yaw_land: np.ndarray = field(default_factory=lambda: np.zeros(2))   # [swing, stance] sole yaw at touchdown (rad)
     reanchor_ticks: int = 0     # ticks spent re-anchoring
     crouch: float = 0.0         # how far the waist is lowered after touchdown (m)
+    crouch_swing: float = 0.0   # how far the waist is lowered in the swing so far (m, rule 3)
     double: int = 0             # 1: the step started from double support
     crossover: int = 0          # 1: the swing foot crosses in front of the stance foot
     ground: np.ndarray = field(default_factory=lambda: np.zeros(2))  # [left, right] lowest measured sole z since the trigger (m)
@@ -534,9 +543,36 @@ def crossover_reach_scale(p_land, p_WS_stance, R_WS_stance, start: float, span: 
 
 
 def swing_crouch(state: CaptureStepState, step_time: float, crouch: float) -> float:
-    """How far (m) the commanded waist is lowered at ``state.t`` of the swing: ``crouch``
-    on a quintic over the swing, so that the swing leg reaches farther forward."""
+    """How far (m) the commanded waist is planned to be lowered at ``state.t`` of the
+    swing: ``crouch`` on a quintic over the swing, so that the swing leg reaches farther
+    forward (:func:`crouch_rate` slows it down)."""
     return crouch * _quintic(min(max(state.t / step_time, 0.0), 1.0))
+
+
+def next_crouch(crouch_now: float, planned: float, rate: float, crouch: float, step_time: float,
+                dt: float) -> float:
+    """The commanded waist's crouch (m) after this tick (rule 3): ``rate``
+    (:func:`crouch_rate`) of its way from ``crouch_now`` to the ``planned`` one
+    (:func:`swing_crouch`), and no faster than the plan's peak speed (1.875 ``crouch`` /
+    ``step_time``, m/s, over ``dt`` s): a crouch held back by an unloaded stance sole catches
+    up without a jump. On the plan and with ``rate`` 1 it is the plan."""
+    return crouch_now + rate * min(planned - crouch_now, QUINTIC_PEAK_SPEED * crouch / step_time * dt)
+
+
+#: the peak speed of the minimum-jerk blend over a unit distance and duration
+QUINTIC_PEAK_SPEED = 1.875
+
+
+def crouch_rate(fz_stance: float, weight: float, load: float, span: float) -> float:
+    """How much (in [0, 1]) of its remaining way to the planned crouch the commanded waist
+    goes this tick (rule 3): none while the stance sole carries less than ``load`` of
+    the ``weight`` (N), all from ``load + span`` of it on, linearly between; 1 with
+    ``load`` 0. Lowering the waist faster than the body falls unloads the stance leg: at
+    the planned quintic's peak (0.9 g for 6 cm in 0.2 s) the stance sole of a push from
+    single support, already on its toe or edge, leaves the ground with the swing sole."""
+    if load <= 0.0:
+        return 1.0
+    return min(max((fz_stance / weight - load) / span, 0.0), 1.0)
 
 
 def through_measured_waist(p_WB_cmd, R_WB_cmd, p_WB_meas, R_WB_meas, p_WS_target, R_WS_target):
@@ -584,10 +620,22 @@ def _step_plan(gains, xi, omega, inp, double: bool, robot: RobotDescription) -> 
 
 
 def waiting_to_lift(state: CaptureStepState, gains) -> bool:
-    """Whether a swing has not started yet under the lift gate: its foot is still down,
-    waiting for the stance sole to carry the lift load (the stabilizer presses that sole
-    onto the ground)."""
-    return gains.step.lift_gate and state.phase == SWING and state.t == 0.0
+    """Whether a swing from double support has not started yet under the lift gate: its
+    foot is still down, waiting for the stance sole to carry the lift load (the
+    stabilizer presses that sole onto the ground). In single support the stance sole
+    carries the robot already."""
+    return gains.step.lift_gate and state.phase == SWING and state.t == 0.0 and bool(state.double)
+
+
+def keeps_waiting(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: np.ndarray,
+                  robot: RobotDescription = HUMANOID) -> bool:
+    """Whether a swing waiting to lift waits another tick (rule 1): the stance sole
+    carries less than ``step.lift_load`` and xi is still inside the support polygon of
+    both soles (outside it the robot falls unless the foot steps out now)."""
+    if not waiting_to_lift(state, gains) or float(inp.wrench[state.stance_side][5]) >= lift_load(gains):
+        return False
+    xi, _ = capture_point(com, com_velocity, z_ground=inp.p_WS[state.stance_side][2])
+    return support_margin(xi, inp, robot) > 0.0
 
 
 def lift_load(gains) -> float:
@@ -707,7 +755,7 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         new.reanchor_ticks = state.reanchor_ticks + 1      # the others adopt it this tick
     if state.phase == SWING:
         duration = swing_duration(gains, state.crossover)
-        if waiting_to_lift(state, gains) and float(inp.wrench[state.stance_side][5]) < lift_load(gains):
+        if keeps_waiting(gains, state, inp, com, com_velocity, robot):
             new.t = 0.0     # the stance sole is pressed onto the ground first (waiting_to_lift)
         if new.t < RETARGET_FRACTION * duration:
             xi, omega = capture_point(com, com_velocity, z_ground=inp.p_WS[state.stance_side][2])

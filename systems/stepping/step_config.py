@@ -9,7 +9,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 #: fields that are fractions in [0, 1), 0 switching their mechanism off
-FRACTIONS_FROM_ZERO = ("landing_yield",)
+FRACTIONS_FROM_ZERO = ("landing_yield", "crouch_load")
 #: fields that place a point between the two soles: in (0, 0.5], 0.5 the middle
 SETTLE_FRACTIONS = ("settle_fraction", "follow_settle_fraction")
 #: fields that are fractions in (0, 1]
@@ -27,8 +27,8 @@ class CaptureStepConfig:
     early_margin_side: float = 0.06  # [m] ... at a side edge in double support (a lateral push lifts the far foot)
     early_fraction: float = 0.5      # [-] ... in single support at most this fraction of the sole's inscribed half-width
     early_push: float = 0.04         # [m] ... in double support only once xi is this far from the reference ZMP
-    lift_gate: bool = False          # a foot lifts only while the other carries lift_load (capture_step rule 1)
-    lift_load: float = 100.0         # [N] ... that load
+    lift_gate: bool = True           # from double support a foot lifts only while the other carries lift_load,
+    lift_load: float = 100.0         # [N] ... that load (or once xi has left the support polygon: capture_step rule 1)
     # landing plan
     overshoot: float = 0.02          # [m] landing centre beyond the predicted capture point
     max_length: float = 0.45         # [m] landing sole centre from the stance sole centre, along that sole
@@ -42,6 +42,8 @@ class CaptureStepConfig:
     press: float = 0.005             # [m] the swing ends this far below the stance sole
     reach: float = 0.97              # [-] the swing ankle within this fraction of thigh + shank from the measured hip
     crouch: float = 0.06             # [m] the waist comes down this far over the swing, so the leg reaches the landing
+    crouch_load: float = 0.3         # [-] ... from single support not while the stance sole carries less than this fraction of the weight (0 off)
+    crouch_load_span: float = 0.3    # [-] ... and at the planned rate only from this fraction more (capture_step.crouch_rate)
     swing_feedforward: bool = True   # the swing leg's PD gets its command's velocity (off: v_ref, about 0 in a step)
     # crossover: in single support, a push to the stance foot's outside
     crossover: bool = True           # the free foot crosses in front of the stance foot
@@ -95,6 +97,9 @@ class CaptureStepConfig:
         for name in UNIT_FRACTIONS:
             if getattr(self, name) > 1.0:
                 raise ValueError(f"{prefix}.{name}: {getattr(self, name)!r} is not allowed; must be in (0, 1]")
+        if self.crouch_load + self.crouch_load_span > 1.0:
+            raise ValueError(f"{prefix}.crouch_load_span: {self.crouch_load_span!r} is not allowed; "
+                             f"{prefix}.crouch_load + {prefix}.crouch_load_span must be at most 1 (the weight)")
         for name in SETTLE_FRACTIONS:
             if getattr(self, name) > 0.5:
                 raise ValueError(f"{prefix}.{name}: {getattr(self, name)!r} is not allowed; "

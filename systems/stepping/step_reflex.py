@@ -21,12 +21,13 @@ What it commands, by phase (``capture_step.IDLE``, ``SWING``, ``LANDED``, ``REAN
 - **Swing.** The swing sole is commanded through the measured waist pose, so that it lands
   at its target in W although the body tips about the stance foot; the commanded waist
   comes down by ``step.crouch`` and the swing ankle is kept within ``step.reach`` of the
-  leg's length from the measured hip. In a crossover the waist also leans ahead
+  leg's length from the measured hip; in a step from single support the crouch goes only as
+  fast as the stance sole stays loaded (``step.crouch_load``, ``capture_step.crouch_rate``). In a crossover the waist also leans ahead
   (``crossover_lean``, more as the plan lies beyond the leg's reach: ``crossover_lean_far``,
   ``capture_step.crossover_reach_scale``) and the swing ankle is kept within its hip roll's
   range, ``HIP_ROLL_MARGIN`` inside the limits (``capture_step.within_hip_roll``). A swing
-  waiting to lift (``capture_step.waiting_to_lift``: the stance sole carries less than
-  ``step.lift_load``) leaves the swing sole to the laws, as a support sole, and commands the
+  waiting to lift (``capture_step.waiting_to_lift``: from double support, the stance sole
+  carries less than ``step.lift_load`` and xi is inside the polygon) leaves the swing sole to the laws, as a support sole, and commands the
   stance sole ``step.press`` below its ground pose through the measured waist, so that it
   comes down and takes the load before the other foot lifts.
 - **Touchdown.** Both soles are recorded where they really are, the commanded waist
@@ -133,6 +134,7 @@ class StepReflex:
         self._q_lower, self._q_upper = q_lower, q_upper
         self._robot = robot
         self._legs = make_leg_solver(plant, robot)
+        self._weight = plant.CalcTotalMass(plant_context) * capture_step.GRAVITY   # N
         self._leg_slices = {s: robot.limb_slice(f"{s}_leg") for s in SIDES}
         self._leg_reach = gains.step.reach * self._legs.leg_length
         roll, pitch = robot.leg_index("hip_roll"), robot.leg_index("ankle_pitch")
@@ -300,7 +302,13 @@ class StepReflex:
         g = self._gains
         swing = step_state.swing_side
         duration = capture_step.swing_duration(g, step_state.crossover)
-        p_B = p_B - np.array([0.0, 0.0, capture_step.swing_crouch(step_state, duration, g.step.crouch)])
+        planned = capture_step.swing_crouch(step_state, duration, g.step.crouch)
+        # from single support (from double support the lift gate has loaded the stance sole)
+        rate = 1.0 if step_state.double else capture_step.crouch_rate(
+            float(inputs.wrench[step_state.stance_side][5]), self._weight, g.step.crouch_load, g.step.crouch_load_span)
+        step_state.crouch_swing = capture_step.next_crouch(step_state.crouch_swing, planned, rate, g.step.crouch,
+                                                           duration, self._period)
+        p_B = p_B - np.array([0.0, 0.0, step_state.crouch_swing])
         if step_state.crossover:
             stance = step_state.stance_side
             far = capture_step.crossover_reach_scale(step_state.p_land, inputs.p_WS[stance], inputs.R_WS[stance],
