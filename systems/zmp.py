@@ -23,7 +23,7 @@ def shift_wrench_floats(wrench_about_A, p_WA, p_WB) -> tuple:
     """:func:`shift_wrench` on plain floats in and out (6-tuple): np.cross / np.r_ on
     3-vectors cost ~10 us each, and this runs per contact point and tick."""
     tx, ty, tz, fx, fy, fz = wrench_about_A
-    dx, dy, dz = (a - b for a, b in zip(p_WA, p_WB))
+    dx, dy, dz = p_WA[0] - p_WB[0], p_WA[1] - p_WB[1], p_WA[2] - p_WB[2]
     return (tx + dy * fz - dz * fy, ty + dz * fx - dx * fz, tz + dx * fy - dy * fx, fx, fy, fz)
 
 

@@ -328,7 +328,14 @@ def support_margin(p_xy: np.ndarray, inp: StabilizerInputs, robot: RobotDescript
         x, y = inp.p_WS[s][:2].tolist()
         r00, r01, r10, r11 = inp.R_WS[s][:2, :2].ravel().tolist()
         points += [(x + r00 * cx + r01 * cy, y + r10 * cx + r11 * cy) for cx, cy in sole_corner_points(s, robot)]
-    return depth_inside(p_xy, points if len(sides) == 1 else hull_of_points(points))
+    return depth_inside(p_xy, points if len(sides) == 1 else _hull_of(tuple(points)))
+
+
+@functools.lru_cache(maxsize=16)
+def _hull_of(points: tuple) -> tuple:
+    """:func:`systems.zmp.hull_of_points` of these corners, cached: the laws and the step
+    reflex ask for the same support soles' hull several times a tick."""
+    return tuple(hull_of_points(points))
 
 
 @functools.lru_cache(maxsize=64)
