@@ -104,6 +104,15 @@ def test_the_crouch_waits_while_the_stance_sole_is_unloaded_and_catches_up_no_fa
     state.crouch_swing = cs.swing_crouch(_swing(0.1 - DT), g.step.swing_time, g.step.crouch)
     off.swing_command(state, _measured(), _inputs(fz=(0.0, 0.0)), p_B, R_B, {s: (p_WS[s], R_WS[s]) for s in p_WS})
     assert state.crouch_swing == pytest.approx(planned), "crouch_load 0: the plan whatever the load"
+    for kind in ("double", "crossover"):    # not held back: the lift gate loaded it; a crossover
+        state = _swing(0.1)
+        setattr(state, kind, 1)
+        duration = cs.swing_duration(g, bool(state.crossover))
+        before = _swing(0.1 - DT)
+        state.crouch_swing = cs.swing_crouch(before, duration, g.step.crouch)
+        reflex.swing_command(state, _measured(), unloaded, p_B, R_B, {s: (p_WS[s], R_WS[s]) for s in p_WS})
+        assert state.crouch_swing == pytest.approx(cs.swing_crouch(state, duration, g.step.crouch)), kind
+        assert state.crouch_swing > cs.swing_crouch(before, duration, g.step.crouch), kind
 
 
 def test_the_stance_sole_is_pressed_onto_its_ground_while_the_swing_waits_to_lift(reflex):

@@ -107,7 +107,9 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    carries less than ``step.crouch_load`` + ``step.crouch_load_span`` of the weight
    (``crouch_swing``; from double support the lift gate has loaded it, and a crouch held
    back there while the rocking body unloads it costs the reach a large lateral push
-   needs: at 78 N s in CS the ZMP is back after 1.6-1.9 s instead of 1.4 s); every joint
+   needs: at 78 N s in CS the ZMP is back after 1.6-1.9 s instead of 1.4 s; in a
+   crossover, held back, it removes no flight and slows the crossed stance: LS lateral
+   27 N s back after 1.54 s instead of 1.50 s); every joint
    command is rate limited (the stabilizer's law 6), and the swing leg's PD gets the
    command's velocity (``swing_feedforward``; without it the leg lags its command by
    kd / kp, 50 ms, and lands short).

@@ -303,8 +303,9 @@ class StepReflex:
         swing = step_state.swing_side
         duration = capture_step.swing_duration(g, step_state.crossover)
         planned = capture_step.swing_crouch(step_state, duration, g.step.crouch)
-        # from single support (from double support the lift gate has loaded the stance sole)
-        rate = 1.0 if step_state.double else capture_step.crouch_rate(
+        # from single support (from double support the lift gate has loaded the stance sole),
+        # not in a crossover
+        rate = 1.0 if step_state.double or step_state.crossover else capture_step.crouch_rate(
             float(inputs.wrench[step_state.stance_side][5]), self._weight, g.step.crouch_load, g.step.crouch_load_span)
         step_state.crouch_swing = capture_step.next_crouch(step_state.crouch_swing, planned, rate, g.step.crouch,
                                                            duration, self._period)
