@@ -39,8 +39,9 @@ def test_measured_signals_port_is_the_vector_ports_end_to_end():
     context = station.sensors.GetMyContextFromRoot(simulator.get_context())
     signals = station.sensors.GetOutputPort("measured_signals").Eval(context)
     slices = Measurement.signal_slices()
-    assert list(slices) == [name for name, _ in Measurement.SIGNALS]
-    assert len(signals) == slices["waist_angular_velocity"].stop
+    assert list(slices) == ["zmp", "com", "wrench_l", "wrench_r", "p_l_sole", "p_r_sole", "p_waist", "rpy_l_sole",
+                            "rpy_r_sole", "rpy_waist", "waist_angular_velocity"]
+    assert len(signals) == slices["waist_angular_velocity"].stop == 38
     for name, rows in slices.items():
         np.testing.assert_array_equal(signals[rows], station.sensors.GetOutputPort(name).Eval(context), err_msg=name)
     assert signals[slices["wrench_l"]][5] > 100.0, "the left sole carries the robot"

@@ -54,23 +54,25 @@ class Measurement:
                    com_velocity=v["com_velocity"], p_sole=p_sole or zeros, rpy_sole=rpy_sole or dict(zeros),
                    p_waist=v["p_waist"], rpy_waist=v["waist_rpy"], w_waist=v["waist_angular_velocity"])
 
-    #: the ``measured_signals`` port's layout: (port name, size), in order
-    SIGNALS = (("zmp", 2), ("com", 3), ("wrench_l", 6), ("wrench_r", 6), ("p_l_sole", 3), ("p_r_sole", 3),
-               ("p_waist", 3), ("rpy_l_sole", 3), ("rpy_r_sole", 3), ("rpy_waist", 3), ("waist_angular_velocity", 3))
+    def logged_arrays(self) -> dict:
+        """The arrays of the ``measured_signals`` port by FootSensors' port names, in that
+        port's order (the measurement's own arrays, not copies)."""
+        return {"zmp": self.zmp, "com": self.com, "wrench_l": self.wrench["left"], "wrench_r": self.wrench["right"],
+                "p_l_sole": self.p_sole["left"], "p_r_sole": self.p_sole["right"], "p_waist": self.p_waist,
+                "rpy_l_sole": self.rpy_sole["left"], "rpy_r_sole": self.rpy_sole["right"],
+                "rpy_waist": self.rpy_waist, "waist_angular_velocity": self.w_waist}
 
     def signals(self) -> np.ndarray:
-        """The measurement as one vector, laid out as :attr:`SIGNALS` (a new array)."""
-        return np.concatenate((self.zmp, self.com, self.wrench["left"], self.wrench["right"], self.p_sole["left"],
-                               self.p_sole["right"], self.p_waist, self.rpy_sole["left"], self.rpy_sole["right"],
-                               self.rpy_waist, self.w_waist))
+        """The measurement as one vector: :meth:`logged_arrays` end to end (a new array)."""
+        return np.concatenate(tuple(self.logged_arrays().values()))
 
     @classmethod
     def signal_slices(cls) -> dict:
         """Port name -> its entries (a slice) in :meth:`signals`."""
         out, start = {}, 0
-        for name, size in cls.SIGNALS:
-            out[name] = slice(start, start + size)
-            start += size
+        for name, array in cls().logged_arrays().items():
+            out[name] = slice(start, start + len(array))
+            start += len(array)
         return out
 
     def sole_poses(self) -> SolePoses:
@@ -98,7 +100,7 @@ class FootSensors(LeafSystem):
       - ``waist_angular_velocity`` (3, rad/s): the IMU's gyro, in world axes.
       - ``measurement`` (abstract ``Measurement``): all of the above in one value.
       - ``measured_signals`` (38): the vector ports above but ``com_velocity``,
-        ``foot_normal_forces`` and ``sole_poses``, end to end (``Measurement.SIGNALS``):
+        ``foot_normal_forces`` and ``sole_poses``, end to end (``Measurement.signal_slices``):
         what a logger records, in one evaluation instead of eleven.
 
     All outputs come from one cached Measurement whose prerequisites are the two
@@ -129,7 +131,7 @@ class FootSensors(LeafSystem):
         self.DeclareAbstractOutputPort(
             "measurement", lambda: AbstractValue.Make(Measurement()),
             lambda c, o: o.set_value(m(c)), prerequisites_of_calc={self._measurement_cache.ticket()})
-        self.DeclareVectorOutputPort("measured_signals", sum(size for _, size in Measurement.SIGNALS),
+        self.DeclareVectorOutputPort("measured_signals", Measurement.signal_slices()["waist_angular_velocity"].stop,
                                      lambda c, o: o.SetFromVector(m(c).signals()))
         self.DeclareVectorOutputPort("wrench_l", 6, lambda c, o: o.SetFromVector(m(c).wrench["left"]))
         self.DeclareVectorOutputPort("wrench_r", 6, lambda c, o: o.SetFromVector(m(c).wrench["right"]))

@@ -42,7 +42,8 @@ class CaptureStepConfig:
     press: float = 0.005             # [m] the swing ends this far below the stance sole
     reach: float = 0.97              # [-] the swing ankle within this fraction of thigh + shank from the measured hip
     crouch: float = 0.06             # [m] the waist comes down this far over the swing, so the leg reaches the landing
-    crouch_load: float = 0.3         # [-] ... from single support (no crossover) not while the stance sole carries less than this fraction of the weight (0 off)
+    crouch_load: float = 0.3         # [-] ... from single support (no crossover) not while the stance sole
+    #                                  carries less than this fraction of the weight (0 off)
     crouch_load_span: float = 0.3    # [-] ... and at the planned rate only from this fraction more (capture_step.crouch_rate)
     swing_feedforward: bool = True   # the swing leg's PD gets its command's velocity (off: v_ref, about 0 in a step)
     # crossover: in single support, a push to the stance foot's outside
