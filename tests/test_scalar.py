@@ -1,10 +1,11 @@
-"""systems/scalar.py: clamp agrees with np.clip on scalars, NaN included."""
+"""systems/scalar.py: clamp agrees with np.clip on scalars, norm with np.linalg.norm and
+any_nonzero with ndarray.any(), bit for bit, NaN included."""
 import math
 
 import numpy as np
 import pytest
 
-from systems.scalar import clamp
+from systems.scalar import any_nonzero, clamp, norm
 
 
 @pytest.mark.parametrize("x", [-2.0, -1.0, 0.3, 1.0, 5.0, np.float64(0.7), 3])
@@ -15,3 +16,19 @@ def test_clamp_matches_np_clip(x):
 
 def test_clamp_keeps_nan():
     assert math.isnan(clamp(float("nan"), 0.0, 1.0))
+
+
+def test_norm_is_np_linalg_norm_bit_for_bit():
+    rng = np.random.default_rng(3)
+    for size in (2, 3, 4, 6):
+        for _ in range(200):
+            v = rng.normal(size=size) * 10.0 ** rng.integers(-8, 3)
+            assert norm(v) == float(np.linalg.norm(v))
+    assert norm(np.zeros(3)) == 0.0
+    assert math.isnan(norm(np.array([1.0, float("nan")])))
+
+
+@pytest.mark.parametrize("v", [np.zeros(3), np.array([0.0, -0.0]), np.array([0.0, 1e-300]),
+                               np.array([0.0, float("nan")]), np.array([False, True]), np.zeros(0)])
+def test_any_nonzero_is_ndarray_any(v):
+    assert any_nonzero(v) == bool(v.any())

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from models.robot_description import HUMANOID, LegGeometry
+from systems.scalar import norm
 
 #: The project's model's leg (m).
 HUMANOID_LEG = HUMANOID.leg
@@ -61,7 +62,7 @@ def leg_ik(side: str, p_WB: np.ndarray, R_WB: np.ndarray, p_WS: np.ndarray, R_WS
     p_hip = hip_point(side, p_WB, R_WB, leg)
     p_ankle = p_WS + R_WS @ np.array([0.0, 0.0, leg.ankle_height])
     r = R_WS.T @ (p_hip - p_ankle)
-    c = float(np.linalg.norm(r))
+    c = norm(r)
     rx, ry, rz = r.tolist()
     # scalar math on plain floats: numpy's scalar functions cost microseconds each
     a, b = leg.thigh, leg.shank

@@ -14,6 +14,7 @@ from systems.stepping import capture_step
 from systems.stepping.capture_step import CaptureStepState
 from systems.humanoid_model import joint_position_limits, joint_velocity_limits, make_reference_plant
 from systems.balance.leg_solver import make_leg_solver
+from systems.scalar import norm
 from systems.sensing.foot_sensors import Measurement
 from systems.balance.stabilizer_laws import (SIDES, ModifiedPoses, ReferencePoses, StabilizerGains, StabilizerInputs,
                                      StabilizerState, dcm_push_active, dcm_zmp_target, limit_joints, modified_poses,
@@ -206,7 +207,7 @@ class Stabilizer(LeafSystem):
     def _calc_reference(self, context, value) -> None:
         """Step 1: the reference model at ``q_ref`` (its soles by forward kinematics)."""
         q = np.concatenate((self._ports["base_pose_ref"].Eval(context), self._ports["q_ref"].Eval(context)))
-        q[:4] /= np.linalg.norm(q[:4])
+        q[:4] /= norm(q[:4])
         self._plant.SetPositions(self._plant_context, q)
         X = {s: self._soles[s].CalcPoseInWorld(self._plant_context) for s in SIDES}
         value.set_value(ReferencePoses(q=q, R_WB=RotationMatrix(Quaternion(q[:4])).matrix(),

@@ -285,6 +285,12 @@ def _clip(x, limit):
     return np.minimum(np.maximum(x, -limit), limit)
 
 
+def _clip_to(x, lower, upper):
+    """``x`` clipped to [``lower``, ``upper``], NaN kept: np.clip's values without its
+    call overhead (np.clip goes through three Python wrappers, 4 µs a call)."""
+    return np.minimum(np.maximum(x, lower), upper)
+
+
 def _finite(v) -> bool:
     """Whether every element of the short vector ``v`` is finite (np.all(np.isfinite(v)))."""
     return all(math.isfinite(x) for x in v)
@@ -294,7 +300,7 @@ def limit_joints(q_prev: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: np
                  max_rate: np.ndarray, dt: float) -> np.ndarray:
     """Law 6: ``q`` (rad) clipped to [``lower``, ``upper``] (rad), then rate limited
     (:func:`limit_rate`)."""
-    return limit_rate(q_prev, np.clip(np.asarray(q, float), lower, upper), max_rate, dt)
+    return limit_rate(q_prev, _clip_to(np.asarray(q, float), lower, upper), max_rate, dt)
 
 
 def limit_rate(q_prev: np.ndarray, q: np.ndarray, max_rate: np.ndarray, dt: float) -> np.ndarray:
@@ -302,7 +308,7 @@ def limit_rate(q_prev: np.ndarray, q: np.ndarray, max_rate: np.ndarray, dt: floa
     or one for all) times ``dt`` (s) in each joint."""
     q_prev = np.asarray(q_prev, float)
     limit = np.asarray(max_rate, float) * dt
-    return q_prev + np.clip(np.asarray(q, float) - q_prev, -limit, limit)
+    return q_prev + _clip_to(np.asarray(q, float) - q_prev, -limit, limit)
 
 
 def support_hull(inp: StabilizerInputs, robot: RobotDescription = HUMANOID) -> np.ndarray:

@@ -157,6 +157,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from models.robot_description import HUMANOID, RobotDescription
 from systems.operator.joystick import TARGETS
+from systems.scalar import any_nonzero
 
 #: Momentum component names (same set as the scenario's ``rmc.selection``).
 MOMENTUM_COMPONENTS: tuple[str, ...] = ("Px", "Py", "Pz", "Lx", "Ly", "Lz")
@@ -254,7 +255,7 @@ def _vector(value, size: int, name: str) -> np.ndarray:
 
 def quaternion_step(quat_wxyz: np.ndarray, w: np.ndarray, dt: float) -> np.ndarray:
     """The unit quaternion of ``exp([w dt]x) R(quat)``, w the angular velocity in W."""
-    qw, qx, qy, qz = (float(c) for c in quat_wxyz)
+    qw, qx, qy, qz = np.asarray(quat_wxyz, float).tolist()
     wx, wy, wz = float(w[0]) * dt, float(w[1]) * dt, float(w[2]) * dt
     angle = math.sqrt(wx * wx + wy * wy + wz * wz)
     if angle > 1e-12:
@@ -542,7 +543,7 @@ class ResolvedMomentumControl:
         s_min = np.sqrt(np.maximum(ev, 0.0))
         lam2 = self._lambda_sq(s_min)
         try:
-            if not lam2.any():
+            if not any_nonzero(lam2):
                 return np.linalg.inv(J), s_min, lam2
             Jinv = np.matmul(np.swapaxes(J, 1, 2), np.linalg.inv(G + lam2[:, None, None] * self._eye6))
             return Jinv, s_min, lam2
@@ -660,7 +661,7 @@ class ResolvedMomentumControl:
             u[self._limb_rows] = u_limbs
         if self.idle_hands == "ride":
             for i in (2, 3):                      # right_arm, left_arm
-                if not V_ref[i].any():
+                if not any_nonzero(V_ref[i]):
                     T[self._full_cols[i]] = 0.0
                     u[self._full_cols[i]] = 0.0
         u_head = Jinv_head @ w_head_ref
@@ -693,7 +694,7 @@ class ResolvedMomentumControl:
             hi = bounds[0]
             lo = -bounds[1]
             signed_v = self._sign2 * v[6:]                   # [v; -v]
-            if np.greater(signed_v, bounds).any():
+            if any_nonzero(np.greater(signed_v, bounds)):
                 v0, C = self._contributions(A_G, T, SA, SW, G, SAV, h_ref, u_limbs, u_head, V_B_ref)
                 signed_v -= bounds
                 scale, limiting = self._twist_scales(v0[6:], C[6:], signed_v, bounds)
@@ -827,7 +828,8 @@ class ResolvedMomentumControl:
         q_next[:4] = quaternion_step(q[:4], v[:3], dt)
         q_next[4:7] = q[4:7] + dt * v[3:6]
         joints = q[7:] + dt * v[6:]
-        np.clip(joints, self.q_lower, self.q_upper, out=joints)
+        # np.clip's values without its wrappers' overhead
+        np.minimum(np.maximum(joints, self.q_lower, out=joints), self.q_upper, out=joints)
         q_next[7:] = joints
         at_limit = (joints <= self.q_lower) | (joints >= self.q_upper)
         return q_next, at_limit
@@ -845,7 +847,7 @@ class ResolvedMomentumControl:
         q = np.asarray(q, dtype=float)
         q_next, at_limit = self.integrate(q, sol.v, dt)
         sol.at_limit = at_limit
-        if at_limit.any():
+        if any_nonzero(at_limit):
             v_real = sol.v.copy()
             v_real[6:] = (q_next[7:] - q[7:]) / dt
             sol.v_realized = v_real

@@ -18,6 +18,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from models.robot_description import HUMANOID, RobotDescription
 from systems.stepping.capture_step import ReanchorRequest
 from systems.humanoid_model import make_reference_plant
+from systems.scalar import any_nonzero, norm
 from systems.operator.joystick import NUM_TARGETS, TARGETS, TWIST_SIZE
 from systems.motion.rmc import GRAVITY, ResolvedMomentumControl, zmp_from_momentum
 from systems.sole_poses import SolePoses
@@ -206,7 +207,7 @@ class RmcMotionGenerator(LeafSystem):
             request = ReanchorRequest.from_vector(self._reanchor_port.Eval(context))
             if request.count > context.get_discrete_state(self._reanchor_count).get_value()[0]:
                 q = request.q.copy()
-                q[:4] /= np.linalg.norm(q[:4])
+                q[:4] /= norm(q[:4])
                 discrete_state.get_mutable_vector(self._q_state).SetFromVector(q)
                 discrete_state.get_mutable_vector(self._v_state).SetZero()
                 discrete_state.get_mutable_vector(self._momentum_state).SetZero()
@@ -233,7 +234,7 @@ class RmcMotionGenerator(LeafSystem):
         discrete_state.get_mutable_vector(self._limiting_joint_state).SetFromVector(
             np.array([index[joint[t]] for t in TARGETS]))
         rates = sol.v[6:]
-        at_wall = self._rmc.limit_joints and (bool(sol.at_limit.any()) or (
+        at_wall = self._rmc.limit_joints and (any_nonzero(sol.at_limit) or (
             sol.rate_upper is not None
             and bool(np.any((rates > sol.rate_upper + 1e-9) | (rates < sol.rate_lower - 1e-9)))))
         discrete_state.get_mutable_vector(self._momentum_at_limit_state).SetFromVector([float(at_wall)])
@@ -262,7 +263,7 @@ class RmcMotionGenerator(LeafSystem):
         plant.SetPositions(pc, q)
         out = ReferenceKinematics()
         out.com = plant.CalcCenterOfMassPositionInWorld(pc)
-        out.waist_rpy = RollPitchYaw(Quaternion(q[:4] / np.linalg.norm(q[:4]))).vector()
+        out.waist_rpy = RollPitchYaw(Quaternion(q[:4] / norm(q[:4]))).vector()
         for side, frame in zip(_SIDES, self._soles):
             out.X_WSoles[side] = frame.CalcPoseInWorld(pc)
         X_L, X_R = out.X_WSoles["left"], out.X_WSoles["right"]

@@ -54,7 +54,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 
 from models.robot_description import HUMANOID
 from systems.operator.joystick import TARGETS, TWIST_SIZE, twist_slice
-from systems.scalar import clamp
+from systems.scalar import any_nonzero, clamp
 from systems.zmp import depth_inside, hull_of_points
 
 SLICE = {name: twist_slice(name) for name in TARGETS}
@@ -295,7 +295,7 @@ class CommandGovernor:
         factor = self._balance_factor(inputs, balance_factor)
         if factor < 1.0 - 1e-9:
             for name in UPPER_BODY:
-                if out[SLICE[name]].any():
+                if any_nonzero(out[SLICE[name]]):
                     out[SLICE[name]] *= factor
                     held.append((GovernorLimit.ZMP_NEAR_EDGE, name, f"x{factor:.2f}"))
         self._torso(out, inputs, held)
@@ -332,7 +332,7 @@ class CommandGovernor:
 
     def _torso(self, out, inputs: GovernorInputs, held) -> None:
         w = out[SLICE["torso"]][:3]
-        if not w.any():
+        if not any_nonzero(w):
             return
         lim = self.limits
         rpy = RollPitchYaw(inputs.X_WB.rotation()).vector()
@@ -349,7 +349,7 @@ class CommandGovernor:
 
     def _head(self, out, inputs: GovernorInputs, held) -> None:
         w = out[SLICE["head"]][:3]
-        if not w.any():
+        if not any_nonzero(w):
             return
         lim = self.limits
         R_WB = inputs.X_WB.rotation()
@@ -365,7 +365,7 @@ class CommandGovernor:
         name = f"{side}_hand"
         s = SLICE[name]
         v_W = out[s][3:]
-        if not v_W.any():
+        if not any_nonzero(v_W):
             return
         lim = self.limits
         R_WB = inputs.X_WB.rotation()
@@ -400,7 +400,7 @@ class CommandGovernor:
             held.append((GovernorLimit.FOOT_UNEXPECTED_CONTACT, f"{free}_foot",
                          f"{fz:.0f} N without a down command"))
             return free
-        if not twist.any():
+        if not any_nonzero(twist):
             return None
         X_WS = inputs.X_WSole[support]
         X_WF = inputs.X_WSole[free]

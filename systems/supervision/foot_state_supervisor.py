@@ -11,6 +11,7 @@ from systems.stepping import capture_step as capture
 from systems.stepping.capture_step import SIDES, CaptureStepState, ReanchorRequest
 from systems.supervision.command_governor import CommandGovernor, GovernorInputs, GovernorLimit
 from systems.operator.joystick import TARGETS
+from systems.scalar import any_nonzero
 from systems.motion.rmc_motion_generator import ReferenceKinematics
 from systems.sole_poses import SolePoses
 from systems.supervision.foot_state_machine import (
@@ -227,7 +228,7 @@ class FootStateSupervisor(LeafSystem):
                 reason = _governor_reason(governed.limits)
         if reason == SupervisorReason.NONE and self._twist_scale_port.HasValue(context):
             scale = self._twist_scale_port.Eval(context).tolist()
-            if any(scale[i] < 0.999 and twists[TWIST_SIZE * i:TWIST_SIZE * (i + 1)].any()
+            if any(scale[i] < 0.999 and any_nonzero(twists[TWIST_SIZE * i:TWIST_SIZE * (i + 1)])
                    for i in range(len(scale))):
                 reason = SupervisorReason.JOINT_LIMIT
 
