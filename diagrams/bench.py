@@ -14,6 +14,9 @@ percentile wall time per tick (µs). A system's time is its own: a callback that
 evaluates another system's output (the supervisor reading the sensors' measurement, say)
 is charged only for its own work, the sensors for theirs. ``controller`` is the sum over
 the controllers on each tick (everything but the plant and the loggers).
+
+A shared machine's noise slows some runs down by up to 2 ×; :func:`best_of` combines a
+scenario's repeated runs (``foot-teleop bench --repeat N``) into their best figures.
 """
 from __future__ import annotations
 
@@ -132,6 +135,7 @@ class BenchRow:
     full: float                 # x real time, the full diagram
     plant: float                # x real time, the plant alone
     ticks: dict = field(default_factory=dict)  # system -> (median, p99) µs per tick
+    spread: list = field(default_factory=list)  # best_of: each run's controller median (µs)
 
     @property
     def ratio(self) -> float:
@@ -147,10 +151,28 @@ def bench_scenario(name: str, duration: float, scenario: Scenario | None = None)
     return BenchRow(name, result.realtime_factor, plant_alone_rate(scenario, duration), timer.stats())
 
 
+def best_of(runs: list[BenchRow]) -> BenchRow:
+    """One scenario's repeated runs as one row, each figure the best of them: the highest
+    real-time factors and the lowest per-tick median and p99 of each system (a shared
+    machine's noise only ever slows a run down). The ratio is then best full over best
+    plant, and ``spread`` holds every run's controller median (µs)."""
+    if not runs or len({r.scenario for r in runs}) != 1:
+        raise ValueError("best_of: runs of one scenario, at least one")
+    systems = dict.fromkeys(k for r in runs for k in r.ticks)
+    ticks = {k: (min(r.ticks[k][0] for r in runs if k in r.ticks), min(r.ticks[k][1] for r in runs if k in r.ticks))
+             for k in systems}
+    return BenchRow(runs[0].scenario, max(r.full for r in runs), max(r.plant for r in runs), ticks,
+                    spread=[r.ticks["controller"][0] for r in runs if "controller" in r.ticks])
+
+
 def print_report(rows: list[BenchRow], out=None) -> None:
     """The table, then the last line for ``experiment2`` (the last row without it), to
-    ``out`` (default stdout)."""
+    ``out`` (default stdout). Rows from :func:`best_of` say so, with their runs' spread."""
     out = sys.stdout if out is None else out
+    repeats = max(len(r.spread) for r in rows)
+    if repeats > 1:
+        print(f"best of {repeats} runs for each figure; the runs' controller medians (µs): "
+              + "; ".join(f"{r.scenario} " + ", ".join(f"{x:.0f}" for x in r.spread) for r in rows), file=out)
     print(f"{'scenario':<13} {'full (x rt)':>11} {'plant (x rt)':>12} {'ratio':>6}", file=out)
     for r in rows:
         print(f"{r.scenario:<13} {r.full:>11.2f} {r.plant:>12.2f} {r.ratio:>6.2f}", file=out)

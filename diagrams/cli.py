@@ -58,6 +58,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="simulated seconds of each run (default 5)")
     bench.add_argument("--scenarios", nargs="+", metavar="NAME",
                        help="shipped scenarios or YAML files to run (default: every shipped scenario)")
+    bench.add_argument("--repeat", type=int, default=1, metavar="N",
+                       help="run every scenario N times, in turn, and report each figure's best "
+                            "(a shared machine's noise; default 1)")
     return p
 
 
@@ -103,18 +106,23 @@ def _bench(args, shipped) -> int:
     from diagrams.scenario import ScenarioError, load_scenario
     if not (args.duration > 0 and np.isfinite(args.duration)):
         return _fail(f"--duration: {args.duration!r} is not allowed; must be a positive number of seconds")
+    if args.repeat < 1:
+        return _fail(f"--repeat: {args.repeat!r} is not allowed; must be a whole number of runs, at least 1")
     scenarios = {}
     for name in args.scenarios or shipped:
         try:
             scenarios[name] = load_scenario(name)
         except ScenarioError as e:
             return _fail(str(e))
-    from diagrams.bench import bench_scenario, print_report
-    rows = []
-    for name, scenario in scenarios.items():
-        print(f"{name}: {args.duration:g} s full diagram, then the plant alone ...", file=sys.stderr, flush=True)
-        rows.append(bench_scenario(name, args.duration, scenario))
-    print_report(rows)
+    from diagrams.bench import bench_scenario, best_of, print_report
+    runs = {name: [] for name in scenarios}
+    for k in range(args.repeat):
+        for name, scenario in scenarios.items():
+            of = f" (run {k + 1} of {args.repeat})" if args.repeat > 1 else ""
+            print(f"{name}: {args.duration:g} s full diagram, then the plant alone{of} ...",
+                  file=sys.stderr, flush=True)
+            runs[name].append(bench_scenario(name, args.duration, scenario))
+    print_report([best_of(r) if len(r) > 1 else r[0] for r in runs.values()])
     return EXIT_OK
 
 

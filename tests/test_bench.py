@@ -4,7 +4,7 @@ import time
 
 import pytest
 
-from diagrams.bench import TickTimer
+from diagrams.bench import BenchRow, TickTimer, best_of
 from diagrams.cli import main
 
 
@@ -55,3 +55,24 @@ def test_the_bench_command_refuses_bad_input(capsys):
     assert main(["bench", "--duration", "-1"]) == 2
     assert "--duration" in capsys.readouterr().err
     assert main(["bench", "--scenarios", "no_such_scenario"]) == 2
+
+
+def test_repeated_runs_report_each_figures_best():
+    slow = BenchRow("standing", full=1.2, plant=20.0, ticks={"stabilizer": (600.0, 900.0), "controller": (2000.0, 3000.0)})
+    fast = BenchRow("standing", full=2.5, plant=18.0, ticks={"stabilizer": (300.0, 950.0), "controller": (1100.0, 2500.0)})
+    best = best_of([slow, fast])
+    assert (best.full, best.plant) == (2.5, 20.0)
+    assert best.ticks == {"stabilizer": (300.0, 900.0), "controller": (1100.0, 2500.0)}
+    assert best.ratio == pytest.approx(2.5 / 20.0) and best.spread == [2000.0, 1100.0]
+    with pytest.raises(ValueError, match="one scenario"):
+        best_of([slow, BenchRow("experiment1", 1.0, 10.0)])
+
+
+def test_the_bench_command_repeats_each_scenario(capsys):
+    assert main(["bench", "--duration", "0.02", "--scenarios", "standing", "--repeat", "2"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err.count("standing: 0.02 s full diagram") == 2
+    assert re.match(r"best of 2 runs for each figure; the runs' controller medians \(µs\): standing \d+, \d+\n",
+                    captured.out), captured.out
+    assert main(["bench", "--repeat", "0"]) == 2
+    assert "--repeat" in capsys.readouterr().err
