@@ -122,7 +122,7 @@ def _bench(args, shipped) -> int:
             print(f"{name}: {args.duration:g} s full diagram, then the plant alone{of} ...",
                   file=sys.stderr, flush=True)
             runs[name].append(bench_scenario(name, args.duration, scenario))
-    print_report([best_of(r) if len(r) > 1 else r[0] for r in runs.values()])
+    print_report([best_of(r) for r in runs.values()])
     return EXIT_OK
 
 

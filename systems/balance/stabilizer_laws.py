@@ -280,15 +280,15 @@ class StabilizerInputs:
                                    # measured ZMP
 
 
-def _clip(x, limit):
-    """``x`` clipped to [-limit, limit], NaN kept: np.clip's values without its call overhead."""
-    return np.minimum(np.maximum(x, -limit), limit)
-
-
 def _clip_to(x, lower, upper):
     """``x`` clipped to [``lower``, ``upper``], NaN kept: np.clip's values without its
     call overhead (np.clip goes through three Python wrappers, 4 µs a call)."""
     return np.minimum(np.maximum(x, lower), upper)
+
+
+def _clip(x, limit):
+    """``x`` clipped to [-``limit``, ``limit``], NaN kept (:func:`_clip_to`)."""
+    return _clip_to(x, -limit, limit)
 
 
 def _finite(v) -> bool:

@@ -131,7 +131,7 @@ class FootSensors(LeafSystem):
         self.DeclareAbstractOutputPort(
             "measurement", lambda: AbstractValue.Make(Measurement()),
             lambda c, o: o.set_value(m(c)), prerequisites_of_calc={self._measurement_cache.ticket()})
-        self.DeclareVectorOutputPort("measured_signals", Measurement.signal_slices()["waist_angular_velocity"].stop,
+        self.DeclareVectorOutputPort("measured_signals", max(r.stop for r in Measurement.signal_slices().values()),
                                      lambda c, o: o.SetFromVector(m(c).signals()))
         self.DeclareVectorOutputPort("wrench_l", 6, lambda c, o: o.SetFromVector(m(c).wrench["left"]))
         self.DeclareVectorOutputPort("wrench_r", 6, lambda c, o: o.SetFromVector(m(c).wrench["right"]))
