@@ -45,6 +45,7 @@ from systems.zmp import sole_polygon_in_world
 
 CONTROL_PERIOD = 0.005  # s, every controller's tick and the log's sample period
 GROUND_STIFFNESS = 1.0e6  # N/m, point-contact stiffness of the ground (the soles' is the same)
+GROUND_DISSIPATION = 10.0  # s/m, Hunt-Crossley dissipation of the ground (the soles' is the same)
 
 
 def initial_sole_penetration(plant: MultibodyPlant, robot: RobotDescription = HUMANOID) -> float:
@@ -87,7 +88,7 @@ def ground_rotation(tilt_deg) -> RotationMatrix:
 
 def _add_ground(plant: MultibodyPlant, tilt_deg) -> None:
     props = ProximityProperties()
-    AddContactMaterial(dissipation=2.0, point_stiffness=GROUND_STIFFNESS, friction=CoulombFriction(1.0, 1.0),
+    AddContactMaterial(dissipation=GROUND_DISSIPATION, point_stiffness=GROUND_STIFFNESS, friction=CoulombFriction(1.0, 1.0),
                        properties=props)
     # A thick box rather than a HalfSpace: same point contact, and no warning from
     # the deformable-contact pipeline, which does not support rigid half spaces.

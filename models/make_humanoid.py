@@ -33,6 +33,11 @@ ANKLE_HEIGHT = HUMANOID.leg.ankle_height    # m, ankle axis above the sole surfa
 SOLE_X = HUMANOID.sole_x                    # m, about the ankle (paper's support polygon)
 SOLE_Y = HUMANOID.sole_y                    # m, about each ankle
 CONTACT_SPHERE_RADIUS = 0.004  # m
+#: s/m, Hunt-Crossley dissipation of every contact geometry (soles and limbs). A rubber
+#: sole on a floor barely rebounds: 10 s/m gives a restitution of 0.1 at a 1 m/s
+#: touchdown and 0.4 at 0.2 m/s. Much higher values make a sole that unloads faster than
+#: 1/d m/s read 0 N while it still touches the ground.
+CONTACT_DISSIPATION = 10.0
 CHEST_Z = 0.10         # m, chest joints above the waist origin
 SHOULDER = (0.0, 0.21, 0.32)   # m, shoulder point in the chest frame (left)
 NECK_Z = 0.40          # m, neck joints above the chest joints
@@ -73,12 +78,12 @@ def _box_inertia(m, s):
 
 
 def _proximity(stiffness: str, mu: float) -> str:
-    """Drake's point-contact properties: stiffness (N/m), Hunt-Crossley dissipation 2 s/m,
-    friction ``mu`` (static = dynamic)."""
+    """Drake's point-contact properties: stiffness (N/m), Hunt-Crossley dissipation
+    ``CONTACT_DISSIPATION``, friction ``mu`` (static = dynamic)."""
     return f"""
         <drake:proximity_properties>
           <drake:point_contact_stiffness>{stiffness}</drake:point_contact_stiffness>
-          <drake:hunt_crossley_dissipation>2.0</drake:hunt_crossley_dissipation>
+          <drake:hunt_crossley_dissipation>{CONTACT_DISSIPATION:g}</drake:hunt_crossley_dissipation>
           <drake:mu_dynamic>{mu}</drake:mu_dynamic>
           <drake:mu_static>{mu}</drake:mu_static>
         </drake:proximity_properties>"""

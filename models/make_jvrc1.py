@@ -60,7 +60,7 @@ SOLE_STIFFNESS = 1.0e6          # N/m, point contact, per sphere
 SOLE_MU = 1.0
 LIMB_STIFFNESS = 1.0e5          # N/m, the capsules and foot boxes (leg against leg)
 LIMB_MU = 0.3
-HUNT_CROSSLEY_DISSIPATION = 2.0  # s/m
+HUNT_CROSSLEY_DISSIPATION = 10.0  # s/m, as models/humanoid (restitution 0.1 at 1 m/s)
 FOOT_BOX_CLEARANCE = 0.005      # m, the foot box's bottom above the sole plane
 FOOT_BOX_HEIGHT = 0.04          # m
 #: m, thigh and shank capsules: radius, and the segment's ends in the link frame

@@ -925,24 +925,6 @@ def test_in_double_support_the_early_trigger_waits_for_a_push_not_a_weight_shift
     assert not cs.pushed(g, single.zmp_ref + [0.01, 0.0], single)
 
 
-def test_the_crossed_stance_holds_the_capture_point_well_inside_both_soles_only():
-    """Only landed after a crossover, before any follow-up step, and with the capture
-    point more than the margin inside the hull of both soles."""
-    p_WS, R_WS = cs.landed_soles(_crossed())
-    hull = cs.soles_hull(p_WS, R_WS)
-    middle = 0.5 * (centre("left", p_WS) + centre("right", p_WS))
-    com, rest = np.r_[middle, 0.75], np.zeros(3)
-    depth = distance_inside_polygon(middle, hull)
-    assert depth > 0.03
-    assert cs.crossed_stance_holds(_crossed(), com, rest, 0.03)
-    assert not cs.crossed_stance_holds(_crossed(), com, rest, depth + 0.001)
-    outside, v = _outside_beside_the_crossed_foot()
-    assert not cs.crossed_stance_holds(_crossed(), outside, v, 0.03)
-    assert not cs.crossed_stance_holds(_crossed(follow=1), com, rest, 0.03)
-    assert not cs.crossed_stance_holds(dataclasses.replace(_crossed(), crossover=0), com, rest, 0.03)
-    assert not cs.crossed_stance_holds(dataclasses.replace(_crossed(), phase=SWING), com, rest, 0.03)
-
-
 def test_a_swing_from_double_support_waits_at_its_start_until_the_stance_sole_carries_the_lift_load():
     """From double support a foot lifts only while the other carries ``step.lift_load``:
     the swing's clock stays at 0 (its foot down, a support foot of every law) until then,

@@ -22,6 +22,7 @@ MODEL_DIR = MODELS_DIR / "jvrc1"
 MODEL_URL = "package://stable_foot_teleop_models/jvrc1/jvrc1.urdf"
 TIME_STEP = 0.005            # s, as the scenarios' plant
 GROUND_STIFFNESS = 1.0e6     # N/m, as diagrams/humanoid_diagram.py's ground
+GROUND_DISSIPATION = 10.0    # s/m, as diagrams/humanoid_diagram.py's ground
 SOLE_STIFFNESS = 1.0e6       # N/m, the model's sole spheres
 LEG = ("HIP_P", "HIP_R", "HIP_Y", "KNEE", "ANKLE_R", "ANKLE_P")
 ARM = ("SHOULDER_P", "SHOULDER_R", "SHOULDER_Y", "ELBOW_P", "ELBOW_Y", "WRIST_R", "WRIST_Y")
@@ -59,7 +60,7 @@ def _add_jvrc1(plant):
 
 def _add_ground(plant):
     props = ProximityProperties()
-    AddContactMaterial(dissipation=2.0, point_stiffness=GROUND_STIFFNESS, friction=CoulombFriction(1.0, 1.0),
+    AddContactMaterial(dissipation=GROUND_DISSIPATION, point_stiffness=GROUND_STIFFNESS, friction=CoulombFriction(1.0, 1.0),
                        properties=props)
     plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform([0, 0, -0.5]), Box(20, 20, 1), "ground", props)
 

@@ -203,7 +203,7 @@ def test_an_idle_plan_leaves_the_laws_inputs_alone(reflex):
                        np.zeros(2))
     assert plan.state.phase == cs.IDLE
     assert plan.support is None and plan.p_WS is None and plan.correction is None and plan.zmp_ref is None
-    assert not plan.hold_zmp and not plan.crossed
+    assert not plan.hold_zmp
 
 
 def test_a_swinging_plan_takes_the_swing_foot_out_of_the_laws_support(reflex):

@@ -41,7 +41,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="100000" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="0.3" />
         <drake:mu_static value="0.3" />
       </drake:proximity_properties>
@@ -66,7 +66,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="100000" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="0.3" />
         <drake:mu_static value="0.3" />
       </drake:proximity_properties>
@@ -98,7 +98,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="1e+06" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="1" />
         <drake:mu_static value="1" />
       </drake:proximity_properties>
@@ -110,7 +110,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="1e+06" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="1" />
         <drake:mu_static value="1" />
       </drake:proximity_properties>
@@ -122,7 +122,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="1e+06" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="1" />
         <drake:mu_static value="1" />
       </drake:proximity_properties>
@@ -134,7 +134,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="1e+06" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="1" />
         <drake:mu_static value="1" />
       </drake:proximity_properties>
@@ -146,7 +146,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="100000" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="0.3" />
         <drake:mu_static value="0.3" />
       </drake:proximity_properties>
@@ -191,7 +191,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="100000" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="0.3" />
         <drake:mu_static value="0.3" />
       </drake:proximity_properties>
@@ -216,7 +216,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="100000" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="0.3" />
         <drake:mu_static value="0.3" />
       </drake:proximity_properties>
@@ -248,7 +248,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="1e+06" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="1" />
         <drake:mu_static value="1" />
       </drake:proximity_properties>
@@ -260,7 +260,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="1e+06" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="1" />
         <drake:mu_static value="1" />
       </drake:proximity_properties>
@@ -272,7 +272,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="1e+06" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="1" />
         <drake:mu_static value="1" />
       </drake:proximity_properties>
@@ -284,7 +284,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="1e+06" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="1" />
         <drake:mu_static value="1" />
       </drake:proximity_properties>
@@ -296,7 +296,7 @@
       </geometry>
       <drake:proximity_properties>
         <drake:point_contact_stiffness value="100000" />
-        <drake:hunt_crossley_dissipation value="2" />
+        <drake:hunt_crossley_dissipation value="10" />
         <drake:mu_dynamic value="0.3" />
         <drake:mu_static value="0.3" />
       </drake:proximity_properties>

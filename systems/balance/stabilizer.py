@@ -104,9 +104,6 @@ class Stabilizer(LeafSystem):
         gains.validate()
         self._gains = gains
         self._robot = robot
-        # after a crossover's touchdown, until a follow-up step, the ankles of the narrow
-        # crossed stance yield faster (step.D_foot_crossed)
-        self._crossed_gains = dataclasses.replace(gains, foot=dataclasses.replace(gains.foot, D=gains.step.D_foot_crossed))
         self._period = float(period)
         self._plant = make_reference_plant(robot)
         self._plant_context = self._plant.CreateDefaultContext()
@@ -240,7 +237,7 @@ class Stabilizer(LeafSystem):
         # 3. law 4's DCM feedback target
         dcm = self._dcm_feedback(context, plan.state, inputs, u)
         # 4. laws 1-4 and the modified poses
-        new = step(self._crossed_gains if plan.crossed else self._gains, state, inputs, self._period, self._robot)
+        new = step(self._gains, state, inputs, self._period, self._robot)
         p_B, R_B, soles = modified_poses(new, q[4:7], R_WB, inputs.p_WS, inputs.R_WS, self._legs.ankle_height)
         value.set_value(_LawsTick(u=u, inputs=inputs, new=new, dcm=dcm, poses=ModifiedPoses(p_B, R_B, soles)))
 

@@ -43,10 +43,7 @@ the fields.
        d(a)/dt = (tau - tau_d) / D - a / T,   |a| <= max_ankle
 
    with ``D`` in double support and ``D_single`` in single support (a sole that
-   yields at its edge there shrinks the only polygon the robot has); after a crossover's
-   touchdown, while the crossed stance holds the capture point (more than
-   ``step.D_foot_crossed_margin`` inside both soles' hull, no follow-up step), ``step.D_foot_crossed``
-   (:func:`systems.stepping.capture_step.crossed_stance_holds`).
+   yields at its edge there shrinks the only polygon the robot has).
 
    a (roll, pitch) rotates that sole's reference about its ankle: a sole pressed at its
    toe (tau_y < tau_y_d) turns toe-up until the torque is the target, so each sole

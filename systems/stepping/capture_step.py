@@ -146,9 +146,6 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    drive the measured capture point onto it (the stabilizer's law 4, DCM feedback,
    ``stabilizer.dcm``), which damps a stance left rocking from foot to foot, each sole
    rolling on its edge in turn; the slow ZMP control alone lets it ring for a second.
-   After a crossover, while the crossed stance holds the capture point
-   (:func:`crossed_stance_holds`), the ankles yield faster (the stabilizer's
-   ``D_foot_crossed``).
 4b. Follow-up step (``follow_step``; after a crossover): the crossed foot lands about
    9 cm across whatever it is aimed at, and a push beyond that leaves the capture point
    outside the crossed stance, beside the crossed foot; the body tips over that foot's
@@ -799,16 +796,6 @@ def landed_soles(state: CaptureStepState) -> tuple[dict, dict]:
     p = {state.swing_side: state.p_land, state.stance_side: state.p_stance}
     R = {state.swing_side: rot_z(state.yaw_land[0]), state.stance_side: rot_z(state.yaw_land[1])}
     return p, R
-
-
-def crossed_stance_holds(state: CaptureStepState, com: np.ndarray, com_velocity: np.ndarray,
-                         margin: float, robot: RobotDescription = HUMANOID) -> bool:
-    """Whether, after a crossover's touchdown and before any follow-up step, the capture
-    point is more than ``margin`` m inside the hull of both soles: the crossed stance
-    holds it, and its ankles yield faster (``D_foot_crossed``)."""
-    if not (landed(state) and state.crossover and state.follow == 0):
-        return False
-    return _in_crossed_stance(state, com, com_velocity, robot)[2] > margin
 
 
 def _in_crossed_stance(state: CaptureStepState, com: np.ndarray, com_velocity: np.ndarray,

@@ -56,8 +56,6 @@ class CaptureStepConfig:
     crossover_far: float = 0.12      # [m] ... from 0 when the plan's landing lies this far across the stance sole ...
     crossover_far_span: float = 0.1  # [m] ... to the full amount this much farther
     crossover_gap_far: float = 0.05  # [m] ... and the crossed heel lands up to this much farther ahead
-    D_foot_crossed: float = 70.0     # [N m s/rad] ankle damping in double support while a crossed stance holds ...
-    D_foot_crossed_margin: float = 0.03  # [m] ... the capture point this far inside both soles' hull
     follow_step: bool = True         # after a crossover, a follow-up step by the lifted stance foot (capture_step 4b)
     follow_settle_fraction: float = 0.1  # [-] settle_fraction after a follow-up step
     follow_margin: float = 0.015     # [m] ... once xi is outside the hull of both soles or less than this inside it

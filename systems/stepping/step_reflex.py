@@ -8,7 +8,7 @@ on top of the paper's laws, in two halves of one 5 ms tick that
 
 1. :meth:`StepReflex.plan` (a :class:`StepPlan`, before the laws): this tick's phase, the
    laws' support feet and soles (the landed soles once landed), the landed map and the
-   ZMP reference mapped by it, whether law 2 holds and whether a crossed stance holds.
+   ZMP reference mapped by it and whether law 2 holds.
 2. :meth:`StepReflex.command` (a :class:`StepCommand`, on the laws' modified poses): the
    swing or landed sole and waist commands, the lowered lifted soles, the landing leg's
    yield, the swing leg's feed-forward, the re-anchor hand-over and the state to keep.
@@ -95,7 +95,6 @@ class StepPlan:
     correction: tuple | None = None  # once landed, the landed map (R_c, p_c) from the reference world into W
     zmp_ref: np.ndarray | None = None  # once landed, the ZMP reference (W, m) the laws regulate to
     hold_zmp: bool = False         # law 2 holds its offset (the planned CoM path does its work)
-    crossed: bool = False          # a crossed stance holds the push: the ankles yield faster (step.D_foot_crossed)
 
 
 @dataclass
@@ -165,8 +164,6 @@ class StepReflex:
             # from touchdown until its planned CoM path is at rest, the capture step does the
             # ZMP control's work (stabilizer_laws, law 2)
             plan.hold_zmp = state.t < state.settle_time
-        plan.crossed = capture_step.crossed_stance_holds(state, u["com"], u["com_velocity"],
-                                                         self._gains.step.D_foot_crossed_margin, self._robot)
         return plan
 
     def command(self, plan: StepPlan, inputs: StepInputs, u: dict, q, p_B, R_B, soles: dict) -> StepCommand:

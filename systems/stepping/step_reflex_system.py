@@ -25,8 +25,8 @@ class StepReflexSystem(LeafSystem):
 
     - ``step_plan`` (abstract :class:`~systems.stepping.step_reflex.StepPlan`): this tick's phase
       (idle, swing, landed, re-anchor) and what the laws take from it: support feet, the
-      landed soles, the landed map's ZMP reference, whether law 2 holds and whether a
-      crossed stance holds. The Stabilizer reads it before its laws.
+      landed soles, the landed map's ZMP reference and whether law 2 holds. The
+      Stabilizer reads it before its laws.
     - ``step_command`` (abstract :class:`~systems.stepping.step_reflex.StepCommand`): on the
       Stabilizer's ``modified_poses`` of this tick, the swing or landed waist and sole
       commands, the landing leg's yield and the swing leg's feed-forward. The Stabilizer
