@@ -33,29 +33,29 @@ def log(request):
 #: criteria unchanged): (test, run id) -> what was measured and why.
 JVRC1_KNOWN = {
     ("test_lift_waits_then_lbs_to_ls_at_16_s", "jvrc1_experiment2-full"):
-        "right sole up 2.52 mm (< 2 mm required) at t = 0.65 s, loaded, in LBS: the stance starts with "
+        "right sole up 2.47 mm (< 2 mm required) at t = 0.65 s, loaded, in LBS: the stance starts with "
         "289/287 N on the soles but the CoM over the left one, the body rolls left (ZMP y 0.134 m, 4 mm "
-        "inside the left sole's outer edge) and the right sole rolls 20 mrad (paper method: 1.20 mm)",
+        "inside the left sole's outer edge) and the right sole rolls 20 mrad (paper method: 1.16 mm)",
     ("test_touchdown_past_the_force_threshold_then_return_to_cs", "jvrc1_experiment2-full"):
-        "fz_r 58.0 N >= 50 N in LS at t = 16.44 s, 35 ms after LBS -> LS (16.405 s; 'free foot held: it "
-        "met something'), and after T5 (24.10 s) the sole, landing rolled 14 mrad, bounces off: fz_r 0 N "
-        "at 24.285 s (> 5 N required)",
+        "fz_r 55.6 N >= 50 N in LS at t = 16.445 s, 35 ms after LBS -> LS (16.41 s; 'free foot held: it "
+        "met something'), and after T5 (24.105 s) the sole, landing rolled, bounces off: fz_r 0 N "
+        "at 24.28 s (> 5 N required)",
     ("test_support_foot_never_moved", "jvrc1_experiment2-full"):
-        "left sole moved 3.59 mm (< 2 mm required), fz_l 0 N (> 10 N) from 4.51 to 5.87 s: pressing the "
+        "left sole moved 3.84 mm (< 2 mm required), fz_l 0 N (> 10 N) from 4.51 to 5.895 s: pressing the "
         "right foot, the CoM overshoots the right sole centre by 22 mm (y -0.1335 m at 5 s, centre "
         "-0.111 m), the left sole unloads, tilts up 2.4 mm and lands 3 mm outward (y 0.0961 -> 0.0991 m)",
     ("test_r_ref_moves_toward_the_pressed_foot_then_back", "jvrc1_experiment2-paper"):
-        "r_ref moves 0.530 mm per 5 ms tick (0.106 m/s > com_shift_speed 0.10 m/s) from 27.01 to 27.31 s, "
-        "in CS right after T10",
+        "r_ref moves up to 0.647 mm per 5 ms tick (0.129 m/s > com_shift_speed 0.10 m/s) at 27.835 s, "
+        "in CS after T10 (27.01 s)",
     ("test_touchdown_past_the_force_threshold_then_return_to_cs", "jvrc1_experiment2-paper"):
-        "fz_r 65.7 N >= 50 N in LS at t = 16.46 s, 30 ms after LBS -> LS (16.43 s)",
+        "fz_r 52.0 N >= 50 N in LS at t = 16.45 s, 10 ms after LBS -> LS (16.44 s)",
     ("test_support_foot_never_moved", "jvrc1_experiment2-paper"):
-        "left sole moved 24.8 mm (< 2 mm required), fz_l 0 N (> 10 N) at times between 4.51 and 27.25 s: "
-        "the CoM overshoots the right sole centre in the press (as with full: 3.7 mm by 12 s) and the sole "
-        "slides 12 mm outward after T10 (y 0.1009 -> 0.1208 m)",
+        "left sole moved 35.1 mm (< 2 mm required), fz_l 0 N (> 10 N) at times between 4.505 and 28.095 s: "
+        "the CoM overshoots the right sole centre in the press (as with full) and the sole slides outward "
+        "after T10",
     ("test_without_the_force_distribution_the_loaded_foot_never_lifts", "jvrc1_experiment2"):
-        "without the stabilizer JVRC-1's right sole does unload: fz_r 48.6 N < 50 N at 16.455 s, "
-        "LBS -> LS, and it lifts 59.7 mm (the project model's right sole keeps >= 50 N)",
+        "without the stabilizer JVRC-1's right sole does unload: fz_r < 50 N at 16.455 s, "
+        "LBS -> LS, and it lifts 59.8 mm (the project model's right sole keeps >= 50 N)",
 }
 
 
