@@ -588,6 +588,21 @@ def test_a_forward_step_after_a_large_push_keeps_a_foot_on_the_ground_and_its_sw
 
 
 @pytest.mark.slow
+def test_a_forward_step_from_single_support_lands_without_a_rebound():
+    """74 N s forward in LS (80 % of the stabilized maximum): the free foot, 3 cm up, swings
+    45 cm ahead and lands on a nearly straight leg. The soles' contact is damped like rubber
+    on a floor (``CONTACT_DISSIPATION``, ``GROUND_DISSIPATION``: restitution 0.1 at a 1 m/s
+    touchdown), so neither the stance sole rocking on its toe during the swing nor the
+    landing sole rebounds: no sample has both soles unloaded. (On a contact of 2 s/m,
+    restitution 0.4 at 1 m/s, this push left the ground for 25 ms.)"""
+    result = simulate(MakeHumanoidDiagram(push_scenario("experiment1", "forward", 74.0, stabilizer=True)))
+    assert not result.fell, result.fall_reason
+    log = result.log
+    assert np.any(log["capture_step_state"][:, CaptureStepState.column("phase")] == LANDED)
+    assert not np.any(_flight(log)), log["t"][_flight(log)]
+
+
+@pytest.mark.slow
 def test_the_landing_leg_yields_so_that_the_touchdown_does_not_throw_the_body_off_both_feet():
     """65 N s forward in LS (70 % of the stabilized maximum): the capture step lands the
     free foot far ahead, with an impact that bends the landing leg past its command. With
