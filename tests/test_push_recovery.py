@@ -592,9 +592,9 @@ def test_a_forward_step_from_single_support_lands_without_a_rebound():
     """74 N s forward in LS (80 % of the stabilized maximum): the free foot, 3 cm up, swings
     45 cm ahead and lands on a nearly straight leg. The soles' contact is damped like rubber
     on a floor (``CONTACT_DISSIPATION``, ``GROUND_DISSIPATION``: restitution 0.1 at a 1 m/s
-    touchdown), so neither the stance sole rocking on its toe during the swing nor the
-    landing sole rebounds: no sample has both soles unloaded. (On a contact of 2 s/m,
-    restitution 0.4 at 1 m/s, this push left the ground for 25 ms.)"""
+    touchdown), so the landing does not rebound: no sample has both soles unloaded. (On a
+    contact of 2 s/m, restitution 0.4 at 1 m/s, this push left the ground for 20 ms
+    after touchdown.)"""
     result = simulate(MakeHumanoidDiagram(push_scenario("experiment1", "forward", 74.0, stabilizer=True)))
     assert not result.fell, result.fall_reason
     log = result.log
