@@ -76,3 +76,14 @@ def test_half_sitting_com_above_centre_of_feet(plant):
 def test_unknown_joint_name_is_an_error():
     with pytest.raises(ValueError, match="l_kneee"):
         joint_vector({"l_kneee": 0.1})
+
+
+def test_the_committed_model_is_what_its_generator_writes():
+    """models/humanoid/humanoid.sdf is generated (``python models/make_humanoid.py``) from
+    the robot description and the generator's tables (contact stiffness and dissipation
+    among them): an edit of either side alone would leave the two disagreeing."""
+    from pathlib import Path
+    from models.make_humanoid import CONTACT_DISSIPATION, build, to_sdf
+    committed = (Path(__file__).resolve().parents[1] / "models" / "humanoid" / "humanoid.sdf").read_text()
+    assert committed == to_sdf(*build())
+    assert committed.count(f"<drake:hunt_crossley_dissipation>{CONTACT_DISSIPATION:g}<") == 12

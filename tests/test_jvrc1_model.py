@@ -237,3 +237,18 @@ def test_stands_in_half_sitting_under_joint_pd():
     assert contact.num_point_pair_contacts() == 8             # the eight sole spheres, nothing else
     assert sum(fz.values()) == pytest.approx(weight, rel=0.02)
     assert min(fz.values()) > 0.3 * weight                    # both feet carry load
+
+
+def test_every_contact_geometry_has_the_generators_dissipation_and_the_ground_the_same():
+    """JVRC-1's soles and limbs are damped as the project model's and the ground are
+    (restitution 0.1 at a 1 m/s touchdown): the committed URDF carries the generator's
+    ``HUNT_CROSSLEY_DISSIPATION`` on every collision geometry."""
+    import xml.etree.ElementTree as ET
+    from diagrams.humanoid_diagram import GROUND_DISSIPATION as DIAGRAM_GROUND
+    from models.make_humanoid import CONTACT_DISSIPATION
+    from models.make_jvrc1 import HUNT_CROSSLEY_DISSIPATION
+    root = ET.parse(MODEL_DIR / "jvrc1.urdf").getroot()
+    collisions = root.findall(".//collision")
+    values = [float(e.get("value")) for e in root.iter() if e.tag.endswith("hunt_crossley_dissipation")]
+    assert collisions and len(values) == len(collisions)
+    assert set(values) == {HUNT_CROSSLEY_DISSIPATION} == {CONTACT_DISSIPATION} == {DIAGRAM_GROUND} == {GROUND_DISSIPATION}
