@@ -941,7 +941,7 @@ def test_a_crossover_step_catches_a_single_support_push_toward_the_support_foot(
 @pytest.mark.slow
 @pytest.mark.parametrize("impulse", [17.0, 17.25])
 def test_a_small_crossover_settles_sooner_and_the_zmp_is_back_within_1_5_s(impulse):
-    """17-17.25 N s toward the support foot in LS (80 % of the stabilized limit): a
+    """17-17.25 N s toward the support foot in LS (60 % of the stabilized limit): a
     crossover step, whose stance is narrow, its rest point 7 cm from the soles' midpoint.
     Its waist path settles in about 0.6 s, not the nominal 1 s of a 20 cm path
     (``step.settle_distance``), and the ZMP is back within 10 mm 1.30 s after the push
@@ -1174,7 +1174,7 @@ def _rocking(result):
 
 @pytest.mark.slow
 def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
-    """78 N s along +y in CS (93 % of the stabilized limit): the body lands rolled on the
+    """78 N s along +y in CS (91 % of the stabilized limit): the body lands rolled on the
     stepping foot's outer edge and the other foot is lifted for about 0.75 s. Reaching
     down to its ground (``step.reach_down``), that foot comes down with 0.77 kN and the ZMP
     is back within 1.5 s (1.40 s); held where it was, it is dropped onto the ground by
