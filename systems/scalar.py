@@ -10,6 +10,12 @@ def clamp(x, low: float, high: float) -> float:
     return x if x != x else (low if x < low else high if x > high else x)
 
 
+def clip(x, lower, upper, out=None):
+    """``x`` clipped to [``lower``, ``upper``] elementwise, NaN kept, into ``out`` if given:
+    np.clip's values without its call overhead (three Python wrappers, about 4 µs)."""
+    return np.minimum(np.maximum(x, lower, out=out), upper, out=out)
+
+
 def norm(v) -> float:
     """The Euclidean norm of a short float vector: np.linalg.norm's own formula,
     sqrt(v . v), without its call overhead (about 3 µs)."""

@@ -14,6 +14,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
+from diagrams.humanoid_diagram import GROUND_DISSIPATION, GROUND_STIFFNESS
 from systems.humanoid_model import prepare_offline_package_map
 from models.robot_description import JVRC1
 
@@ -21,8 +22,6 @@ MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
 MODEL_DIR = MODELS_DIR / "jvrc1"
 MODEL_URL = "package://stable_foot_teleop_models/jvrc1/jvrc1.urdf"
 TIME_STEP = 0.005            # s, as the scenarios' plant
-GROUND_STIFFNESS = 1.0e6     # N/m, as diagrams/humanoid_diagram.py's ground
-GROUND_DISSIPATION = 10.0    # s/m, as diagrams/humanoid_diagram.py's ground
 SOLE_STIFFNESS = 1.0e6       # N/m, the model's sole spheres
 LEG = ("HIP_P", "HIP_R", "HIP_Y", "KNEE", "ANKLE_R", "ANKLE_P")
 ARM = ("SHOULDER_P", "SHOULDER_R", "SHOULDER_Y", "ELBOW_P", "ELBOW_Y", "WRIST_R", "WRIST_Y")
@@ -244,11 +243,10 @@ def test_every_contact_geometry_has_the_generators_dissipation_and_the_ground_th
     (restitution 0.1 at a 1 m/s touchdown): the committed URDF carries the generator's
     ``HUNT_CROSSLEY_DISSIPATION`` on every collision geometry."""
     import xml.etree.ElementTree as ET
-    from diagrams.humanoid_diagram import GROUND_DISSIPATION as DIAGRAM_GROUND
     from models.make_humanoid import CONTACT_DISSIPATION
     from models.make_jvrc1 import HUNT_CROSSLEY_DISSIPATION
     root = ET.parse(MODEL_DIR / "jvrc1.urdf").getroot()
     collisions = root.findall(".//collision")
     values = [float(e.get("value")) for e in root.iter() if e.tag.endswith("hunt_crossley_dissipation")]
     assert collisions and len(values) == len(collisions)
-    assert set(values) == {HUNT_CROSSLEY_DISSIPATION} == {CONTACT_DISSIPATION} == {DIAGRAM_GROUND} == {GROUND_DISSIPATION}
+    assert set(values) == {HUNT_CROSSLEY_DISSIPATION} == {CONTACT_DISSIPATION} == {GROUND_DISSIPATION}

@@ -115,7 +115,7 @@ import numpy as np
 
 from models.robot_description import HUMANOID, RobotDescription
 from systems.balance.leg_ik import rot_x, rot_y
-from systems.scalar import clamp
+from systems.scalar import clamp, clip
 from systems.stepping.step_config import CaptureStepConfig
 from systems.zmp import convex_hull, depth_inside, hull_of_points, sole_centre, sole_corner_points, sole_polygon
 
@@ -277,15 +277,9 @@ class StabilizerInputs:
                                    # measured ZMP
 
 
-def _clip_to(x, lower, upper):
-    """``x`` clipped to [``lower``, ``upper``], NaN kept: np.clip's values without its
-    call overhead (np.clip goes through three Python wrappers, 4 µs a call)."""
-    return np.minimum(np.maximum(x, lower), upper)
-
-
 def _clip(x, limit):
-    """``x`` clipped to [-``limit``, ``limit``], NaN kept (:func:`_clip_to`)."""
-    return _clip_to(x, -limit, limit)
+    """``x`` clipped to [-``limit``, ``limit``], NaN kept (:func:`systems.scalar.clip`)."""
+    return clip(x, -limit, limit)
 
 
 def _finite(v) -> bool:
@@ -297,7 +291,7 @@ def limit_joints(q_prev: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: np
                  max_rate: np.ndarray, dt: float) -> np.ndarray:
     """Law 6: ``q`` (rad) clipped to [``lower``, ``upper``] (rad), then rate limited
     (:func:`limit_rate`)."""
-    return limit_rate(q_prev, _clip_to(np.asarray(q, float), lower, upper), max_rate, dt)
+    return limit_rate(q_prev, clip(np.asarray(q, float), lower, upper), max_rate, dt)
 
 
 def limit_rate(q_prev: np.ndarray, q: np.ndarray, max_rate: np.ndarray, dt: float) -> np.ndarray:
@@ -305,7 +299,7 @@ def limit_rate(q_prev: np.ndarray, q: np.ndarray, max_rate: np.ndarray, dt: floa
     or one for all) times ``dt`` (s) in each joint."""
     q_prev = np.asarray(q_prev, float)
     limit = np.asarray(max_rate, float) * dt
-    return q_prev + _clip_to(np.asarray(q, float) - q_prev, -limit, limit)
+    return q_prev + clip(np.asarray(q, float) - q_prev, -limit, limit)
 
 
 def support_hull(inp: StabilizerInputs, robot: RobotDescription = HUMANOID) -> np.ndarray:

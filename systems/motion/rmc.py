@@ -157,7 +157,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from models.robot_description import HUMANOID, RobotDescription
 from systems.operator.joystick import TARGETS
-from systems.scalar import any_nonzero
+from systems.scalar import any_nonzero, clip
 
 #: Momentum component names (same set as the scenario's ``rmc.selection``).
 MOMENTUM_COMPONENTS: tuple[str, ...] = ("Px", "Py", "Pz", "Lx", "Ly", "Lz")
@@ -828,8 +828,7 @@ class ResolvedMomentumControl:
         q_next[:4] = quaternion_step(q[:4], v[:3], dt)
         q_next[4:7] = q[4:7] + dt * v[3:6]
         joints = q[7:] + dt * v[6:]
-        # np.clip's values without its wrappers' overhead
-        np.minimum(np.maximum(joints, self.q_lower, out=joints), self.q_upper, out=joints)
+        clip(joints, self.q_lower, self.q_upper, out=joints)
         q_next[7:] = joints
         at_limit = (joints <= self.q_lower) | (joints >= self.q_upper)
         return q_next, at_limit
