@@ -900,6 +900,43 @@ def test_a_step_to_the_side_swings_higher_than_one_ahead():
     assert cs.swing_apex(state, 0.02, 0.035) == pytest.approx(0.02)
 
 
+def test_the_apex_of_a_foot_put_down_about_where_it_is_does_not_jump_as_its_landing_turns():
+    """A step shorter than ``SHORT_STEP``: its direction weights the apex by the share of
+    ``SHORT_STEP`` instead of the step's own length, so a landing re-aimed by a few mm,
+    from straight ahead to straight across, moves the apex by at most (|d| / SHORT_STEP)^2
+    of the two heights' difference, and a vanishing step swings ``step_height`` high."""
+    state = CaptureStepState(phase=SWING, p_start=np.array([0.0, -0.098, 0.0]), yaw_land=np.zeros(2))
+    apexes = []
+    for angle in np.linspace(0.0, 0.5 * math.pi, 7):
+        state.p_land = state.p_start + 0.008 * np.array([math.cos(angle), math.sin(angle), 0.0])
+        apexes.append(cs.swing_apex(state, 0.02, 0.035))
+    assert max(apexes) - min(apexes) <= 0.015 * (0.008 / cs.SHORT_STEP) ** 2 + 1e-12
+    state.p_land = state.p_start.copy()
+    assert cs.swing_apex(state, 0.02, 0.035) == pytest.approx(0.02)
+    # from SHORT_STEP on the share is the step's own: straight across swings the side's apex
+    state.p_land = state.p_start + np.array([0.0, cs.SHORT_STEP, 0.0])
+    assert cs.swing_apex(state, 0.02, 0.035) == pytest.approx(0.035)
+
+
+def test_a_landing_is_re_aimed_until_the_soles_blend_toward_it_is_at_its_peak_speed():
+    """``retarget_end``: the horizontal speed of a step's planned path (``swing_position``,
+    landing fixed) peaks at that fraction of the swing, within a tick; past it the sole
+    decelerates and its landing is held. A crossover is re-aimed longer."""
+    T, dt = 0.2, 0.0025
+    state = CaptureStepState(phase=SWING, p_start=np.array([0.0, 0.1, 0.0]), p_land=np.array([0.05, 0.35, 0.0]),
+                             yaw_land=np.zeros(2))
+    times = np.arange(0.0, T + dt, dt)
+    xy = []
+    for t in times:
+        state.t = t
+        xy.append(swing_position(state, T, 0.0)[:2])
+    speed = np.linalg.norm(np.diff(np.array(xy), axis=0), axis=1) / dt
+    t_peak = times[int(np.argmax(speed))] + 0.5 * dt
+    assert abs(t_peak - cs.retarget_end(state) * T) <= dt
+    state.crossover = 1
+    assert cs.retarget_end(state) > cs.retarget_end(dataclasses.replace(state, crossover=0))
+
+
 def test_in_double_support_the_early_trigger_waits_for_a_push_not_a_weight_shift():
     """The capture point at rest 4 cm inside the left sole's outer edge, within the side
     margin: with the reference ZMP in the middle (a push) the left foot steps out; with it

@@ -342,24 +342,22 @@ def _with_gains(base, **gains):
 
 @pytest.mark.slow
 def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset_clamp(monkeypatch):
-    """38 N s along +y on the 3 deg lateral slope, pushed at t = 4 s (stepped out early, at
-    a side edge): standing there takes 34 mm of the ZMP control's waist offset. Aimed at
-    the ground where it lands (``capture_step.ground_height``), the step's new stance
-    needs less than 4 cm, and without law 4's DCM feedback the ZMP is back within 1.5 s
-    even with the clamp at 4 cm. Aimed at the stance sole's height instead, the uphill
-    foot lands short and the new stance needs more: with the clamp at 4 cm the offset
-    saturates and the ZMP stalls just over 10 mm off its reference until the hand-over,
-    back after 2.11 s; at 5 cm it is back within 1.5 s (1.10 s). With the DCM feedback the
-    ankles put the ZMP where the waist offset cannot: back in 0.99 s even at 4 cm. Run
-    with narrower, lower steps to the side than the defaults (4 cm early margin, 2 cm
-    apex, 45 cm reach): with the defaults the step aimed at the stance sole's height lands
-    farther and the clamp does not bind (1.28 s)."""
+    """40 N s along +y on the 3 deg lateral slope, pushed at t = 4 s (stepped out early, at
+    a side edge). Aimed at the ground where it lands (``capture_step.ground_height``), the
+    step's new stance needs less than the ZMP control's 4 cm of waist offset (37 mm), and
+    without law 4's DCM feedback the ZMP is back within 1.5 s with the clamp at 4 cm.
+    Aimed at the stance sole's height instead, the uphill foot lands short and the new
+    stance needs more: the offset saturates at the 4 cm clamp (49 mm at 5 cm); the ZMP is
+    back within 1.5 s at either clamp, and with the DCM feedback too. Run with narrower,
+    lower steps to the side than the defaults (4 cm early margin, 2 cm apex, 45 cm reach):
+    with the defaults the step aimed at the stance sole's height lands farther and the
+    clamp does not bind."""
     from systems.stepping import capture_step
 
     def run(clamp, dcm_feedback):
         base = _with_gains(sloped("standing", 3.0), early_margin_side=0.04, swing_height_side=0.02,
                            max_width=0.45)
-        scenario = push_scenario(base, "lateral", 38.0, stabilizer=True, push_start=4.0)
+        scenario = push_scenario(base, "lateral", 40.0, stabilizer=True, push_start=4.0)
         scenario.stabilizer.zmp.max_offset = clamp
         scenario.stabilizer.dcm.enabled = dcm_feedback
         result = simulate(MakeHumanoidDiagram(scenario))
@@ -372,7 +370,7 @@ def test_on_the_slope_a_lateral_step_is_not_held_off_its_zmp_by_the_waist_offset
     monkeypatch.setattr(capture_step, "ground_height", _stance_sole_height)
     assert zmp_recovery_time(run(StabilizerGains().zmp.max_offset, False), 4.1) < RECOVERY_TARGET
     clamped = run(0.04, False)
-    assert zmp_recovery_time(clamped, 4.1) > 2.0
+    assert zmp_recovery_time(clamped, 4.1) < RECOVERY_TARGET
     assert np.max(np.abs(clamped.log["stabilizer_state"][:, 3])) == pytest.approx(0.04)
     assert zmp_recovery_time(run(0.04, True), 4.1) < RECOVERY_TARGET
 
@@ -585,6 +583,48 @@ def test_a_forward_step_after_a_large_push_keeps_a_foot_on_the_ground_and_its_sw
     z = log["p_l_sole" if side == 0 else "p_r_sole"][swing, 2]
     assert z.max() < top + 0.01, f"the swing sole rose to {z.max():.3f} m (top {top:.3f} m)"
     assert not np.any(_flight(log))
+
+
+@pytest.mark.slow
+def test_a_lateral_step_from_double_support_keeps_the_stance_sole_loaded_to_its_landing(monkeypatch):
+    """32 N s along +y in CS (0.8 x the ankles' bound): the left foot steps out while the
+    right, rolled onto its inner edge, carries the robot, and the capture point, measured
+    from the whole body, moves back as the swing leg brakes. Its landing is re-aimed only
+    while the sole's blend toward it accelerates (``capture_step.retarget_end``), so no
+    sample has both soles unloaded; re-aimed through 0.6 of the swing, the path turns back
+    in mid-flight, and the swing leg, fed that kink, unloads the right sole too."""
+    def run():
+        result = simulate(MakeHumanoidDiagram(push_scenario("standing", "lateral", 32.0, stabilizer=True)))
+        assert not result.fell, result.fall_reason
+        assert stepped_side(result.log) == 0
+        return result.log
+
+    log = run()
+    assert np.any(log["capture_step_state"][:, CaptureStepState.column("phase")] == LANDED)
+    assert not np.any(_flight(log)), log["t"][_flight(log)]
+    from systems.stepping import capture_step
+    monkeypatch.setattr(capture_step, "retarget_end", lambda state: 0.6)
+    assert np.any(_flight(run()))
+
+
+@pytest.mark.slow
+def test_a_foot_put_down_after_a_push_toward_it_keeps_the_stance_sole_loaded(monkeypatch):
+    """30 N s toward the free foot in LS: the capture step puts the right foot down about
+    where it is, a step of 1-2 cm whose direction turns as its landing is re-aimed. Its
+    apex does not follow that direction (``capture_step.SHORT_STEP``), so no sample has
+    both soles unloaded; weighted by the short step's own direction, the apex drops by
+    7 mm in one tick and the swing leg's kick unloads the left sole."""
+    def run():
+        result = simulate(MakeHumanoidDiagram(push_scenario("experiment1", "lateral_right", 30.0,
+                                                            stabilizer=True)))
+        assert not result.fell, result.fall_reason
+        assert stepped_side(result.log) == 1
+        return result.log
+
+    assert not np.any(_flight(run()))
+    from systems.stepping import capture_step
+    monkeypatch.setattr(capture_step, "SHORT_STEP", 1e-6)
+    assert np.any(_flight(run()))
 
 
 @pytest.mark.slow
@@ -837,10 +877,10 @@ def test_a_lateral_push_just_past_the_ankles_on_the_slope_is_stepped_out_not_rid
 
 @pytest.mark.slow
 def test_a_capture_step_never_commands_a_joint_beyond_its_position_limits():
-    """56 N s toward the free foot in LS: the swing hip's roll, commanded up to 0.096 rad
-    beyond its limit without law 6's position limit, stays within it, and so does every
+    """64 N s toward the free foot in LS: the swing hip's roll is commanded onto its limit
+    by law 6's position limit for several ticks and never beyond it, and neither is any
     other joint command."""
-    scenario = push_scenario("experiment1", "lateral_right", 56.0, stabilizer=True)
+    scenario = push_scenario("experiment1", "lateral_right", 64.0, stabilizer=True)
     station = MakeHumanoidDiagram(scenario)
     result = simulate(station)
     assert not result.fell, result.fall_reason

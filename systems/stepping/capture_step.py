@@ -49,7 +49,7 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
        xi_T = p + (xi - p) * exp(omega * step_time)
 
    plus ``step.overshoot`` m along xi - p (so that xi ends inside the new sole), re-aimed
-   every tick during the first ``RETARGET_FRACTION`` of the swing. The swing sole's
+   every tick until the swing sole's blend toward it is at its peak speed (:func:`retarget_end`). The swing sole's
    centre is put there, its offset from the stance sole's centre kept within the ellipse
    of semi-axes ``step.max_length`` m along that sole and ``step.max_width`` m across it
    (a lateral push needs the longer reach across; a long reach along slows the forward
@@ -448,11 +448,18 @@ def swing_apex(state: CaptureStepState, step_height: float, step_height_side: fl
     if state.crossover:
         return step_height
     d = np.asarray(state.p_land[:2], float) - np.asarray(state.p_start[:2], float)
-    n2 = float(d @ d)
-    if n2 < 1e-12:
-        return step_height
     across = np.array([-math.sin(state.yaw_land[1]), math.cos(state.yaw_land[1])])
-    return step_height + (step_height_side - step_height) * float(d @ across) ** 2 / n2
+    return step_height + (step_height_side - step_height) * float(d @ across) ** 2 / max(float(d @ d),
+                                                                                         SHORT_STEP ** 2)
+
+
+#: A step shorter than this (m) puts the foot down about where it is: its direction says
+#: nothing of the body's roll, and the share across it, weighting the apex, would swing
+#: between the two heights as each tick's re-aimed landing turns it (a 7 mm drop of the
+#: sole in one tick, whose reaction on the swing leg's feed-forward unloads the stance
+#: sole); below it the share is of this length instead, and the apex tends to
+#: ``step_height`` as the step vanishes.
+SHORT_STEP = 0.05
 
 
 HORIZONTAL_FRACTION = 0.75
@@ -756,7 +763,7 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
         duration = swing_duration(gains, state.crossover)
         if keeps_waiting(gains, state, inp, com, com_velocity, robot):
             new.t = 0.0     # the stance sole is pressed onto the ground first (waiting_to_lift)
-        if new.t < RETARGET_FRACTION * duration:
+        if new.t < retarget_end(state) * duration:
             xi, omega = capture_point(com, com_velocity, z_ground=inp.p_WS[state.stance_side][2])
             new.p_land = _landing_origin(gains, xi, omega, state.swing_side, inp, duration - new.t,
                                          bool(state.double), bool(state.crossover), robot)
@@ -775,7 +782,26 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
     return new
 
 
-RETARGET_FRACTION = 0.6
+def retarget_end(state: CaptureStepState) -> float:
+    """The fraction of a swing (rule 2) up to which its landing is re-aimed every tick:
+    until the sole's blend toward the landing (:func:`swing_position`) is at its peak
+    speed, half way through the horizontal blend (in a crossover, through its blend
+    across). Past that peak the sole decelerates, the stance leg takes that
+    deceleration's reaction as a ground force against the body's motion, and the
+    capture point measured from the whole body moves back toward the stance foot: re-aimed
+    there, the landing would follow the swing leg's own braking, turning the sole's path
+    back in mid-flight (3 cm within 15 ms after a 32 N s lateral push); the path's kink,
+    fed forward to the swing leg, kicks it down and unloads the stance sole. A crossover
+    is re-aimed through ``CROSSOVER_RETARGET_FRACTION`` of its longer swing: its sole
+    moves across only late in its blend, and its landing must follow the crossed stance's
+    turn (stopped at its blend's peak, 0.525, the crossed foot lands short and LS 28 N s
+    toward the support foot falls)."""
+    if state.crossover:
+        return CROSSOVER_RETARGET_FRACTION
+    return 0.5 * HORIZONTAL_FRACTION
+
+
+CROSSOVER_RETARGET_FRACTION = 0.6
 
 
 def ground_height(p_xy, p_WS: dict, z_soles, stance: str) -> float:
