@@ -51,9 +51,9 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    plus ``step.overshoot`` m along xi - p (so that xi ends inside the new sole), re-aimed
    every tick until the swing sole's blend toward it is at its peak speed
    (:func:`retarget_end`). The swing sole's centre is put there, its offset from the
-   stance sole's centre kept within the ellipse of semi-axes ``step.max_length`` m along that sole and ``step.max_width`` m across it
-   (a lateral push needs the longer reach across; a long reach along slows the forward
-   steps); beside the stance sole its lateral distance is kept at least
+   stance sole's centre kept within the ellipse of semi-axes ``step.max_length`` m along
+   that sole and ``step.max_width`` m across it (a lateral push needs the longer reach
+   across; a long reach along slows the forward steps); beside the stance sole its lateral distance is kept at least
    ``step.min_width`` m on its own side, ahead of or behind it the sole lands clear of
    it and at most in line with it (a tandem step; never crossing over), and, in a step
    from double support, at least ``step.min_width_ahead`` m to its own side: the foot
@@ -785,12 +785,13 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
 def retarget_end(state: CaptureStepState) -> float:
     """The fraction of a swing (rule 2) up to which its landing is re-aimed every tick:
     until the sole's blend toward the landing (:func:`swing_position`) is at its peak
-    speed, half way through the horizontal blend. Past that peak the sole decelerates, the stance leg takes that
-    deceleration's reaction as a ground force against the body's motion, and the
-    capture point measured from the whole body moves back toward the stance foot: re-aimed
-    there, the landing would follow the swing leg's own braking, turning the sole's path
-    back in mid-flight (3 cm within 15 ms after a 32 N s lateral push); the path's kink,
-    fed forward to the swing leg, kicks it down and unloads the stance sole. A crossover
+    speed, half way through the horizontal blend. Past that peak the sole decelerates,
+    the stance leg takes that deceleration's reaction as a ground force against the
+    body's motion, and the capture point measured from the whole body moves back toward
+    the stance foot: re-aimed there, the landing would follow the swing leg's own braking,
+    turning the sole's path back in mid-flight (3 cm within 15 ms after a 32 N s lateral
+    push); the path's kink, fed forward to the swing leg, kicks it down and unloads the
+    stance sole. A crossover
     is re-aimed through ``CROSSOVER_RETARGET_FRACTION`` of its longer swing, past the peak
     of its blend across (0.525): held from that peak, LS 28 N s toward the support foot
     falls."""
