@@ -1010,7 +1010,8 @@ def test_the_follow_up_step_waits_for_the_crossed_foot_to_carry_the_lift_load():
     (LANDED, 0, 0.06, 0.7),     # ... for landing_yield_time
     (LANDED, 0, 0.09, 0.35),    # then linearly back ...
     (LANDED, 0, 0.12, 0.0),     # ... to none over as long again
-    (LANDED, 1, 0.01, 0.0),     # not after a crossover
+    (LANDED, 1, 0.0, 0.7),      # a crossed leg on its first contact's tick ...
+    (LANDED, 1, 0.01, 0.0),     # ... not after it until its follow-up step swings
     (IDLE, 0, 0.01, 0.0),
 ])
 def test_the_landing_leg_yields_for_a_while_after_touchdown(phase, crossover, t, expected):
@@ -1019,9 +1020,30 @@ def test_the_landing_leg_yields_for_a_while_after_touchdown(phase, crossover, t,
     assert cs.landing_yield(state, 0.0, 0.06) == 0.0
     # a swing that ended above the ground: the leg reaches down at full stiffness
     assert cs.landing_yield(dataclasses.replace(state, contact_t=-1.0), 0.7, 0.06) == 0.0
-    # a crossover's follow-up step, swinging or landed
-    for follow in (1, 2):
-        assert cs.landing_yield(dataclasses.replace(state, crossover=0, follow=follow), 0.7, 0.06) == 0.0
+    # the crossed leg through a crossover's follow-up swing, not once the follow-up has landed
+    if not crossover:
+        swinging = dataclasses.replace(state, crossover=1, follow=1)
+        assert cs.landing_yield(swinging, 0.7, 0.06) == cs.landing_yield(state, 0.7, 0.06)
+    assert cs.landing_yield(dataclasses.replace(state, crossover=0, follow=2), 0.7, 0.06) == 0.0
+
+
+def test_only_a_crossed_leg_yields_at_once():
+    landed = CaptureStepState(phase=LANDED, side=1, t=0.1, contact_t=0.02)
+    assert not cs.yields_at_once(landed)
+    assert cs.yields_at_once(dataclasses.replace(landed, crossover=1))
+    assert cs.yields_at_once(dataclasses.replace(landed, crossover=1, follow=1))
+
+
+def test_the_crossed_foots_contact_is_timed_through_the_follow_up_swing():
+    """The yield's clock (``contact_t``) runs from the crossed sole's first contact while
+    the follow-up step swings, so that the crossed leg yields through it."""
+    g = StabilizerGains()
+    com, v = _outside_beside_the_crossed_foot()
+    crossed_loaded = inputs({"left": True, "right": True}, fz=(0.0, g.step.lift_load))
+    first = cs.update(g, _crossed(), crossed_loaded, com, v, 0.005)
+    assert first.follow == 1 and first.contact_t == 0.0
+    later = cs.update(g, first, crossed_loaded, com, v, 0.005)
+    assert later.follow == 1 and later.contact_t == pytest.approx(0.005)
 
 
 def test_a_yielding_leg_is_commanded_between_its_target_and_where_it_is():

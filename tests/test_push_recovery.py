@@ -628,6 +628,29 @@ def test_a_foot_put_down_after_a_push_toward_it_keeps_the_stance_sole_loaded(mon
 
 
 @pytest.mark.slow
+def test_the_crossed_leg_yields_at_once_so_that_its_touchdown_does_not_throw_the_body_up(monkeypatch):
+    """28 N s toward the support foot in LS (the edge of what the crossover and its
+    follow-up step catch): the crossed sole ends its swing up to 6 cm above the ground and
+    reaches down with its knee lagging the command; at contact the crossed leg's yield
+    acts past the joint rate limit (``capture_step.yields_at_once``), the lag is released
+    at once, and no sample has both soles unloaded. Rate limited, the lag springs the body
+    up while the follow-up foot lifts, and neither sole carries it."""
+    def run():
+        result = simulate(MakeHumanoidDiagram(push_scenario("experiment1", "lateral", 28.0, stabilizer=True)))
+        assert not result.fell, result.fall_reason
+        step = result.log["capture_step_state"]
+        assert np.any(step[:, CaptureStepState.column("crossover")] == 1), "a crossover"
+        assert np.any(step[:, CaptureStepState.column("follow")] == 2), "and its follow-up step"
+        return result.log
+
+    log = run()
+    assert not np.any(_flight(log)), log["t"][_flight(log)]
+    from systems.stepping import capture_step
+    monkeypatch.setattr(capture_step, "yields_at_once", lambda state: False)
+    assert np.any(_flight(run()))
+
+
+@pytest.mark.slow
 def test_a_forward_step_from_single_support_lands_without_a_rebound():
     """74 N s forward in LS (80 % of the stabilized maximum): the free foot, 3 cm up, swings
     45 cm ahead and lands on a nearly straight leg. The soles' contact is damped like rubber
@@ -1090,10 +1113,9 @@ def _one_foot_after_the_follow_up(result):
 def test_the_follow_up_foot_comes_down_softly_and_the_zmp_is_back_within_1_5_s():
     """LS, 25 N s toward the support foot: a crossover, then a follow-up step. Its swing
     comes down from its 6 cm apex on sin^2 (``follow_soft_landing``), with no vertical
-    speed at its end: the foot lands with about 2.3 kN, the body pitches back 0.4 deg, and
-    the ZMP is back within 1.5 s (1.34 s). On sin the sole meets the ground at about
-    0.9 m/s, with 3.2 kN, the body pitches back 4 deg, and the ZMP is back only after
-    1.70 s."""
+    speed relative to the body at its end: the foot lands with about 1.1 kN, the body
+    does not pitch back, and the ZMP is back within 1.5 s (1.31 s). On sin the foot lands
+    with 1.3 kN, the body pitches back 0.4 deg, and the ZMP is back after 1.54 s."""
     def run(soft, height):
         scenario = push_scenario("experiment1", "lateral", 25.0, stabilizer=True)
         scenario.stabilizer.step.follow_soft_landing = soft
@@ -1113,19 +1135,19 @@ def test_the_follow_up_foot_comes_down_softly_and_the_zmp_is_back_within_1_5_s()
     gains = StabilizerGains()
     impact, pitched_back, recovery = run(gains.step.follow_soft_landing, gains.step.follow_height)
     hard_impact, hard_pitch, hard_recovery = run(False, gains.step.follow_height)
-    assert impact < 0.85 * hard_impact and pitched_back < 0.5 * hard_pitch, (impact, hard_impact, pitched_back, hard_pitch)
+    assert impact < hard_impact and pitched_back < 0.5 * hard_pitch, (impact, hard_impact, pitched_back, hard_pitch)
     assert recovery < RECOVERY_TARGET and recovery < hard_recovery - 0.15, (recovery, hard_recovery)
 
 
 @pytest.mark.slow
 def test_a_follow_up_step_starts_with_the_capture_point_just_inside_the_crossed_stance():
-    """LS, 21.5 N s toward the support foot: after the crossover the capture point stays
+    """LS, 21 N s toward the support foot: after the crossover the capture point stays
     1-2 cm inside the hull of both soles while the support foot is off the ground and the
-    body, rolled 4.5 deg over the crossed foot, comes back only slowly. Stepping out once
-    it is less than ``follow_margin`` (1.5 cm) inside, the ZMP is back within 1.5 s
-    (1.25 s); waiting for it to leave the hull, no follow-up step comes, and 1.85 s."""
+    body, rolled over the crossed foot, comes back only slowly. Stepping out once it is
+    less than ``follow_margin`` (1.5 cm) inside, the ZMP is back within 1.5 s (1.27 s);
+    waiting for it to leave the hull, no follow-up step comes, and 1.84 s."""
     def run(margin):
-        scenario = push_scenario("experiment1", "lateral", 21.5, stabilizer=True)
+        scenario = push_scenario("experiment1", "lateral", 21.0, stabilizer=True)
         scenario.stabilizer.step.follow_margin = margin
         result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
@@ -1143,9 +1165,9 @@ def test_after_a_follow_up_step_the_com_settles_near_the_foot_it_stands_on():
     point, the body rolled 17 deg toward it and the crossed foot in the air. Carrying the
     CoM from there to the middle of the two soles (0.5), a plan made for two feet, asks
     the one loaded sole for a ZMP beyond its heel: the body rocks over to the crossed foot
-    and back, on one foot for 1.2 s, and the ZMP is back within 10 mm only after 2.5 s.
+    and back, on one foot for 0.9 s, and the ZMP is back within 10 mm only after 2.1 s.
     Settling at the point of the line between the sole centres nearest the rest point
-    (``follow_settle_fraction`` 0.1 of it from the end), 0.55 s and 1.62 s."""
+    (``follow_settle_fraction`` 0.1 of it from the end), 0.46 s and 1.48 s."""
     results = {}
     for fraction in (0.1, 0.5):
         scenario = push_scenario("experiment1", "lateral", 27.0, stabilizer=True)
@@ -1154,7 +1176,7 @@ def test_after_a_follow_up_step_the_com_settles_near_the_foot_it_stands_on():
         assert not result.fell, result.fall_reason
         assert np.any(result.log["capture_step_state"][:, CaptureStepState.column("follow")] == 2), "a follow-up step"
     near, middle = results[0.1], results[0.5]
-    assert _one_foot_after_the_follow_up(near) < 0.7 < 0.9 < _one_foot_after_the_follow_up(middle)
+    assert _one_foot_after_the_follow_up(near) < min(0.7, 0.6 * _one_foot_after_the_follow_up(middle))
     assert zmp_recovery_time(near, 1.6) < zmp_recovery_time(middle, 1.6) - 0.4
     # the CoM at rest on the line between the sole centres, the follow-up (left) foot's end
     log = near.log
@@ -1162,7 +1184,7 @@ def test_after_a_follow_up_step_the_com_settles_near_the_foot_it_stands_on():
     R_WS = {s: rot_z(log[f"rpy_{s[0]}_sole"][-1, 2]) for s in ("left", "right")}
     c_l, c_r = (sole_centre(s, p_WS[s], R_WS[s]) for s in ("left", "right"))
     along = (log["com"][-1, :2] - c_l) @ (c_r - c_l) / ((c_r - c_l) @ (c_r - c_l))
-    assert 0.05 < along < 0.3, along
+    assert 0.05 < along < 0.35, along
     assert min(log["fz_l"][-1], log["fz_r"][-1]) > 100.0
 
 

@@ -18,7 +18,8 @@ from pydrake.systems.framework import PortDataType
 
 from stabilizer_inputs import (PERIOD, consistent_inputs, desired, fixed_context, held_waist, plant_sole_in_waist,
                                sole_wrench, tick)
-from systems.humanoid_model import JOINT_NAMES, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES
+from systems.humanoid_model import (JOINT_NAMES, LEG_SLICES, NUM_JOINTS, SOLE_FRAMES, joint_position_limits,
+                                     joint_velocity_limits)
 from systems.balance.stabilizer import DCM_AFTER_PUSH, DCM_OFF, Stabilizer
 from systems.balance.stabilizer_laws import (SIDES, DcmFeedbackGains, InclinationGains, JointLimitGains, StabilizerGains,
                                      StabilizerState)
@@ -286,3 +287,35 @@ def test_a_step_command_replaces_the_laws_poses_and_yields_and_feeds_forward_the
                                atol=1e-6)
     np.testing.assert_allclose(v_cmd[left], (q_cmd[left] - previous[left]) / PERIOD)
     np.testing.assert_array_equal(v_cmd[right], 0.0)
+
+
+@pytest.mark.parametrize("at_once", [False, True])
+def test_a_crossed_legs_yield_releases_its_lag_past_the_rate_limit(q0, reference, plant, at_once):
+    """Law 6 and the landing yield: with the right leg measured 0.3 rad from its command,
+    a yield of 0.5 moves the command at most the joint's rate limit toward it in a tick;
+    a crossed leg's yield (``yield_at_once``) acts after the rate limit and moves it half
+    the way at once (capture_step.yields_at_once), never past a position limit."""
+    gains = StabilizerGains()
+    stabilizer = Stabilizer(gains, q0, PERIOD)
+    values = consistent_inputs(q0, reference)
+    context = fixed_context(stabilizer, values)
+    tick(stabilizer, context)
+    poses = stabilizer.get_modified_poses_output_port().Eval(context)
+    right = LEG_SLICES["right"]
+    previous = desired(stabilizer, context)[:NUM_JOINTS].copy()
+    q_measured = np.array(values["q_ref"], float)
+    q_measured[right] = previous[right] - 0.3
+    stabilizer.GetInputPort("joint_positions").FixValue(context, q_measured)
+    stabilizer.get_step_command_input_port().FixValue(context, AbstractValue.Make(StepCommand(
+        p_B=poses.p_B, soles=dict(poses.soles), yield_side="right", yield_fraction=0.5, yield_at_once=at_once)))
+    tick(stabilizer, context)
+    step = desired(stabilizer, context)[:NUM_JOINTS][right] - previous[right]
+    rate_bound = gains.joints.speed_fraction * joint_velocity_limits(plant)[right] * PERIOD
+    lower, upper = joint_position_limits(plant)
+    q_cmd = desired(stabilizer, context)[:NUM_JOINTS][right]
+    assert np.all(q_cmd >= lower[right] - 1e-12) and np.all(q_cmd <= upper[right] + 1e-12)
+    if at_once:
+        assert np.all(step < -0.1), "half of the 0.3 rad lag released in one tick"
+        assert np.all(-step > 3.0 * rate_bound)
+    else:
+        np.testing.assert_array_less(np.abs(step), rate_bound + 1e-9)

@@ -14,7 +14,7 @@ from systems.stepping import capture_step
 from systems.stepping.capture_step import CaptureStepState
 from systems.humanoid_model import joint_position_limits, joint_velocity_limits, make_reference_plant
 from systems.balance.leg_solver import make_leg_solver
-from systems.scalar import norm
+from systems.scalar import clip, norm
 from systems.sensing.foot_sensors import Measurement
 from systems.balance.stabilizer_laws import (SIDES, ModifiedPoses, ReferencePoses, StabilizerGains, StabilizerInputs,
                                      StabilizerState, dcm_push_active, dcm_zmp_target, limit_joints, modified_poses,
@@ -54,7 +54,7 @@ class Stabilizer(LeafSystem):
     3. law 4's DCM feedback target (:meth:`_dcm_feedback`);
     4. laws 1-4 (``stabilizer_laws.step``) and the modified waist and soles;
     5. the step command's waist and soles in their place;
-    6. the legs' IK, the landing leg's yield, law 6's joint limits;
+    6. the legs' IK, the landing leg's yield (for a crossed leg after law 6's rate limit), law 6's joint limits;
     7. the velocity command (the swing leg's feed-forward).
 
     Steps 1-4 are a cache entry, shared by the ``modified_poses`` output and the update.
@@ -251,14 +251,18 @@ class Stabilizer(LeafSystem):
         q_cmd = u["q_ref"].copy()
         for s in SIDES:
             q_cmd[self._leg_slices[s]] = self._legs.solve(s, p_B, poses.R_B, *soles[s])
-        if command is not None and command.yield_fraction > 0.0 and self._joint_positions_port.HasValue(context):
-            leg = self._leg_slices[command.yield_side]
-            q_cmd[leg] = capture_step.yielded(q_cmd[leg], self._joint_positions_port.Eval(context)[leg],
-                                              command.yield_fraction)
+        yielding = (command is not None and command.yield_fraction > 0.0
+                    and self._joint_positions_port.HasValue(context))
+        if yielding and not command.yield_at_once:
+            self._yield(context, command, q_cmd)
         q_previous = context.get_discrete_state(self._command_state).get_value()[:self._robot.num_joints]
         if self._gains.joints.enabled:
             q_cmd = limit_joints(q_previous, q_cmd, self._q_lower, self._q_upper, self._max_joint_rate,
                                  self._period)
+        if yielding and command.yield_at_once:
+            leg = self._yield(context, command, q_cmd)
+            if self._gains.joints.enabled:
+                q_cmd[leg] = clip(q_cmd[leg], self._q_lower[leg], self._q_upper[leg])
         discrete_state.get_mutable_value(self._laws_state)[:] = tick.new.to_vector()
         discrete_state.get_mutable_value(self._dcm_state)[:] = tick.dcm
         zmp_reference = command.zmp_reference if command is not None else None
@@ -270,6 +274,13 @@ class Stabilizer(LeafSystem):
             leg = self._leg_slices[command.feedforward_side]
             v_cmd[leg] = (q_cmd[leg] - q_previous[leg]) / self._period
         discrete_state.get_mutable_value(self._command_state)[:] = np.concatenate((q_cmd, v_cmd))
+
+    def _yield(self, context, command: StepCommand, q_cmd: np.ndarray) -> slice:
+        """The landing leg's yield, in place on ``q_cmd``; returns the leg's slice."""
+        leg = self._leg_slices[command.yield_side]
+        q_cmd[leg] = capture_step.yielded(q_cmd[leg], self._joint_positions_port.Eval(context)[leg],
+                                          command.yield_fraction)
+        return leg
 
     def _dcm_feedback(self, context, step_state: CaptureStepState, inputs: StabilizerInputs, u: dict) -> float:
         """Law 4's DCM feedback this tick (``DCM_OFF``, ``DCM_AFTER_STEP``, ``DCM_AFTER_PUSH``);

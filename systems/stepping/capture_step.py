@@ -744,15 +744,15 @@ def update(gains, state: CaptureStepState, inp, com: np.ndarray, com_velocity: n
                                 yaw_land=np.array(yaw), double=int(double), crossover=int(crossover))
     new = CaptureStepState.from_vector(state.to_vector())
     new.t = state.t + dt
-    if state.phase == LANDED and state.crossover and gains.step.follow_step:
-        _follow_up(gains, state, new, inp, com, com_velocity, dt, robot)
-        if new.follow == 1 or new.follow != state.follow:
-            return new
     if state.phase == LANDED:
         if state.contact_t >= 0.0:
             new.contact_t = state.contact_t + dt
         elif float(inp.wrench[state.swing_side][5]) > gains.contact_force:
             new.contact_t = 0.0
+    if state.phase == LANDED and state.crossover and gains.step.follow_step:
+        _follow_up(gains, state, new, inp, com, com_velocity, dt, robot)
+        if new.follow == 1 or new.follow != state.follow:
+            return new
     if state.phase == LANDED and new.t >= gains.step.reanchor_time:
         new.phase, new.reanchor_ticks = REANCHOR, 0       # this tick publishes the request
     elif state.phase == REANCHOR:
@@ -956,20 +956,44 @@ def landing_yield(state: CaptureStepState, fraction: float, duration: float) -> 
     IK targets toward the measured joints this tick (rule 4, the impact): ``fraction``
     for ``duration`` s after the landing sole's first contact (``state.contact_t``), then
     linearly back to 0 over as long again; 0 before that contact (a swing that ends above
-    the ground keeps reaching down at full stiffness), after a crossover and its follow-up
-    step (the crossed leg must take the body back from over the stance foot at once:
-    yielded, the follow-up step comes late or not at all, and the crossover's flight is no
-    shorter) and with ``fraction`` 0.
+    the ground keeps reaching down at full stiffness), once a crossover's follow-up step
+    has landed (``state.follow`` 2) and with ``fraction`` 0.
 
     The plant's PD then pulls the leg with ``1 - fraction`` of its stiffness toward where
     it already is, and with its full damping: the touchdown's impulse (2-4 kN for 10-20 ms
     after a push above the ankle's limit) bends the stiff leg by up to 0.1 rad, and without
-    the yield its PD springs back, throwing the body up until neither sole carries it."""
-    if fraction <= 0.0 or state.phase != LANDED or state.crossover or state.follow or state.contact_t < 0.0:
+    the yield its PD springs back, throwing the body up until neither sole carries it.
+
+    A crossover's crossed leg yields on its first contact's tick (releasing its lag,
+    :func:`yields_at_once`) and while the follow-up step swings (``state.follow`` 1: the
+    crossed leg carries the body alone), not in between or without a follow-up step: in
+    the crossed stance it must take the body back from over the stance foot (yielded for
+    the whole ``duration``, LS 22 N s toward the support foot without a follow-up step
+    falls)."""
+    if fraction <= 0.0 or state.phase != LANDED or state.contact_t < 0.0:
+        return 0.0
+    if state.crossover:
+        if state.follow != 1 and state.contact_t > 0.0:
+            return 0.0
+    elif state.follow:
         return 0.0
     if state.contact_t <= duration:
         return fraction
     return fraction * max(0.0, 1.0 - (state.contact_t - duration) / duration)
+
+
+def yields_at_once(state: CaptureStepState) -> bool:
+    """Whether the landing leg's yield (:func:`landing_yield`) acts after the joint rate
+    limit (the stabilizer's law 6) rather than before it: for a crossover's crossed leg.
+    Its swing keeps the line to the hip and ends with the sole up to 6 cm above the
+    ground; the leg reaches down in the landed phase without a velocity feed-forward, its
+    knee lagging its rate-limited command by 0.2 rad (kd / kp times 6 rad/s). At contact
+    that lag is a loaded spring: released no faster than the rate limit, it throws the body
+    off both feet (LS 28 N s toward the support foot: the CoM's vertical speed from -0.36
+    to +0.35 m/s in 10 ms, 20 ms with no sole loaded). A step's landing leg, fed its
+    command's rate through the swing, touches down with no such lag, and its yield, rate
+    limited, softens the leg over a few ticks (at once, CS 89 N s forward falls)."""
+    return bool(state.crossover)
 
 
 def yielded(q_cmd: np.ndarray, q_measured: np.ndarray, fraction: float) -> np.ndarray:

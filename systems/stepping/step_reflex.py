@@ -44,7 +44,9 @@ What it commands, by phase (``capture_step.IDLE``, ``SWING``, ``LANDED``, ``REAN
   ``landing_yield_time`` s from its sole's first contact the landing leg's joint commands
   are moved ``landing_yield`` of the way toward the measured joints
   (``capture_step.landing_yield``): the leg bent by the impact is not sprung back, which
-  would throw the body off both feet.
+  would throw the body off both feet. A crossover's crossed leg yields on its contact's
+  tick and through the follow-up swing, past the joint rate limit
+  (``capture_step.yields_at_once``: it lands lagging its command).
 - **Re-anchor.** ``step.reanchor_time`` s after touchdown the commanded stance is
   published as a configuration of the reference model in W (the step reflex's
   ``reanchor`` port) for the RMC generator and the supervisor to adopt (a departure from
@@ -106,7 +108,8 @@ class StepCommand:
     zmp_reference: np.ndarray | None = None  # once landed, next tick's ZMP reference (W, m)
     handover: tuple | None = None  # (q, CoM) in W on the tick the new stance is published
     yield_side: str | None = None  # the leg whose joint commands move toward the measured joints ...
-    yield_fraction: float = 0.0    # ... by this fraction (capture_step.landing_yield)
+    yield_fraction: float = 0.0    # ... by this fraction (capture_step.landing_yield) ...
+    yield_at_once: bool = False    # ... after the joint rate limit, not before it (capture_step.yields_at_once)
     feedforward_side: str | None = None  # the leg whose velocity command is its command's rate
 
 
@@ -184,6 +187,7 @@ class StepReflex:
         out.yield_fraction = capture_step.landing_yield(state, step.landing_yield, step.landing_yield_time)
         if out.yield_fraction > 0.0:
             out.yield_side = state.swing_side
+            out.yield_at_once = capture_step.yields_at_once(state)
         following = self.following(state)
         if step.swing_feedforward and (state.phase == capture_step.SWING or following):
             out.feedforward_side = state.stance_side if following else state.swing_side
