@@ -53,9 +53,10 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    (:func:`retarget_end`). The swing sole's centre is put there, its offset from the
    stance sole's centre kept within the ellipse of semi-axes ``step.max_length`` m along
    that sole and ``step.max_width`` m across it (a lateral push needs the longer reach
-   across; a long reach along slows the forward steps); beside the stance sole its lateral distance is kept at least
-   ``step.min_width`` m on its own side, ahead of or behind it the sole lands clear of
-   it and at most in line with it (a tandem step; never crossing over), and, in a step
+   across; a long reach along slows the forward steps); beside the stance sole its
+   lateral distance is kept at least ``step.min_width`` m on its own side, ahead of or
+   behind it the sole lands clear of it and at most in line with it (a tandem step; never
+   crossing over), and, in a step
    from double support, at least ``step.min_width_ahead`` m to its own side: the foot
    steps forward in its own track instead of toward the capture point between the feet,
    whose narrow stance rolls over downhill on a lateral slope (in single support the
@@ -101,8 +102,9 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    would strike the ground at mid-swing, short of its plan); its orientation is kept. A
    swing sole loaded past ``contact_force`` after mid-swing lands where it is. Its
    ankle is kept within ``step.reach`` of the leg's length from the measured hip, and
-   never higher than its path's top (:func:`within_reach`, :func:`swing_top`), and the waist comes down by ``step.crouch`` m over the swing
-   (:func:`swing_crouch`) so that the leg reaches the landing point; from single support
+   never higher than its path's top (:func:`within_reach`, :func:`swing_top`), and the
+   waist comes down by ``step.crouch`` m over the swing (:func:`swing_crouch`) so that the
+   leg reaches the landing point; from single support
    each tick only :func:`crouch_rate` of its way (:func:`next_crouch`) while the stance sole
    carries less than ``step.crouch_load`` + ``step.crouch_load_span`` of the weight
    (``crouch_swing``; from double support the lift gate has loaded it, and a crouch held
@@ -791,10 +793,9 @@ def retarget_end(state: CaptureStepState) -> float:
     the stance foot: re-aimed there, the landing would follow the swing leg's own braking,
     turning the sole's path back in mid-flight (3 cm within 15 ms after a 32 N s lateral
     push); the path's kink, fed forward to the swing leg, kicks it down and unloads the
-    stance sole. A crossover
-    is re-aimed through ``CROSSOVER_RETARGET_FRACTION`` of its longer swing, past the peak
-    of its blend across (0.525): held from that peak, LS 28 N s toward the support foot
-    falls."""
+    stance sole. A crossover is re-aimed through ``CROSSOVER_RETARGET_FRACTION`` of its
+    longer swing, past the peak of its blend across (0.525): held from that peak, LS 28 N s
+    toward the support foot falls."""
     if state.crossover:
         return CROSSOVER_RETARGET_FRACTION
     return 0.5 * HORIZONTAL_FRACTION
