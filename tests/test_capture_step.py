@@ -13,7 +13,7 @@ from systems.humanoid_model import SOLE_X, SOLE_Y, sole_center
 from models.robot_description import HUMANOID
 from systems.balance.leg_ik import rot_x, rot_y, rot_z
 from systems.balance.stabilizer_laws import StabilizerGains, StabilizerInputs
-from systems.stepping.step_config import CaptureStepConfig
+from systems.stepping.step_config import MAX_CROUCH_SHARE, CaptureStepConfig
 from systems.zmp import convex_hull, distance_inside_polygon, sole_centre, sole_polygon
 
 G = 9.81
@@ -194,6 +194,42 @@ def test_the_waist_comes_down_over_the_swing_and_is_down_at_its_end():
     assert depth[0] == 0.0 and depth[15] == pytest.approx(0.5 * crouch) and depth[30] == pytest.approx(crouch)
     assert depth[-1] == pytest.approx(crouch), "held at the end"
     assert np.all(np.diff(depth) >= 0.0)
+
+
+@pytest.mark.parametrize("crouch, T", [(0.06, 0.2), (0.08, 0.25), (0.03, 0.15)])
+def test_a_bounded_crouch_never_accelerates_the_waist_down_faster_than_its_bound(crouch, T):
+    """Where the quintic's peak (5.77 crouch / T^2) is above the bound, the planned crouch
+    accelerates down at most ``max_accel``, brakes harder, and is down and at rest at the
+    swing's end; its speed never exceeds :func:`crouch_peak_speed`."""
+    max_accel = 0.6 * cs.GRAVITY
+    assert cs.QUINTIC_PEAK_ACCELERATION * crouch / T ** 2 > max_accel
+    dt = T / 2000
+    t = np.arange(0.0, T + 1e-12, dt)
+    depth = np.array([cs.swing_crouch(CaptureStepState(phase=SWING, t=x), T, crouch, max_accel) for x in t])
+    speed = np.diff(depth) / dt
+    accel = np.diff(speed) / dt
+    assert depth[0] == 0.0 and depth[-1] == pytest.approx(crouch) and np.all(np.diff(depth) >= 0.0)
+    assert accel.max() <= max_accel * (1 + 1e-3), "down no faster than the bound"
+    assert accel.min() < -max_accel, "it brakes harder than it accelerated"
+    assert speed.max() <= cs.crouch_peak_speed(crouch, T, max_accel) * (1 + 1e-6)
+    assert speed[-1] == pytest.approx(0.0, abs=1e-3 * speed.max()), "at rest at the end"
+    assert np.abs(np.diff(speed)).max() < 0.01 * speed.max(), "its speed has no jump"
+    peak = cs.bounded_crouch_peak(crouch, T, max_accel)
+    share = cs.bounded_crouch_share(peak)
+    assert 0.5 < share <= MAX_CROUCH_SHARE
+    assert cs.bounded_crouch(share, peak) == pytest.approx(share), "its speed symmetric about each half's middle"
+    assert np.max(np.diff(accel[1:-1]) / dt) <= cs.QUINTIC_START_JERK * crouch / T ** 3 * 1.01, \
+        "its jerk no more than the quintic's at its start"
+
+
+def test_a_crouch_within_its_bound_is_the_quintic():
+    """A crossover's 0.35 s swing lowers 6 cm at 0.29 g at most: the quintic, as with no bound."""
+    for t in np.linspace(0.0, 0.35, 15):
+        state = CaptureStepState(phase=SWING, t=t)
+        assert cs.swing_crouch(state, 0.35, 0.06, 0.6 * cs.GRAVITY) == cs.swing_crouch(state, 0.35, 0.06)
+    assert cs.bounded_crouch_peak(0.06, 0.35, 0.6 * cs.GRAVITY) is None
+    assert cs.crouch_peak_speed(0.06, 0.35, 0.6 * cs.GRAVITY) == pytest.approx(cs.QUINTIC_PEAK_SPEED * 0.06 / 0.35)
+    assert cs.bounded_crouch_peak(0.06, 0.2, 0.6 * cs.GRAVITY) == pytest.approx(0.6 * cs.GRAVITY * 0.04 / 0.06)
 
 
 def test_through_the_measured_waist_puts_the_sole_on_its_world_target():

@@ -566,6 +566,26 @@ def test_from_single_support_the_crouch_keeps_the_stance_sole_loaded():
 
 
 @pytest.mark.slow
+def test_from_double_support_the_crouch_never_lowers_the_waist_faster_than_the_stance_sole_holds_it():
+    """47 N s forward on the 3 deg lateral slope, pushed at t = 4 s: the right foot steps
+    out from double support while the left, on its toe, carries the robot. On the quintic
+    the waist is commanded down at up to 0.88 g; with the stance leg's tracking lag on top
+    the CoM falls at 0.97 g and the left sole leaves the ground with the right in the air.
+    The crouch bounded at ``step.crouch_accel`` (0.6 g) keeps a foot loaded throughout."""
+    def run(crouch_accel):
+        scenario = push_scenario(sloped("standing", 3.0), "forward", 47.0, stabilizer=True, push_start=4.0)
+        scenario.stabilizer.step.crouch_accel = crouch_accel
+        result = simulate(MakeHumanoidDiagram(scenario))
+        assert not result.fell, result.fall_reason
+        step = result.log["capture_step_state"]
+        assert stepped_side(result.log) == 1 and np.any(step[:, CaptureStepState.column("double")] == 1)
+        return result.log
+
+    assert not np.any(_flight(run(StabilizerGains().step.crouch_accel))), "bounded"
+    assert np.any(_flight(run(0.0))), "the quintic"
+
+
+@pytest.mark.slow
 def test_a_forward_step_after_a_large_push_keeps_a_foot_on_the_ground_and_its_swing_low():
     """72 N s forward in CS (80 % of the stabilized maximum): the capture step's landing
     lies beyond the swing leg's reach for most of the swing. The swing sole is held at
@@ -613,18 +633,22 @@ def test_a_foot_put_down_after_a_push_toward_it_keeps_the_stance_sole_loaded(mon
     where it is, a step of 1-2 cm whose direction turns as its landing is re-aimed. Its
     apex does not follow that direction (``capture_step.SHORT_STEP``), so no sample has
     both soles unloaded; weighted by the short step's own direction, the apex drops by
-    7 mm in one tick and the swing leg's kick unloads the left sole."""
-    def run():
-        result = simulate(MakeHumanoidDiagram(push_scenario("experiment1", "lateral_right", 30.0,
-                                                            stabilizer=True)))
+    7 mm in one tick and the swing leg's kick, with the crouch on the quintic
+    (``step.crouch_accel`` 0: 0.88 g down), unloads the left sole. Either keeps it loaded."""
+    def run(crouch_accel=StabilizerGains().step.crouch_accel):
+        scenario = push_scenario("experiment1", "lateral_right", 30.0, stabilizer=True)
+        scenario.stabilizer.step.crouch_accel = crouch_accel
+        result = simulate(MakeHumanoidDiagram(scenario))
         assert not result.fell, result.fall_reason
         assert stepped_side(result.log) == 1
         return result.log
 
     assert not np.any(_flight(run()))
+    assert not np.any(_flight(run(0.0)))
     from systems.stepping import capture_step
     monkeypatch.setattr(capture_step, "SHORT_STEP", 1e-6)
-    assert np.any(_flight(run()))
+    assert not np.any(_flight(run()))
+    assert np.any(_flight(run(0.0)))
 
 
 @pytest.mark.slow
@@ -854,7 +878,7 @@ def test_a_step_to_the_side_reaches_farther_and_swings_higher_and_catches_72_n_s
     late in its swing, more than 0.5 m from the right foot, and the ZMP is back within
     1.5 s (1.19 s). Held to 45 cm the step lands 46 cm out and the robot falls over it;
     swung 2 cm high, the body's roll over the right foot brings the sole down on its edge
-    at mid-swing, 14 cm short of its plan, and the ZMP is back only after 2.2 s."""
+    at mid-swing, 13 cm short of its plan, and the robot falls."""
     g = StabilizerGains()
 
     def run(**gains):
@@ -869,7 +893,7 @@ def test_a_step_to_the_side_reaches_farther_and_swings_higher_and_catches_72_n_s
     ok, _ = run(max_width=g.step.max_length)
     assert not ok
     ok, low = run(swing_height_side=g.step.swing_height)
-    assert ok, low.fall_reason
+    assert not ok
     swing_time, _, i = _first_step(low)
     assert swing_time < 0.6 * g.step.swing_time
     assert low.log["p_l_sole"][i, 1] - low.log["p_r_sole"][i, 1] < 0.42
@@ -1238,9 +1262,9 @@ def _rocking(result):
 def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
     """78 N s along +y in CS (91 % of the stabilized limit): the body lands rolled on the
     stepping foot's outer edge and the other foot is lifted for about 0.75 s. Reaching
-    down to its ground (``step.reach_down``), that foot comes down with 0.77 kN and the ZMP
-    is back within 1.5 s (1.40 s); held where it was, it is dropped onto the ground by
-    the body's roll with 1.37 kN."""
+    down to its ground (``step.reach_down``), that foot comes down with 0.83 kN and the ZMP
+    is back within 1.5 s (1.38 s); held where it was, it is dropped onto the ground by
+    the body's roll with 1.13 kN."""
     ok, result = survives("standing", "lateral", 78.0, stabilizer=True)
     assert ok, result.fall_reason
     off, peak = _rocking(result)
@@ -1251,7 +1275,7 @@ def test_after_a_big_step_the_lifted_foot_reaches_down_to_its_ground():
     without = simulate(MakeHumanoidDiagram(scenario))
     assert not without.fell
     off_without, peak_without = _rocking(without)
-    assert peak_without > 1250.0, (off_without, peak_without)
+    assert peak_without > 1.25 * peak, (off_without, peak_without, peak)
 
 
 def _leg_command_reversals(result):

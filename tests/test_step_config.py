@@ -25,7 +25,7 @@ def test_the_defaults_are_valid_and_every_field_is_a_switch_or_a_number():
 # one row per validation rule: (the fields it covers, values it rejects, values it accepts, the allowed text)
 _RULES = {
     "positive": (_POSITIVE, [0.0, -1.0, np.nan, np.inf], [], r"must be a positive number"),
-    "fraction from zero": (list(FRACTIONS_FROM_ZERO), [-0.1, 1.0, np.nan], [0.0, 0.5], r"must be in \[0, 1\) \(0: off\)"),
+    "fraction from zero": (list(FRACTIONS_FROM_ZERO), [-0.1, 1.0, np.nan], [0.0, 0.7], r"must be in \[0, 1\) \(0: off\)"),
     "settle fraction": (list(SETTLE_FRACTIONS), [0.6], [0.5], r"must be in \(0, 0\.5\]"),
     "unit fraction": (list(UNIT_FRACTIONS), [1.5], [1.0, 0.25], r"must be in \(0, 1\]"),
 }
@@ -64,3 +64,14 @@ def test_a_scenario_sets_the_section_from_yaml_and_its_errors_name_the_path(tmp_
     s.stabilizer.step.landing_yield = 1.0
     with pytest.raises(ScenarioError, match=r"stabilizer\.step\.landing_yield: 1\.0 is not allowed"):
         validate_scenario(s)
+
+
+def test_validate_rejects_a_crouch_bound_the_swing_cannot_keep():
+    """6 cm in 0.2 s cannot be done accelerating at 0.4 g (it needs 0.405 g, accelerating
+    over 80 % of the swing); 0 switches the bound off."""
+    with pytest.raises(ValueError, match=r"stabilizer\.step\.crouch_accel: 0\.4 .*needs at least 0\.405"):
+        config(crouch_accel=0.4).validate()
+    config(crouch_accel=0.41).validate()
+    config(crouch_accel=0.0).validate()
+    with pytest.raises(ValueError, match=r"stabilizer\.step\.crouch_accel: 1\.0 .*\[0, 1\)"):
+        config(crouch_accel=1.0).validate()

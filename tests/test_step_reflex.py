@@ -55,6 +55,11 @@ def _swing(t, p_land=(0.30, -0.12, 0.0), double=0):
 WEIGHT = 58.0 * 9.81  # N, about the project's model's (the test below reads the reflex's own)
 
 
+def _planned(state, duration, g=StabilizerGains()):
+    """The planned crouch (m) of the default step at ``state.t`` of a ``duration`` s swing."""
+    return cs.swing_crouch(state, duration, g.step.crouch, g.step.crouch_accel * cs.GRAVITY)
+
+
 def test_the_swing_crouches_the_waist_and_keeps_the_swing_ankle_within_the_legs_reach(reflex):
     g = StabilizerGains()
     p_B, R_B = np.array([0.0, 0.0, 0.70]), np.eye(3)
@@ -62,10 +67,10 @@ def test_the_swing_crouches_the_waist_and_keeps_the_swing_ankle_within_the_legs_
     for t in (0.05, 0.1, 0.2):
         state = _swing(t, p_land=(0.60, -0.12, 0.0))  # beyond the leg's reach
         # on its plan last tick, the stance sole carrying the robot: the planned crouch
-        state.crouch_swing = cs.swing_crouch(_swing(t - DT), g.step.swing_time, g.step.crouch)
+        state.crouch_swing = _planned(_swing(t - DT), g.step.swing_time)
         soles = {s: (p_WS[s].copy(), R_WS[s].copy()) for s in p_WS}
         p_cmd, soles = reflex.swing_command(state, _measured(), _inputs(fz=(600.0, 0.0)), p_B, R_B, soles)
-        assert p_B[2] - p_cmd[2] == pytest.approx(cs.swing_crouch(state, g.step.swing_time, g.step.crouch))
+        assert p_B[2] - p_cmd[2] == pytest.approx(_planned(state, g.step.swing_time))
         assert state.crouch_swing == pytest.approx(p_B[2] - p_cmd[2]), "kept for the next tick"
         p_ankle = soles["right"][0] + np.array([0.0, 0.0, HUMANOID.leg.ankle_height])
         # commanded through the measured waist: it is the commanded one lowered by the crouch
@@ -83,10 +88,10 @@ def test_the_crouch_waits_while_the_stance_sole_is_unloaded_and_catches_up_no_fa
     p_WS, R_WS = _soles()
     weight = reflex._weight
     assert weight == pytest.approx(WEIGHT, rel=0.2)
-    peak_step = cs.QUINTIC_PEAK_SPEED * g.step.crouch / g.step.swing_time * DT
+    peak_step = cs.crouch_peak_speed(g.step.crouch, g.step.swing_time, g.step.crouch_accel * cs.GRAVITY) * DT
     state = _swing(0.1)
     state.crouch_swing = 0.005
-    planned = cs.swing_crouch(state, g.step.swing_time, g.step.crouch)
+    planned = _planned(state, g.step.swing_time)
     unloaded = _inputs(fz=((g.step.crouch_load - 0.05) * weight, 0.0))
     p_cmd, _ = reflex.swing_command(state, _measured(), unloaded, p_B, R_B, {s: (p_WS[s], R_WS[s]) for s in p_WS})
     assert state.crouch_swing == pytest.approx(0.005) and p_B[2] - p_cmd[2] == pytest.approx(0.005)
@@ -101,7 +106,7 @@ def test_the_crouch_waits_while_the_stance_sole_is_unloaded_and_catches_up_no_fa
     assert state.crouch_swing == pytest.approx(planned), "caught up with its plan"
     off = StepReflex(StabilizerGains(step=CaptureStepConfig(crouch_load=0.0)), *reflex_parts())
     state = _swing(0.1)
-    state.crouch_swing = cs.swing_crouch(_swing(0.1 - DT), g.step.swing_time, g.step.crouch)
+    state.crouch_swing = _planned(_swing(0.1 - DT), g.step.swing_time)
     off.swing_command(state, _measured(), _inputs(fz=(0.0, 0.0)), p_B, R_B, {s: (p_WS[s], R_WS[s]) for s in p_WS})
     assert state.crouch_swing == pytest.approx(planned), "crouch_load 0: the plan whatever the load"
     for kind in ("double", "crossover"):    # not held back: the lift gate loaded it; a crossover
@@ -109,10 +114,10 @@ def test_the_crouch_waits_while_the_stance_sole_is_unloaded_and_catches_up_no_fa
         setattr(state, kind, 1)
         duration = cs.swing_duration(g, bool(state.crossover))
         before = _swing(0.1 - DT)
-        state.crouch_swing = cs.swing_crouch(before, duration, g.step.crouch)
+        state.crouch_swing = _planned(before, duration)
         reflex.swing_command(state, _measured(), unloaded, p_B, R_B, {s: (p_WS[s], R_WS[s]) for s in p_WS})
-        assert state.crouch_swing == pytest.approx(cs.swing_crouch(state, duration, g.step.crouch)), kind
-        assert state.crouch_swing > cs.swing_crouch(before, duration, g.step.crouch), kind
+        assert state.crouch_swing == pytest.approx(_planned(state, duration)), kind
+        assert state.crouch_swing > _planned(before, duration), kind
 
 
 def test_the_stance_sole_is_pressed_onto_its_ground_while_the_swing_waits_to_lift(reflex):

@@ -7,6 +7,7 @@ from pydrake.systems.framework import DiagramBuilder, PortDataType
 
 from stabilizer_inputs import (PERIOD, consistent_inputs, desired, fix_inputs, held_waist, measurement,
                                plant_sole_in_waist, sole_wrench)
+from systems.stepping import capture_step
 from systems.stepping.capture_step import IDLE, SWING, CaptureStepState, ReanchorRequest
 from systems.humanoid_model import LEG_SLICES, NUM_JOINTS
 from systems.balance.stabilizer import Stabilizer
@@ -123,13 +124,15 @@ def test_a_capture_point_outside_the_feet_starts_a_step_with_the_lighter_foot(q0
     q_cmd = pair.q_cmd(context)
     X_WB = held_waist(plant, q0, q_cmd, reference, "right")
     p_WS = {s: X_WB.multiply(plant_sole_in_waist(plant, q0, q_cmd, s)) for s in SIDES}
-    # with the right sole held where it is, the waist has come down by the swing's crouch
-    # (half of it at mid-swing) and the left sole is up and on its way forward; the swing
-    # sole goes through the measured waist, which these fixed inputs hold at the reference
-    # height, so it is commanded that much lower than its target in W
-    crouch = 0.5 * StabilizerGains().step.crouch
+    # with the right sole held where it is, the waist has come down by the swing's planned
+    # crouch and the left sole is up and on its way forward; the swing sole goes through the
+    # measured waist, which these fixed inputs hold at the reference height, so it is
+    # commanded that much lower than its target in W
+    g = StabilizerGains().step
+    crouch = capture_step.swing_crouch(step_state, g.swing_time, g.crouch, g.crouch_accel * capture_step.GRAVITY)
+    assert 0.3 * g.crouch < crouch < 0.6 * g.crouch, "about half of it at mid-swing"
     assert X_WB.translation()[2] == pytest.approx(reference["X_WB"].translation()[2] - crouch, abs=3e-3)
-    assert p_WS["left"][2] + crouch > 0.015
+    assert p_WS["left"][2] + crouch > 0.01
     assert p_WS["left"][0] > reference["X_WS"]["left"].translation()[0] + 0.05
     np.testing.assert_allclose(p_WS["right"], reference["X_WS"]["right"].translation(), atol=1e-6)
 

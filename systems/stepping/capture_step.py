@@ -104,7 +104,8 @@ with c, v the measured CoM position and velocity (m, m/s) in W.
    ankle is kept within ``step.reach`` of the leg's length from the measured hip, and
    never higher than its path's top (:func:`within_reach`, :func:`swing_top`), and the
    waist comes down by ``step.crouch`` m over the swing (:func:`swing_crouch`) so that the
-   leg reaches the landing point; from single support
+   leg reaches the landing point, never accelerating down faster than ``step.crouch_accel``
+   g (:func:`bounded_crouch_peak`: the stance sole carries m (g + a_z)); from single support
    each tick only :func:`crouch_rate` of its way (:func:`next_crouch`) while the stance sole
    carries less than ``step.crouch_load`` + ``step.crouch_load_span`` of the weight
    (``crouch_swing``; from double support the lift gate has loaded it, and a crouch held
@@ -203,6 +204,7 @@ from systems.balance.leg_ik import rot_z
 from systems.balance.leg_solver import make_leg_solver
 from systems.motion.rmc import GRAVITY
 from systems.scalar import clamp
+from systems.stepping.step_config import CROUCH_JERK
 from systems.balance.stabilizer_laws import SIDES, support_hull, support_margin
 from systems.zmp import convex_hull, distance_inside_polygon, nearest_edge, sole_centre, sole_polygon
 
@@ -550,21 +552,83 @@ def crossover_reach_scale(p_land, p_WS_stance, R_WS_stance, start: float, span: 
     return min(max((abs(float(d[1])) - start) / span, 0.0), 1.0)
 
 
-def swing_crouch(state: CaptureStepState, step_time: float, crouch: float) -> float:
+def swing_crouch(state: CaptureStepState, step_time: float, crouch: float, max_accel: float = 0.0) -> float:
     """How far (m) the commanded waist is planned to be lowered at ``state.t`` of the
-    swing: ``crouch`` on a quintic over the swing, so that the swing leg reaches farther
-    forward (:func:`crouch_rate` slows it down)."""
-    return crouch * _quintic(min(max(state.t / step_time, 0.0), 1.0))
+    swing, so that the swing leg reaches farther forward (:func:`crouch_rate` slows it
+    down): ``crouch`` over ``step_time`` on a quintic, or, where the quintic would
+    accelerate the waist down faster than ``max_accel`` (m/s^2; 0: no bound), on
+    :func:`bounded_crouch` (:func:`bounded_crouch_peak`)."""
+    s = min(max(state.t / step_time, 0.0), 1.0)
+    peak = bounded_crouch_peak(crouch, step_time, max_accel)
+    return crouch * (_quintic(s) if peak is None else bounded_crouch(s, peak))
 
 
-def next_crouch(crouch_now: float, planned: float, rate: float, crouch: float, step_time: float,
-                dt: float) -> float:
+#: the quintic blend's peak acceleration and its jerk at the start, over a unit distance and duration
+QUINTIC_PEAK_ACCELERATION = 10.0 / math.sqrt(3.0)
+QUINTIC_START_JERK = CROUCH_JERK
+
+
+def bounded_crouch_peak(crouch: float, step_time: float, max_accel: float) -> float | None:
+    """The peak acceleration (per unit distance and duration) of :func:`bounded_crouch`,
+    ``max_accel`` (m/s^2) ``step_time``^2 / ``crouch``; None (the quintic) where the
+    quintic's own peak, 5.77 ``crouch`` / ``step_time``^2, is within ``max_accel`` or
+    ``max_accel`` is 0. The stance sole carries m (g + a_z): a waist commanded down at the
+    quintic's 0.9 g (6 cm in 0.2 s), with the leg's tracking lag on top, unloads it while
+    the swing foot is in the air. Braking the crouch only loads the stance sole more."""
+    if max_accel <= 0.0 or crouch <= 0.0 or QUINTIC_PEAK_ACCELERATION * crouch <= max_accel * step_time ** 2:
+        return None
+    return max_accel * step_time ** 2 / crouch
+
+
+def bounded_crouch_phases(peak: float) -> tuple:
+    """The (duration, jerk) phases (per unit distance and duration) of :func:`bounded_crouch`
+    with acceleration ``peak``: the jerk ramps at the quintic's starting jerk (60) to
+    ``peak``, holds it until the speed is 2, ramps back to 0 (together ``2 / peak + peak /
+    60`` of the swing, :func:`bounded_crouch_share`); then brakes on a triangle over the
+    rest, to rest at 1. The speed of each part is symmetric about its middle, so the crouch
+    has gone that share of its way when it starts braking."""
+    ramp = peak / QUINTIC_START_JERK
+    accelerating = bounded_crouch_share(peak)
+    half_brake = 0.5 * (1.0 - accelerating)
+    brake_jerk = 2.0 / half_brake ** 2
+    return ((ramp, QUINTIC_START_JERK), (accelerating - 2.0 * ramp, 0.0), (ramp, -QUINTIC_START_JERK),
+            (half_brake, -brake_jerk), (half_brake, brake_jerk))
+
+
+def bounded_crouch_share(peak: float) -> float:
+    """The share of the swing over which :func:`bounded_crouch` with acceleration ``peak``
+    accelerates the waist down."""
+    return 2.0 / peak + peak / QUINTIC_START_JERK
+
+
+def bounded_crouch(s: float, peak: float) -> float:
+    """The crouch's share (0 -> 1) at ``s`` (0 -> 1) of the swing, accelerating down at
+    most ``peak`` (per unit distance and duration; :func:`bounded_crouch_phases`); its
+    speed peaks at 2 (the quintic's: 1.875), its braking is harder than its acceleration."""
+    p = v = a = 0.0
+    for duration, jerk in bounded_crouch_phases(peak):
+        if s <= duration:
+            return p + s * (v + s * (a / 2.0 + s * jerk / 6.0))
+        p += duration * (v + duration * (a / 2.0 + duration * jerk / 6.0))
+        v += duration * (a + duration * jerk / 2.0)
+        a += duration * jerk
+        s -= duration
+    return 1.0
+
+
+def crouch_peak_speed(crouch: float, step_time: float, max_accel: float) -> float:
+    """The planned crouch's peak speed (m/s, :func:`swing_crouch`)."""
+    peak = QUINTIC_PEAK_SPEED if bounded_crouch_peak(crouch, step_time, max_accel) is None else 2.0
+    return peak * crouch / step_time
+
+
+def next_crouch(crouch_now: float, planned: float, rate: float, peak_speed: float, dt: float) -> float:
     """The commanded waist's crouch (m) after this tick (rule 3): ``rate``
     (:func:`crouch_rate`) of its way from ``crouch_now`` to the ``planned`` one
-    (:func:`swing_crouch`), and no faster than the plan's peak speed (1.875 ``crouch`` /
-    ``step_time``, m/s, over ``dt`` s): a crouch held back by an unloaded stance sole catches
-    up without a jump. On the plan and with ``rate`` 1 it is the plan."""
-    return crouch_now + rate * min(planned - crouch_now, QUINTIC_PEAK_SPEED * crouch / step_time * dt)
+    (:func:`swing_crouch`), and no faster than the plan's ``peak_speed`` (m/s,
+    :func:`crouch_peak_speed`, over ``dt`` s): a crouch held back by an unloaded stance
+    sole catches up without a jump. On the plan and with ``rate`` 1 it is the plan."""
+    return crouch_now + rate * min(planned - crouch_now, peak_speed * dt)
 
 
 #: the peak speed of the minimum-jerk blend over a unit distance and duration

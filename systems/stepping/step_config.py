@@ -4,14 +4,32 @@ The step (law 5, beyond the paper) has its math in ``systems/stepping/capture_st
 commands in ``systems/stepping/step_reflex.py`` (the LeafSystem: ``systems/stepping/step_reflex_system.py``); ``docs/design_notes.md`` gives the reason for
 each value. ``enabled: false`` switches it off: the diagram then has no step reflex (the paper's method has none).
 """
+import math
 from dataclasses import dataclass, fields
 
 import numpy as np
 
+from systems.motion.rmc import GRAVITY
+
 #: fields that are fractions in [0, 1), 0 switching their mechanism off
-FRACTIONS_FROM_ZERO = ("landing_yield", "crouch_load")
+FRACTIONS_FROM_ZERO = ("landing_yield", "crouch_load", "crouch_accel")
 #: fields that place a point between the two soles: in (0, 0.5], 0.5 the middle
 SETTLE_FRACTIONS = ("settle_fraction", "follow_settle_fraction")
+#: a bounded crouch (capture_step.bounded_crouch) accelerates the waist down over at most this
+#: share of the swing, its jerk at most the quintic's starting jerk (per unit distance and duration)
+MAX_CROUCH_SHARE = 0.8
+CROUCH_JERK = 60.0
+
+
+def least_crouch_accel(crouch: float, step_time: float) -> float:
+    """The least bound (m/s^2) at which a ``crouch`` m in ``step_time`` s accelerates the
+    waist down over at most ``MAX_CROUCH_SHARE`` of the swing: the smaller root of
+    2 / A + A / ``CROUCH_JERK`` = ``MAX_CROUCH_SHARE`` (A per unit distance and duration)."""
+    share, jerk = MAX_CROUCH_SHARE, CROUCH_JERK
+    peak = 0.5 * jerk * (share - math.sqrt(share * share - 8.0 / jerk))
+    return peak * crouch / step_time ** 2
+
+
 #: fields that are fractions in (0, 1]
 UNIT_FRACTIONS = ("early_fraction",)
 
@@ -42,6 +60,7 @@ class CaptureStepConfig:
     press: float = 0.005             # [m] the swing ends this far below the stance sole
     reach: float = 0.97              # [-] the swing ankle within this fraction of thigh + shank from the measured hip
     crouch: float = 0.06             # [m] the waist comes down this far over the swing, so the leg reaches the landing
+    crouch_accel: float = 0.6        # [-] ... accelerating the waist down at most this fraction of g (0: the quintic, 0.9 g)
     crouch_load: float = 0.3         # [-] ... from single support (no crossover) not while the stance sole
     #                                  carries less than this fraction of the weight (0 off)
     crouch_load_span: float = 0.3    # [-] ... and at the planned rate only from this fraction more (capture_step.crouch_rate)
@@ -99,6 +118,12 @@ class CaptureStepConfig:
         if self.crouch_load + self.crouch_load_span > 1.0:
             raise ValueError(f"{prefix}.crouch_load_span: {self.crouch_load_span!r} is not allowed; "
                              f"{prefix}.crouch_load + {prefix}.crouch_load_span must be at most 1 (the weight)")
+        if self.crouch_accel > 0.0:
+            step_time = min(self.swing_time, self.crossover_time)
+            least = least_crouch_accel(self.crouch, step_time) / GRAVITY
+            if self.crouch_accel < least:
+                raise ValueError(f"{prefix}.crouch_accel: {self.crouch_accel!r} is not allowed; a crouch of "
+                                 f"{self.crouch!r} m in {step_time!r} s needs at least {least:.3f} (of g), or 0 (off)")
         for name in SETTLE_FRACTIONS:
             if getattr(self, name) > 0.5:
                 raise ValueError(f"{prefix}.{name}: {getattr(self, name)!r} is not allowed; "

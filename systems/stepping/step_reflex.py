@@ -20,7 +20,8 @@ What it commands, by phase (``capture_step.IDLE``, ``SWING``, ``LANDED``, ``REAN
 
 - **Swing.** The swing sole is commanded through the measured waist pose, so that it lands
   at its target in W although the body tips about the stance foot; the commanded waist
-  comes down by ``step.crouch`` and the swing ankle is kept within ``step.reach`` of the
+  comes down by ``step.crouch`` (accelerating down at most ``step.crouch_accel`` g,
+  ``capture_step.bounded_crouch_peak``) and the swing ankle is kept within ``step.reach`` of the
   leg's length from the measured hip; in a step from single support the crouch goes only as
   fast as the stance sole stays loaded (``step.crouch_load``, ``capture_step.crouch_rate``). In a crossover the waist also leans ahead
   (``crossover_lean``, more as the plan lies beyond the leg's reach: ``crossover_lean_far``,
@@ -303,13 +304,15 @@ class StepReflex:
         g = self._gains
         swing = step_state.swing_side
         duration = capture_step.swing_duration(g, step_state.crossover)
-        planned = capture_step.swing_crouch(step_state, duration, g.step.crouch)
+        max_accel = g.step.crouch_accel * capture_step.GRAVITY
+        planned = capture_step.swing_crouch(step_state, duration, g.step.crouch, max_accel)
         # from single support (from double support the lift gate has loaded the stance sole),
         # not in a crossover
         rate = 1.0 if step_state.double or step_state.crossover else capture_step.crouch_rate(
             float(inputs.wrench[step_state.stance_side][5]), self._weight, g.step.crouch_load, g.step.crouch_load_span)
-        step_state.crouch_swing = capture_step.next_crouch(step_state.crouch_swing, planned, rate, g.step.crouch,
-                                                           duration, self._period)
+        step_state.crouch_swing = capture_step.next_crouch(
+            step_state.crouch_swing, planned, rate, capture_step.crouch_peak_speed(g.step.crouch, duration, max_accel),
+            self._period)
         p_B = p_B - np.array([0.0, 0.0, step_state.crouch_swing])
         if step_state.crossover:
             stance = step_state.stance_side
