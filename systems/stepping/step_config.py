@@ -15,6 +15,9 @@ from systems.motion.rmc import GRAVITY
 FRACTIONS_FROM_ZERO = ("landing_yield", "crouch_load", "crouch_accel")
 #: fields that place a point between the two soles: in (0, 0.5], 0.5 the middle
 SETTLE_FRACTIONS = ("settle_fraction", "follow_settle_fraction")
+#: fields that are fractions in (0, 1]
+UNIT_FRACTIONS = ("early_fraction",)
+
 #: a bounded crouch (capture_step.bounded_crouch) accelerates the waist down over at most this
 #: share of the swing, its jerk at most the quintic's starting jerk (per unit distance and duration)
 MAX_CROUCH_SHARE = 0.8
@@ -28,10 +31,6 @@ def least_crouch_accel(crouch: float, step_time: float) -> float:
     share, jerk = MAX_CROUCH_SHARE, CROUCH_JERK
     peak = 0.5 * jerk * (share - math.sqrt(share * share - 8.0 / jerk))
     return peak * crouch / step_time ** 2
-
-
-#: fields that are fractions in (0, 1]
-UNIT_FRACTIONS = ("early_fraction",)
 
 
 @dataclass
@@ -60,7 +59,7 @@ class CaptureStepConfig:
     press: float = 0.005             # [m] the swing ends this far below the stance sole
     reach: float = 0.97              # [-] the swing ankle within this fraction of thigh + shank from the measured hip
     crouch: float = 0.06             # [m] the waist comes down this far over the swing, so the leg reaches the landing
-    crouch_accel: float = 0.6        # [-] ... accelerating the waist down at most this fraction of g (0: the quintic, 0.9 g)
+    crouch_accel: float = 0.6        # [-] ... accelerating the waist down at most this fraction of g (0: the quintic, 0.88 g)
     crouch_load: float = 0.3         # [-] ... from single support (no crossover) not while the stance sole
     #                                  carries less than this fraction of the weight (0 off)
     crouch_load_span: float = 0.3    # [-] ... and at the planned rate only from this fraction more (capture_step.crouch_rate)
