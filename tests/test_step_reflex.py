@@ -57,7 +57,7 @@ WEIGHT = 58.0 * 9.81  # N, about the project's model's (the test below reads the
 
 def _planned(state, duration, g=StabilizerGains()):
     """The planned crouch (m) of the default step at ``state.t`` of a ``duration`` s swing."""
-    return cs.swing_crouch(state, duration, g.step.crouch, g.step.crouch_accel * cs.GRAVITY)
+    return cs.swing_crouch(state, duration, g.step.crouch, g.step.crouch_max_accel)
 
 
 def test_the_swing_crouches_the_waist_and_keeps_the_swing_ankle_within_the_legs_reach(reflex):
@@ -88,7 +88,7 @@ def test_the_crouch_waits_while_the_stance_sole_is_unloaded_and_catches_up_no_fa
     p_WS, R_WS = _soles()
     weight = reflex._weight
     assert weight == pytest.approx(WEIGHT, rel=0.2)
-    peak_step = cs.crouch_peak_speed(g.step.crouch, g.step.swing_time, g.step.crouch_accel * cs.GRAVITY) * DT
+    peak_step = cs.crouch_peak_speed(g.step.crouch, g.step.swing_time, g.step.crouch_max_accel) * DT
     state = _swing(0.1)
     state.crouch_swing = 0.005
     planned = _planned(state, g.step.swing_time)

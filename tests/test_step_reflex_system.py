@@ -129,7 +129,7 @@ def test_a_capture_point_outside_the_feet_starts_a_step_with_the_lighter_foot(q0
     # measured waist, which these fixed inputs hold at the reference height, so it is
     # commanded that much lower than its target in W
     g = StabilizerGains().step
-    crouch = capture_step.swing_crouch(step_state, g.swing_time, g.crouch, g.crouch_accel * capture_step.GRAVITY)
+    crouch = capture_step.swing_crouch(step_state, g.swing_time, g.crouch, g.crouch_max_accel)
     assert 0.3 * g.crouch < crouch < 0.6 * g.crouch, "about half of it at mid-swing"
     assert X_WB.translation()[2] == pytest.approx(reference["X_WB"].translation()[2] - crouch, abs=3e-3)
     assert p_WS["left"][2] + crouch > 0.01

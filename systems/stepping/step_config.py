@@ -96,6 +96,11 @@ class CaptureStepConfig:
     steer_window: float = 1.5        # [s] in this last part before the hand-over the CoM is steered onto the soles' line
     steer_time: float = 0.4          # [s] ... with this time constant
 
+    @property
+    def crouch_max_accel(self) -> float:
+        """``crouch_accel`` in m/s^2 (0: the swing's crouch unbounded, the quintic)."""
+        return self.crouch_accel * GRAVITY
+
     def validate(self, prefix: str = "stabilizer.step") -> None:
         """Raises ValueError naming the first field (``prefix.<field>``) out of its range."""
         for f in fields(self):

@@ -304,7 +304,7 @@ class StepReflex:
         g = self._gains
         swing = step_state.swing_side
         duration = capture_step.swing_duration(g, step_state.crossover)
-        max_accel = g.step.crouch_accel * capture_step.GRAVITY
+        max_accel = g.step.crouch_max_accel
         planned = capture_step.swing_crouch(step_state, duration, g.step.crouch, max_accel)
         # from single support (from double support the lift gate has loaded the stance sole),
         # not in a crossover
